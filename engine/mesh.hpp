@@ -38,10 +38,23 @@ struct MeshLoadOptions {
     double weld_tolerance = 1e-7;
 };
 
+/// What load_mesh did to a file's geometry (for tools, logs and tests).
+struct MeshLoadStats {
+    int source_meshes = 0;        ///< assimp meshes merged (counting node instances)
+    int raw_vertices = 0;         ///< vertices as the importer delivered them (STL: 3 per face)
+    int raw_triangles = 0;
+    int welded_vertices = 0;      ///< after weld_vertices and dropping unreferenced vertices
+    int collapsed_triangles = 0;  ///< triangles dropped because welding collapsed them
+    int unreferenced_vertices = 0;///< vertices dropped because no triangle used them
+};
+
 /// Loads OBJ, PLY, STL, glTF/GLB (anything assimp reads) into one welded triangle mesh
 /// with area-weighted normals. Every sub-mesh of the file is merged. Throws MeshError for a
 /// missing, empty, unreadable, non-triangle, NaN-carrying or degenerate mesh.
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
+
+/// Same as load_mesh, also reporting the raw and welded counts in `stats`.
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshLoadStats& stats);
 
 /// Writes a Wavefront OBJ (positions and triangles; normals are recomputed on load).
 /// Throws MeshError when the file cannot be written.

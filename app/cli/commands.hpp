@@ -1,0 +1,9 @@
+#pragma once
+
+namespace oph::cli {
+
+/// `op-haptics-cli simulate ...`; returns the process exit code.
+int run_simulate(int argc, char** argv, int first);
+void print_simulate_help();
+
+}  // namespace oph::cli

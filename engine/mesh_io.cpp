@@ -1,0 +1,272 @@
+// load_mesh: any format assimp reads, merged into one welded, validated triangle mesh.
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include "engine/mesh.hpp"
+
+namespace oph {
+namespace {
+
+// assimp (as packaged) stores coordinates as float. A text file's "0.005" arrives as the
+// float nearest 0.005; widening that float directly would give 0.004999999888241291. Going
+// through the float's shortest round-trip decimal gives back 0.005 exactly as a double, and
+// for binary sources it moves the value by less than half a float ulp. Not always exact for
+// text: assimp's own decimal parser is sometimes one float ulp off (for bunny.obj, about 1 in 16
+// coordinates read back as e.g. 2.4959369 for 2.495937), so loaded coordinates carry float
+// precision (about 1e-7 relative) whatever the file holds.
+double widen(float f) {
+    if (!std::isfinite(f)) return static_cast<double>(f);
+    char buf[32];
+    const auto written = std::to_chars(buf, buf + sizeof buf, f);
+    if (written.ec != std::errc()) return static_cast<double>(f);
+    double d = 0.0;
+    const auto read = std::from_chars(buf, written.ptr, d);
+    if (read.ec != std::errc()) return static_cast<double>(f);
+    return d;
+}
+
+std::string format_coord(const Vec3& p) {
+    std::string s = "(";
+    for (int i = 0; i < 3; ++i) {
+        if (i > 0) s += ", ";
+        char buf[32];
+        const auto r = std::to_chars(buf, buf + sizeof buf, p[i]);
+        s.append(buf, r.ptr);
+    }
+    return s + ")";
+}
+
+struct Affine {
+    Eigen::Matrix3d linear = Eigen::Matrix3d::Identity();
+    Vec3 offset = Vec3::Zero();
+    bool identity = true;
+};
+
+Affine to_affine(const aiMatrix4x4& m) {
+    Affine a;
+    const float* rows[3] = {m[0], m[1], m[2]};
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) a.linear(r, c) = widen(rows[r][c]);
+        a.offset[r] = widen(rows[r][3]);
+    }
+    a.identity = m.IsIdentity();
+    return a;
+}
+
+Affine compose(const Affine& parent, const Affine& child) {
+    if (child.identity) return parent;
+    if (parent.identity) return child;
+    Affine a;
+    a.linear = parent.linear * child.linear;
+    a.offset = parent.linear * child.offset + parent.offset;
+    a.identity = false;
+    return a;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& problem) {
+    throw MeshError(path + ": " + problem);
+}
+
+std::string plural(std::size_t n, const char* one, const char* many) {
+    return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
+}  // namespace
+
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+    MeshLoadStats stats;
+    return load_mesh(path, options, stats);
+}
+
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshLoadStats& stats) {
+    stats = MeshLoadStats{};
+    if (!(options.weld_tolerance >= 0.0) || !std::isfinite(options.weld_tolerance)) {
+        fail(path, "weld_tolerance must be a finite number >= 0 (got " +
+                       std::to_string(options.weld_tolerance) + ")");
+    }
+
+    // ---- the file itself ----------------------------------------------------------------
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    if (!fs::exists(status)) fail(path, "file not found");
+    if (fs::is_directory(status)) fail(path, "is a directory, not a mesh file");
+    {
+        std::ifstream probe(path, std::ios::binary);
+        if (!probe) fail(path, "cannot open the file for reading");
+    }
+    const auto size = fs::file_size(path, ec);
+    if (!ec && size == 0) fail(path, "file is empty (contains no geometry)");
+
+    Assimp::Importer importer;
+    // No JoinIdenticalVertices: STL stores three vertices per face and some formats split
+    // vertices by attribute, so welding is done below, on positions only, with a relative
+    // tolerance. No FindDegenerates either: it would turn zero-area triangles into lines.
+    const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
+    if (scene == nullptr) {
+        const std::string why = importer.GetErrorString();
+        fail(path, "cannot read the mesh (unreadable or unparseable): " +
+                       (why.empty() ? std::string("assimp gave no reason") : why));
+    }
+    if (scene->mNumMeshes == 0 || scene->mMeshes == nullptr) {
+        fail(path, "contains no geometry (assimp found no mesh: nothing in the file was "
+                   "recognised as vertices and faces)");
+    }
+
+    // ---- primitive types ---------------------------------------------------------------
+    std::size_t points = 0, lines = 0, polygons = 0, triangle_faces = 0;
+    for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+        const aiMesh* mesh = scene->mMeshes[m];
+        if (mesh == nullptr) continue;
+        for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+            const unsigned k = mesh->mFaces[f].mNumIndices;
+            if (k == 3) ++triangle_faces;
+            else if (k == 1) ++points;
+            else if (k == 2) ++lines;
+            else ++polygons;
+        }
+    }
+    if (points + lines + polygons > 0) {
+        std::string what;
+        auto add = [&](std::size_t count, const char* one, const char* many) {
+            if (count == 0) return;
+            if (!what.empty()) what += ", ";
+            what += plural(count, one, many);
+        };
+        add(points, "point", "points");
+        add(lines, "line", "lines");
+        add(polygons, "untriangulated polygon", "untriangulated polygons");
+        what += triangle_faces == 0 ? std::string(" and no triangles")
+                                    : " besides " + plural(triangle_faces, "triangle", "triangles");
+        fail(path, "contains non-triangle primitives (" + what +
+                       "); only triangle surfaces are supported");
+    }
+
+    // ---- merge every mesh instance, in world coordinates -------------------------------
+    TriMesh out;
+    std::vector<bool> referenced(scene->mNumMeshes, false);
+    auto append = [&](const aiMesh* mesh, const Affine& xf) {
+        if (mesh == nullptr || mesh->mVertices == nullptr) return;
+        const std::size_t base = out.positions.size();
+        for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+            const aiVector3D& q = mesh->mVertices[v];
+            Vec3 p(widen(q.x), widen(q.y), widen(q.z));
+            if (!xf.identity) p = xf.linear * p + xf.offset;
+            out.positions.push_back(p);
+        }
+        const bool mirror = !xf.identity && xf.linear.determinant() < 0.0;
+        for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+            const aiFace& face = mesh->mFaces[f];
+            std::array<int, 3> tri{};
+            for (int c = 0; c < 3; ++c) {
+                const unsigned idx = face.mIndices[c];
+                if (idx >= mesh->mNumVertices) {
+                    fail(path, "a face of mesh \"" + std::string(mesh->mName.C_Str()) +
+                                   "\" references vertex " + std::to_string(idx) + " of " +
+                                   std::to_string(mesh->mNumVertices));
+                }
+                tri[static_cast<std::size_t>(c)] = static_cast<int>(base + idx);
+            }
+            if (mirror) std::swap(tri[1], tri[2]);
+            out.triangles.push_back(tri);
+        }
+        ++stats.source_meshes;
+    };
+    if (scene->mRootNode != nullptr) {
+        struct Item {
+            const aiNode* node;
+            Affine parent;
+        };
+        std::vector<Item> stack{{scene->mRootNode, Affine{}}};
+        std::size_t visited = 0;
+        while (!stack.empty()) {
+            const Item item = stack.back();
+            stack.pop_back();
+            if (item.node == nullptr || ++visited > 1'000'000) continue;  // guard against cycles
+            const Affine xf = compose(item.parent, to_affine(item.node->mTransformation));
+            for (unsigned i = 0; i < item.node->mNumMeshes; ++i) {
+                const unsigned m = item.node->mMeshes[i];
+                if (m >= scene->mNumMeshes) continue;
+                referenced[m] = true;
+                append(scene->mMeshes[m], xf);
+            }
+            // Children pushed in reverse so they are merged in file order.
+            for (unsigned c = item.node->mNumChildren; c-- > 0;) {
+                stack.push_back({item.node->mChildren[c], xf});
+            }
+        }
+    }
+    for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+        if (!referenced[m]) append(scene->mMeshes[m], Affine{});  // geometry outside the node tree
+    }
+    stats.raw_vertices = static_cast<int>(out.positions.size());
+    stats.raw_triangles = static_cast<int>(out.triangles.size());
+    if (out.positions.empty() || out.triangles.empty()) {
+        fail(path, "contains no geometry (" + plural(out.positions.size(), "vertex", "vertices") +
+                       ", " + plural(out.triangles.size(), "triangle", "triangles") + ")");
+    }
+
+    // ---- values ------------------------------------------------------------------------
+    for (std::size_t i = 0; i < out.positions.size(); ++i) {
+        const Vec3& p = out.positions[i];
+        if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
+            fail(path, "vertex " + std::to_string(i) + " has a non-finite coordinate " + format_coord(p));
+        }
+    }
+    const double diag = bounds(out.positions).diagonal();
+    if (!(diag > 0.0)) {
+        fail(path, "degenerate: zero bounding-box extent (all " +
+                       plural(out.positions.size(), "vertex coincides", "vertices coincide") + ")");
+    }
+    {
+        // mesh_problem's area test, before welding (which could hide it as "all collapsed").
+        TriMesh probe;
+        probe.positions = out.positions;
+        probe.triangles = out.triangles;
+        const std::string problem = mesh_problem(probe);
+        if (problem.rfind("degenerate", 0) == 0) fail(path, problem);
+    }
+
+    // ---- weld, drop what collapsed, drop unused vertices -------------------------------
+    const std::size_t before = out.triangles.size();
+    stats.collapsed_triangles = weld_vertices(out, options.weld_tolerance);
+    if (out.triangles.empty()) {
+        fail(path, "degenerate: every one of its " + plural(before, "triangle", "triangles") +
+                       " collapsed when welding vertices closer than " +
+                       std::to_string(options.weld_tolerance) + " x the bounding-box diagonal");
+    }
+    {
+        std::vector<int> remap(out.positions.size(), -1);
+        for (const auto& tri : out.triangles)
+            for (int k : tri) remap[static_cast<std::size_t>(k)] = 0;
+        int next = 0;
+        for (std::size_t i = 0; i < remap.size(); ++i) {
+            if (remap[i] == 0) {
+                remap[i] = next;
+                out.positions[static_cast<std::size_t>(next)] = out.positions[i];
+                ++next;
+            }
+        }
+        stats.unreferenced_vertices = static_cast<int>(out.positions.size()) - next;
+        out.positions.resize(static_cast<std::size_t>(next));
+        for (auto& tri : out.triangles)
+            for (int& k : tri) k = remap[static_cast<std::size_t>(k)];
+    }
+    stats.welded_vertices = static_cast<int>(out.positions.size());
+
+    compute_vertex_normals(out);
+    const std::string problem = mesh_problem(out);
+    if (!problem.empty()) fail(path, problem);
+    return out;
+}
+
+}  // namespace oph

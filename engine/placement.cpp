@@ -1,0 +1,353 @@
+#include "engine/placement.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+namespace oph {
+namespace {
+
+std::uint64_t splitmix64(std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ull;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+    return x ^ (x >> 31);
+}
+
+template <class T>
+std::string field_problem(const std::string& field, T value, const std::string& expected) {
+    std::ostringstream o;
+    o << field << " = " << value << ": " << expected;
+    return o.str();
+}
+
+struct UnionFind {
+    std::vector<int> parent;
+    explicit UnionFind(int n) : parent(static_cast<std::size_t>(n)) {
+        std::iota(parent.begin(), parent.end(), 0);
+    }
+    int find(int a) {
+        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        return a;
+    }
+    void unite(int a, int b) { parent[find(a)] = find(b); }
+};
+
+// Squared distances compared as integers on a grid of 1e-10 of the object's size squared:
+// lattice-like placements have exact ties, and deciding them by round-off would make a
+// 2 mm object and a 1 m object pick different neighbours. Ties go to the lowest index.
+struct DistanceKey {
+    double inv_size2 = 1.0;
+    std::int64_t operator()(double d2) const {
+        return static_cast<std::int64_t>(std::llround(d2 * inv_size2 * 1e10));
+    }
+};
+
+DistanceKey key_for(const std::vector<Vec3>& points) {
+    const double L = bounds(points).diagonal();
+    return DistanceKey{L > 0.0 ? 1.0 / (L * L) : 1.0};
+}
+
+// Indices of the k nearest points of `points` to q (excluding `skip`), nearest first.
+void nearest(const std::vector<Vec3>& points, const Vec3& q, int k, int skip, DistanceKey key,
+             std::vector<std::pair<std::int64_t, int>>& scratch, std::vector<int>& out) {
+    scratch.clear();
+    for (int j = 0; j < static_cast<int>(points.size()); ++j)
+        if (j != skip) scratch.emplace_back(key((points[j] - q).squaredNorm()), j);
+    k = std::min<int>(k, static_cast<int>(scratch.size()));
+    std::partial_sort(scratch.begin(), scratch.begin() + k, scratch.end());
+    out.clear();
+    for (int j = 0; j < k; ++j) out.push_back(scratch[j].second);
+}
+
+}  // namespace
+
+std::string solver_problem(const SolverSettings& s) {
+    if (!(std::isfinite(s.dt_s) && s.dt_s > 0.0))
+        return field_problem("solver.dt_s", s.dt_s, "must be a finite time step > 0 s");
+    if (s.dt_s > 1.0) return field_problem("solver.dt_s", s.dt_s, "must be at most 1 s");
+    if (s.iterations < 1 || s.iterations > 10000)
+        return field_problem("solver.iterations", s.iterations, "must be in [1, 10000]");
+    if (s.substeps < 1 || s.substeps > 10000)
+        return field_problem("solver.substeps", s.substeps, "must be in [1, 10000]");
+    if (!(s.stiffness >= 0.0 && s.stiffness <= 1.0))
+        return field_problem("solver.stiffness", s.stiffness, "must be in [0, 1]");
+    if (s.rotation_iterations < 1 || s.rotation_iterations > 100)
+        return field_problem("solver.rotation_iterations", s.rotation_iterations,
+                             "must be in [1, 100]");
+    return "";
+}
+
+double winding_number(const TriMesh& mesh, const Vec3& p) {
+    double total = 0.0;  // Σ solid angles (Van Oosterom & Strackee 1983)
+    for (const auto& t : mesh.triangles) {
+        const Vec3 a = mesh.positions[t[0]] - p;
+        const Vec3 b = mesh.positions[t[1]] - p;
+        const Vec3 c = mesh.positions[t[2]] - p;
+        const double la = a.norm(), lb = b.norm(), lc = c.norm();
+        const double num = a.dot(b.cross(c));
+        const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+        total += 2.0 * std::atan2(num, den);
+    }
+    return total / (4.0 * M_PI);
+}
+
+std::vector<Vec3> placement_candidates(const TriMesh& surface, int interior_cells) {
+    std::vector<Vec3> points = surface.positions;
+    if (interior_cells <= 0) return points;
+    const Aabb box = bounds(surface.positions);
+    const Vec3 size = box.size();
+    const double spacing = size.maxCoeff() / interior_cells;
+    Eigen::Vector3i count;
+    for (int a = 0; a < 3; ++a)
+        count[a] = static_cast<int>(std::floor(size[a] / spacing * (1.0 + 1e-9))) + 1;
+    for (int ix = 0; ix < count.x(); ++ix)
+        for (int iy = 0; iy < count.y(); ++iy)
+            for (int iz = 0; iz < count.z(); ++iz) {
+                const Vec3 p = box.lo + spacing * Vec3(ix, iy, iz);
+                // a lattice point on a surface vertex is a candidate already (and its
+                // winding number is undefined there)
+                bool on_vertex = false;
+                for (const Vec3& v : surface.positions)
+                    on_vertex = on_vertex || (v - p).squaredNorm() < 1e-12 * spacing * spacing;
+                // inside, and not on the boundary (faces give 1/2, edges 1/4)
+                if (!on_vertex && winding_number(surface, p) > 0.75) points.push_back(p);
+            }
+    return points;
+}
+
+std::vector<int> farthest_point_sample(const std::vector<Vec3>& points, int n, std::uint64_t seed) {
+    const int count = static_cast<int>(points.size());
+    std::vector<int> chosen;
+    if (count == 0 || n <= 0) return chosen;
+    chosen.reserve(static_cast<std::size_t>(n));
+    const DistanceKey key = key_for(points);
+    std::vector<std::int64_t> min_d2(static_cast<std::size_t>(count),
+                                     std::numeric_limits<std::int64_t>::max());
+    int next = static_cast<int>(splitmix64(seed) % static_cast<std::uint64_t>(count));
+    for (int s = 0; s < n; ++s) {
+        chosen.push_back(next);
+        const Vec3 c = points[next];
+        int best = -1;
+        std::int64_t best_d2 = -1;
+        for (int j = 0; j < count; ++j) {
+            min_d2[j] = std::min(min_d2[j], key((points[j] - c).squaredNorm()));
+            if (min_d2[j] > best_d2) {  // strict: ties go to the lowest index
+                best_d2 = min_d2[j];
+                best = j;
+            }
+        }
+        next = best;
+    }
+    return chosen;
+}
+
+Model build_model(const ObjectDesc& d) {
+    const std::string where = d.name + ": ";
+    auto fail = [&](const std::string& problem) { throw ModelError(where + problem); };
+
+    if (const std::string p = mesh_problem(d.surface); !p.empty()) fail("surface mesh: " + p);
+    if (!(std::isfinite(d.mass_kg) && d.mass_kg > 0.0))
+        fail(field_problem("mass_kg", d.mass_kg, "must be a finite mass > 0 kg"));
+    if (const std::string p = solver_problem(d.solver); !p.empty()) fail(p);
+    const PlacementSettings& ps = d.placement;
+    if (ps.group_size < 1)
+        fail(field_problem("placement.group_size", ps.group_size, "must be at least 1"));
+    if (ps.skin_influences < 1 || ps.skin_influences > 16)
+        fail(field_problem("placement.skin_influences", ps.skin_influences, "must be in [1, 16]"));
+    if (ps.interior_cells < 0 || ps.interior_cells > 200)
+        fail(field_problem("placement.interior_cells", ps.interior_cells, "must be in [0, 200]"));
+
+    const std::vector<Vec3> candidates = placement_candidates(d.surface, ps.interior_cells);
+    const int C = static_cast<int>(candidates.size());
+    if (ps.particles < 1 || ps.particles > std::min(C, kMaxParticles)) {
+        std::ostringstream o;
+        o << "must be in [1, " << std::min(C, kMaxParticles) << "] (the mesh offers " << C
+          << " candidate points: " << d.surface.positions.size() << " vertices";
+        if (ps.interior_cells > 0) o << " + " << C - static_cast<int>(d.surface.positions.size())
+                                     << " interior lattice points";
+        o << ")";
+        fail(field_problem("placement.particles", ps.particles, o.str()));
+    }
+    for (const VelocityDamping& v : d.effects.dampings)
+        if (!(std::isfinite(v.rate_per_s) && v.rate_per_s >= 0.0))
+            fail(field_problem("damping.rate_per_s", v.rate_per_s, "must be finite and >= 0 1/s"));
+    for (const UniformAcceleration& a : d.effects.accelerations)
+        if (!a.acceleration_mps2.allFinite()) fail("gravity: acceleration must be finite");
+    for (const PlaneCollider& p : d.effects.planes) {
+        if (!(p.normal.allFinite() && std::abs(p.normal.norm() - 1.0) < 1e-9))
+            fail("plane: normal must be a finite unit vector");
+        if (!std::isfinite(p.offset_m)) fail(field_problem("plane.offset_m", p.offset_m, "must be finite"));
+        if (!(std::isfinite(p.friction) && p.friction >= 0.0))
+            fail(field_problem("plane.friction", p.friction, "must be finite and >= 0"));
+    }
+
+    Model m;
+    m.rest_surface = d.surface;
+    if (m.rest_surface.normals.size() != m.rest_surface.positions.size())
+        compute_vertex_normals(m.rest_surface);
+    m.solver = d.solver;
+    m.effects = d.effects;
+    m.total_mass_kg = d.mass_kg;
+    m.characteristic_length_m = bounds(d.surface.positions).diagonal();
+
+    // ---- particles: farthest-point sampling of the candidates ----
+    const int N = ps.particles;
+    const std::vector<int> picked = farthest_point_sample(candidates, N, ps.seed);
+    m.rest_position_m.resize(N);
+    for (int i = 0; i < N; ++i) m.rest_position_m[i] = candidates[picked[i]];
+    const std::vector<Vec3>& X = m.rest_position_m;
+
+    // ---- groups: each particle and its nearest neighbours ----
+    const int k = std::min(ps.group_size, N);
+    std::vector<std::vector<int>> members(N);
+    std::vector<double> nearest_d(N, 0.0);
+    const DistanceKey key = key_for(candidates);
+    std::vector<std::pair<std::int64_t, int>> scratch;
+    std::vector<int> near;
+    for (int i = 0; i < N; ++i) {
+        nearest(X, X[i], std::max(k - 1, 1), i, key, scratch, near);
+        nearest_d[i] = near.empty() ? 0.0 : (X[near[0]] - X[i]).norm();
+        members[i].push_back(i);
+        members[i].insert(members[i].end(), near.begin(), near.begin() + std::min<int>(k - 1, static_cast<int>(near.size())));
+    }
+    // connect the groups' overlap graph: join the component of particle 0 to its nearest
+    // other component until one remains (an unconnected cluster would drift away)
+    UnionFind uf(N);
+    for (int i = 0; i < N; ++i)
+        for (int j : members[i]) uf.unite(i, j);
+    for (;;) {
+        const int root = uf.find(0);
+        std::int64_t best = std::numeric_limits<std::int64_t>::max();
+        int bi = -1, bj = -1;
+        for (int i = 0; i < N; ++i) {
+            if (uf.find(i) != root) continue;
+            for (int j = 0; j < N; ++j) {
+                if (uf.find(j) == root) continue;
+                const std::int64_t d2 = key((X[i] - X[j]).squaredNorm());
+                if (d2 < best) { best = d2; bi = i; bj = j; }
+            }
+        }
+        if (bi < 0) break;
+        members[bi].push_back(bj);
+        members[bj].push_back(bi);
+        uf.unite(bi, bj);
+    }
+
+    // ---- ownership of the candidates, masses, radii and rest orientations ----
+    std::vector<int> owner(C, 0);
+    std::vector<int> owned(N, 0);
+    for (int c = 0; c < C; ++c) {
+        std::int64_t best = std::numeric_limits<std::int64_t>::max();
+        for (int i = 0; i < N; ++i) {
+            const std::int64_t d2 = key((candidates[c] - X[i]).squaredNorm());
+            if (d2 < best) { best = d2; owner[c] = i; }
+        }
+        ++owned[owner[c]];
+    }
+    std::vector<Mat3> covariance(N, Mat3::Zero());
+    for (int c = 0; c < C; ++c) {
+        const Vec3 y = candidates[c] - X[owner[c]];
+        covariance[owner[c]] += y * y.transpose();
+    }
+    m.mass_kg.resize(N);
+    m.radii_m.resize(N);
+    m.rest_orientation.resize(N);
+    m.body_inertia_kgm2.resize(N);
+    for (int i = 0; i < N; ++i) {
+        m.mass_kg[i] = d.mass_kg * owned[i] / C;
+        // characteristic radius: half the distance to the nearest particle (a quarter of
+        // the object's size for a lone particle)
+        const double r = N > 1 ? 0.5 * nearest_d[i] : 0.25 * m.characteristic_length_m;
+        Eigen::SelfAdjointEigenSolver<Mat3> eig(covariance[i] / std::max(owned[i], 1));
+        Mat3 axes = eig.eigenvectors();
+        if (axes.determinant() < 0.0) axes.col(0) = -axes.col(0);
+        for (int a = 0; a < 3; ++a) {
+            const double fitted = 2.0 * std::sqrt(std::max(eig.eigenvalues()[a], 0.0));
+            m.radii_m[i][a] = std::clamp(fitted, 0.5 * r, r);  // [r/2, r]
+        }
+        m.rest_orientation[i] = Quat(axes).normalized();
+        const Vec3 r2 = m.radii_m[i].cwiseAbs2();
+        m.body_inertia_kgm2[i] =
+            (m.mass_kg[i] / 5.0) * Vec3(r2.y() + r2.z(), r2.x() + r2.z(), r2.x() + r2.y());
+    }
+
+    // ---- compile the groups into CSR with the split weights w_i = m_i / n_i ----
+    std::vector<int> group_count(N, 0);
+    for (int g = 0; g < N; ++g)
+        for (int i : members[g]) ++group_count[i];
+    m.inv_group_count.resize(N);
+    m.moment_rest.resize(N);
+    for (int i = 0; i < N; ++i) {
+        m.inv_group_count[i] = 1.0 / group_count[i];
+        const double w = m.mass_kg[i] * m.inv_group_count[i];
+        m.moment_rest[i] = (w / 5.0) * m.radii_m[i].cwiseAbs2().asDiagonal() *
+                           m.rest_orientation[i].toRotationMatrix().transpose();
+    }
+    m.group_offsets.push_back(0);
+    for (int g = 0; g < N; ++g) {
+        double M = 0.0;
+        Vec3 c = Vec3::Zero();
+        for (int i : members[g]) {
+            const double w = m.mass_kg[i] * m.inv_group_count[i];
+            M += w;
+            c += w * X[i];
+        }
+        c /= M;
+        for (int i : members[g]) {
+            m.group_members.push_back(i);
+            m.member_weight_kg.push_back(m.mass_kg[i] * m.inv_group_count[i]);
+            m.member_rest_offset_m.push_back(X[i] - c);
+        }
+        m.group_offsets.push_back(static_cast<int>(m.group_members.size()));
+        m.group_center.push_back(g);
+        m.group_mass_kg.push_back(M);
+    }
+
+    // ---- skin weights: k nearest particles, kernel (1 - d²/h²)³ with h the distance to
+    //      the first particle left out, so weights fade to zero where the binding changes
+    const int V = m.num_vertices();
+    const int influences = std::min(ps.skin_influences, N);
+    m.skin_offsets.push_back(0);
+    for (int v = 0; v < V; ++v) {
+        const Vec3& pv = m.rest_surface.positions[v];
+        nearest(X, pv, influences + 1, -1, key, scratch, near);
+        const int used = std::min<int>(influences, static_cast<int>(near.size()));
+        double h2;
+        if (static_cast<int>(near.size()) > used) {
+            h2 = (X[near[used]] - pv).squaredNorm();
+        } else {
+            h2 = 4.0 * (X[near[used - 1]] - pv).squaredNorm();
+        }
+        double weights[17];
+        double total = 0.0;
+        for (int j = 0; j < used; ++j) {
+            const double d2 = (X[near[j]] - pv).squaredNorm();
+            const double t = h2 > 0.0 ? std::max(0.0, 1.0 - d2 / h2) : 0.0;
+            weights[j] = t * t * t;
+            total += weights[j];
+        }
+        for (int j = 0; j < used; ++j) {
+            const int p = near[j];
+            const double w = total > 0.0 ? weights[j] / total : 1.0 / used;
+            if (w == 0.0) continue;
+            m.skin_particle.push_back(p);
+            m.skin_weight.push_back(w);
+            m.skin_offset_body_m.push_back(m.rest_orientation[p].conjugate() * (pv - X[p]));
+        }
+        m.skin_offsets.push_back(static_cast<int>(m.skin_particle.size()));
+    }
+
+    // ---- fixed regions become anchors ----
+    for (const FixedRegion& f : d.fixed_regions)
+        for (int i = 0; i < N; ++i)
+            if (f.normal.dot(X[i]) < f.offset_m) m.effects.anchors.push_back({i, X[i]});
+    for (const Anchor& a : m.effects.anchors)
+        if (a.particle < 0 || a.particle >= N)
+            fail(field_problem("anchor.particle", a.particle, "must be a particle index"));
+    return m;
+}
+
+}  // namespace oph

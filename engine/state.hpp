@@ -1,0 +1,55 @@
+// Everything that changes while stepping. Copying a State gives a snapshot; two equal
+// States step to bit-identical results (there is no hidden state elsewhere).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/model.hpp"
+
+namespace oph {
+
+struct State {
+    std::vector<Vec3> position_m;        ///< x_i
+    std::vector<Vec3> velocity_mps;      ///< v_i
+    std::vector<Quat> orientation;       ///< q_i
+    std::vector<Vec3> angular_velocity;  ///< ω_i (rad/s, world frame)
+    std::vector<Vec3> predicted_m;       ///< p_i, valid inside a step
+    std::vector<Quat> predicted_orientation;  ///< q_i*, valid inside a step
+    std::vector<Quat> group_rotation;    ///< R_G per group: warm start of the extraction
+    double time_s = 0.0;
+    std::uint64_t steps = 0;
+};
+
+/// The rest configuration at rest.
+State make_rest_state(const Model& model);
+
+/// Scratch memory of the step, sized once for a model (no allocation while stepping).
+struct Workspace {
+    std::vector<Vec3> goal_sum_m;  ///< Σ over groups of each particle's goal
+    std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration
+    void resize_for(const Model& model);
+};
+
+/// FNV-1a hash of every byte of the state's arrays and counters (for determinism tests).
+std::uint64_t state_hash(const State& state);
+
+/// Σ m v (kg m/s).
+Vec3 linear_momentum(const Model& model, const State& state);
+/// Σ m x × v + R I0 Rᵀ ω about the origin (kg m²/s): orbital plus particle spin.
+Vec3 angular_momentum(const Model& model, const State& state);
+/// Σ ½ m v² + ½ ωᵀ I ω (J).
+double kinetic_energy(const Model& model, const State& state);
+/// max_i |x_i - x̄_i| (m).
+double max_displacement(const Model& model, const State& state);
+/// Every position, velocity, orientation and angular velocity finite.
+bool all_finite(const State& state);
+
+}  // namespace oph
+
+namespace oph {
+/// Sets every group's warm-start rotation from the current positions with the cold-start
+/// safe extraction. Call after placing a state by hand (a teleport, a loaded snapshot),
+/// so the bounded per-step extraction starts near its answer.
+void reset_group_rotations(const Model& model, State& state);
+}  // namespace oph

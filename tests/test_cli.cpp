@@ -1,0 +1,86 @@
+// The op-haptics-cli executable, run as a user runs it.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+struct Result {
+    int status = -1;
+    std::string out;
+};
+
+Result run(const std::string& args) {
+    const std::string cmd = std::string(OPH_CLI_PATH) + " " + args + " 2>&1";
+    Result r;
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf;
+    while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+    const int s = pclose(p);
+    r.status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+    return r;
+}
+
+std::string last_line(const std::string& s) {
+    std::size_t end = s.find_last_not_of('\n');
+    std::size_t begin = s.rfind('\n', end);
+    return s.substr(begin == std::string::npos ? 0 : begin + 1, end - (begin == std::string::npos ? 0 : begin + 1) + 1);
+}
+
+double json_number(const std::string& json, const std::string& key) {
+    const std::size_t k = json.find("\"" + key + "\":");
+    EXPECT_NE(k, std::string::npos) << key << " missing in " << json;
+    if (k == std::string::npos) return std::nan("");
+    return std::stod(json.substr(k + key.size() + 3));
+}
+
+TEST(Cli, SimulatePaperBoxPrintsJson) {
+    const Result r = run("simulate --scene paper-box --steps 200 --json");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const std::string j = last_line(r.out);
+    EXPECT_EQ(json_number(j, "particles"), 25);
+    EXPECT_EQ(json_number(j, "vertices"), 98);
+    EXPECT_EQ(json_number(j, "steps"), 200);
+    EXPECT_GT(json_number(j, "deform_us"), 0.0);
+    EXPECT_GT(json_number(j, "blend_us"), 0.0);
+    // no gravity and no device: the held box stays at rest
+    EXPECT_LT(json_number(j, "max_displacement_m"), 1e-9);
+    EXPECT_NE(j.find("\"finite\":true"), std::string::npos);
+    EXPECT_NE(r.out.find("Deform"), std::string::npos);
+}
+
+TEST(Cli, DefaultSceneIsTheBunny) {
+    const Result r = run("simulate --steps 20 --json");
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(last_line(r.out).find("\"scene\":\"bunny\""), std::string::npos);
+    EXPECT_EQ(json_number(last_line(r.out), "particles"), 80);
+}
+
+TEST(Cli, BadInputIsNamed) {
+    Result r = run("simulate --scene teapot");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.out.find("unknown scene 'teapot'"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("paper-box"), std::string::npos);
+    r = run("simulate --steps 0");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("--steps = '0'"), std::string::npos) << r.out;
+    r = run("simulate --stepz 3");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("unknown option '--stepz'"), std::string::npos) << r.out;
+    r = run("simulate --help");
+    EXPECT_EQ(r.status, 0);
+    EXPECT_NE(r.out.find("max_displacement_m"), std::string::npos);
+}
+
+TEST(Cli, MissingAssetDirectoryIsReported) {
+    const Result r = run("simulate --scene paper-box --steps 1 2>&1 </dev/null; OPH_ASSET_DIR=/nonexistent " +
+                         std::string(OPH_CLI_PATH) + " simulate --scene paper-box --steps 1");
+    EXPECT_NE(r.out.find("/nonexistent/meshes/box.obj: file not found"), std::string::npos) << r.out;
+}
+
+}  // namespace

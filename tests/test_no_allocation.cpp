@@ -1,0 +1,55 @@
+// Nothing allocates inside a physics step or a blend: counted by replacing operator new.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <functional>
+#include <cstdlib>
+#include <new>
+
+#include "tests/test_support.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+void* operator new(std::size_t size) {
+    if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(size ? size : 1)) return p;
+    throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace oph {
+namespace {
+
+long count_allocations(const std::function<void()>& f) {
+    g_allocations = 0;
+    g_counting = true;
+    f();
+    g_counting = false;
+    return g_allocations.load();
+}
+
+TEST(NoAllocation, StepAndBlendAllocateNothing) {
+    ObjectDesc d = builtin_scene("paper-box").objects.at(0);
+    d.effects.planes.push_back({Vec3::UnitY(), -0.01, 0.5});
+    d.effects.dampings.push_back({1.0});
+    test::Sim sim(d);
+    std::vector<Vec3> force(sim.model.num_particles(), Vec3(0, -0.01, 0));
+    StepInput in;
+    in.external_force_N = force;
+    const long n = count_allocations([&] {
+        for (int s = 0; s < 50; ++s) {
+            step(sim.model, sim.state, sim.workspace, in);
+            blend(sim.model, sim.state, sim.surface);
+        }
+    });
+    EXPECT_EQ(n, 0);
+    // the counter works: a vector that grows is seen
+    EXPECT_GT(count_allocations([] { std::vector<int> v(100); v.push_back(1); }), 0);
+}
+
+}  // namespace
+}  // namespace oph
