@@ -25,12 +25,13 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp REQUIRED)
 find_package(meshoptimizer REQUIRED)
+find_package(tomlplusplus REQUIRED)
 
 # ---- engine: OP deformation, meshes, particle placement, blending ----------
 file(GLOB OPH_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/engine/*.cpp)
 add_library(oph_engine STATIC ${OPH_ENGINE_SOURCES})
 target_include_directories(oph_engine PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(oph_engine PUBLIC Eigen3::Eigen PRIVATE assimp::assimp)
+target_link_libraries(oph_engine PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE assimp::assimp)
 target_compile_definitions(oph_engine PUBLIC
   OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets")
 

@@ -45,6 +45,13 @@ struct PlaneCollider {
     double friction = 0.0;        ///< Coulomb coefficient of the positional friction
 };
 
+/// A solid sphere the particles' ellipsoids stay out of (bounding-sphere test per particle).
+struct SphereCollider {
+    Vec3 center_m = Vec3::Zero();
+    double radius_m = 0.01;
+    double friction = 0.0;  ///< Coulomb coefficient of the positional friction
+};
+
 /// A particle held at a fixed position (kinematic pin).
 struct Anchor {
     int particle = 0;
@@ -55,6 +62,7 @@ struct Effects {
     std::vector<UniformAcceleration> accelerations;
     std::vector<VelocityDamping> dampings;
     std::vector<PlaneCollider> planes;
+    std::vector<SphereCollider> spheres;
     std::vector<Anchor> anchors;
 };
 

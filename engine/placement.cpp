@@ -344,6 +344,20 @@ Model build_model(const ObjectDesc& d) {
     for (const FixedRegion& f : d.fixed_regions)
         for (int i = 0; i < N; ++i)
             if (f.normal.dot(X[i]) < f.offset_m) m.effects.anchors.push_back({i, X[i]});
+    for (const FixedBall& b : d.fixed_balls) {
+        int held = 0;
+        for (int i = 0; i < N; ++i)
+            if ((X[i] - b.center_m).norm() <= b.radius_m) {
+                m.effects.anchors.push_back({i, X[i]});
+                ++held;
+            }
+        if (held == 0) {
+            std::ostringstream o;
+            o << "anchor at (" << b.center_m.x() << ", " << b.center_m.y() << ", " << b.center_m.z()
+              << ") m with radius_m = " << b.radius_m << " holds no particle";
+            fail(o.str());
+        }
+    }
     for (const Anchor& a : m.effects.anchors)
         if (a.particle < 0 || a.particle >= N)
             fail(field_problem("anchor.particle", a.particle, "must be a particle index"));

@@ -29,6 +29,12 @@ struct FixedRegion {
     double offset_m = 0.0;
 };
 
+/// Particles whose rest position lies within radius_m of center_m are anchored in place.
+struct FixedBall {
+    Vec3 center_m = Vec3::Zero();
+    double radius_m = 0.0;
+};
+
 struct ObjectDesc {
     std::string name = "object";  ///< used in error messages
     TriMesh surface;              ///< the rest surface, already scaled and posed (m)
@@ -37,6 +43,7 @@ struct ObjectDesc {
     SolverSettings solver;
     Effects effects;              ///< anchors here are particle indices after placement
     std::vector<FixedRegion> fixed_regions;
+    std::vector<FixedBall> fixed_balls;  ///< each must hold at least one particle
 };
 
 /// Out-of-range or inconsistent input. what() names the object, the field and the value,

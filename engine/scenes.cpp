@@ -1,8 +1,17 @@
 #include "engine/scenes.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "engine/scene_reader.hpp"
+#include "engine/trajectory.hpp"
 
 namespace oph {
+
+namespace fs = std::filesystem;
 
 std::string asset_dir() {
     if (const char* env = std::getenv("OPH_ASSET_DIR"); env && *env) return env;
@@ -20,61 +29,392 @@ void fit_mesh(TriMesh& mesh, double height_m, const Vec3& base_m) {
     transform_mesh(mesh, s, base_m - s * bottom_centre);
 }
 
-std::vector<std::string> builtin_scene_names() { return {"bunny", "paper-box"}; }
+const char* to_string(CouplingDesc::Kind k) {
+    switch (k) {
+        case CouplingDesc::Kind::None: return "none";
+        case CouplingDesc::Kind::ForceBased: return "force";
+        case CouplingDesc::Kind::HapticConstraint: return "constraint";
+        case CouplingDesc::Kind::Xpbd: return "xpbd";
+    }
+    return "?";
+}
+
+const char* to_string(DeviceDesc::Kind k) {
+    switch (k) {
+        case DeviceDesc::Kind::None: return "none";
+        case DeviceDesc::Kind::Trajectory: return "trajectory";
+        case DeviceDesc::Kind::SpidarSim: return "spidar-sim";
+        case DeviceDesc::Kind::Mouse: return "mouse";
+    }
+    return "?";
+}
 
 namespace {
 
-// The paper's evaluation box (method.md section 6): 2 cm, 8 g, the 5x5x5 lattice of 125
-// points (98 surface vertices + 27 interior), 25 particles, dt = 0.01 s. Its bottom layer
-// is held on the table. No gravity: the paper's pushes measure the coupling alone (and a
-// stiffness-0.5 OP box sags through itself under gravity at dt = 0.01 s).
-Scene paper_box() {
-    Scene s;
-    s.name = "paper-box";
-    s.description = "the paper's 2 cm, 8 g box: 125 lattice points, 25 particles, bottom held";
-    ObjectDesc o;
-    o.name = "paper-box";
-    o.surface = load_asset_mesh("meshes/box.obj");
-    fit_mesh(o.surface, 0.02, Vec3::Zero());
-    o.mass_kg = 0.008;
-    o.placement.particles = 25;
-    o.placement.interior_cells = 4;
-    o.solver.dt_s = 0.01;
-    o.solver.iterations = 10;
-    o.solver.stiffness = 0.5;
-    o.fixed_regions.push_back({Vec3::UnitY(), 1e-4});  // particles with y < 0.1 mm
-    s.objects.push_back(std::move(o));
-    return s;
+// Shared fields of the whole scene, applied to every object.
+struct SceneWide {
+    SolverSettings solver;
+    Effects effects;
+    std::vector<FixedBall> anchors;
+};
+
+template <class Kind>
+Kind pick(TableReader& r, const std::string& key, const std::vector<std::pair<std::string, Kind>>& names,
+          Kind fallback) {
+    const auto v = r.string(key);
+    if (!v) return fallback;
+    std::vector<std::string> all;
+    for (const auto& [n, k] : names) {
+        if (n == *v) return k;
+        all.push_back(n);
+    }
+    std::string msg = "expected one of";
+    for (const std::string& n : all) msg += " '" + n + "'";
+    if (const std::string c = closest(*v, all); !c.empty()) msg += " (did you mean '" + c + "'?)";
+    r.fail(key, msg);
 }
 
-// The paper's demo (section 6): the simplified Stanford bunny, 458 vertices, 80 particles,
-// here 8 cm tall, 50 g, its base held, no gravity (as the paper box).
-Scene bunny() {
-    Scene s;
-    s.name = "bunny";
-    s.description = "simplified Stanford bunny: 458 vertices, 80 particles, 8 cm, base held";
+void read_solver(TableReader& r, SolverSettings& s) {
+    const auto dt = r.number("dt_s");
+    const auto rate = r.number("physics_rate_hz");
+    if (dt) s.dt_s = r.require_range("dt_s", *dt, 0.0, 1.0, true);
+    if (rate) {
+        r.require_range("physics_rate_hz", *rate, 1.0, 100000.0);
+        if (dt && std::abs(*dt * *rate - 1.0) > 1e-9)
+            r.fail("physics_rate_hz", "conflicts with dt_s = " + std::to_string(*dt) +
+                                          " (give one, or make dt_s = 1 / physics_rate_hz)");
+        s.dt_s = 1.0 / *rate;
+    }
+    if (const auto v = r.integer("iterations")) s.iterations = static_cast<int>(r.require_range("iterations", *v, 1LL, 10000LL));
+    if (const auto v = r.integer("substeps")) s.substeps = static_cast<int>(r.require_range("substeps", *v, 1LL, 10000LL));
+    if (const auto v = r.integer("rotation_iterations"))
+        s.rotation_iterations = static_cast<int>(r.require_range("rotation_iterations", *v, 1LL, 100LL));
+    r.finish();
+}
+
+double friction_of(TableReader& r) {
+    const auto f = r.number("friction");
+    return f ? r.require_range("friction", *f, 0.0, 10.0) : 0.0;
+}
+
+Vec3 unit_of(TableReader& r, const std::string& key, const Vec3& fallback) {
+    const auto v = r.vec3(key);
+    if (!v) return fallback;
+    if (!(v->norm() > 0.0)) r.fail(key, "must be a non-zero vector");
+    return v->normalized();
+}
+
+void read_effects(TableReader& r, SceneWide& w, const std::string& file) {
+    if (const toml::table* t = r.table("gravity")) {
+        TableReader g(*t, "effects.gravity", file);
+        UniformAcceleration a;
+        if (const auto v = g.vec3("acceleration_mps2")) a.acceleration_mps2 = *v;
+        g.finish();
+        w.effects.accelerations.push_back(a);
+    }
+    if (const toml::table* t = r.table("damping")) {
+        TableReader d(*t, "effects.damping", file);
+        const auto rate = d.number("rate_per_s");
+        if (!rate) d.fail("rate_per_s", "is required (velocity damping rate, 1/s)");
+        w.effects.dampings.push_back({d.require_range("rate_per_s", *rate, 0.0, 1e4)});
+        d.finish();
+    }
+    int k = 0;
+    for (const toml::table* t : r.tables("plane")) {
+        TableReader p(*t, "effects.plane[" + std::to_string(k++) + "]", file);
+        PlaneCollider c;
+        c.normal = unit_of(p, "normal", Vec3::UnitY());
+        if (const auto v = p.number("offset_m")) c.offset_m = *v;
+        c.friction = friction_of(p);
+        p.finish();
+        w.effects.planes.push_back(c);
+    }
+    k = 0;
+    for (const toml::table* t : r.tables("sphere")) {
+        TableReader p(*t, "effects.sphere[" + std::to_string(k++) + "]", file);
+        SphereCollider c;
+        const auto center = p.vec3("center_m");
+        const auto radius = p.number("radius_m");
+        if (!center) p.fail("center_m", "is required");
+        if (!radius) p.fail("radius_m", "is required");
+        c.center_m = *center;
+        c.radius_m = p.require_range("radius_m", *radius, 0.0, 1e3, true);
+        c.friction = friction_of(p);
+        p.finish();
+        w.effects.spheres.push_back(c);
+    }
+    k = 0;
+    for (const toml::table* t : r.tables("anchor")) {
+        TableReader p(*t, "effects.anchor[" + std::to_string(k++) + "]", file);
+        FixedBall b;
+        const auto center = p.vec3("position_m");
+        const auto radius = p.number("radius_m");
+        if (!center) p.fail("position_m", "is required");
+        if (!radius) p.fail("radius_m", "is required (particles within it are held)");
+        b.center_m = *center;
+        b.radius_m = p.require_range("radius_m", *radius, 0.0, 1e3, true);
+        p.finish();
+        w.anchors.push_back(b);
+    }
+    r.finish();
+}
+
+Mat3 rotation_from_degrees(const Vec3& deg) {
+    const Vec3 r = deg * (M_PI / 180.0);  // about x, then y, then z (fixed axes)
+    return (Eigen::AngleAxisd(r.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(r.y(), Vec3::UnitY()) *
+            Eigen::AngleAxisd(r.x(), Vec3::UnitX()))
+        .toRotationMatrix();
+}
+
+ObjectDesc read_object(TableReader& r, const SceneWide& w, const fs::path& dir, int index) {
     ObjectDesc o;
-    o.name = "bunny";
-    o.surface = load_asset_mesh("meshes/bunny-458.obj");
-    fit_mesh(o.surface, 0.08, Vec3::Zero());
-    o.mass_kg = 0.05;
-    o.placement.particles = 80;
-    o.solver.dt_s = 0.01;
-    o.solver.iterations = 10;
-    o.solver.stiffness = 0.5;
-    o.fixed_regions.push_back({Vec3::UnitY(), 0.004});  // particles in the lowest 4 mm
-    s.objects.push_back(std::move(o));
-    return s;
+    o.name = r.string("name").value_or("object" + std::to_string(index));
+    const auto mesh = r.string("mesh");
+    if (!mesh) r.fail("mesh", "is required: a mesh file, relative to the scene file");
+    const fs::path mesh_path = (dir / *mesh).lexically_normal();
+    try {
+        o.surface = load_mesh(mesh_path.string());
+    } catch (const MeshError& e) {
+        r.fail("mesh", e.what());
+    }
+    // pose: scale (uniform or per axis) or fit_height_m, then rotation, then position
+    const auto fit = r.number("fit_height_m");
+    const bool has_scale = r.has("scale");
+    if (fit && has_scale) r.fail("fit_height_m", "conflicts with scale (give one)");
+    const Vec3 scale = r.vec3_or_scalar("scale").value_or(Vec3::Ones());
+    if (fit) {
+        const double h = r.require_range("fit_height_m", *fit, 0.0, 1e3, true);
+        fit_mesh(o.surface, h, Vec3::Zero());
+    }
+    for (int a = 0; a < 3; ++a)
+        if (!(scale[a] > 0.0)) r.fail("scale", "every factor must be > 0");
+    const Mat3 R = rotation_from_degrees(r.vec3("rotation_deg").value_or(Vec3::Zero()));
+    const Vec3 t = r.vec3("position_m").value_or(Vec3::Zero());
+    for (Vec3& p : o.surface.positions) p = R * scale.cwiseProduct(p) + t;
+    compute_vertex_normals(o.surface);
+
+    o.mass_kg = r.require_range("mass_kg", r.number("mass_kg").value_or(0.1), 0.0, 1e6, true);
+    o.solver = w.solver;
+    if (const auto k = r.number("stiffness")) o.solver.stiffness = r.require_range("stiffness", *k, 0.0, 1.0);
+    if (const auto v = r.integer("particles"))
+        o.placement.particles = static_cast<int>(r.require_range("particles", *v, 1LL, static_cast<long long>(kMaxParticles)));
+    if (const auto v = r.integer("seed")) o.placement.seed = static_cast<std::uint64_t>(r.require_range("seed", *v, 0LL, 1LL << 62));
+    if (const auto v = r.integer("group_size"))
+        o.placement.group_size = static_cast<int>(r.require_range("group_size", *v, 1LL, 64LL));
+    if (const auto v = r.integer("skin_influences"))
+        o.placement.skin_influences = static_cast<int>(r.require_range("skin_influences", *v, 1LL, 16LL));
+    if (const auto v = r.integer("interior_cells"))
+        o.placement.interior_cells = static_cast<int>(r.require_range("interior_cells", *v, 0LL, 200LL));
+    const int candidates = static_cast<int>(o.surface.positions.size());
+    if (o.placement.particles > candidates && o.placement.interior_cells == 0)
+        r.fail("particles", "exceeds the mesh's " + std::to_string(candidates) +
+                                " vertices (raise interior_cells to sample inside it)");
+    int k = 0;
+    for (const toml::table* f : r.tables("fixed")) {
+        TableReader fr(*f, r.prefix() + ".fixed[" + std::to_string(k++) + "]", r.file());
+        const std::string axis = fr.string("axis").value_or("y");
+        Vec3 n;
+        if (axis == "x") n = Vec3::UnitX();
+        else if (axis == "y") n = Vec3::UnitY();
+        else if (axis == "z") n = Vec3::UnitZ();
+        else fr.fail("axis", "expected 'x', 'y' or 'z'");
+        const auto below = fr.number("below_m");
+        const auto above = fr.number("above_m");
+        if (below && above) fr.fail("above_m", "conflicts with below_m (one region per entry)");
+        if (!below && !above) fr.fail("below_m", "is required (or above_m)");
+        o.fixed_regions.push_back(below ? FixedRegion{n, *below} : FixedRegion{-n, -*above});
+        fr.finish();
+    }
+    o.effects = w.effects;
+    o.fixed_balls = w.anchors;
+    r.finish();
+    return o;
+}
+
+void read_coupling(TableReader& r, CouplingDesc& c) {
+    using K = CouplingDesc::Kind;
+    c.kind = pick<K>(r, "kind", {{"none", K::None}, {"force", K::ForceBased},
+                                 {"constraint", K::HapticConstraint}, {"xpbd", K::Xpbd}}, K::None);
+    const std::pair<const char*, double*> numbers[] = {
+        {"k_f_N_per_m", &c.k_f_N_per_m}, {"b_f_Ns_per_m", &c.b_f_Ns_per_m}, {"k_c", &c.k_c},
+        {"proxy_radius_m", &c.proxy_radius_m}, {"friction_static", &c.friction_static},
+        {"friction_dynamic", &c.friction_dynamic}, {"max_force_N", &c.max_force_N}};
+    std::vector<std::string> given;
+    for (const auto& [key, field] : numbers)
+        if (const auto v = r.number(key)) {
+            *field = *v;
+            given.push_back(key);
+        }
+    c.force_shading = r.boolean("force_shading").value_or(false);
+    r.require_range("k_f_N_per_m", c.k_f_N_per_m, 0.0, 1e6, true);
+    r.require_range("b_f_Ns_per_m", c.b_f_Ns_per_m, 0.0, 1e4);
+    r.require_range("k_c", c.k_c, 0.0, 1.0);
+    r.require_range("proxy_radius_m", c.proxy_radius_m, 0.0, 0.1, true);
+    r.require_range("friction_static", c.friction_static, 0.0, 10.0);
+    r.require_range("friction_dynamic", c.friction_dynamic, 0.0, 10.0);
+    r.require_range("max_force_N", c.max_force_N, 0.0, 1e3, true);
+    if (c.friction_dynamic > c.friction_static)
+        r.fail("friction_dynamic", "conflicts with friction_static = " + std::to_string(c.friction_static) +
+                                       " (the dynamic coefficient cannot exceed the static one)");
+    const bool has_kc = std::find(given.begin(), given.end(), "k_c") != given.end();
+    if (has_kc && c.kind != K::HapticConstraint)
+        r.fail("k_c", std::string("conflicts with coupling.kind = '") + to_string(c.kind) +
+                          "' (k_c is the haptic constraint's stiffness; xpbd and force use k_f_N_per_m)");
+    if (c.kind == K::None && !given.empty())
+        r.fail(given.front(), "conflicts with coupling.kind = 'none' (nothing is coupled)");
+    r.finish();
+}
+
+void read_device(TableReader& r, DeviceDesc& d, const fs::path& dir) {
+    using K = DeviceDesc::Kind;
+    d.kind = pick<K>(r, "kind", {{"none", K::None}, {"trajectory", K::Trajectory},
+                                 {"spidar-sim", K::SpidarSim}, {"mouse", K::Mouse}}, K::None);
+    if (const auto rate = r.number("haptic_rate_hz")) d.haptic_rate_hz = r.require_range("haptic_rate_hz", *rate, 100.0, 20000.0);
+    if (const auto t = r.string("trajectory")) {
+        const auto& names = builtin_trajectory_names();
+        if (std::find(names.begin(), names.end(), *t) != names.end()) {
+            d.trajectory = *t;
+        } else {
+            const fs::path p = (dir / *t).lexically_normal();
+            if (p.extension() != ".csv") {
+                std::string msg = "expected a built-in motion (";
+                for (const std::string& n : names) msg += "'" + n + "'";
+                msg += ") or a .csv file";
+                if (const std::string c = closest(*t, names); !c.empty()) msg += " (did you mean '" + c + "'?)";
+                r.fail("trajectory", msg);
+            }
+            try {
+                load_trajectory_csv(p.string());
+            } catch (const std::runtime_error& e) {
+                r.fail("trajectory", e.what());
+            }
+            d.trajectory = p.string();
+        }
+    }
+    if (d.kind == K::Trajectory && d.trajectory.empty())
+        r.fail("trajectory", "is required with device.kind = 'trajectory'");
+    if (d.kind != K::Trajectory && d.kind != K::SpidarSim && !d.trajectory.empty())
+        r.fail("trajectory", std::string("conflicts with device.kind = '") + to_string(d.kind) + "'");
+    r.finish();
+}
+
+void read_record(TableReader& r, RecordDesc& rec) {
+    rec.csv_path = r.string("csv").value_or("");
+    if (const auto v = r.number("rate_hz")) rec.rate_hz = r.require_range("rate_hz", *v, 1.0, 20000.0);
+    rec.surface = r.boolean("surface").value_or(false);
+    r.finish();
+}
+
+void read_sleep(TableReader& r, SleepDesc& s) {
+    s.enabled = r.boolean("enabled").value_or(true);
+    if (const auto v = r.number("speed_threshold_per_s"))
+        s.speed_threshold_per_s = r.require_range("speed_threshold_per_s", *v, 0.0, 1.0, true);
+    if (const auto v = r.number("time_s")) s.time_s = r.require_range("time_s", *v, 0.0, 60.0, true);
+    r.finish();
 }
 
 }  // namespace
 
-Scene builtin_scene(const std::string& name) {
-    if (name == "bunny") return bunny();
-    if (name == "paper-box") return paper_box();
-    std::string known;
-    for (const std::string& n : builtin_scene_names()) known += (known.empty() ? "" : ", ") + n;
-    throw SceneError("unknown scene '" + name + "' (built-in scenes: " + known + ")");
+Scene load_scene_file(const std::string& path) {
+    if (!fs::exists(path)) throw SceneError(path + ": scene file not found");
+    toml::table root;
+    try {
+        root = toml::parse_file(path);
+    } catch (const toml::parse_error& e) {
+        std::ostringstream o;
+        o << path << ":" << e.source().begin.line << ":" << e.source().begin.column
+          << ": TOML syntax error: " << e.description();
+        throw SceneError(o.str());
+    }
+    const fs::path dir = fs::path(path).parent_path();
+    TableReader top(root, "", path);
+    Scene scene;
+    scene.source_path = path;
+    scene.name = fs::path(path).stem().string();
+    if (const toml::table* t = top.table("scene")) {
+        TableReader r(*t, "scene", path);
+        scene.name = r.string("name").value_or(scene.name);
+        scene.description = r.string("description").value_or("");
+        r.finish();
+    }
+    SceneWide wide;
+    if (const toml::table* t = top.table("solver")) {
+        TableReader r(*t, "solver", path);
+        read_solver(r, wide.solver);
+    }
+    if (const toml::table* t = top.table("effects")) {
+        TableReader r(*t, "effects", path);
+        read_effects(r, wide, path);
+    }
+    if (const toml::table* t = top.table("coupling")) {
+        TableReader r(*t, "coupling", path);
+        read_coupling(r, scene.coupling);
+    }
+    if (const toml::table* t = top.table("device")) {
+        TableReader r(*t, "device", path);
+        read_device(r, scene.device, dir);
+    }
+    if (const toml::table* t = top.table("record")) {
+        TableReader r(*t, "record", path);
+        read_record(r, scene.record);
+    }
+    if (const toml::table* t = top.table("sleep")) {
+        TableReader r(*t, "sleep", path);
+        read_sleep(r, scene.sleep);
+    }
+    int index = 0;
+    for (const toml::table* t : top.tables("object")) {
+        TableReader r(*t, "object[" + std::to_string(index) + "]", path);
+        scene.objects.push_back(read_object(r, wide, dir, index));
+        ++index;
+    }
+    top.finish();
+    if (scene.objects.empty()) throw SceneError(path + ": a scene needs at least one [[object]]");
+    const bool coupled = scene.coupling.kind != CouplingDesc::Kind::None;
+    const bool driven = scene.device.kind != DeviceDesc::Kind::None;
+    if (coupled && !driven)
+        throw SceneError(path + ": coupling.kind = '" + to_string(scene.coupling.kind) +
+                         "' conflicts with device.kind = 'none' (a coupling needs a device to follow)");
+    return scene;
+}
+
+std::vector<std::string> shipped_scene_names() {
+    std::vector<std::string> names;
+    const fs::path dir = fs::path(asset_dir()) / "scenes";
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+    std::sort(names.begin(), names.end());
+    return names;
+}
+
+Scene find_scene(const std::string& name_or_path) {
+    const bool is_path = name_or_path.find('/') != std::string::npos ||
+                         fs::path(name_or_path).extension() == ".toml";
+    if (is_path) return load_scene_file(name_or_path);
+    const fs::path p = fs::path(asset_dir()) / "scenes" / (name_or_path + ".toml");
+    if (fs::exists(p)) return load_scene_file(p.string());
+    const std::vector<std::string> names = shipped_scene_names();
+    if (names.empty())
+        throw SceneError("unknown scene '" + name_or_path + "': there are no scenes in " + asset_dir() +
+                         "/scenes (is OPH_ASSET_DIR right?)");
+    std::string msg = "unknown scene '" + name_or_path + "' (shipped scenes:";
+    for (const std::string& n : names) msg += " " + n;
+    msg += "; or give a path to a .toml file)";
+    if (const std::string c = closest(name_or_path, names); !c.empty()) msg += " did you mean '" + c + "'?";
+    throw SceneError(msg);
+}
+
+std::vector<Model> build_models(const Scene& scene) {
+    std::vector<Model> models;
+    for (const ObjectDesc& d : scene.objects) {
+        try {
+            models.push_back(build_model(d));
+        } catch (const std::exception& e) {
+            throw SceneError(scene.source_path + ": object '" + d.name + "': " + e.what());
+        }
+    }
+    return models;
 }
 
 }  // namespace oph

@@ -27,10 +27,32 @@ struct StepInput {
     ProjectionHook hook;
 };
 
-/// Per-phase counters, cheap enough to keep on: how much work the step did.
+/// Counters of the work a step did, cheap enough to keep on (one add per loop, not per
+/// particle). Each effect kind counts the particles its loop visited: a kind the model
+/// does not have stays at zero, which the tests use to prove it was never evaluated.
 struct StepStats {
     int rotation_iterations = 0;  ///< total extraction iterations over the step
     int projections = 0;          ///< projection iterations run
+    long gravity_visits = 0;      ///< UniformAcceleration
+    long force_visits = 0;        ///< external forces (force-based coupling)
+    long damping_visits = 0;      ///< VelocityDamping
+    long plane_visits = 0;        ///< PlaneCollider
+    long sphere_visits = 0;       ///< SphereCollider
+    long anchor_visits = 0;       ///< Anchor
+    long hook_calls = 0;          ///< ProjectionHook
+
+    StepStats& operator+=(const StepStats& o) {
+        rotation_iterations += o.rotation_iterations;
+        projections += o.projections;
+        gravity_visits += o.gravity_visits;
+        force_visits += o.force_visits;
+        damping_visits += o.damping_visits;
+        plane_visits += o.plane_visits;
+        sphere_visits += o.sphere_visits;
+        anchor_visits += o.anchor_visits;
+        hook_calls += o.hook_calls;
+        return *this;
+    }
 };
 
 /// Advances the state by model.solver.dt_s. Allocates nothing when `workspace` was sized

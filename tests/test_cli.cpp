@@ -80,7 +80,7 @@ TEST(Cli, BadInputIsNamed) {
 TEST(Cli, MissingAssetDirectoryIsReported) {
     const Result r = run("simulate --scene paper-box --steps 1 2>&1 </dev/null; OPH_ASSET_DIR=/nonexistent " +
                          std::string(OPH_CLI_PATH) + " simulate --scene paper-box --steps 1");
-    EXPECT_NE(r.out.find("/nonexistent/meshes/box.obj: file not found"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("no scenes in /nonexistent/scenes"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -80,7 +80,7 @@ TEST(Placement, BadFieldsAreNamedWithTheirValues) {
         const char* expected;
     };
     const Case cases[] = {
-        {[](ObjectDesc& d) { d.mass_kg = 0.0; }, "paper-box: mass_kg = 0: must be"},
+        {[](ObjectDesc& d) { d.mass_kg = 0.0; }, "box: mass_kg = 0: must be"},
         {[](ObjectDesc& d) { d.mass_kg = -1.0; }, "mass_kg = -1"},
         {[](ObjectDesc& d) { d.solver.stiffness = 1.5; }, "solver.stiffness = 1.5: must be in [0, 1]"},
         {[](ObjectDesc& d) { d.solver.iterations = 0; }, "solver.iterations = 0"},

@@ -6,4 +6,8 @@ namespace oph::cli {
 int run_simulate(int argc, char** argv, int first);
 void print_simulate_help();
 
+/// `op-haptics-cli validate ...`.
+int run_validate(int argc, char** argv, int first);
+void print_validate_help();
+
 }  // namespace oph::cli

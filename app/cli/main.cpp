@@ -16,6 +16,7 @@ void print_help() {
         "\n"
         "commands:\n"
         "  simulate   step a scene with no device and report timing and state\n"
+        "  validate   check a scene file without running it\n"
         "  help       this text; 'op-haptics-cli <command> --help' for a command's options\n");
 }
 
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (cmd == "simulate") return oph::cli::run_simulate(argc, argv, argc > 1 ? 2 : 1);
+        if (cmd == "validate") return oph::cli::run_validate(argc, argv, 2);
         std::fprintf(stderr, "op-haptics-cli: unknown command '%s'\n\n", cmd.c_str());
         print_help();
         return 2;
