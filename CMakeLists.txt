@@ -35,10 +35,23 @@ target_link_libraries(oph_engine PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
 target_compile_definitions(oph_engine PUBLIC
   OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets")
 
+# ---- haptics: proxy, couplings, devices, the 1 kHz loop ------------------------
+file(GLOB OPH_HAPTICS_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/haptics/*.cpp)
+add_library(oph_haptics STATIC ${OPH_HAPTICS_SOURCES})
+target_include_directories(oph_haptics PUBLIC ${CMAKE_SOURCE_DIR})
+find_package(Threads REQUIRED)
+target_link_libraries(oph_haptics PUBLIC oph_engine Threads::Threads)
+
 # ---- headless command line: everything without a window -------------------
 file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
 add_executable(op-haptics-cli ${OPH_CLI_SOURCES})
-target_link_libraries(op-haptics-cli PRIVATE oph_engine)
+target_link_libraries(op-haptics-cli PRIVATE oph_haptics)
+
+# ---- report: dependency-free PNG writer and plot renderer -------------------
+file(GLOB OPH_REPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/report/*.cpp)
+add_library(oph_report STATIC ${OPH_REPORT_SOURCES})
+target_include_directories(oph_report PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(op-haptics-cli PRIVATE oph_report)
 
 # ---- asset tools (committed, so every asset can be regenerated) -------------
 if(EXISTS ${CMAKE_SOURCE_DIR}/assets/tools/simplify_mesh.cpp)
@@ -56,7 +69,8 @@ if(OPH_BUILD_TESTS)
   find_package(GTest REQUIRED)
   file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
   add_executable(oph_tests ${OPH_TEST_SOURCES})
-  target_link_libraries(oph_tests PRIVATE oph_engine GTest::gtest GTest::gtest_main)
+  target_link_libraries(oph_tests PRIVATE oph_report)
+  target_link_libraries(oph_tests PRIVATE oph_haptics GTest::gtest GTest::gtest_main)
   target_compile_definitions(oph_tests PRIVATE
     OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
     OPH_CLI_PATH="$<TARGET_FILE:op-haptics-cli>")
@@ -68,6 +82,8 @@ endif()
 # ---- benchmarks --------------------------------------------------------------
 if(OPH_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  add_executable(oph_bench_engine ${CMAKE_SOURCE_DIR}/tests/bench/bench_engine.cpp)
-  target_link_libraries(oph_bench_engine PRIVATE oph_engine benchmark::benchmark)
+  # one executable, so ratios between benchmarks are measured in one run
+  file(GLOB OPH_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/bench/*.cpp)
+  add_executable(oph_bench_engine ${OPH_BENCH_SOURCES})
+  target_link_libraries(oph_bench_engine PRIVATE oph_haptics benchmark::benchmark)
 endif()

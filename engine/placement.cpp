@@ -184,6 +184,14 @@ Model build_model(const ObjectDesc& d) {
             fail(field_problem("plane.friction", p.friction, "must be finite and >= 0"));
     }
 
+    for (const SphereCollider& sp : d.effects.spheres) {
+        if (!sp.center_m.allFinite()) fail("sphere: center_m must be finite");
+        if (!(std::isfinite(sp.radius_m) && sp.radius_m > 0.0))
+            fail(field_problem("sphere.radius_m", sp.radius_m, "must be finite and > 0 m"));
+        if (!(std::isfinite(sp.friction) && sp.friction >= 0.0))
+            fail(field_problem("sphere.friction", sp.friction, "must be finite and >= 0"));
+    }
+
     Model m;
     m.rest_surface = d.surface;
     if (m.rest_surface.normals.size() != m.rest_surface.positions.size())

@@ -6,6 +6,10 @@ namespace oph::cli {
 int run_simulate(int argc, char** argv, int first);
 void print_simulate_help();
 
+/// `op-haptics-cli experiment paper ...`.
+int run_experiment(int argc, char** argv, int first);
+void print_experiment_help();
+
 /// `op-haptics-cli validate ...`.
 int run_validate(int argc, char** argv, int first);
 void print_validate_help();

@@ -1,4 +1,6 @@
-// `simulate`: steps a scene headless and reports per-phase timing and the final state.
+// `simulate`: steps a scene headless and reports per-phase timing and the final state; with
+// a trajectory it runs the haptic loop (lockstep: 1 kHz ticks, a physics step every
+// 1 / physics rate) and reports the haptic figures too.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -7,16 +9,36 @@
 
 #include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
-#include "engine/world.hpp"
+#include "app/cli/haptic_run.hpp"
+#include "haptics/metrics.hpp"
+#include "haptics/session.hpp"
 
 namespace oph::cli {
 namespace {
 
-double median(std::vector<double> v) {
+double percentile(std::vector<double> v, double p) {
     if (v.empty()) return 0.0;
-    const auto mid = v.begin() + static_cast<long>(v.size() / 2);
-    std::nth_element(v.begin(), mid, v.end());
-    return *mid;
+    std::sort(v.begin(), v.end());
+    const std::size_t k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+    return v[std::min(k, v.size() - 1)];
+}
+
+struct Totals {
+    int particles = 0, vertices = 0;
+    double max_disp = 0.0;
+    bool finite = true;
+};
+
+Totals totals_of(const World& world) {
+    Totals t;
+    for (const WorldObject& o : world.objects) {
+        t.particles += o.model.num_particles();
+        t.vertices += o.model.num_vertices();
+        t.max_disp = std::max(t.max_disp, max_displacement(o.model, o.state));
+        t.finite = t.finite && all_finite(o.state);
+        for (const Vec3& v : o.surface.positions_m) t.finite = t.finite && v.allFinite();
+    }
+    return t;
 }
 
 }  // namespace
@@ -24,20 +46,36 @@ double median(std::vector<double> v) {
 void print_simulate_help() {
     std::printf(
         "usage: op-haptics-cli simulate [--scene NAME|FILE] [--steps N] [--no-blend] [--json]\n"
+        "                               [--trajectory press|FILE.csv] [--device trajectory|hand]\n"
+        "                               [--coupling force|constraint|xpbd] [--k-f N_PER_M] [--k-c K]\n"
+        "                               [--depth-mm D]\n"
         "\n"
-        "Steps the scene's objects with no device attached and prints the median time per\n"
-        "step of each phase (Deform: the OP step of method.md section 1; Blend: skinning the\n"
-        "surface, section 2), then the particle and vertex counts, the largest particle\n"
-        "displacement from rest (m) and whether every value stayed finite.\n"
+        "Steps the scene's objects and prints the median time per step of each phase (Deform:\n"
+        "the OP step of method.md section 1; Blend: skinning the surface, section 2), then the\n"
+        "particle and vertex counts, the largest particle displacement from rest (m) and\n"
+        "whether every value stayed finite.\n"
         "\n"
-        "  --scene S      a shipped scene (bunny, the default; paper-box; bunny-soft; box-drop;\n"
-        "                 bar-sag: see assets/scenes/) or a path to a scene file (.toml)\n"
-        "  --steps N      physics steps to run (default 1000, 1..10000000)\n"
-        "  --no-blend     skip blending (nothing here renders or records the surface)\n"
-        "  --json         also print one JSON object on the last line with the keys\n"
-        "                 scene, steps, dt_s, particles, vertices, deform_us, blend_us\n"
-        "                 (medians per step, microseconds), max_displacement_m, finite,\n"
-        "                 asleep_steps (object-steps skipped by sleeping)\n"
+        "With a trajectory (or a scene whose [device] names one) the haptic loop runs too,\n"
+        "in lockstep: ticks at the haptic rate (1 kHz), a physics step every 1/physics rate.\n"
+        "\n"
+        "  --scene S        a shipped scene (bunny, the default; paper-box; bunny-soft;\n"
+        "                   box-drop; bar-sag: see assets/scenes/) or a scene file (.toml)\n"
+        "  --steps N        physics steps to run (default 1000, or the trajectory's length)\n"
+        "  --no-blend       skip blending when no device touches the surface\n"
+        "  --trajectory T   'press' (down over the object's top, hold, release) or a CSV of\n"
+        "                   time_s,x_m,y_m,z_m rows\n"
+        "  --device D       trajectory (played exactly, default) or hand (a simulated hand\n"
+        "                   holding the grip follows it and yields to the force)\n"
+        "  --coupling C     force (the paper's baseline), constraint (the paper's haptic\n"
+        "                   constraint, the default) or xpbd\n"
+        "  --k-f K          virtual-coupling spring k_f (N/m, default the scene's or 300)\n"
+        "  --k-c K          haptic-constraint stiffness k_c in [0, 1] (default 0.225)\n"
+        "  --depth-mm D     press depth below the top (default 5 mm)\n"
+        "  --json           one JSON object on the last line: scene, steps, dt_s, particles,\n"
+        "                   vertices, deform_us, blend_us (medians per step, us),\n"
+        "                   max_displacement_m, finite, asleep_steps; with a device also\n"
+        "                   coupling, haptic_tick_p50_us, haptic_tick_p99_us, max_force_N,\n"
+        "                   max_penetration_m, pop_through\n"
         "\n"
         "Exit status: 0 on success, 1 when the scene cannot be built or a value became\n"
         "non-finite, 2 on a usage error.\n");
@@ -49,59 +87,102 @@ int run_simulate(int argc, char** argv, int first) {
             print_simulate_help();
             return 0;
         }
-    const Args args(argc, argv, first, {"scene", "steps"}, {"json", "no-blend"});
-    const Scene scene = find_scene(args.str("scene", "bunny"));
-    const long long steps = args.integer("steps", 1000, 1, 10000000);
-    if (scene.coupling.kind != CouplingDesc::Kind::None || scene.device.kind != DeviceDesc::Kind::None) {
-        std::fprintf(stderr,
-                     "op-haptics-cli simulate: %s: coupling.kind = '%s', device.kind = '%s': this build "
-                     "has no haptic loop yet; simulate runs scenes without a device\n",
-                     scene.source_path.c_str(), to_string(scene.coupling.kind), to_string(scene.device.kind));
-        return 1;
+    const Args args(argc, argv, first,
+                    {"scene", "steps", "trajectory", "device", "coupling", "k-f", "k-c", "depth-mm"},
+                    {"json", "no-blend"});
+    Scene scene = find_scene(args.str("scene", "bunny"));
+    std::string trajectory = args.str("trajectory", scene.device.trajectory);
+    const bool haptic = !trajectory.empty() || scene.device.kind != DeviceDesc::Kind::None;
+    if (haptic && trajectory.empty())
+        throw UsageError("the scene's device '" + std::string(to_string(scene.device.kind)) +
+                         "' needs a window or hardware; give --trajectory press|FILE to run it headless");
+    CouplingDesc coupling = scene.coupling;
+    if (haptic && coupling.kind == CouplingDesc::Kind::None) coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    if (args.has("coupling")) coupling.kind = parse_coupling(args.str("coupling", ""));
+    if (args.has("k-f")) coupling.k_f_N_per_m = static_cast<double>(args.integer("k-f", 300, 1, 100000));
+    if (args.has("k-c")) {
+        const std::string v = args.str("k-c", "");
+        char* end = nullptr;
+        coupling.k_c = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || *end || !(coupling.k_c >= 0.0 && coupling.k_c <= 1.0))
+            throw UsageError("--k-c = '" + v + "': expected a number in [0, 1]");
     }
-    World world = make_world(scene, !args.flag("no-blend"));
+    PressPlan plan;
+    plan.depth_m = 1e-3 * static_cast<double>(args.integer("depth-mm", 5, 0, 200));
 
-    std::vector<double> deform_us(static_cast<std::size_t>(steps));
-    std::vector<double> blend_us(static_cast<std::size_t>(steps));
-    long long asleep = 0;
-    using clock = std::chrono::steady_clock;
-    for (long long s = 0; s < steps; ++s) {
-        const auto t0 = clock::now();
-        asleep += step_world(world).asleep;
-        const auto t1 = clock::now();
-        blend_world(world);
-        const auto t2 = clock::now();
-        deform_us[s] = std::chrono::duration<double, std::micro>(t1 - t0).count();
-        blend_us[s] = std::chrono::duration<double, std::micro>(t2 - t1).count();
-    }
-
-    int particles = 0, vertices = 0;
-    double max_disp = 0.0;
-    bool finite = true;
-    for (const WorldObject& o : world.objects) {
-        particles += o.model.num_particles();
-        vertices += o.model.num_vertices();
-        max_disp = std::max(max_disp, max_displacement(o.model, o.state));
-        finite = finite && all_finite(o.state);
-        for (const Vec3& v : o.surface.positions_m) finite = finite && v.allFinite();
-    }
+    World world = make_world(scene, haptic || !args.flag("no-blend"));
     const double dt = world.objects.front().model.solver.dt_s;
-    const double d_med = median(deform_us), b_med = median(blend_us);
+    std::vector<double> deform_us, blend_us, tick_us;
+    long long asleep = 0;
+    long long steps = 0;
+    haptics::RunMetrics metrics;
+    if (!haptic) {
+        steps = args.integer("steps", 1000, 1, 10000000);
+        deform_us.resize(static_cast<std::size_t>(steps));
+        blend_us.resize(static_cast<std::size_t>(steps));
+        using clock = std::chrono::steady_clock;
+        for (long long s = 0; s < steps; ++s) {
+            const auto t0 = clock::now();
+            asleep += step_world(world).asleep;
+            const auto t1 = clock::now();
+            blend_world(world);
+            const auto t2 = clock::now();
+            deform_us[static_cast<std::size_t>(s)] = std::chrono::duration<double, std::micro>(t1 - t0).count();
+            blend_us[static_cast<std::size_t>(s)] = std::chrono::duration<double, std::micro>(t2 - t1).count();
+        }
+    } else {
+        const Trajectory path = resolve_trajectory(trajectory, world.objects.front().model, plan);
+        const auto device = make_device(args.str("device", "trajectory"), path);
+        haptics::SessionSettings ss;
+        ss.coupling = coupling;
+        ss.haptic_rate_hz = scene.device.haptic_rate_hz;
+        haptics::HapticSession session(world, *device, ss);
+        const double seconds = args.has("steps") ? static_cast<double>(args.integer("steps", 1, 1, 10000000)) * dt
+                                                 : path.time_s.back() + 0.2;
+        std::vector<haptics::TickRecord> ticks;
+        std::vector<haptics::PhysicsStepReport> reports;
+        session.run_lockstep(seconds, &ticks, &reports);
+        steps = static_cast<long long>(reports.size());
+        for (const auto& r : reports) {
+            deform_us.push_back(r.deform_us);
+            blend_us.push_back(r.blend_us + r.refit_us);
+            asleep += r.world.asleep;
+        }
+        for (const auto& t : ticks) tick_us.push_back(t.compute_us);
+        metrics = haptics::measure_run(ticks, Vec3::UnitY(), coupling.proxy_radius_m, press_hold_start(plan),
+                                       press_hold_end(plan));
+    }
+
+    const Totals t = totals_of(world);
+    const double d_med = percentile(deform_us, 0.5), b_med = percentile(blend_us, 0.5);
     std::printf("scene %s: %s\n", scene.name.c_str(), scene.description.c_str());
-    std::printf("steps %lld of %.4g s (%.4g s simulated)\n", steps, dt, steps * dt);
+    std::printf("steps %lld of %.4g s (%.4g s simulated)\n", steps, dt, static_cast<double>(steps) * dt);
     std::printf("median per step: Deform %.2f us, Blend %.2f us%s, total %.2f us\n", d_med, b_med,
                 world.needs_surface ? "" : " (skipped)", d_med + b_med);
     if (world.sleep.enabled) std::printf("object-steps skipped asleep: %lld\n", asleep);
-    std::printf("particles %d, vertices %d, max displacement from rest %.6g m, finite %s\n",
-                particles, vertices, max_disp, finite ? "yes" : "NO");
-    if (args.flag("json"))
-        std::printf(
-            "{\"scene\":\"%s\",\"steps\":%lld,\"dt_s\":%.17g,\"particles\":%d,\"vertices\":%d,"
-            "\"deform_us\":%.4f,\"blend_us\":%.4f,\"max_displacement_m\":%.17g,\"finite\":%s,"
-            "\"asleep_steps\":%lld}\n",
-            scene.name.c_str(), steps, dt, particles, vertices, d_med, b_med, max_disp,
-            finite ? "true" : "false", asleep);
-    return finite ? 0 : 1;
+    if (haptic)
+        std::printf("haptic (%s coupling, k_f %.4g N/m%s): tick p50 %.2f us, p99 %.2f us; max force %.4g N, "
+                    "max penetration %.3g m, pop-through %d\n",
+                    to_string(coupling.kind), coupling.k_f_N_per_m,
+                    coupling.kind == CouplingDesc::Kind::HapticConstraint ? (", k_c " + std::to_string(coupling.k_c)).c_str() : "",
+                    percentile(tick_us, 0.5), percentile(tick_us, 0.99), metrics.max_force_N,
+                    metrics.max_penetration_m, metrics.pop_through);
+    std::printf("particles %d, vertices %d, max displacement from rest %.6g m, finite %s\n", t.particles,
+                t.vertices, t.max_disp, t.finite ? "yes" : "NO");
+    if (args.flag("json")) {
+        std::printf("{\"scene\":\"%s\",\"steps\":%lld,\"dt_s\":%.17g,\"particles\":%d,\"vertices\":%d,"
+                    "\"deform_us\":%.4f,\"blend_us\":%.4f,\"max_displacement_m\":%.17g,\"finite\":%s,"
+                    "\"asleep_steps\":%lld",
+                    scene.name.c_str(), steps, dt, t.particles, t.vertices, d_med, b_med, t.max_disp,
+                    t.finite ? "true" : "false", asleep);
+        if (haptic)
+            std::printf(",\"coupling\":\"%s\",\"haptic_tick_p50_us\":%.4f,\"haptic_tick_p99_us\":%.4f,"
+                        "\"max_force_N\":%.9g,\"max_penetration_m\":%.9g,\"pop_through\":%d",
+                        to_string(coupling.kind), percentile(tick_us, 0.5), percentile(tick_us, 0.99),
+                        metrics.max_force_N, metrics.max_penetration_m, metrics.pop_through);
+        std::printf("}\n");
+    }
+    return t.finite ? 0 : 1;
 }
 
 }  // namespace oph::cli

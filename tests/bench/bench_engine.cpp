@@ -16,7 +16,12 @@ struct Bench {
     State state;
     Workspace workspace;
     Surface surface;
-    explicit Bench(ObjectDesc d) : model((d.effects = {}, d.fixed_regions.clear(), build_model(d))) {
+    static ObjectDesc plain(ObjectDesc d) {
+        d.effects = {};
+        d.fixed_regions.clear();
+        return d;
+    }
+    explicit Bench(const ObjectDesc& d) : model(build_model(plain(d))) {
         state = make_rest_state(model);
         workspace.resize_for(model);
         surface = make_surface(model);
@@ -79,7 +84,7 @@ void BM_BoxBlend(benchmark::State& st) { run_blend(st, box(10)); }
 void BM_BunnyDeform(benchmark::State& st) { run_deform(st, bunny(static_cast<int>(st.range(0)))); }
 void BM_BunnyBlend(benchmark::State& st) { run_blend(st, bunny(static_cast<int>(st.range(0)))); }
 
-BENCHMARK(BM_BoxDeform)->ArgName("ns")->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(16)->Arg(32)
+BENCHMARK(BM_BoxDeform)->ArgName("ns")->Arg(1)->Arg(2)->Arg(4)->Arg(8)->Arg(10)->Arg(16)->Arg(32)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BoxBlend)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BunnyDeform)->ArgName("particles")->Arg(80)->Arg(1000)->Arg(10000)

@@ -1,0 +1,198 @@
+// `experiment paper`: the paper's evaluation (method.md section 6) reproduced headless:
+// the k_c identification, test 1 (increasing k_f) and test 2 (decreasing stiffness), with
+// a CSV per run at the haptic rate, one PNG per figure of the paper (2-5) and a summary.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/cli/args.hpp"
+#include "app/cli/commands.hpp"
+#include "app/report/plot.hpp"
+#include "haptics/paper_experiment.hpp"
+
+namespace oph::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using haptics::PressRun;
+using haptics::PressSpec;
+
+std::string run_name(const std::string& test, const PressSpec& s) {
+    std::ostringstream o;
+    o << test << "_" << to_string(s.coupling) << "_kf" << s.k_f_N_per_m << "_k" << s.stiffness;
+    return o.str();
+}
+
+void write_csv(const PressRun& run, const std::string& path) {
+    std::ofstream f(path);
+    if (!f) throw std::runtime_error(path + ": cannot write");
+    f << "time_s,device_y_m,proxy_y_m,particle_y_m,force_y_N\n";
+    for (const haptics::TickRecord& r : run.records)
+        f << r.time_s << "," << r.device_m.y() << "," << r.proxy_m.y() << "," << r.particle_m.y() << ","
+          << r.force_N.y() << "\n";
+}
+
+// A paper-style figure: force (y) of every run on top, positions below.
+void write_figure(const std::vector<const PressRun*>& runs, const std::vector<std::string>& labels,
+                  const std::string& title, const std::string& path) {
+    report::PlotSpec force;
+    force.title = title;
+    force.x_label = "time (s)";
+    force.y_label = "force y (N)";
+    force.height = 380;
+    report::PlotSpec pos;
+    pos.x_label = "time (s)";
+    pos.y_label = "y (mm)";
+    pos.height = 420;
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+        report::Series f{labels[k], {}, {}, report::palette(k)};
+        report::Series dev{labels[k] + " device", {}, {}, report::palette(k)};
+        report::Series prox{labels[k] + " proxy", {}, {}, report::palette(k)};
+        report::Series part{labels[k] + " particle", {}, {}, report::palette(k)};
+        dev.line_width = 1.0;
+        prox.line_width = 2.2;
+        part.line_width = 1.0;
+        part.markers = false;
+        for (std::size_t i = 0; i < runs[k]->records.size(); i += 2) {
+            const haptics::TickRecord& r = runs[k]->records[i];
+            f.x.push_back(r.time_s);
+            f.y.push_back(r.force_N.y());
+            dev.x.push_back(r.time_s);
+            dev.y.push_back(1e3 * r.device_m.y());
+            prox.x.push_back(r.time_s);
+            prox.y.push_back(1e3 * r.proxy_m.y());
+            part.x.push_back(r.time_s);
+            part.y.push_back(1e3 * r.particle_m.y());
+        }
+        force.series.push_back(f);
+        pos.series.push_back(dev);
+        pos.series.push_back(prox);
+        pos.series.push_back(part);
+    }
+    report::write_png(report::stack_vertically({report::render_plot(force), report::render_plot(pos)}), path);
+}
+
+}  // namespace
+
+void print_experiment_help() {
+    std::printf(
+        "usage: op-haptics-cli experiment paper --out DIR [--scene NAME|FILE]\n"
+        "\n"
+        "Runs the paper's evaluation on the paper-box scene (method.md section 6):\n"
+        "  identification: for k_f = 100, 200, 300 N/m, the k_c whose press depth equals\n"
+        "                  the force-based one (the paper: 0.075, 0.15, 0.225)\n"
+        "  test 1:         press, hold, release with each (k_f, k_c) pair, both couplings\n"
+        "  test 2:         k_f = 300 N/m with stiffness 0.5, 0.4, 0.3, both couplings\n"
+        "Writes DIR/<run>.csv (time_s, device_y_m, proxy_y_m, particle_y_m, force_y_N at the\n"
+        "haptic rate), DIR/fig2.png .. fig5.png (the paper's figures 2-5), DIR/summary.md and\n"
+        "DIR/summary.json (identification: k_f, k_c, paper_k_c; runs: test, coupling, k_f,\n"
+        "k_c, stiffness, p2p_force_N, zeta, passivity_J, max_penetration_m, pop_through).\n");
+}
+
+int run_experiment(int argc, char** argv, int first) {
+    for (int i = first; i < argc; ++i)
+        if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+            print_experiment_help();
+            return 0;
+        }
+    if (first >= argc || std::string(argv[first]) != "paper")
+        throw UsageError("expected 'experiment paper --out DIR' (the only experiment so far)");
+    const Args args(argc, argv, first + 1, {"out", "scene"}, {});
+    if (!args.has("out")) throw UsageError("--out DIR is required");
+    const fs::path out = args.str("out", "");
+    fs::create_directories(out);
+    const Scene scene = find_scene(args.str("scene", "paper-box"));
+
+    const double paper_kf[3] = {100.0, 200.0, 300.0};
+    const double paper_kc[3] = {0.075, 0.15, 0.225};
+    PressSpec base;
+    std::vector<haptics::Identification> ids;
+    std::printf("identification (press depth %.1f mm, stiffness %.2f):\n", 1e3 * base.depth_m, base.stiffness);
+    std::printf("  k_f (N/m)   k_c ours   k_c paper   h_f (mm)   h_c (mm)\n");
+    for (int k = 0; k < 3; ++k) {
+        ids.push_back(haptics::identify_k_c(scene, paper_kf[k], paper_kc[k], base));
+        const auto& id = ids.back();
+        std::printf("  %9.0f   %8.4f   %9.3f   %8.3f   %8.3f\n", id.k_f_N_per_m, id.k_c, id.paper_k_c,
+                    1e3 * id.depth_force_m, 1e3 * id.depth_constraint_m);
+    }
+
+    std::vector<PressRun> runs;
+    std::vector<std::string> tests;
+    for (int k = 0; k < 3; ++k)
+        for (auto kind : {CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint}) {
+            PressSpec s = base;
+            s.coupling = kind;
+            s.k_f_N_per_m = paper_kf[k];
+            s.k_c = ids[static_cast<std::size_t>(k)].k_c;
+            runs.push_back(haptics::run_press(scene, s));
+            tests.push_back("test1");
+        }
+    for (double stiffness : {0.5, 0.4, 0.3})
+        for (auto kind : {CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint}) {
+            PressSpec s = base;
+            s.coupling = kind;
+            s.k_f_N_per_m = 300.0;
+            s.k_c = ids[2].k_c;
+            s.stiffness = stiffness;
+            runs.push_back(haptics::run_press(scene, s));
+            tests.push_back("test2");
+        }
+
+    std::ofstream md(out / "summary.md");
+    std::ofstream js(out / "summary.json");
+    md << "| test | coupling | k_f (N/m) | k_c | stiffness | p2p force (N) | zeta | passivity (J) | max penetration (m) | pop-through |\n";
+    md << "|---|---|---|---|---|---|---|---|---|---|\n";
+    js << "{\n  \"identification\": [";
+    for (std::size_t k = 0; k < ids.size(); ++k)
+        js << (k ? ", " : "") << "{\"k_f\": " << ids[k].k_f_N_per_m << ", \"k_c\": " << ids[k].k_c
+           << ", \"paper_k_c\": " << ids[k].paper_k_c << "}";
+    js << "],\n  \"runs\": [\n";
+    std::printf("runs:\n");
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+        const PressRun& r = runs[k];
+        const haptics::RunMetrics& m = r.metrics;
+        write_csv(r, (out / (run_name(tests[k], r.spec) + ".csv")).string());
+        char line[512];
+        std::snprintf(line, sizeof line, "| %s | %s | %.0f | %.4f | %.2f | %.4g | %.3f | %.3g | %.3g | %d |\n",
+                      tests[k].c_str(), to_string(r.spec.coupling), r.spec.k_f_N_per_m,
+                      r.spec.coupling == CouplingDesc::Kind::HapticConstraint ? r.spec.k_c : 0.0, r.spec.stiffness,
+                      m.p2p_force_N, m.zeta, m.passivity_J, m.max_penetration_m, m.pop_through);
+        md << line;
+        std::printf("  %s", line);
+        js << "    {\"test\": \"" << tests[k] << "\", \"coupling\": \"" << to_string(r.spec.coupling)
+           << "\", \"k_f\": " << r.spec.k_f_N_per_m << ", \"k_c\": " << r.spec.k_c << ", \"stiffness\": "
+           << r.spec.stiffness << ", \"p2p_force_N\": " << m.p2p_force_N << ", \"zeta\": " << m.zeta
+           << ", \"passivity_J\": " << m.passivity_J << ", \"max_penetration_m\": " << m.max_penetration_m
+           << ", \"pop_through\": " << m.pop_through << "}" << (k + 1 < runs.size() ? "," : "") << "\n";
+    }
+    js << "  ]\n}\n";
+
+    auto pick = [&](const std::string& test, CouplingDesc::Kind kind) {
+        std::vector<const PressRun*> v;
+        std::vector<std::string> labels;
+        for (std::size_t k = 0; k < runs.size(); ++k)
+            if (tests[k] == test && runs[k].spec.coupling == kind) {
+                v.push_back(&runs[k]);
+                char l[64];
+                if (test == "test1") std::snprintf(l, sizeof l, "kf %.0f", runs[k].spec.k_f_N_per_m);
+                else std::snprintf(l, sizeof l, "k %.1f", runs[k].spec.stiffness);
+                labels.push_back(l);
+            }
+        return std::make_pair(v, labels);
+    };
+    const auto f2 = pick("test1", CouplingDesc::Kind::ForceBased);
+    write_figure(f2.first, f2.second, "Fig. 2: force-based coupling, increasing k_f", (out / "fig2.png").string());
+    const auto f3 = pick("test1", CouplingDesc::Kind::HapticConstraint);
+    write_figure(f3.first, f3.second, "Fig. 3: haptic constraint, increasing k_f", (out / "fig3.png").string());
+    const auto f4 = pick("test2", CouplingDesc::Kind::ForceBased);
+    write_figure(f4.first, f4.second, "Fig. 4: force-based, k_f 300 N/m, decreasing stiffness", (out / "fig4.png").string());
+    const auto f5 = pick("test2", CouplingDesc::Kind::HapticConstraint);
+    write_figure(f5.first, f5.second, "Fig. 5: haptic constraint, k_f 300 N/m, decreasing stiffness", (out / "fig5.png").string());
+    std::printf("wrote %s/{*.csv, fig2..fig5.png, summary.md, summary.json}\n", out.string().c_str());
+    return 0;
+}
+
+}  // namespace oph::cli

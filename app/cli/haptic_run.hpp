@@ -1,0 +1,32 @@
+// Building a haptic run from a scene and command-line overrides (shared by simulate and
+// experiment): the device the scene names, the coupling, and the built-in motions.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "engine/world.hpp"
+#include "haptics/device.hpp"
+#include "haptics/trajectory_device.hpp"
+
+namespace oph::cli {
+
+struct PressPlan {
+    double depth_m = 0.005;            ///< device depth below the top at the bottom of a press
+    haptics::PressTiming timing;
+};
+
+/// The trajectory a scene or option names: "press" (built over the object's top) or a CSV.
+Trajectory resolve_trajectory(const std::string& name_or_path, const Model& model, const PressPlan& plan);
+
+/// A device for `kind`: "trajectory" plays the path exactly, "hand" is the simulated hand
+/// holding the grip and following the path.
+std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Trajectory& path);
+
+/// The hold phase [start, end] of the built-in press, for the metrics.
+inline double press_hold_start(const PressPlan& p) { return p.timing.approach_s + p.timing.press_s; }
+inline double press_hold_end(const PressPlan& p) { return press_hold_start(p) + p.timing.hold_s; }
+
+CouplingDesc::Kind parse_coupling(const std::string& name);
+
+}  // namespace oph::cli

@@ -1,0 +1,121 @@
+// A refittable axis-aligned bounding-box tree over the triangles of a deforming surface,
+// for the haptic proxy (method.md section 3). Units: metres.
+//
+// build() allocates once (the topology never changes); refit() recomputes every box
+// bottom-up in O(n) without allocating, and is the normal per-physics-step path because the
+// surface deforms but keeps its triangles. Queries allocate nothing: traversal is iterative
+// with a fixed-size stack (kStackSize entries; the tree is split at the object median, so its
+// depth is at most ceil(log2(ceil(n / kLeafSize))) + 1, which build() checks against
+// kMaxDepth). Everything is deterministic: the same input gives the same tree and answers.
+//
+// Positions are passed to every call (the same std::vector<Vec3> as oph::TriMesh::positions
+// or oph::Surface::positions_m); the triangles are copied at build() time.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "engine/math.hpp"
+
+namespace oph::haptics {
+
+/// Which part of a triangle a closest point or a contact lies on.
+enum class TriFeature : std::uint8_t { Face, Edge, Vertex };
+
+/// Closest point on one triangle to a point (Ericson, Real-Time Collision Detection, 5.1.5).
+struct TriClosest {
+    Vec3 point = Vec3::Zero();
+    Vec3 barycentric = Vec3::Zero();  ///< point = b0 v0 + b1 v1 + b2 v2, all >= 0, sum 1
+    TriFeature feature = TriFeature::Face;
+    double distance_sq = 0.0;         ///< m^2
+};
+TriClosest closest_on_triangle(const Vec3& p, const Vec3& v0, const Vec3& v1, const Vec3& v2);
+
+/// First contact of a sphere of radius r whose centre moves c(t) = a + t (b - a), t in [0, 1].
+struct SweepHit {
+    bool hit = false;
+    double t = 1.0;                   ///< time of impact as a fraction of the motion a -> b
+    int triangle = -1;                ///< the triangle's index in the build() array
+    TriFeature feature = TriFeature::Face;
+    Vec3 point = Vec3::Zero();        ///< contact point on the triangle (m)
+    Vec3 barycentric = Vec3::Zero();  ///< of the contact point
+    Vec3 normal = Vec3::Zero();       ///< unit, from the contact point towards the centre
+    Vec3 center = Vec3::Zero();       ///< sphere centre at impact, a + t (b - a)
+};
+
+/// Continuous sphere sweep against one triangle (face, then its three edges as capsules,
+/// then its three vertices). One-sided: the sphere is stopped only by the front (outer,
+/// counter-clockwise) side, and only while it moves closer. A sphere that already overlaps
+/// the triangle at t = 0 and moves closer gets t = 0.
+bool sweep_sphere_triangle(const Vec3& a, const Vec3& d, double r, const Vec3& v0, const Vec3& v1,
+                           const Vec3& v2, double t_max, SweepHit& hit);
+
+/// Closest point on the surface to a point.
+struct ClosestHit {
+    bool found = false;
+    int triangle = -1;
+    TriFeature feature = TriFeature::Face;
+    Vec3 point = Vec3::Zero();
+    Vec3 barycentric = Vec3::Zero();
+    double distance = 0.0;            ///< unsigned (m)
+    double signed_distance = 0.0;     ///< negative behind the closest triangle (m)
+};
+
+class Bvh {
+public:
+    static constexpr int kLeafSize = 4;    ///< triangles per leaf at most
+    static constexpr int kMaxDepth = 60;   ///< build() throws for a deeper tree
+    static constexpr int kStackSize = 64;  ///< traversal stack entries (>= kMaxDepth + 1)
+
+    /// Builds the tree (allocates). Throws std::invalid_argument for an index out of range.
+    void build(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles);
+    /// Recomputes all boxes for moved vertices: O(n), bottom-up, no allocation. The vertex
+    /// count must be the one build() saw.
+    void refit(const std::vector<Vec3>& positions);
+
+    /// First time of impact of a sphere of radius r moving a -> b (see sweep_sphere_triangle).
+    /// Continuous: nothing is skipped however far the sphere moves in one call.
+    SweepHit sweep_sphere(const std::vector<Vec3>& positions, const Vec3& a, const Vec3& b, double r) const;
+
+    /// Closest point on the surface within max_distance of p (found = false beyond it).
+    /// signed_distance is negative inside: its sign is that of (p - point) . N, with N the
+    /// angle-weighted pseudo-normal of the closest feature (Baerentzen & Aanaes 2005: the face
+    /// normal, the sum of the normals at an edge, the angle-weighted sum at a vertex), which
+    /// is correct for a closed, consistently oriented surface.
+    ClosestHit closest_point(const std::vector<Vec3>& positions, const Vec3& p, double max_distance) const;
+
+    /// Triangles overlapping the sphere (center, radius), in traversal order
+    /// (deterministic). Writes at most out.size() ids and returns how many overlap in all:
+    /// a return value above out.size() means the buffer was too small.
+    std::size_t overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,
+                               std::span<int> out) const;
+
+    bool empty() const { return nodes_.empty(); }
+    std::size_t num_nodes() const { return nodes_.size(); }
+    std::size_t num_triangles() const { return tris_.size(); }
+    std::size_t num_vertices() const { return num_vertices_; }
+    int depth() const { return depth_; }
+    /// Box of the whole surface (after the last build or refit).
+    void root_bounds(Vec3& lo, Vec3& hi) const;
+
+private:
+    struct Node {
+        double lo[3];
+        double hi[3];
+        std::int32_t first = 0;  ///< leaf: first slot in tris_; internal: index of the right child
+        std::int32_t count = 0;  ///< leaf: triangles (> 0); internal: 0 (left child = this + 1)
+    };
+    int build_node(int begin, int end, int depth, std::vector<int>& order,
+                   const std::vector<Vec3>& centroids);
+    void fit_leaf(Node& n, const std::vector<Vec3>& positions) const;
+
+    std::vector<Node> nodes_;                 ///< depth-first pre-order: children after parents
+    std::vector<std::array<int, 3>> tris_;    ///< triangles in leaf order
+    std::vector<int> tri_id_;                 ///< original id of each slot of tris_
+    std::size_t num_vertices_ = 0;
+    int depth_ = 0;
+};
+
+}  // namespace oph::haptics

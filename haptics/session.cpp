@@ -1,0 +1,230 @@
+#include "haptics/session.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace oph::haptics {
+
+std::string session_problem(const SessionSettings& s, const World& world) {
+    std::ostringstream o;
+    if (s.object < 0 || s.object >= static_cast<int>(world.objects.size())) {
+        o << "object = " << s.object << ": the world has " << world.objects.size() << " objects";
+        return o.str();
+    }
+    if (!(s.haptic_rate_hz >= 100.0 && s.haptic_rate_hz <= 20000.0)) {
+        o << "haptic_rate_hz = " << s.haptic_rate_hz << ": must be in [100, 20000]";
+        return o.str();
+    }
+    const double dt = world.objects[static_cast<std::size_t>(s.object)].model.solver.dt_s;
+    const double ratio = dt * s.haptic_rate_hz;
+    if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1.0) {
+        o << "haptic_rate_hz = " << s.haptic_rate_hz << ": must be a whole multiple of the physics rate "
+          << 1.0 / dt << " Hz";
+        return o.str();
+    }
+    const CouplingDesc& c = s.coupling;
+    if (!(c.k_f_N_per_m > 0.0)) return "coupling.k_f_N_per_m must be > 0";
+    if (!(c.k_c >= 0.0 && c.k_c <= 1.0)) return "coupling.k_c must be in [0, 1]";
+    if (!(c.max_force_N > 0.0)) return "coupling.max_force_N must be > 0";
+    ProxySettings p;
+    p.radius_m = c.proxy_radius_m;
+    p.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);
+    p.force_shading = c.force_shading;
+    p.friction_static = c.friction_static;
+    p.friction_dynamic = c.friction_dynamic;
+    if (const std::string e = proxy_settings_problem(p); !e.empty()) return "proxy: " + e;
+    return "";
+}
+
+namespace {
+
+ProxySettings proxy_settings_of(const CouplingDesc& c) {
+    ProxySettings p;
+    p.radius_m = c.proxy_radius_m;
+    p.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);  // ε: kept outside the surface
+    p.force_shading = c.force_shading;
+    p.friction_static = c.friction_static;
+    p.friction_dynamic = c.friction_dynamic;
+    return p;
+}
+
+}  // namespace
+
+HapticSession::HapticSession(World& world, Device& device, const SessionSettings& settings)
+    : world_(world), device_(device), settings_(settings), proxy_(proxy_settings_of(settings.coupling)) {
+    if (const std::string p = session_problem(settings, world); !p.empty()) throw ModelError("session: " + p);
+    world_.needs_surface = true;  // the proxy touches the surface
+    WorldObject& o = object();
+    ticks_per_step_ = static_cast<int>(std::lround(o.model.solver.dt_s * settings.haptic_rate_hz));
+    blend(o.model, o.state, o.surface);
+    o.surface_stale = false;
+    bvh_.build(o.surface.positions_m, o.model.rest_surface.triangles);
+    external_force_N_.assign(static_cast<std::size_t>(o.model.num_particles()), Vec3::Zero());
+    const DeviceSample first = device_.read(0.0);
+    device_m_ = previous_device_m_ = first.position_m;
+    proxy_.reset(first.position_m);
+    previous_proxy_m_ = first.position_m;
+}
+
+void HapticSession::set_coupling(const CouplingDesc& coupling) {
+    SessionSettings s = settings_;
+    s.coupling = coupling;
+    if (const std::string p = session_problem(s, world_); !p.empty()) throw ModelError("session: " + p);
+    settings_ = s;
+    const Vec3 at = proxy_.position();
+    proxy_ = Proxy(proxy_settings_of(coupling));
+    proxy_.reset(at);
+    wake(object());
+}
+
+int HapticSession::nearest_particle(const Vec3& p) const {
+    const WorldObject& o = world_.objects[static_cast<std::size_t>(settings_.object)];
+    int best = 0;
+    double best_d2 = 1e300;
+    for (int i = 0; i < o.model.num_particles(); ++i) {
+        const double d2 = (o.state.position_m[i] - p).squaredNorm();
+        if (d2 < best_d2) {
+            best_d2 = d2;
+            best = i;
+        }
+    }
+    return best;
+}
+
+TickRecord HapticSession::tick(double t) {
+    const auto t0 = std::chrono::steady_clock::now();
+    WorldObject& o = object();
+    const double h = tick_period_s();
+    const DeviceSample s = device_.read(t);
+    if (s.valid) device_m_ = s.position_m;
+    proxy_.update(o.surface.positions_m, o.surface.normals, o.model.rest_surface.triangles, bvh_, device_m_);
+    const Vec3 l = proxy_.position();
+    const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
+    const Vec3 l_dot = (l - previous_proxy_m_) / h;
+    const CouplingDesc& c = settings_.coupling;
+    // F_user = k_f (l - u) - b_f (u̇ - l̇), clamped to the device and the scene, never zeroed
+    const Vec3 f = c.k_f_N_per_m * (l - device_m_) - c.b_f_Ns_per_m * (u_dot - l_dot);
+    force_N_ = clamp_force(f, std::min(c.max_force_N, device_.capabilities().max_force_N));
+    device_.set_force(force_N_);
+    previous_device_m_ = device_m_;
+    previous_proxy_m_ = l;
+
+    TickRecord r;
+    r.time_s = t;
+    r.device_m = device_m_;
+    r.proxy_m = l;
+    r.force_N = force_N_;
+    r.contact = proxy_.in_contact();
+    r.penetration_m = proxy_.penetration(o.surface.positions_m, bvh_);
+    int particle = -1;
+    if (r.contact) {
+        const ProxyContact& pc = proxy_.primary_contact();
+        const ContactBinding b = bind_contact(o.model, pc.triangle, pc.barycentric);
+        double best = -1.0;
+        for (int k = 0; k < b.count; ++k)
+            if (b.weight[k] > best) {
+                best = b.weight[k];
+                particle = b.particle[k];
+            }
+    }
+    if (particle < 0) particle = nearest_particle(l);
+    r.particle_m = o.state.position_m[static_cast<std::size_t>(particle)];
+    time_s_ = t;
+    ++ticks_;
+    r.compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+void HapticSession::prepare_coupling() {
+    WorldObject& o = object();
+    const CouplingDesc& c = settings_.coupling;
+    constraint_.active = false;
+    for (Vec3& f : external_force_N_) f.setZero();
+    if (c.kind == CouplingDesc::Kind::None || !proxy_.in_contact()) return;
+    const ProxyContact& pc = proxy_.primary_contact();
+    const ContactBinding b = bind_contact(o.model, pc.triangle, pc.barycentric);
+    if (c.kind == CouplingDesc::Kind::ForceBased) {
+        // the conventional coupling: -F_user on the particles near the contact, explicit
+        // (it acts in the next prediction, from this tick's proxy)
+        for (int k = 0; k < b.count; ++k) external_force_N_[static_cast<std::size_t>(b.particle[k])] = -b.weight[k] * force_N_;
+        return;
+    }
+    constraint_.kind = c.kind == CouplingDesc::Kind::Xpbd ? CouplingConstraint::Kind::Xpbd
+                                                           : CouplingConstraint::Kind::HapticConstraint;
+    constraint_.active = true;
+    constraint_.binding = b;
+    constraint_.proxy_offset_m = proxy_.position() - pc.point;
+    constraint_.device_m = device_m_;
+    constraint_.k_c = c.k_c;
+    constraint_.k_f_N_per_m = c.k_f_N_per_m;
+    constraint_.dt_s = o.model.solver.dt_s / o.model.solver.substeps;
+    constraint_.lambda = 0.0;
+}
+
+PhysicsStepReport HapticSession::physics_step() {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    prepare_coupling();
+    WorldObject& o = object();
+    StepInput in;
+    const CouplingDesc::Kind kind = settings_.coupling.kind;
+    if (kind == CouplingDesc::Kind::ForceBased && proxy_.in_contact()) in.external_force_N = external_force_N_;
+    if (constraint_.active) in.hook = coupling_hook(constraint_);
+    // only the touched object gets the input; the others step on their own
+    const std::size_t k = static_cast<std::size_t>(settings_.object);
+    StepInput inputs[8];
+    const std::size_t n = std::min<std::size_t>(world_.objects.size(), 8);
+    inputs[k < n ? k : 0] = in;
+    PhysicsStepReport report;
+    report.world = step_world(world_, std::span<const StepInput>(inputs, n));
+    const auto t1 = clock::now();
+    auto t2 = t1, t3 = t1;
+    if (o.surface_stale) {
+        blend(o.model, o.state, o.surface);
+        o.surface_stale = false;
+        t2 = clock::now();
+        bvh_.refit(o.surface.positions_m);
+        t3 = clock::now();
+    }
+    report.deform_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
+    report.blend_us = std::chrono::duration<double, std::micro>(t2 - t1).count();
+    report.refit_us = std::chrono::duration<double, std::micro>(t3 - t2).count();
+    return report;
+}
+
+void HapticSession::run_lockstep(double seconds, std::vector<TickRecord>* out,
+                                 std::vector<PhysicsStepReport>* steps) {
+    const long ticks = std::lround(seconds * settings_.haptic_rate_hz);
+    if (out) out->reserve(out->size() + static_cast<std::size_t>(ticks));
+    if (steps) steps->reserve(steps->size() + static_cast<std::size_t>(ticks / ticks_per_step_ + 1));
+    const double h = tick_period_s();
+    for (long i = 0; i < ticks; ++i) {
+        const long n = ticks_ + 1;
+        const TickRecord r = tick(static_cast<double>(n) * h);
+        if (out) out->push_back(r);
+        if (n % ticks_per_step_ == 0) {
+            const PhysicsStepReport p = physics_step();
+            if (steps) steps->push_back(p);
+        }
+    }
+}
+
+Vec3 top_of(const Model& m) {
+    const Aabb b = bounds(m.rest_surface.positions);
+    const double tol = 1e-3 * b.diagonal();
+    Vec3 best = m.rest_surface.positions.front();
+    double best_r = 1e300;
+    for (const Vec3& v : m.rest_surface.positions) {
+        if (v.y() < b.hi.y() - 0.05 * b.size().y()) continue;  // the top 5 %
+        const double r = std::hypot(v.x() - b.center().x(), v.z() - b.center().z());
+        // prefer the highest, then the most central, point
+        if (v.y() > best.y() + tol || (std::abs(v.y() - best.y()) <= tol && r < best_r)) {
+            best = v;
+            best_r = r;
+        }
+    }
+    return best;
+}
+
+}  // namespace oph::haptics

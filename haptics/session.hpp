@@ -1,0 +1,98 @@
+// A haptic session: the proxy, the coupling and a device attached to one object of a
+// world, run multi-rate (method.md section 5). tick() is the haptic loop's body (device
+// read, proxy update on the latest surface, force); physics_step() is the physics loop's
+// body (the coupling applied as the scene's kind asks, the OP step, blend, BVH refit).
+// run_lockstep() interleaves them deterministically on one thread (tests, experiments);
+// the threaded runtime calls the same two functions from two threads.
+#pragma once
+
+#include <vector>
+
+#include "engine/world.hpp"
+#include "haptics/bvh.hpp"
+#include "haptics/device.hpp"
+#include "haptics/haptic_constraint.hpp"
+#include "haptics/proxy.hpp"
+
+namespace oph::haptics {
+
+/// One haptic tick, as recorded (SI units).
+struct TickRecord {
+    double time_s = 0.0;
+    Vec3 device_m = Vec3::Zero();     ///< u
+    Vec3 proxy_m = Vec3::Zero();      ///< l
+    Vec3 particle_m = Vec3::Zero();   ///< the particle carrying most of the contact (or nearest)
+    Vec3 force_N = Vec3::Zero();      ///< rendered to the user, after the clamp
+    double penetration_m = 0.0;       ///< proxy's signed distance to the surface minus radius
+    bool contact = false;
+    double compute_us = 0.0;          ///< this tick's compute time
+};
+
+/// One physics step, timed by phase (the paper's Fig. 8 breakdown).
+struct PhysicsStepReport {
+    WorldStepReport world;
+    double deform_us = 0.0;  ///< the OP step with the coupling
+    double blend_us = 0.0;   ///< skinning the touched surface
+    double refit_us = 0.0;   ///< refitting its bounding-volume hierarchy
+};
+
+struct SessionSettings {
+    CouplingDesc coupling;
+    double haptic_rate_hz = 1000.0;
+    int object = 0;                   ///< which object of the world is touched
+};
+
+/// "" or the problem ("field = value: expected").
+std::string session_problem(const SessionSettings& s, const World& world);
+
+class HapticSession {
+public:
+    /// The world must outlive the session; its object `settings.object` is touched. The
+    /// physics rate must divide the haptic rate (10 haptic ticks per 100 Hz step).
+    HapticSession(World& world, Device& device, const SessionSettings& settings);
+
+    /// One haptic tick at time t. Allocates nothing.
+    TickRecord tick(double time_s);
+    /// One physics step of the touched object (others are stepped too). Allocates nothing.
+    PhysicsStepReport physics_step();
+
+    /// Runs `seconds` of simulated time: ticks at the haptic rate and a physics step every
+    /// ticks_per_step() ticks. Records every tick into `out` when given (reserved first).
+    void run_lockstep(double seconds, std::vector<TickRecord>* out = nullptr,
+                      std::vector<PhysicsStepReport>* steps = nullptr);
+
+    int ticks_per_step() const { return ticks_per_step_; }
+    double tick_period_s() const { return 1.0 / settings_.haptic_rate_hz; }
+    double time_s() const { return time_s_; }
+    const Proxy& proxy() const { return proxy_; }
+    const Vec3& force_N() const { return force_N_; }
+    const SessionSettings& settings() const { return settings_; }
+    /// Changes the coupling live (kind, k_f, k_c, ...): validated, wakes the object.
+    void set_coupling(const CouplingDesc& coupling);
+    WorldObject& object() { return world_.objects[static_cast<std::size_t>(settings_.object)]; }
+
+private:
+    void prepare_coupling();
+    int nearest_particle(const Vec3& p) const;
+
+    World& world_;
+    Device& device_;
+    SessionSettings settings_;
+    int ticks_per_step_ = 10;
+    Proxy proxy_;
+    Bvh bvh_;
+    CouplingConstraint constraint_;
+    std::vector<Vec3> external_force_N_;  ///< force-based coupling: per particle
+    Vec3 force_N_ = Vec3::Zero();         ///< the last rendered force (on the user)
+    Vec3 device_m_ = Vec3::Zero();        ///< the last device position u
+    Vec3 previous_proxy_m_ = Vec3::Zero();
+    Vec3 previous_device_m_ = Vec3::Zero();
+    double time_s_ = 0.0;
+    long ticks_ = 0;
+};
+
+/// The highest surface point of an object's rest surface nearest its vertical axis: where
+/// the built-in "press" motion starts.
+Vec3 top_of(const Model& model);
+
+}  // namespace oph::haptics

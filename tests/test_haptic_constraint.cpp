@@ -1,0 +1,142 @@
+// The haptic constraint (P1-P19) and its XPBD form against analytic cases.
+#include <gtest/gtest.h>
+
+#include "haptics/haptic_constraint.hpp"
+#include "tests/test_support.hpp"
+
+namespace oph::haptics {
+namespace {
+
+// A one-particle box: the contact at the particle's own vertex has no lever arm.
+test::Sim one_particle() {
+    ObjectDesc d = test::plain_object("paper-box");
+    d.placement.particles = 1;
+    return test::Sim(d);
+}
+
+// Finds a rest triangle and corner whose vertex coincides with particle 0.
+std::pair<int, Vec3> triangle_at_particle(const Model& m, int p) {
+    for (int t = 0; t < static_cast<int>(m.rest_surface.triangles.size()); ++t)
+        for (int c = 0; c < 3; ++c)
+            if ((m.rest_surface.positions[m.rest_surface.triangles[t][c]] - m.rest_position_m[p]).norm() < 1e-12) {
+                Vec3 bary = Vec3::Zero();
+                bary[c] = 1.0;
+                return {t, bary};
+            }
+    return {-1, Vec3::Zero()};
+}
+
+TEST(HapticConstraint, SingleVertexReproducesP1) {
+    test::Sim sim = one_particle();
+    const auto [tri, bary] = triangle_at_particle(sim.model, 0);
+    ASSERT_GE(tri, 0);
+    CouplingConstraint c;
+    c.active = true;
+    c.binding = bind_contact(sim.model, tri, bary);
+    ASSERT_EQ(c.binding.count, 1);
+    EXPECT_NEAR(c.binding.offset_body_m[0].norm(), 0.0, 1e-15);
+    c.proxy_offset_m = Vec3(0, 0.001, 0);             // proxy 1 mm above the contact
+    const Vec3 p0 = sim.state.predicted_m[0];
+    const Vec3 l = p0 + c.proxy_offset_m;
+    c.device_m = l + Vec3(0.0003, -0.004, 0.0);        // u, inside
+    c.k_c = 0.3;
+    project_haptic_constraint(sim.model, sim.state, c, 1);  // n_s = 1: k' = k_c
+    const Vec3 expected = p0 + 0.3 * (c.device_m - l);      // P1: g = p + k_c (u - l)
+    EXPECT_LT((sim.state.predicted_m[0] - expected).norm(), 1e-16);
+    EXPECT_LT(sim.state.predicted_orientation[0].angularDistance(sim.state.orientation[0]), 1e-15);
+}
+
+TEST(HapticConstraint, EachBoundParticlesContactPointMovesByItsShareAlongN) {
+    test::Sim sim(test::plain_object("bunny"));
+    const int tri = 100;
+    const Vec3 bary(0.2, 0.5, 0.3);
+    CouplingConstraint c;
+    c.active = true;
+    c.binding = bind_contact(sim.model, tri, bary);
+    ASSERT_GE(c.binding.count, 2);
+    double total = 0.0;
+    for (int k = 0; k < c.binding.count; ++k) total += c.binding.weight[k];
+    EXPECT_NEAR(total, 1.0, 1e-14);
+    // the bound point at rest is the rest surface point
+    const auto& t = sim.model.rest_surface.triangles[tri];
+    Vec3 rest = Vec3::Zero();
+    for (int i = 0; i < 3; ++i) rest += bary[i] * sim.model.rest_surface.positions[t[i]];
+    EXPECT_LT((bound_point(c.binding, sim.state, true) - rest).norm(), 1e-15);
+
+    const Vec3 normal = (sim.model.rest_surface.positions[t[1]] - sim.model.rest_surface.positions[t[0]])
+                            .cross(sim.model.rest_surface.positions[t[2]] - sim.model.rest_surface.positions[t[0]])
+                            .normalized();
+    c.proxy_offset_m = 0.001 * normal;
+    c.device_m = rest + c.proxy_offset_m - 0.003 * normal + 0.001 * normal.unitOrthogonal();
+    c.k_c = 0.5;
+    const int n_s = 4;
+    const double k = 1.0 - std::pow(0.5, 1.0 / n_s);
+    const Vec3 l = rest + c.proxy_offset_m;
+    const double d = (c.device_m - l).norm();
+    const Vec3 n = (c.device_m - l) / d;
+    const State before = sim.state;
+    project_haptic_constraint(sim.model, sim.state, c, n_s);
+    for (int j = 0; j < c.binding.count; ++j) {
+        const int p = c.binding.particle[j];
+        const Vec3 r = before.predicted_orientation[p] * c.binding.offset_body_m[j];  // lever arm
+        const Vec3 dx = sim.state.predicted_m[p] - before.predicted_m[p];
+        const Quat dq = sim.state.predicted_orientation[p] * before.predicted_orientation[p].conjugate();
+        const Vec3 a = quat_log_short(dq);
+        // small-motion contact displacement t + a × r equals k w_p d along n ...
+        const Vec3 moved = dx + a.cross(r);
+        EXPECT_NEAR(moved.dot(n), k * c.binding.weight[j] * d, 1e-9 * d) << "particle " << p;
+        // ... and the split follows P16/P17 with the ellipsoid's inertia
+        const double m = sim.model.mass_kg[p];
+        const Mat3 R = before.predicted_orientation[p].toRotationMatrix();
+        const Mat3 I = R * sim.model.body_inertia_kgm2[p].asDiagonal() * R.transpose();
+        const Vec3 rxn = r.cross(n);
+        const double m_eff = 1.0 / (1.0 / m + rxn.dot(I.inverse() * rxn));
+        EXPECT_LT((dx - k * c.binding.weight[j] * d * m_eff / m * n).norm(), 1e-12 * d);
+        EXPECT_LT((a - k * c.binding.weight[j] * d * m_eff * (I.inverse() * rxn)).norm(), 1e-9 * d / r.norm());
+        EXPECT_GT(r.norm(), 1e-4) << "the test needs a real lever arm";
+    }
+}
+
+TEST(HapticConstraint, NoPushWhenTheDeviceIsOutside) {
+    test::Sim sim = one_particle();
+    const auto [tri, bary] = triangle_at_particle(sim.model, 0);
+    CouplingConstraint c;
+    c.active = true;
+    c.binding = bind_contact(sim.model, tri, bary);
+    c.proxy_offset_m = Vec3(0, 0.001, 0);
+    c.device_m = sim.state.predicted_m[0] + Vec3(0, 0.01, 0);  // above the proxy
+    const Vec3 p0 = sim.state.predicted_m[0];
+    project_haptic_constraint(sim.model, sim.state, c, 1);
+    EXPECT_EQ(sim.state.predicted_m[0], p0);
+    c.device_m = sim.state.predicted_m[0] + c.proxy_offset_m;  // exactly at the proxy: d = 0
+    project_haptic_constraint(sim.model, sim.state, c, 1);
+    EXPECT_TRUE(sim.state.predicted_m[0].allFinite());
+    EXPECT_EQ(sim.state.predicted_m[0], p0);
+}
+
+TEST(HapticConstraint, XpbdConvergesToTheSpringWithComplianceOneOverKf) {
+    // one free particle, no shape matching effect on it (k = 0), pushed by XPBD: over
+    // many iterations the multiplier reaches the spring solution λ = k_f h² d_final.
+    ObjectDesc d = test::plain_object("paper-box");
+    d.placement.particles = 1;
+    d.solver.stiffness = 0.0;
+    test::Sim sim(d);
+    const auto [tri, bary] = triangle_at_particle(sim.model, 0);
+    CouplingConstraint c;
+    c.kind = CouplingConstraint::Kind::Xpbd;
+    c.active = true;
+    c.binding = bind_contact(sim.model, tri, bary);
+    c.proxy_offset_m = Vec3(0, 0.001, 0);
+    c.device_m = sim.state.predicted_m[0] + c.proxy_offset_m - Vec3(0, 0.002, 0);  // 2 mm in
+    c.k_f_N_per_m = 300.0;
+    c.dt_s = 0.01;
+    const double m = sim.model.mass_kg[0];
+    for (int it = 0; it < 200; ++it) project_xpbd_coupling(sim.model, sim.state, c);
+    // equilibrium of m Δx / h² = k_f (D - Δx): Δx = D k_f h² / (m + k_f h²)
+    const double D = 0.002, kh2 = 300.0 * 1e-4;
+    const double expected = D * kh2 / (m + kh2);
+    EXPECT_NEAR(-(sim.state.predicted_m[0].y() - sim.state.position_m[0].y()), expected, 1e-9);
+}
+
+}  // namespace
+}  // namespace oph::haptics
