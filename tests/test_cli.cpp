@@ -77,6 +77,31 @@ TEST(Cli, BadInputIsNamed) {
     EXPECT_NE(r.out.find("max_displacement_m"), std::string::npos);
 }
 
+TEST(Cli, SimulateWithAPressRunsTheHapticLoop) {
+    const Result r = run("simulate --scene paper-box --trajectory press --coupling constraint --json");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const std::string j = last_line(r.out);
+    for (const char* key : {"haptic_tick_p50_us", "haptic_tick_p99_us", "max_force_N", "max_penetration_m", "pop_through"})
+        EXPECT_NE(j.find(std::string("\"") + key + "\":"), std::string::npos) << key << " in " << j;
+    EXPECT_EQ(json_number(j, "pop_through"), 0);
+    // 5 mm into a 2 cm box with k_f = 300 N/m: a real, bounded force
+    EXPECT_GT(json_number(j, "max_force_N"), 0.1);
+    EXPECT_LT(json_number(j, "max_force_N"), 1.5);
+    EXPECT_NE(j.find("\"coupling\":\"constraint\""), std::string::npos);
+    const Result bad = run("simulate --scene paper-box --trajectory press --coupling springy");
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.out.find("--coupling = 'springy'"), std::string::npos) << bad.out;
+}
+
+TEST(Cli, ValidateNamesTheProblem) {
+    Result r = run("validate --scene paper-box");
+    EXPECT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("25 particles, 98 vertices"), std::string::npos) << r.out;
+    r = run("validate --scene /nonexistent/x.toml");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.out.find("/nonexistent/x.toml: scene file not found"), std::string::npos) << r.out;
+}
+
 TEST(Cli, MissingAssetDirectoryIsReported) {
     const Result r = run("simulate --scene paper-box --steps 1 2>&1 </dev/null; OPH_ASSET_DIR=/nonexistent " +
                          std::string(OPH_CLI_PATH) + " simulate --scene paper-box --steps 1");

@@ -94,3 +94,48 @@ TEST(WorldSleep, SleepingIsOffUnlessTheSceneAllowsIt) {
 
 }  // namespace
 }  // namespace oph
+
+namespace oph {
+namespace {
+
+double test_center_y(const WorldObject& o) {
+    double y = 0.0;
+    for (int i = 0; i < o.model.num_particles(); ++i) y += o.model.mass_kg[i] * o.state.position_m[i].y();
+    return y / o.model.total_mass_kg;
+}
+
+TEST(WorldHardCases, BoxDroppedOnABallStaysAboveTheGroundAndFinite) {
+    World w = make_world(find_scene("box-drop"), false);
+    const WorldObject& o = w.objects.at(0);
+    double lowest = 1e9;
+    for (int s = 0; s < 600; ++s) {  // 3 s at dt = 5 ms
+        step_world(w);
+        ASSERT_TRUE(all_finite(o.state)) << "step " << s;
+        for (int i = 0; i < o.model.num_particles(); ++i) lowest = std::min(lowest, o.state.position_m[i].y());
+    }
+    EXPECT_GT(lowest, -1e-9) << "a particle centre went through the ground";
+    // it fell 3 cm and came to rest on the ball or the ground: slow at the end
+    double speed = 0.0;
+    for (const Vec3& v : o.state.velocity_mps) speed = std::max(speed, v.norm());
+    EXPECT_LT(speed, 0.05);
+    EXPECT_LT(test_center_y(o), 0.03);
+}
+
+TEST(WorldHardCases, ClampedBarSagsDownwardAndStaysBounded) {
+    World w = make_world(find_scene("bar-sag"), false);
+    const WorldObject& o = w.objects.at(0);
+    for (int s = 0; s < 200; ++s) step_world(w);
+    ASSERT_TRUE(all_finite(o.state));
+    // the free end (largest x) is below its rest height, by less than the bar's length
+    int tip = 0;
+    for (int i = 0; i < o.model.num_particles(); ++i)
+        if (o.model.rest_position_m[i].x() > o.model.rest_position_m[tip].x()) tip = i;
+    const double sag = o.model.rest_position_m[tip].y() - o.state.position_m[tip].y();
+    EXPECT_GT(sag, 1e-4);
+    EXPECT_LT(sag, 0.05);
+    for (const Anchor& a : o.model.effects.anchors)
+        EXPECT_EQ(o.state.position_m[a.particle], a.position_m) << "the clamp holds exactly";
+}
+
+}  // namespace
+}  // namespace oph
