@@ -27,17 +27,9 @@ std::string session_problem(const SessionSettings& s, const World& world) {
     if (!(c.k_f_N_per_m > 0.0)) return "coupling.k_f_N_per_m must be > 0";
     if (!(c.k_c >= 0.0 && c.k_c <= 1.0)) return "coupling.k_c must be in [0, 1]";
     if (!(c.max_force_N > 0.0)) return "coupling.max_force_N must be > 0";
-    ProxySettings p;
-    p.radius_m = c.proxy_radius_m;
-    p.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);
-    p.force_shading = c.force_shading;
-    p.friction_static = c.friction_static;
-    p.friction_dynamic = c.friction_dynamic;
-    if (const std::string e = proxy_settings_problem(p); !e.empty()) return "proxy: " + e;
+    if (const std::string e = proxy_settings_problem(proxy_settings_of(c)); !e.empty()) return "proxy: " + e;
     return "";
 }
-
-namespace {
 
 ProxySettings proxy_settings_of(const CouplingDesc& c) {
     ProxySettings p;
@@ -49,8 +41,6 @@ ProxySettings proxy_settings_of(const CouplingDesc& c) {
     return p;
 }
 
-}  // namespace
-
 HapticSession::HapticSession(World& world, Device& device, const SessionSettings& settings)
     : world_(world), device_(device), settings_(settings), proxy_(proxy_settings_of(settings.coupling)) {
     if (const std::string p = session_problem(settings, world); !p.empty()) throw ModelError("session: " + p);
@@ -61,6 +51,7 @@ HapticSession::HapticSession(World& world, Device& device, const SessionSettings
     o.surface_stale = false;
     bvh_.build(o.surface.positions_m, o.model.rest_surface.triangles);
     external_force_N_.assign(static_cast<std::size_t>(o.model.num_particles()), Vec3::Zero());
+    inputs_.assign(world_.objects.size(), StepInput{});
     const DeviceSample first = device_.read(0.0);
     device_m_ = previous_device_m_ = first.position_m;
     proxy_.reset(first.position_m);
@@ -172,12 +163,9 @@ PhysicsStepReport HapticSession::physics_step() {
     if (kind == CouplingDesc::Kind::ForceBased && proxy_.in_contact()) in.external_force_N = external_force_N_;
     if (constraint_.active) in.hook = coupling_hook(constraint_);
     // only the touched object gets the input; the others step on their own
-    const std::size_t k = static_cast<std::size_t>(settings_.object);
-    StepInput inputs[8];
-    const std::size_t n = std::min<std::size_t>(world_.objects.size(), 8);
-    inputs[k < n ? k : 0] = in;
+    inputs_[static_cast<std::size_t>(settings_.object)] = in;
     PhysicsStepReport report;
-    report.world = step_world(world_, std::span<const StepInput>(inputs, n));
+    report.world = step_world(world_, inputs_);
     const auto t1 = clock::now();
     auto t2 = t1, t3 = t1;
     if (o.surface_stale) {

@@ -83,6 +83,7 @@ private:
     Bvh bvh_;
     CouplingConstraint constraint_;
     std::vector<Vec3> external_force_N_;  ///< force-based coupling: per particle
+    std::vector<StepInput> inputs_;       ///< one per world object, sized once
     Vec3 force_N_ = Vec3::Zero();         ///< the last rendered force (on the user)
     Vec3 device_m_ = Vec3::Zero();        ///< the last device position u
     Vec3 previous_proxy_m_ = Vec3::Zero();
@@ -90,6 +91,9 @@ private:
     double time_s_ = 0.0;
     long ticks_ = 0;
 };
+
+/// The proxy settings a coupling description implies (skin ε = min(10 µm, r/10)).
+ProxySettings proxy_settings_of(const CouplingDesc& coupling);
 
 /// The highest surface point of an object's rest surface nearest its vertical axis: where
 /// the built-in "press" motion starts.

@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <new>
 
+#include "haptics/session.hpp"
+#include "haptics/trajectory_device.hpp"
 #include "tests/test_support.hpp"
 
 namespace {
@@ -49,6 +51,28 @@ TEST(NoAllocation, StepAndBlendAllocateNothing) {
     EXPECT_EQ(n, 0);
     // the counter works: a vector that grows is seen
     EXPECT_GT(count_allocations([] { std::vector<int> v(100); v.push_back(1); }), 0);
+}
+
+TEST(NoAllocation, HapticTicksAndCoupledPhysicsStepsAllocateNothing) {
+    for (auto kind : {CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::Xpbd}) {
+        World world = make_world(find_scene("paper-box"), true);
+        const Vec3 top = haptics::top_of(world.objects.at(0).model);
+        haptics::DeviceCapabilities caps;
+        haptics::TrajectoryDevice device(haptics::make_press_trajectory(top, 0.004), caps);
+        haptics::SessionSettings ss;
+        ss.coupling.kind = kind;
+        ss.coupling.force_shading = true;
+        haptics::HapticSession session(world, device, ss);
+        session.run_lockstep(0.6);  // reach contact first
+        long n = count_allocations([&] {
+            for (int k = 1; k <= 1000; ++k) {
+                session.tick(0.6 + 1e-3 * k);
+                if (k % 10 == 0) session.physics_step();
+            }
+        });
+        EXPECT_EQ(n, 0) << to_string(kind);
+        EXPECT_TRUE(session.proxy().in_contact()) << "the ticks must have been in contact";
+    }
 }
 
 }  // namespace

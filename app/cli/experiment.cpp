@@ -84,7 +84,8 @@ void print_experiment_help() {
         "Runs the paper's evaluation on the paper-box scene (method.md section 6):\n"
         "  identification: for k_f = 100, 200, 300 N/m, the k_c whose press depth equals\n"
         "                  the force-based one (the paper: 0.075, 0.15, 0.225)\n"
-        "  test 1:         press, hold, release with each (k_f, k_c) pair, both couplings\n"
+        "  test 1:         press, hold, release with each published (k_f, k_c) pair, both\n"
+        "                  couplings\n"
         "  test 2:         k_f = 300 N/m with stiffness 0.5, 0.4, 0.3, both couplings\n"
         "Writes DIR/<run>.csv (time_s, device_y_m, proxy_y_m, particle_y_m, force_y_N at the\n"
         "haptic rate), DIR/fig2.png .. fig5.png (the paper's figures 2-5), DIR/summary.md and\n"
@@ -126,7 +127,7 @@ int run_experiment(int argc, char** argv, int first) {
             PressSpec s = base;
             s.coupling = kind;
             s.k_f_N_per_m = paper_kf[k];
-            s.k_c = ids[static_cast<std::size_t>(k)].k_c;
+            s.k_c = paper_kc[k];  // the published pairs (ours are printed above)
             runs.push_back(haptics::run_press(scene, s));
             tests.push_back("test1");
         }
@@ -135,7 +136,7 @@ int run_experiment(int argc, char** argv, int first) {
             PressSpec s = base;
             s.coupling = kind;
             s.k_f_N_per_m = 300.0;
-            s.k_c = ids[2].k_c;
+            s.k_c = paper_kc[2];
             s.stiffness = stiffness;
             runs.push_back(haptics::run_press(scene, s));
             tests.push_back("test2");
