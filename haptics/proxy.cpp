@@ -192,7 +192,7 @@ void Proxy::prune() {
 // G = N N^T. Among the subsets whose multipliers are >= 0 and whose point satisfies every
 // plane, the closest to the target wins. Contacts not in that subset are dropped (the goal
 // moves away from them). Returns false (and keeps everything) when no subset is feasible.
-bool Proxy::solve(const Vec3& target, bool record_depth, Vec3& goal) {
+bool Proxy::solve(const Vec3& target, bool record_depth, Vec3& goal, bool held, bool drop) {
     const int m = num_contacts_;
     const double R = settings_.radius_m + settings_.skin_m;
     const double tol = 1e-9 * settings_.radius_m;
@@ -253,14 +253,23 @@ bool Proxy::solve(const Vec3& target, bool record_depth, Vec3& goal) {
         }
     }
     if (best == std::numeric_limits<double>::infinity()) return false;
+    if (!drop) {  // the multipliers only (friction: the depth for the real device target)
+        for (int i = 0; i < m; ++i) contacts_[i].depth_m = best_lambda[i];
+        primary_ = 0;
+        for (int i = 1; i < m; ++i)
+            if (contacts_[i].depth_m > contacts_[primary_].depth_m) primary_ = i;
+        return true;
+    }
     // keep the subset's planes, then (up to three in all) those the goal still touches
-    // with a zero multiplier: a target on the surface (friction holding the proxy) keeps them
+    // with a zero multiplier: a target on the surface (friction holding the proxy) keeps them,
+    // held by friction within a skin of the plane (still touching: evaluate keeps r + 2 skin)
+    const double keep_tol = held ? std::max(tol, settings_.skin_m) : tol;
     bool keep[kMaxContacts + 1] = {};
     int kept = 0;
     for (int i = 0; i < m; ++i)
         if (best_mask & (1u << i)) keep[i] = true, ++kept;
     for (int i = 0; i < m && kept < kMaxContacts; ++i)
-        if (!keep[i] && std::abs(pl[i].n.dot(goal) - pl[i].c) <= tol) keep[i] = true, ++kept;
+        if (!keep[i] && std::abs(pl[i].n.dot(goal) - pl[i].c) <= keep_tol) keep[i] = true, ++kept;
     int k = 0;
     for (int i = 0; i < m; ++i)
         if (keep[i]) {
@@ -382,6 +391,7 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
     if (num_contacts_ == 0) depenetrate(positions, triangles, bvh);
     Vec3 target = device_position_m;
     bool target_fixed = false;  // shading and friction adjust the target once per tick
+    bool held = false;          // the target is friction's: contacts are kept while touching
     for (int it = 0; it < settings_.max_iterations; ++it) {
         iterations_ = it + 1;
         const bool dropped = refresh(positions, triangles);
@@ -392,7 +402,7 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
         for (int i = 0; i < num_contacts_; ++i) at_feature = at_feature || contacts_[i].tangent_plane;
         if (it == 0 || dropped || at_feature) acquire(positions, triangles, bvh);
         Vec3 goal = position_;
-        if (!solve(target, !target_fixed, goal)) goal = position_;
+        if (!solve(target, !target_fixed, goal, held)) goal = position_;
         if (!target_fixed && num_contacts_ > 0) {
             target_fixed = true;
             // (3) Ruspini et al. 1997 force shading: the sub-goal is the target projected on
@@ -416,7 +426,18 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
                 if (!sliding_ && tn > settings_.friction_static * depth) sliding_ = true;
                 if (sliding_ && tn <= settings_.friction_dynamic * depth) sliding_ = false;
                 target = sliding_ ? Vec3(position_ + t * (1.0 - settings_.friction_dynamic * depth / tn)) : position_;
-                if (!solve(target, false, goal)) goal = position_;
+                // the friction target lies on or inside the frictionless solution's planes
+                // (sticking: the proxy itself), so solve() would drop them as the goal no
+                // longer moves into them; the contacts and depths of the frictionless solve
+                // are kept (solve only removes contacts, and its goal satisfies all of them)
+                std::array<ProxyContact, kMaxContacts + 1> kept;
+                const int num_kept = num_contacts_, primary_kept = primary_;
+                for (int i = 0; i < num_kept; ++i) kept[i] = contacts_[i];
+                held = true;
+                if (!solve(target, false, goal, held)) goal = position_;
+                for (int i = 0; i < num_kept; ++i) contacts_[i] = kept[i];
+                num_contacts_ = num_kept;
+                primary_ = primary_kept;
             }
         }
         if ((goal - position_).norm() <= move_eps && !dropped) break;
@@ -427,6 +448,13 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
             continue;
         }
         position_ = goal;
+    }
+    // held by friction: the depths are the multipliers for the real device target at the
+    // final contacts (a contact handed over while sliding has none of its own yet)
+    if (held && num_contacts_ > 0) {
+        refresh(positions, triangles);
+        Vec3 unused = position_;
+        if (num_contacts_ > 0) solve(device_position_m, false, unused, true, false);
     }
     finish(positions, normals, triangles);
 }

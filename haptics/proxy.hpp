@@ -106,7 +106,9 @@ private:
     void acquire(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                  const Bvh& bvh);
     void prune();
-    bool solve(const Vec3& target, bool record_depth, Vec3& goal);
+    // held: the target is friction's, keep planes the goal is within a skin of; drop = false:
+    // only record the multipliers as depths, keeping every contact
+    bool solve(const Vec3& target, bool record_depth, Vec3& goal, bool held = false, bool drop = true);
     void add_contact(const SweepHit& hit);
     void depenetrate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                      const Bvh& bvh);

@@ -6,6 +6,16 @@
 
 namespace oph::haptics {
 
+ProxySettings proxy_settings_of(const CouplingDesc& c) {
+    ProxySettings p;
+    p.radius_m = c.proxy_radius_m;
+    p.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);  // ε: kept outside the surface
+    p.force_shading = c.force_shading;
+    p.friction_static = c.friction_static;
+    p.friction_dynamic = c.friction_dynamic;
+    return p;
+}
+
 std::string session_problem(const SessionSettings& s, const World& world) {
     std::ostringstream o;
     if (s.object < 0 || s.object >= static_cast<int>(world.objects.size())) {
@@ -31,65 +41,35 @@ std::string session_problem(const SessionSettings& s, const World& world) {
     return "";
 }
 
-ProxySettings proxy_settings_of(const CouplingDesc& c) {
-    ProxySettings p;
-    p.radius_m = c.proxy_radius_m;
-    p.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);  // ε: kept outside the surface
-    p.force_shading = c.force_shading;
-    p.friction_static = c.friction_static;
-    p.friction_dynamic = c.friction_dynamic;
-    return p;
+int ticks_per_step(const World& world, const SessionSettings& s) {
+    return static_cast<int>(std::lround(world.objects[static_cast<std::size_t>(s.object)].model.solver.dt_s *
+                                        s.haptic_rate_hz));
 }
 
-HapticSession::HapticSession(World& world, Device& device, const SessionSettings& settings)
-    : world_(world), device_(device), settings_(settings), proxy_(proxy_settings_of(settings.coupling)) {
-    if (const std::string p = session_problem(settings, world); !p.empty()) throw ModelError("session: " + p);
-    world_.needs_surface = true;  // the proxy touches the surface
-    WorldObject& o = object();
-    ticks_per_step_ = static_cast<int>(std::lround(o.model.solver.dt_s * settings.haptic_rate_hz));
-    blend(o.model, o.state, o.surface);
-    o.surface_stale = false;
-    bvh_.build(o.surface.positions_m, o.model.rest_surface.triangles);
-    external_force_N_.assign(static_cast<std::size_t>(o.model.num_particles()), Vec3::Zero());
-    inputs_.assign(world_.objects.size(), StepInput{});
+// ---- the haptic side ------------------------------------------------------------------------
+
+HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings& settings,
+                       const SurfaceSnapshot& /*first*/)
+    : model_(model), device_(device), settings_(settings), proxy_(proxy_settings_of(settings.coupling)) {
     const DeviceSample first = device_.read(0.0);
     device_m_ = previous_device_m_ = first.position_m;
     proxy_.reset(first.position_m);
     previous_proxy_m_ = first.position_m;
 }
 
-void HapticSession::set_coupling(const CouplingDesc& coupling) {
-    SessionSettings s = settings_;
-    s.coupling = coupling;
-    if (const std::string p = session_problem(s, world_); !p.empty()) throw ModelError("session: " + p);
-    settings_ = s;
+void HapticSide::set_coupling(const CouplingDesc& coupling) {
+    settings_.coupling = coupling;
     const Vec3 at = proxy_.position();
     proxy_ = Proxy(proxy_settings_of(coupling));
     proxy_.reset(at);
-    wake(object());
 }
 
-int HapticSession::nearest_particle(const Vec3& p) const {
-    const WorldObject& o = world_.objects[static_cast<std::size_t>(settings_.object)];
-    int best = 0;
-    double best_d2 = 1e300;
-    for (int i = 0; i < o.model.num_particles(); ++i) {
-        const double d2 = (o.state.position_m[i] - p).squaredNorm();
-        if (d2 < best_d2) {
-            best_d2 = d2;
-            best = i;
-        }
-    }
-    return best;
-}
-
-TickRecord HapticSession::tick(double t) {
+TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessage& msg) {
     const auto t0 = std::chrono::steady_clock::now();
-    WorldObject& o = object();
-    const double h = tick_period_s();
+    const double h = 1.0 / settings_.haptic_rate_hz;
     const DeviceSample s = device_.read(t);
     if (s.valid) device_m_ = s.position_m;
-    proxy_.update(o.surface.positions_m, o.surface.normals, o.model.rest_surface.triangles, bvh_, device_m_);
+    proxy_.update(surf.positions_m, surf.normals, model_.rest_surface.triangles, surf.bvh, device_m_);
     const Vec3 l = proxy_.position();
     const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
     const Vec3 l_dot = (l - previous_proxy_m_) / h;
@@ -101,17 +81,24 @@ TickRecord HapticSession::tick(double t) {
     previous_device_m_ = device_m_;
     previous_proxy_m_ = l;
 
+    msg.contact = proxy_.in_contact();
+    msg.proxy_m = l;
+    msg.device_m = device_m_;
+    msg.force_N = force_N_;
     TickRecord r;
     r.time_s = t;
     r.device_m = device_m_;
     r.proxy_m = l;
     r.force_N = force_N_;
-    r.contact = proxy_.in_contact();
-    r.penetration_m = proxy_.penetration(o.surface.positions_m, bvh_);
+    r.contact = msg.contact;
+    r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
     int particle = -1;
-    if (r.contact) {
+    if (msg.contact) {
         const ProxyContact& pc = proxy_.primary_contact();
-        const ContactBinding b = bind_contact(o.model, pc.triangle, pc.barycentric);
+        msg.triangle = pc.triangle;
+        msg.barycentric = pc.barycentric;
+        msg.point_m = pc.point;
+        const ContactBinding b = bind_contact(model_, pc.triangle, pc.barycentric);
         double best = -1.0;
         for (int k = 0; k < b.count; ++k)
             if (b.weight[k] > best) {
@@ -119,60 +106,93 @@ TickRecord HapticSession::tick(double t) {
                 particle = b.particle[k];
             }
     }
-    if (particle < 0) particle = nearest_particle(l);
-    r.particle_m = o.state.position_m[static_cast<std::size_t>(particle)];
-    time_s_ = t;
-    ++ticks_;
+    if (particle < 0) {  // nearest particle to the proxy
+        double best_d2 = 1e300;
+        for (int i = 0; i < static_cast<int>(surf.particles_m.size()); ++i) {
+            const double d2 = (surf.particles_m[static_cast<std::size_t>(i)] - l).squaredNorm();
+            if (d2 < best_d2) {
+                best_d2 = d2;
+                particle = i;
+            }
+        }
+    }
+    r.particle_m = surf.particles_m[static_cast<std::size_t>(particle)];
     r.compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }
 
-void HapticSession::prepare_coupling() {
+// ---- the physics side -----------------------------------------------------------------------
+
+PhysicsSide::PhysicsSide(World& world, const SessionSettings& settings) : world_(world), settings_(settings) {
+    if (const std::string p = session_problem(settings, world); !p.empty()) throw ModelError("session: " + p);
+    world_.needs_surface = true;  // the proxy touches the surface
+    external_force_N_.assign(static_cast<std::size_t>(object().model.num_particles()), Vec3::Zero());
+    inputs_.assign(world_.objects.size(), StepInput{});
+}
+
+SurfaceSnapshot PhysicsSide::make_snapshot() {
+    WorldObject& o = object();
+    blend(o.model, o.state, o.surface);
+    o.surface_stale = false;
+    SurfaceSnapshot s;
+    s.positions_m = o.surface.positions_m;
+    s.normals = o.surface.normals;
+    s.particles_m = o.state.position_m;
+    s.bvh.build(s.positions_m, o.model.rest_surface.triangles);
+    s.step = steps_;
+    return s;
+}
+
+void PhysicsSide::prepare(const ContactMessage& m) {
     WorldObject& o = object();
     const CouplingDesc& c = settings_.coupling;
     constraint_.active = false;
     for (Vec3& f : external_force_N_) f.setZero();
-    if (c.kind == CouplingDesc::Kind::None || !proxy_.in_contact()) return;
-    const ProxyContact& pc = proxy_.primary_contact();
-    const ContactBinding b = bind_contact(o.model, pc.triangle, pc.barycentric);
+    if (c.kind == CouplingDesc::Kind::None || !m.contact) return;
+    const ContactBinding b = bind_contact(o.model, m.triangle, m.barycentric);
     if (c.kind == CouplingDesc::Kind::ForceBased) {
         // the conventional coupling: -F_user on the particles near the contact, explicit
-        // (it acts in the next prediction, from this tick's proxy)
-        for (int k = 0; k < b.count; ++k) external_force_N_[static_cast<std::size_t>(b.particle[k])] = -b.weight[k] * force_N_;
+        // (it acts in the next prediction, from the latest tick's proxy)
+        for (int k = 0; k < b.count; ++k)
+            external_force_N_[static_cast<std::size_t>(b.particle[k])] = -b.weight[k] * m.force_N;
         return;
     }
     constraint_.kind = c.kind == CouplingDesc::Kind::Xpbd ? CouplingConstraint::Kind::Xpbd
                                                            : CouplingConstraint::Kind::HapticConstraint;
     constraint_.active = true;
     constraint_.binding = b;
-    constraint_.proxy_offset_m = proxy_.position() - pc.point;
-    constraint_.device_m = device_m_;
+    constraint_.proxy_offset_m = m.proxy_m - m.point_m;
+    constraint_.device_m = m.device_m;
     constraint_.k_c = c.k_c;
     constraint_.k_f_N_per_m = c.k_f_N_per_m;
     constraint_.dt_s = o.model.solver.dt_s / o.model.solver.substeps;
     constraint_.lambda = 0.0;
 }
 
-PhysicsStepReport HapticSession::physics_step() {
+PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapshot& out) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
-    prepare_coupling();
+    prepare(contact);
     WorldObject& o = object();
     StepInput in;
-    const CouplingDesc::Kind kind = settings_.coupling.kind;
-    if (kind == CouplingDesc::Kind::ForceBased && proxy_.in_contact()) in.external_force_N = external_force_N_;
+    if (settings_.coupling.kind == CouplingDesc::Kind::ForceBased && contact.contact) in.external_force_N = external_force_N_;
     if (constraint_.active) in.hook = coupling_hook(constraint_);
-    // only the touched object gets the input; the others step on their own
-    inputs_[static_cast<std::size_t>(settings_.object)] = in;
+    inputs_[static_cast<std::size_t>(settings_.object)] = in;  // only the touched object
     PhysicsStepReport report;
     report.world = step_world(world_, inputs_);
+    ++steps_;
     const auto t1 = clock::now();
     auto t2 = t1, t3 = t1;
     if (o.surface_stale) {
         blend(o.model, o.state, o.surface);
         o.surface_stale = false;
         t2 = clock::now();
-        bvh_.refit(o.surface.positions_m);
+        // publish: equal sizes, so these copies allocate nothing
+        out.positions_m = o.surface.positions_m;
+        out.normals = o.surface.normals;
+        out.particles_m = o.state.position_m;
+        out.bvh.refit(out.positions_m);
+        out.step = steps_;
         t3 = clock::now();
     }
     report.deform_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
@@ -180,6 +200,34 @@ PhysicsStepReport HapticSession::physics_step() {
     report.refit_us = std::chrono::duration<double, std::micro>(t3 - t2).count();
     return report;
 }
+
+// ---- lockstep ---------------------------------------------------------------------------------
+
+HapticSession::HapticSession(World& world, Device& device, const SessionSettings& settings)
+    : settings_(settings),
+      physics_(world, settings),
+      surface_(physics_.make_snapshot()),
+      haptic_(physics_.object().model, device, settings, surface_),
+      ticks_per_step_(haptics::ticks_per_step(world, settings)) {}
+
+void HapticSession::set_coupling(const CouplingDesc& coupling) {
+    SessionSettings s = settings_;
+    s.coupling = coupling;
+    if (const std::string p = proxy_settings_problem(proxy_settings_of(coupling)); !p.empty())
+        throw ModelError("session: proxy: " + p);
+    settings_ = s;
+    haptic_.set_coupling(coupling);
+    physics_.set_coupling(coupling);
+    wake(object());
+}
+
+TickRecord HapticSession::tick(double t) {
+    time_s_ = t;
+    ++ticks_;
+    return haptic_.tick(t, surface_, contact_);
+}
+
+PhysicsStepReport HapticSession::physics_step() { return physics_.step(contact_, surface_); }
 
 void HapticSession::run_lockstep(double seconds, std::vector<TickRecord>* out,
                                  std::vector<PhysicsStepReport>* steps) {

@@ -1,9 +1,14 @@
 // A haptic session: the proxy, the coupling and a device attached to one object of a
-// world, run multi-rate (method.md section 5). tick() is the haptic loop's body (device
-// read, proxy update on the latest surface, force); physics_step() is the physics loop's
-// body (the coupling applied as the scene's kind asks, the OP step, blend, BVH refit).
-// run_lockstep() interleaves them deterministically on one thread (tests, experiments);
-// the threaded runtime calls the same two functions from two threads.
+// world, run multi-rate (method.md section 5). It has two halves that share no mutable
+// data and talk through two plain messages:
+//   HapticSide::tick()   - the 1 kHz body: device read, proxy update on the latest
+//                          SurfaceSnapshot, force; it fills a ContactMessage;
+//   PhysicsSide::step()  - the physics body: the coupling the scene asks for, from the
+//                          latest ContactMessage, the OP step, blend and BVH refit into a
+//                          SurfaceSnapshot.
+// HapticSession runs both in lockstep on one thread (deterministic: tests, experiments);
+// ThreadedSession (haptics/threaded_session.hpp) runs them on two threads through
+// lock-free triple buffers.
 #pragma once
 
 #include <vector>
@@ -42,8 +47,74 @@ struct SessionSettings {
     int object = 0;                   ///< which object of the world is touched
 };
 
+/// Haptic side -> physics side, every tick (plain data).
+struct ContactMessage {
+    bool contact = false;
+    int triangle = -1;
+    Vec3 barycentric = Vec3::Zero();
+    Vec3 point_m = Vec3::Zero();      ///< contact point on the surface
+    Vec3 proxy_m = Vec3::Zero();      ///< l
+    Vec3 device_m = Vec3::Zero();     ///< u
+    Vec3 force_N = Vec3::Zero();      ///< F_user, on the user
+};
+
+/// Physics side -> haptic side, every physics step. Sized once; copying it into a slot of
+/// the same size allocates nothing.
+struct SurfaceSnapshot {
+    std::vector<Vec3> positions_m;    ///< blended surface
+    std::vector<Vec3> normals;
+    std::vector<Vec3> particles_m;    ///< particle positions (for the records)
+    Bvh bvh;                          ///< built on the rest triangles, refitted
+    long step = 0;
+};
+
 /// "" or the problem ("field = value: expected").
 std::string session_problem(const SessionSettings& s, const World& world);
+
+/// The proxy settings a coupling description implies (skin ε = min(10 µm, r/10)).
+ProxySettings proxy_settings_of(const CouplingDesc& coupling);
+
+class HapticSide {
+public:
+    HapticSide(const Model& model, Device& device, const SessionSettings& settings,
+               const SurfaceSnapshot& first);
+    /// One tick at time t against `surface`. Allocates nothing.
+    TickRecord tick(double time_s, const SurfaceSnapshot& surface, ContactMessage& out);
+    const Proxy& proxy() const { return proxy_; }
+    const Vec3& force_N() const { return force_N_; }
+    void set_coupling(const CouplingDesc& coupling);
+
+private:
+    const Model& model_;
+    Device& device_;
+    SessionSettings settings_;
+    Proxy proxy_;
+    Vec3 force_N_ = Vec3::Zero();
+    Vec3 device_m_ = Vec3::Zero();
+    Vec3 previous_proxy_m_ = Vec3::Zero();
+    Vec3 previous_device_m_ = Vec3::Zero();
+};
+
+class PhysicsSide {
+public:
+    PhysicsSide(World& world, const SessionSettings& settings);
+    /// One physics step with the coupling of `contact`, then blend and publish into `out`
+    /// (sized by make_snapshot). Allocates nothing.
+    PhysicsStepReport step(const ContactMessage& contact, SurfaceSnapshot& out);
+    /// A snapshot of the current surface, with its BVH built (allocates: call once).
+    SurfaceSnapshot make_snapshot();
+    void set_coupling(const CouplingDesc& coupling) { settings_.coupling = coupling; }
+    WorldObject& object() { return world_.objects[static_cast<std::size_t>(settings_.object)]; }
+
+private:
+    void prepare(const ContactMessage& contact);
+    World& world_;
+    SessionSettings settings_;
+    CouplingConstraint constraint_;
+    std::vector<Vec3> external_force_N_;  ///< force-based coupling: per particle
+    std::vector<StepInput> inputs_;       ///< one per world object, sized once
+    long steps_ = 0;
+};
 
 class HapticSession {
 public:
@@ -57,43 +128,33 @@ public:
     PhysicsStepReport physics_step();
 
     /// Runs `seconds` of simulated time: ticks at the haptic rate and a physics step every
-    /// ticks_per_step() ticks. Records every tick into `out` when given (reserved first).
+    /// ticks_per_step() ticks. Records every tick (and step) when given (reserved first).
     void run_lockstep(double seconds, std::vector<TickRecord>* out = nullptr,
                       std::vector<PhysicsStepReport>* steps = nullptr);
 
     int ticks_per_step() const { return ticks_per_step_; }
     double tick_period_s() const { return 1.0 / settings_.haptic_rate_hz; }
     double time_s() const { return time_s_; }
-    const Proxy& proxy() const { return proxy_; }
-    const Vec3& force_N() const { return force_N_; }
+    const Proxy& proxy() const { return haptic_.proxy(); }
+    const Vec3& force_N() const { return haptic_.force_N(); }
     const SessionSettings& settings() const { return settings_; }
     /// Changes the coupling live (kind, k_f, k_c, ...): validated, wakes the object.
     void set_coupling(const CouplingDesc& coupling);
-    WorldObject& object() { return world_.objects[static_cast<std::size_t>(settings_.object)]; }
+    WorldObject& object() { return physics_.object(); }
 
 private:
-    void prepare_coupling();
-    int nearest_particle(const Vec3& p) const;
-
-    World& world_;
-    Device& device_;
     SessionSettings settings_;
+    PhysicsSide physics_;
+    SurfaceSnapshot surface_;
+    HapticSide haptic_;
+    ContactMessage contact_;
     int ticks_per_step_ = 10;
-    Proxy proxy_;
-    Bvh bvh_;
-    CouplingConstraint constraint_;
-    std::vector<Vec3> external_force_N_;  ///< force-based coupling: per particle
-    std::vector<StepInput> inputs_;       ///< one per world object, sized once
-    Vec3 force_N_ = Vec3::Zero();         ///< the last rendered force (on the user)
-    Vec3 device_m_ = Vec3::Zero();        ///< the last device position u
-    Vec3 previous_proxy_m_ = Vec3::Zero();
-    Vec3 previous_device_m_ = Vec3::Zero();
     double time_s_ = 0.0;
     long ticks_ = 0;
 };
 
-/// The proxy settings a coupling description implies (skin ε = min(10 µm, r/10)).
-ProxySettings proxy_settings_of(const CouplingDesc& coupling);
+/// Ticks per physics step for a world object and a haptic rate (validated by session_problem).
+int ticks_per_step(const World& world, const SessionSettings& settings);
 
 /// The highest surface point of an object's rest surface nearest its vertical axis: where
 /// the built-in "press" motion starts.

@@ -314,6 +314,76 @@ TEST(ProxyFriction, SticksInsideTheConeAndSlidesWithDynamicFrictionOutside) {
     expect_vec(p.position(), here, 1e-15);  // carried by its barycentric contact: round-off only
 }
 
+// A proxy held by friction keeps its contact planes (and the depth from the frictionless
+// solve with the real device target) while the device is below the surface: callers couple
+// to the model only while in_contact().
+TEST(ProxyFriction, KeepsItsContactWhileStickingAndWhileSliding) {
+    // z = 0 as one quad, and as four quads meeting under the press point (a vertex contact)
+    Scene quads;
+    const double h = 0.05;
+    quads.add_quad(Vec3(-h, -h, 0), Vec3(0, -h, 0), Vec3(0, 0, 0), Vec3(-h, 0, 0));
+    quads.add_quad(Vec3(0, -h, 0), Vec3(h, -h, 0), Vec3(h, 0, 0), Vec3(0, 0, 0));
+    quads.add_quad(Vec3(0, 0, 0), Vec3(h, 0, 0), Vec3(h, h, 0), Vec3(0, h, 0));
+    quads.add_quad(Vec3(-h, 0, 0), Vec3(0, 0, 0), Vec3(0, h, 0), Vec3(-h, h, 0));
+    quads.build();
+    const Scene one = floor_patch();
+    for (int variant = 0; variant < 4; ++variant) {
+        const Scene& s = variant < 2 ? one : quads;
+        const bool shade = variant % 2 == 1;
+        SCOPED_TRACE(variant < 2 ? "one quad" : "four quads");
+        SCOPED_TRACE(shade ? "force shading" : "no shading");
+        ProxySettings set;
+        set.friction_static = 0.3;
+        set.friction_dynamic = 0.2;
+        set.force_shading = shade;
+        Proxy p(set);
+        p.reset(Vec3(0, 0, 0.01));
+        const Vec3 rest(0, 0, kRest);
+        // pressed straight in, deeper every tick: sticks at the first touch point
+        int sticking = 0;
+        for (int i = 1; i <= 40; ++i) {
+            const double depth = 1e-4 * i;
+            s.tick(p, Vec3(0, 0, -depth));
+            ASSERT_TRUE(p.in_contact()) << "tick " << i;
+            ASSERT_GE(p.num_constraints(), 1) << "tick " << i;
+            EXPECT_NEAR(p.primary_contact().depth_m, kRest + depth, 1e-12) << "tick " << i;
+            EXPECT_NEAR(p.position().z(), kRest, 1e-12);
+            if (!p.sliding()) ++sticking;
+        }
+        EXPECT_EQ(sticking, 40);
+        expect_vec(p.position(), rest, 1e-12);
+        // a small tangential offset inside the cone: still sticking, still in contact
+        const double depth = 0.004;
+        for (int i = 0; i < 5; ++i) {
+            s.tick(p, rest + Vec3(0.2 * depth, 0, -depth));
+            EXPECT_FALSE(p.sliding());
+            ASSERT_TRUE(p.in_contact());
+            ASSERT_GE(p.num_constraints(), 1);
+            EXPECT_NEAR(p.primary_contact().depth_m, depth, 1e-12);
+            expect_vec(p.position(), rest, 1e-12);
+        }
+        // dragged sideways below the surface: slides, lagging, and stays in contact
+        bool slid = false;
+        for (int i = 1; i <= 50; ++i) {
+            const Vec3 u = rest + Vec3(0.2 * depth + 2e-4 * i, 0, -depth);
+            s.tick(p, u);
+            slid = slid || p.sliding();
+            ASSERT_TRUE(p.in_contact()) << "slide tick " << i;
+            ASSERT_GE(p.num_constraints(), 1) << "slide tick " << i;
+            EXPECT_NEAR(p.primary_contact().depth_m, depth, 1e-9) << "slide tick " << i;
+            EXPECT_NEAR(p.position().z(), kRest, 1e-12);
+            EXPECT_LE(p.position().x(), u.x() + 1e-12);
+        }
+        EXPECT_TRUE(slid);
+        EXPECT_TRUE(p.sliding());
+        EXPECT_GT(p.position().x(), 0.2 * depth);
+        // the device leaves the surface: contact is lost
+        s.tick(p, p.position() + Vec3(0, 0, 0.005));
+        EXPECT_FALSE(p.in_contact());
+        EXPECT_EQ(p.num_constraints(), 0);
+    }
+}
+
 TEST(ProxyTeleport, DeviceTenCentimetresInsideLeavesProxyOnTheSurface) {
     const Scene s = box_asset();
     Proxy p;

@@ -12,6 +12,8 @@
 #include "app/cli/haptic_run.hpp"
 #include "haptics/metrics.hpp"
 #include "haptics/session.hpp"
+#include "haptics/threaded_session.hpp"
+#include <thread>
 
 namespace oph::cli {
 namespace {
@@ -48,7 +50,7 @@ void print_simulate_help() {
         "usage: op-haptics-cli simulate [--scene NAME|FILE] [--steps N] [--no-blend] [--json]\n"
         "                               [--trajectory press|FILE.csv] [--device trajectory|hand]\n"
         "                               [--coupling force|constraint|xpbd] [--k-f N_PER_M] [--k-c K]\n"
-        "                               [--depth-mm D]\n"
+        "                               [--depth-mm D] [--realtime]\n"
         "\n"
         "Steps the scene's objects and prints the median time per step of each phase (Deform:\n"
         "the OP step of method.md section 1; Blend: skinning the surface, section 2), then the\n"
@@ -71,6 +73,9 @@ void print_simulate_help() {
         "  --k-f K          virtual-coupling spring k_f (N/m, default the scene's or 300)\n"
         "  --k-c K          haptic-constraint stiffness k_c in [0, 1] (default 0.225)\n"
         "  --depth-mm D     press depth below the top (default 5 mm)\n"
+        "  --realtime       run the haptic loop and the physics on their own threads in real\n"
+        "                   time (paced at 1 kHz and the physics rate) instead of lockstep, and\n"
+        "                   report the haptic period p50/p99/max and overruns\n"
         "  --json           one JSON object on the last line: scene, steps, dt_s, particles,\n"
         "                   vertices, deform_us, blend_us (medians per step, us),\n"
         "                   max_displacement_m, finite, asleep_steps; with a device also\n"
@@ -89,7 +94,7 @@ int run_simulate(int argc, char** argv, int first) {
         }
     const Args args(argc, argv, first,
                     {"scene", "steps", "trajectory", "device", "coupling", "k-f", "k-c", "depth-mm"},
-                    {"json", "no-blend"});
+                    {"json", "no-blend", "realtime"});
     Scene scene = find_scene(args.str("scene", "bunny"));
     std::string trajectory = args.str("trajectory", scene.device.trajectory);
     const bool haptic = !trajectory.empty() || scene.device.kind != DeviceDesc::Kind::None;
@@ -136,6 +141,28 @@ int run_simulate(int argc, char** argv, int first) {
         haptics::SessionSettings ss;
         ss.coupling = coupling;
         ss.haptic_rate_hz = scene.device.haptic_rate_hz;
+        if (args.flag("realtime")) {
+            haptics::ThreadedSession rt(world, *device, ss);
+            rt.start();
+            std::this_thread::sleep_for(std::chrono::duration<double>(path.time_s.back() + 0.2));
+            rt.stop();
+            const haptics::TimingStats h = rt.haptic_stats(), p = rt.physics_stats();
+            std::printf("real time: %s\n", rt.realtime().message.c_str());
+            std::printf("haptic loop: %ld ticks, period p50 %.1f us, p99 %.1f us, max %.1f us, overruns %llu; "
+                        "compute p99 %.2f us\n",
+                        rt.haptic_ticks(), 1e6 * h.period_p50_s, 1e6 * h.period_p99_s, 1e6 * h.period_max_s,
+                        static_cast<unsigned long long>(h.overruns), 1e6 * h.compute_p99_s);
+            std::printf("physics loop: %ld steps, period p50 %.1f us, p99 %.1f us; compute p50 %.1f us\n",
+                        rt.physics_steps(), 1e6 * p.period_p50_s, 1e6 * p.period_p99_s, 1e6 * p.compute_p50_s);
+            if (args.flag("json"))
+                std::printf("{\"scene\":\"%s\",\"haptic_ticks\":%ld,\"physics_steps\":%ld,\"haptic_period_p50_us\":%.3f,"
+                            "\"haptic_period_p99_us\":%.3f,\"haptic_period_max_us\":%.3f,\"overruns\":%llu,"
+                            "\"realtime_granted\":%s}\n",
+                            scene.name.c_str(), rt.haptic_ticks(), rt.physics_steps(), 1e6 * h.period_p50_s,
+                            1e6 * h.period_p99_s, 1e6 * h.period_max_s, static_cast<unsigned long long>(h.overruns),
+                            rt.realtime().granted ? "true" : "false");
+            return all_finite(world.objects.front().state) ? 0 : 1;
+        }
         haptics::HapticSession session(world, *device, ss);
         const double seconds = args.has("steps") ? static_cast<double>(args.integer("steps", 1, 1, 10000000)) * dt
                                                  : path.time_s.back() + 0.2;

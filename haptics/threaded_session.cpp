@@ -1,0 +1,89 @@
+#include "haptics/threaded_session.hpp"
+
+namespace oph::haptics {
+
+namespace {
+
+PacedLoopConfig loop_at(double rate_hz) {
+    PacedLoopConfig c;
+    c.rate_Hz = rate_hz;
+    return c;
+}
+
+}  // namespace
+
+ThreadedSession::ThreadedSession(World& world, Device& device, const SessionSettings& settings)
+    : world_(world),
+      settings_(settings),
+      physics_(world, settings),
+      surfaces_(physics_.make_snapshot()),
+      haptic_coupling_(settings.coupling),
+      physics_coupling_(settings.coupling),
+      haptic_loop_(loop_at(settings.haptic_rate_hz)),
+      physics_loop_(loop_at(1.0 / physics_.object().model.solver.dt_s)) {
+    haptic_ = std::make_unique<HapticSide>(physics_.object().model, device, settings, surfaces_.front());
+}
+
+ThreadedSession::~ThreadedSession() { stop(); }
+
+void ThreadedSession::start() {
+    if (running_) return;
+    stop_ = false;
+    running_ = true;
+    std::atomic<bool> asked{false};
+    haptic_thread_ = std::thread([this, &asked] {
+        realtime_ = request_realtime_scheduling();
+        asked = true;
+        haptic_loop_.run(
+            [this](double t) {
+                surfaces_.update();  // the latest surface, if a new one was published
+                // a live coupling change (CouplingDesc is plain data: no allocation)
+                if (haptic_coupling_.update()) haptic_->set_coupling(haptic_coupling_.front());
+                ContactMessage& msg = contacts_.write_buffer();
+                const TickRecord r = haptic_->tick(t, surfaces_.front(), msg);
+                contacts_.publish();
+                ticks_.write(r);
+                haptic_ticks_.fetch_add(1, std::memory_order_relaxed);
+            },
+            stop_);
+    });
+    while (!asked) std::this_thread::yield();  // realtime_ is set before start() returns
+    physics_thread_ = std::thread([this] {
+        physics_loop_.run(
+            [this](double) {
+                contacts_.update();
+                if (physics_coupling_.update()) {
+                    physics_.set_coupling(physics_coupling_.front());
+                    wake(physics_.object());
+                }
+                physics_.step(contacts_.front(), surfaces_.write_buffer());
+                surfaces_.publish();
+                physics_steps_.fetch_add(1, std::memory_order_relaxed);
+            },
+            stop_);
+    });
+}
+
+void ThreadedSession::stop() {
+    if (!running_) return;
+    stop_ = true;
+    if (haptic_thread_.joinable()) haptic_thread_.join();
+    if (physics_thread_.joinable()) physics_thread_.join();
+    running_ = false;
+}
+
+void ThreadedSession::set_coupling(const CouplingDesc& coupling) {
+    SessionSettings s = settings_;
+    s.coupling = coupling;
+    if (const std::string p = session_problem(s, world_); !p.empty()) throw ModelError("session: " + p);
+    settings_ = s;
+    haptic_coupling_.write(coupling);
+    physics_coupling_.write(coupling);
+}
+
+TickRecord ThreadedSession::latest_tick() {
+    ticks_.update();
+    return ticks_.front();
+}
+
+}  // namespace oph::haptics

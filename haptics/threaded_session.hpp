@@ -1,0 +1,65 @@
+// The multi-rate runtime (method.md section 5): the haptic side on its own thread, paced at
+// the haptic rate (1 kHz default), and the physics side on another, at the physics rate.
+// They exchange plain-data messages through lock-free triple buffers: the haptic loop never
+// waits for a physics step, allocates nothing, takes no lock and logs nothing.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <thread>
+
+#include "haptics/paced_loop.hpp"
+#include "haptics/session.hpp"
+#include "haptics/triple_buffer.hpp"
+
+namespace oph::haptics {
+
+class ThreadedSession {
+public:
+    /// The world and device must outlive the session. Throws ModelError for bad settings.
+    ThreadedSession(World& world, Device& device, const SessionSettings& settings);
+    ~ThreadedSession();
+    ThreadedSession(const ThreadedSession&) = delete;
+    ThreadedSession& operator=(const ThreadedSession&) = delete;
+
+    /// Starts both threads (asks for real-time scheduling for the haptic one: the result is
+    /// in realtime()). Returns at once.
+    void start();
+    /// Stops both threads and joins them.
+    void stop();
+    bool running() const { return running_; }
+
+    /// Whether SCHED_FIFO was granted to the haptic thread, and why not.
+    const RealtimeResult& realtime() const { return realtime_; }
+    TimingStats haptic_stats() const { return haptic_loop_.stats(); }
+    TimingStats physics_stats() const { return physics_loop_.stats(); }
+    long haptic_ticks() const { return haptic_ticks_.load(std::memory_order_relaxed); }
+    long physics_steps() const { return physics_steps_.load(std::memory_order_relaxed); }
+    /// The latest tick, for one observer thread (a UI, a recorder), without locking.
+    TickRecord latest_tick();
+    /// Changes the coupling live (kind, k_f, k_c, proxy options) from one control thread:
+    /// validated here, then picked up by each loop at its next tick through a triple buffer.
+    void set_coupling(const CouplingDesc& coupling);
+
+private:
+    World& world_;
+    SessionSettings settings_;
+    PhysicsSide physics_;
+    TripleBuffer<SurfaceSnapshot> surfaces_;   ///< physics -> haptic
+    TripleBuffer<ContactMessage> contacts_;    ///< haptic -> physics
+    TripleBuffer<TickRecord> ticks_;           ///< haptic -> observers
+    TripleBuffer<CouplingDesc> haptic_coupling_;   ///< control -> haptic
+    TripleBuffer<CouplingDesc> physics_coupling_;  ///< control -> physics
+    std::unique_ptr<HapticSide> haptic_;
+    PacedLoop haptic_loop_;
+    PacedLoop physics_loop_;
+    std::atomic<bool> stop_{false};
+    std::atomic<long> haptic_ticks_{0};
+    std::atomic<long> physics_steps_{0};
+    std::thread haptic_thread_;
+    std::thread physics_thread_;
+    RealtimeResult realtime_;
+    bool running_ = false;
+};
+
+}  // namespace oph::haptics

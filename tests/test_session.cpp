@@ -1,0 +1,120 @@
+// The haptic session's hard cases: everything stays finite and the force bounded.
+#include <gtest/gtest.h>
+
+#include "haptics/metrics.hpp"
+#include "haptics/session.hpp"
+#include "haptics/trajectory_device.hpp"
+
+namespace oph::haptics {
+namespace {
+
+struct PlayedRun {
+    std::vector<TickRecord> records;
+    bool finite = true;
+};
+
+// Plays `path` on the paper box with the given coupling.
+PlayedRun play(const Trajectory& path, CouplingDesc::Kind kind, double k_c, int iterations = 10) {
+    Scene scene = find_scene("paper-box");
+    scene.objects[0].solver.iterations = iterations;
+    World world = make_world(scene, true);
+    DeviceCapabilities caps;
+    caps.max_force_N = 20.0;
+    TrajectoryDevice device(path, caps);
+    SessionSettings ss;
+    ss.coupling.kind = kind;
+    ss.coupling.k_c = k_c;
+    HapticSession session(world, device, ss);
+    PlayedRun r;
+    session.run_lockstep(path.time_s.back() + 0.3, &r.records);
+    r.finite = all_finite(world.objects[0].state);
+    for (const TickRecord& t : r.records) r.finite = r.finite && t.force_N.allFinite() && t.proxy_m.allFinite();
+    return r;
+}
+
+Vec3 box_top() { return top_of(build_models(find_scene("paper-box")).at(0)); }
+
+void expect_bounded(const PlayedRun& r, double max_force) {
+    EXPECT_TRUE(r.finite);
+    for (const TickRecord& t : r.records) EXPECT_LE(t.force_N.norm(), max_force + 1e-9);
+}
+
+TEST(SessionHardCases, StiffnessOfTheConstraintAtZeroAndOne) {
+    const Trajectory press = make_press_trajectory(box_top(), 0.005);
+    const PlayedRun none = play(press, CouplingDesc::Kind::HapticConstraint, 0.0);
+    const PlayedRun full = play(press, CouplingDesc::Kind::HapticConstraint, 1.0);
+    expect_bounded(none, 20.0);
+    expect_bounded(full, 20.0);
+    // k_c = 0 never pushes: the surface stays put, so the proxy (radius 1 mm, skin 10 µm)
+    // holds the top and the force is the spring over 5 mm + 1.01 mm: 300 N/m x 6.01 mm
+    const RunMetrics m0 = measure_run(none.records, Vec3::UnitY(), 0.001, 1.5, 2.5);
+    EXPECT_NEAR(m0.max_force_N, 300.0 * 0.00601, 0.005);
+    // k_c = 1 pushes hardest: less force than k_c = 0
+    const RunMetrics m1 = measure_run(full.records, Vec3::UnitY(), 0.001, 1.5, 2.5);
+    EXPECT_LT(m1.max_force_N, m0.max_force_N);
+}
+
+TEST(SessionHardCases, DeviceExactlyAtTheProxyGivesZeroForce) {
+    const Vec3 top = box_top();
+    Trajectory rest;
+    rest.time_s = {0.0, 1.0};
+    rest.position_m = {top + Vec3(0, 0.001 + 1e-5, 0), top + Vec3(0, 0.001 + 1e-5, 0)};  // d = 0
+    const PlayedRun r = play(rest, CouplingDesc::Kind::HapticConstraint, 0.225);
+    expect_bounded(r, 1e-6);
+}
+
+TEST(SessionHardCases, DeviceTeleportedTenCentimetresInside) {
+    const Vec3 top = box_top();
+    Trajectory jump;
+    jump.time_s = {0.0, 0.5, 0.501, 1.5};
+    jump.position_m = {top + Vec3(0, 0.01, 0), top + Vec3(0, 0.01, 0), top - Vec3(0, 0.1, 0), top - Vec3(0, 0.1, 0)};
+    for (auto kind : {CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::Xpbd, CouplingDesc::Kind::ForceBased}) {
+        const PlayedRun r = play(jump, kind, 0.225);
+        SCOPED_TRACE(to_string(kind));
+        // 10 cm is five times the box: it is crushed through its held base, so the proxy
+        // cannot stay above it; what must hold is a finite state and a clamped force
+        expect_bounded(r, 20.0);
+        EXPECT_GT(measure_run(r.records, Vec3::UnitY(), 0.001, 0.6, 1.5).max_force_N, 0.0);
+    }
+    // a jump within the object's size (1 cm into the 2 cm box) keeps the proxy outside
+    jump.position_m[2] = jump.position_m[3] = top - Vec3(0, 0.01, 0);
+    const PlayedRun r = play(jump, CouplingDesc::Kind::HapticConstraint, 0.225);
+    expect_bounded(r, 20.0);
+    EXPECT_EQ(measure_run(r.records, Vec3::UnitY(), 0.001, 0.6, 1.5).pop_through, 0);
+}
+
+TEST(SessionHardCases, ProxyOnAnEdgeAndOnAVertex) {
+    const Aabb b = bounds(build_models(find_scene("paper-box")).at(0).rest_surface.positions);
+    for (const Vec3& at : {Vec3(b.center().x(), b.hi.y(), b.hi.z()), Vec3(b.hi.x(), b.hi.y(), b.hi.z())}) {
+        // press diagonally into the edge / the corner
+        Trajectory path = make_press_trajectory(at, 0.003);
+        for (Vec3& p : path.position_m) p += 0.3 * (p.y() - at.y()) * Vec3(0, 0, 1);
+        const PlayedRun r = play(path, CouplingDesc::Kind::HapticConstraint, 0.225);
+        expect_bounded(r, 20.0);
+        const RunMetrics m = measure_run(r.records, Vec3::UnitY(), 0.001, 1.5, 2.5);
+        EXPECT_EQ(m.pop_through, 0);
+        EXPECT_GT(m.max_force_N, 0.05) << "it touched";
+    }
+}
+
+TEST(SessionHardCases, OneIteration) {
+    const PlayedRun r = play(make_press_trajectory(box_top(), 0.005), CouplingDesc::Kind::HapticConstraint, 0.225, 1);
+    expect_bounded(r, 20.0);
+    const RunMetrics m = measure_run(r.records, Vec3::UnitY(), 0.001, 1.5, 2.5);
+    EXPECT_EQ(m.pop_through, 0);
+    EXPECT_LT(m.p2p_force_N, 0.01);
+}
+
+TEST(SessionHardCases, XpbdForceIsIndependentOfIterationsAndStep) {
+    // XPBD's compliance 1/k_f is physical: the settled force barely depends on n_s
+    auto settled = [](int iterations) {
+        const PlayedRun r = play(make_press_trajectory(box_top(), 0.005), CouplingDesc::Kind::Xpbd, 0.0, iterations);
+        return measure_run(r.records, Vec3::UnitY(), 0.001, 1.5, 2.5);
+    };
+    const RunMetrics a = settled(5), b = settled(40);
+    EXPECT_GT(a.max_force_N, 0.0);
+    EXPECT_NEAR(a.max_force_N, b.max_force_N, 0.25 * b.max_force_N);
+}
+
+}  // namespace
+}  // namespace oph::haptics
