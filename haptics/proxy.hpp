@@ -38,7 +38,10 @@ struct ProxySettings {
     bool force_shading = false;   ///< interpolated vertex normals (Morgenbesser & Srinivasan 1996)
     double friction_static = 0.0; ///< mu_s: sticks while |tangential offset| <= mu_s * depth
     double friction_dynamic = 0.0;///< mu_d <= mu_s: while sliding, lags by mu_d * depth
-    int max_iterations = 8;       ///< constraint/sweep iterations per tick, 1..64
+    int max_iterations = 4;       ///< constraint/sweep iterations per tick, 1..64: the bound on a
+                                  ///< tick's cost (p99 7.7 us on the full bunny); motion left
+                                  ///< over (rolling off a crease, a new third plane) finishes
+                                  ///< in the next tick
 };
 
 /// "" when usable, else the first problem as "field = value: expected ...".

@@ -64,14 +64,15 @@ TEST(NoAllocation, HapticTicksAndCoupledPhysicsStepsAllocateNothing) {
         ss.coupling.force_shading = true;
         haptics::HapticSession session(world, device, ss);
         session.run_lockstep(0.6);  // reach contact first
+        int in_contact = 0;
         long n = count_allocations([&] {
             for (int k = 1; k <= 1000; ++k) {
-                session.tick(0.6 + 1e-3 * k);
+                in_contact += session.tick(0.6 + 1e-3 * k).contact ? 1 : 0;
                 if (k % 10 == 0) session.physics_step();
             }
         });
         EXPECT_EQ(n, 0) << to_string(kind);
-        EXPECT_TRUE(session.proxy().in_contact()) << "the ticks must have been in contact";
+        EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
     }
 }
 

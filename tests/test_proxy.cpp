@@ -147,10 +147,14 @@ TEST(ProxyConcave, CornerOfThreePlanesEndsAtTheCornerPoint) {
     s.build();
     Proxy p;
     p.reset(Vec3(0.02, 0.015, 0.01));
+    // with the default bound of 4 iterations a tick, the three planes are picked up over
+    // two ticks of a held device (one sweep per new plane)
+    s.tick(p, Vec3(-0.004, -0.003, -0.006));
     s.tick(p, Vec3(-0.004, -0.003, -0.006));
     EXPECT_EQ(p.num_constraints(), 3);
     expect_vec(p.position(), Vec3(kRest, kRest, kRest), 1e-14);
     // the goal moves out of one wall: that constraint is dropped
+    s.tick(p, Vec3(0.01, -0.003, -0.006));
     s.tick(p, Vec3(0.01, -0.003, -0.006));
     EXPECT_EQ(p.num_constraints(), 2);
     expect_vec(p.position(), Vec3(0.01, kRest, kRest), 1e-14);
