@@ -5,6 +5,14 @@
 
 namespace oph::cli {
 
+bool wants_help(int argc, char** argv, int first) {
+    for (int i = first; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--help" || a == "-h") return true;
+    }
+    return false;
+}
+
 Args::Args(int argc, char** argv, int first, const std::set<std::string>& valued,
            const std::set<std::string>& flags) {
     for (int i = first; i < argc; ++i) {

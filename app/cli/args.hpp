@@ -14,6 +14,9 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+/// Whether argv[first..] asks for --help or -h.
+bool wants_help(int argc, char** argv, int first);
+
 class Args {
 public:
     /// Parses argv[first..]: "--name value" for names in `valued`, "--name" for `flags`.

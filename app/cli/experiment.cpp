@@ -94,11 +94,10 @@ void print_experiment_help() {
 }
 
 int run_experiment(int argc, char** argv, int first) {
-    for (int i = first; i < argc; ++i)
-        if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-            print_experiment_help();
-            return 0;
-        }
+    if (wants_help(argc, argv, first)) {
+        print_experiment_help();
+        return 0;
+    }
     if (first >= argc || std::string(argv[first]) != "paper")
         throw UsageError("expected 'experiment paper --out DIR' (the only experiment so far)");
     const Args args(argc, argv, first + 1, {"out", "scene"}, {});

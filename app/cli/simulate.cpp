@@ -87,11 +87,10 @@ void print_simulate_help() {
 }
 
 int run_simulate(int argc, char** argv, int first) {
-    for (int i = first; i < argc; ++i)
-        if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-            print_simulate_help();
-            return 0;
-        }
+    if (wants_help(argc, argv, first)) {
+        print_simulate_help();
+        return 0;
+    }
     const Args args(argc, argv, first,
                     {"scene", "steps", "trajectory", "device", "coupling", "k-f", "k-c", "depth-mm"},
                     {"json", "no-blend", "realtime"});

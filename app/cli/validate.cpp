@@ -20,11 +20,10 @@ void print_validate_help() {
 }
 
 int run_validate(int argc, char** argv, int first) {
-    for (int i = first; i < argc; ++i)
-        if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-            print_validate_help();
-            return 0;
-        }
+    if (wants_help(argc, argv, first)) {
+        print_validate_help();
+        return 0;
+    }
     const Args args(argc, argv, first, {"scene"}, {});
     if (!args.has("scene")) throw UsageError("--scene is required");
     const Scene scene = find_scene(args.str("scene", ""));
