@@ -104,6 +104,15 @@ Vec3 unit_of(TableReader& r, const std::string& key, const Vec3& fallback) {
     return v->normalized();
 }
 
+// A required centre (m) and a required radius in (0, 1000] m.
+FixedBall required_ball(TableReader& p, const std::string& center_key, const std::string& radius_hint) {
+    const auto center = p.vec3(center_key);
+    const auto radius = p.number("radius_m");
+    if (!center) p.fail(center_key, "is required");
+    if (!radius) p.fail("radius_m", "is required" + radius_hint);
+    return FixedBall{*center, p.require_range("radius_m", *radius, 0.0, 1e3, true)};
+}
+
 void read_effects(TableReader& r, SceneWide& w, const std::string& file) {
     if (const toml::table* t = r.table("gravity")) {
         TableReader g(*t, "effects.gravity", file);
@@ -133,12 +142,9 @@ void read_effects(TableReader& r, SceneWide& w, const std::string& file) {
     for (const toml::table* t : r.tables("sphere")) {
         TableReader p(*t, "effects.sphere[" + std::to_string(k++) + "]", file);
         SphereCollider c;
-        const auto center = p.vec3("center_m");
-        const auto radius = p.number("radius_m");
-        if (!center) p.fail("center_m", "is required");
-        if (!radius) p.fail("radius_m", "is required");
-        c.center_m = *center;
-        c.radius_m = p.require_range("radius_m", *radius, 0.0, 1e3, true);
+        const FixedBall ball = required_ball(p, "center_m", "");
+        c.center_m = ball.center_m;
+        c.radius_m = ball.radius_m;
         c.friction = friction_of(p);
         p.finish();
         w.effects.spheres.push_back(c);
@@ -146,15 +152,8 @@ void read_effects(TableReader& r, SceneWide& w, const std::string& file) {
     k = 0;
     for (const toml::table* t : r.tables("anchor")) {
         TableReader p(*t, "effects.anchor[" + std::to_string(k++) + "]", file);
-        FixedBall b;
-        const auto center = p.vec3("position_m");
-        const auto radius = p.number("radius_m");
-        if (!center) p.fail("position_m", "is required");
-        if (!radius) p.fail("radius_m", "is required (particles within it are held)");
-        b.center_m = *center;
-        b.radius_m = p.require_range("radius_m", *radius, 0.0, 1e3, true);
+        w.anchors.push_back(required_ball(p, "position_m", " (particles within it are held)"));
         p.finish();
-        w.anchors.push_back(b);
     }
     r.finish();
 }

@@ -390,41 +390,39 @@ int paeth(int a, int b, int c) {
     return c;
 }
 
-// Applies PNG filter `type` to one row (`prior` is the row above, or zeros).
-void filter_row(int type, const std::uint8_t* row, const std::uint8_t* prior, std::size_t n,
-                int bpp, std::uint8_t* dst) {
-    for (std::size_t i = 0; i < n; ++i) {
-        const int a = i >= static_cast<std::size_t>(bpp) ? row[i - static_cast<std::size_t>(bpp)] : 0;
-        const int b = prior[i];
-        const int c = i >= static_cast<std::size_t>(bpp) ? prior[i - static_cast<std::size_t>(bpp)] : 0;
-        int pred = 0;
-        switch (type) {
-            case 1: pred = a; break;
-            case 2: pred = b; break;
-            case 3: pred = (a + b) / 2; break;
-            case 4: pred = paeth(a, b, c); break;
-            default: pred = 0; break;
-        }
-        dst[i] = static_cast<std::uint8_t>(row[i] - pred);
+// The PNG filter predictor of byte i from its left (a), upper (b) and upper-left (c)
+// neighbours; types 0-4 (PNG spec section 9). The caller has checked the type.
+int predict(int type, int a, int b, int c) {
+    switch (type) {
+        case 1: return a;
+        case 2: return b;
+        case 3: return (a + b) / 2;
+        case 4: return paeth(a, b, c);
+        default: return 0;
     }
 }
 
-void unfilter_row(int type, std::uint8_t* row, const std::uint8_t* prior, std::size_t n, int bpp) {
+// Runs the predictor over one row: out = src - pred (filter, sign -1) or out = src + pred
+// (unfilter, sign +1, in place: src == out, so `a` is read from the restored bytes, as the
+// format requires). `prior` is the row above (restored), or zeros.
+void apply_filter(int type, const std::uint8_t* src, const std::uint8_t* prior, std::size_t n, int bpp,
+                  std::uint8_t* out, int sign) {
+    const std::size_t step = static_cast<std::size_t>(bpp);
     for (std::size_t i = 0; i < n; ++i) {
-        const int a = i >= static_cast<std::size_t>(bpp) ? row[i - static_cast<std::size_t>(bpp)] : 0;
-        const int b = prior[i];
-        const int c = i >= static_cast<std::size_t>(bpp) ? prior[i - static_cast<std::size_t>(bpp)] : 0;
-        int pred = 0;
-        switch (type) {
-            case 0: pred = 0; break;
-            case 1: pred = a; break;
-            case 2: pred = b; break;
-            case 3: pred = (a + b) / 2; break;
-            case 4: pred = paeth(a, b, c); break;
-            default: fail("PNG row has an invalid filter type " + std::to_string(type));
-        }
-        row[i] = static_cast<std::uint8_t>(row[i] + pred);
+        const int a = i >= step ? src[i - step] : 0;
+        const int c = i >= step ? prior[i - step] : 0;
+        out[i] = static_cast<std::uint8_t>(src[i] + sign * predict(type, a, prior[i], c));
     }
+}
+
+void filter_row(int type, const std::uint8_t* row, const std::uint8_t* prior, std::size_t n,
+                int bpp, std::uint8_t* dst) {
+    apply_filter(type, row, prior, n, bpp, dst, -1);
+}
+
+void unfilter_row(int type, std::uint8_t* row, const std::uint8_t* prior, std::size_t n, int bpp) {
+    if (type < 0 || type > 4) fail("PNG row has an invalid filter type " + std::to_string(type));
+    apply_filter(type, row, prior, n, bpp, row, +1);
 }
 
 void check_image(const Image& image) {
