@@ -87,3 +87,65 @@ if(OPH_BUILD_BENCHMARKS)
   add_executable(oph_bench_engine ${OPH_BENCH_SOURCES})
   target_link_libraries(oph_bench_engine PRIVATE oph_haptics benchmark::benchmark)
 endif()
+
+# ---- render + app core + app shell (issue 6) -----------------------------------
+# app/core: scene load, the parameter-change path, stepping (no GL, no ImGui).
+# render/: the GL 3.3 core renderer, compiled once; its gl* calls are direct prototypes
+# resolved by whichever GL library the executable links: libGL for the window
+# (op-haptics), libOSMesa for snapshots (op-haptics-cli, oph_tests). Never both in one
+# process: they export the same gl* symbols.
+file(GLOB OPH_APP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/core/*.cpp)
+add_library(oph_app_core STATIC ${OPH_APP_CORE_SOURCES})
+target_link_libraries(oph_app_core PUBLIC oph_haptics oph_report)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OPH_IMGUI REQUIRED IMPORTED_TARGET imgui)
+pkg_check_modules(OPH_OSMESA REQUIRED IMPORTED_TARGET osmesa)
+set(OPH_IMGUI_BACKENDS /usr/share/doc/libimgui-dev/examples/backends)
+
+add_library(oph_render STATIC ${CMAKE_SOURCE_DIR}/render/camera.cpp ${CMAKE_SOURCE_DIR}/render/renderer.cpp)
+target_include_directories(oph_render PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(oph_render PUBLIC Eigen3::Eigen)
+
+# Debian's libimgui.a holds an OpenGL 3 backend whose loader dlopens libGL; this object
+# library compiles the shipped backend source with direct prototypes instead, and is linked
+# (as objects, so it wins over the archive's member) into every executable.
+add_library(oph_imgui_gl3 OBJECT ${OPH_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp)
+target_compile_definitions(oph_imgui_gl3 PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM)
+target_compile_options(oph_imgui_gl3 PRIVATE -w -include ${CMAKE_SOURCE_DIR}/render/gl.hpp)
+target_link_libraries(oph_imgui_gl3 PUBLIC PkgConfig::OPH_IMGUI)
+target_include_directories(oph_imgui_gl3 SYSTEM PUBLIC /usr/include/imgui/backends)
+
+add_library(oph_shell STATIC ${CMAKE_SOURCE_DIR}/app/shell/panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/frame.cpp)
+target_link_libraries(oph_shell PUBLIC oph_app_core oph_render PkgConfig::OPH_IMGUI)
+target_include_directories(oph_shell SYSTEM PUBLIC /usr/include/imgui /usr/include/imgui/backends)
+
+add_library(oph_snapshot STATIC ${CMAKE_SOURCE_DIR}/render/offscreen.cpp ${CMAKE_SOURCE_DIR}/app/shell/snapshot_image.cpp)
+target_link_libraries(oph_snapshot PUBLIC oph_shell PkgConfig::OPH_OSMESA)
+target_link_libraries(op-haptics-cli PRIVATE oph_snapshot oph_imgui_gl3)
+
+find_package(glfw3 REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL GLX)
+file(GLOB OPH_GUI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/gui/*.cpp)
+add_executable(op-haptics ${OPH_GUI_SOURCES})
+target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX)
+
+if(OPH_BUILD_TESTS)
+  target_link_libraries(oph_tests PRIVATE oph_snapshot oph_imgui_gl3)
+  target_compile_definitions(oph_tests PRIVATE OPH_GUI_PATH="$<TARGET_FILE:op-haptics>"
+    OPH_GOLDEN_DIR="${CMAKE_SOURCE_DIR}/tests/golden")
+  add_dependencies(oph_tests op-haptics)
+  # golden-image comparisons: one test per line of tests/golden/cases.txt
+  # ("NAME snapshot options..."), the same list tests/golden/regenerate.sh renders
+  file(STRINGS ${CMAKE_SOURCE_DIR}/tests/golden/cases.txt OPH_GOLDEN_CASES REGEX "^[a-z]")
+  foreach(line IN LISTS OPH_GOLDEN_CASES)
+    separate_arguments(words UNIX_COMMAND "${line}")
+    list(POP_FRONT words name)
+    add_test(NAME golden.${name}
+      COMMAND op-haptics-cli snapshot ${words}
+        --out ${CMAKE_BINARY_DIR}/golden/${name}.png
+        --compare ${CMAKE_SOURCE_DIR}/tests/golden/${name}.png
+        --diff ${CMAKE_BINARY_DIR}/golden/${name}-diff.png)
+    set_tests_properties(golden.${name} PROPERTIES TIMEOUT 120)
+  endforeach()
+endif()

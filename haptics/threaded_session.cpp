@@ -10,6 +10,16 @@ PacedLoopConfig loop_at(double rate_hz) {
     return c;
 }
 
+// every view slot starts sized like this, so publishing one allocates nothing
+PhysicsView first_view(const WorldObject& o, const SurfaceSnapshot& surface) {
+    PhysicsView v;
+    v.particles_m = o.state.position_m;
+    v.orientations = o.state.orientation;
+    v.surface_m = surface.positions_m;
+    v.normals = surface.normals;
+    return v;
+}
+
 }  // namespace
 
 ThreadedSession::ThreadedSession(World& world, Device& device, const SessionSettings& settings)
@@ -19,9 +29,35 @@ ThreadedSession::ThreadedSession(World& world, Device& device, const SessionSett
       surfaces_(physics_.make_snapshot()),
       haptic_coupling_(settings.coupling),
       physics_coupling_(settings.coupling),
+      physics_solver_(physics_.object().model.solver),
+      views_(first_view(physics_.object(), surfaces_.front())),
       haptic_loop_(loop_at(settings.haptic_rate_hz)),
       physics_loop_(loop_at(1.0 / physics_.object().model.solver.dt_s)) {
     haptic_ = std::make_unique<HapticSide>(physics_.object().model, device, settings, surfaces_.front());
+}
+
+void ThreadedSession::publish_view(const PhysicsStepReport& report) {
+    const WorldObject& o = physics_.object();
+    PhysicsView& v = views_.write_buffer();
+    v.particles_m = o.state.position_m;  // equal sizes: no allocation
+    v.orientations = o.state.orientation;
+    v.surface_m = o.surface.positions_m;
+    v.normals = o.surface.normals;
+    v.report = report;
+    v.step = physics_steps_.load(std::memory_order_relaxed);
+    views_.publish();
+}
+
+void ThreadedSession::set_solver(const SolverSettings& solver) {
+    if (solver.dt_s != physics_.object().model.solver.dt_s)
+        throw ModelError("session: solver.dt_s cannot change in a running session (it sets the physics rate)");
+    if (const std::string p = solver_problem(solver); !p.empty()) throw ModelError(p);
+    physics_solver_.write(solver);
+}
+
+const PhysicsView& ThreadedSession::latest_view() {
+    views_.update();
+    return views_.front();
 }
 
 ThreadedSession::~ThreadedSession() { stop(); }
@@ -56,9 +92,15 @@ void ThreadedSession::start() {
                     physics_.set_coupling(physics_coupling_.front());
                     wake(physics_.object());
                 }
-                physics_.step(contacts_.front(), surfaces_.write_buffer());
+                if (physics_solver_.update()) oph::set_solver(physics_.object(), physics_solver_.front());
+                if (paused_.load(std::memory_order_relaxed)) {
+                    if (step_requests_.load(std::memory_order_relaxed) <= 0) return;
+                    step_requests_.fetch_sub(1, std::memory_order_relaxed);
+                }
+                const PhysicsStepReport report = physics_.step(contacts_.front(), surfaces_.write_buffer());
                 surfaces_.publish();
                 physics_steps_.fetch_add(1, std::memory_order_relaxed);
+                publish_view(report);
             },
             stop_);
     });

@@ -14,6 +14,16 @@
 
 namespace oph::haptics {
 
+/// What an observer (the app's view) sees of the latest physics step: plain data, sized once.
+struct PhysicsView {
+    std::vector<Vec3> particles_m;    ///< x_i
+    std::vector<Quat> orientations;   ///< q_i
+    std::vector<Vec3> surface_m;      ///< blended surface
+    std::vector<Vec3> normals;
+    PhysicsStepReport report;         ///< the step's timing by phase
+    long step = 0;
+};
+
 class ThreadedSession {
 public:
     /// The world and device must outlive the session. Throws ModelError for bad settings.
@@ -41,7 +51,22 @@ public:
     /// validated here, then picked up by each loop at its next tick through a triple buffer.
     void set_coupling(const CouplingDesc& coupling);
 
+    // ---- live control from one UI thread (the app) ----------------------------------------
+    /// Changes the touched object's stiffness, n_s and substeps live: validated here
+    /// (ModelError), applied by the physics thread between two steps. dt_s must stay as it
+    /// is (it sets the physics thread's rate): a new dt needs a new session.
+    void set_solver(const SolverSettings& solver);
+    /// Pauses the physics steps; the haptic loop keeps running on the frozen surface.
+    void set_paused(bool paused) { paused_.store(paused, std::memory_order_relaxed); }
+    bool paused() const { return paused_.load(std::memory_order_relaxed); }
+    /// While paused: one more physics step.
+    void request_step() { step_requests_.fetch_add(1, std::memory_order_relaxed); }
+    /// The latest physics step's particles and surface, for one observer thread, without
+    /// locking. The reference stays valid until the next call.
+    const PhysicsView& latest_view();
+
 private:
+    void publish_view(const PhysicsStepReport& report);
     World& world_;
     SessionSettings settings_;
     PhysicsSide physics_;
@@ -50,6 +75,10 @@ private:
     TripleBuffer<TickRecord> ticks_;           ///< haptic -> observers
     TripleBuffer<CouplingDesc> haptic_coupling_;   ///< control -> haptic
     TripleBuffer<CouplingDesc> physics_coupling_;  ///< control -> physics
+    TripleBuffer<SolverSettings> physics_solver_;  ///< control -> physics
+    TripleBuffer<PhysicsView> views_;              ///< physics -> observer
+    std::atomic<bool> paused_{false};
+    std::atomic<int> step_requests_{0};
     std::unique_ptr<HapticSide> haptic_;
     PacedLoop haptic_loop_;
     PacedLoop physics_loop_;

@@ -14,4 +14,8 @@ void print_experiment_help();
 int run_validate(int argc, char** argv, int first);
 void print_validate_help();
 
+/// `op-haptics-cli snapshot ...`: offscreen render (OSMesa) and golden comparison.
+int run_snapshot(int argc, char** argv, int first);
+void print_snapshot_help();
+
 }  // namespace oph::cli

@@ -1,0 +1,353 @@
+#include "app/core/app_core.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "haptics/session.hpp"
+#include "haptics/simulated_hand.hpp"
+#include "haptics/threaded_session.hpp"
+#include "haptics/trajectory_device.hpp"
+
+namespace oph::app {
+
+namespace {
+
+bool same(const CouplingDesc& a, const CouplingDesc& b) {
+    return a.kind == b.kind && a.k_f_N_per_m == b.k_f_N_per_m && a.b_f_Ns_per_m == b.b_f_Ns_per_m && a.k_c == b.k_c &&
+           a.proxy_radius_m == b.proxy_radius_m && a.force_shading == b.force_shading &&
+           a.friction_static == b.friction_static && a.friction_dynamic == b.friction_dynamic &&
+           a.max_force_N == b.max_force_N;
+}
+
+bool same(const SolverSettings& a, const SolverSettings& b) {
+    return a.dt_s == b.dt_s && a.iterations == b.iterations && a.substeps == b.substeps && a.stiffness == b.stiffness &&
+           a.rotation_iterations == b.rotation_iterations;
+}
+
+haptics::DeviceCapabilities virtual_capabilities(const char* name) {
+    haptics::DeviceCapabilities c;
+    c.name = name;
+    c.workspace_m.lo = Vec3::Constant(-1.0);
+    c.workspace_m.hi = Vec3::Constant(1.0);
+    c.max_force_N = 20.0;
+    c.max_stiffness_N_per_m = 1e5;
+    return c;
+}
+
+render::F3 f3(const Vec3& v) { return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())}; }
+
+constexpr double kHomeClearance_m = 0.01;  // the grip starts this far above the object's top
+
+}  // namespace
+
+const char* to_string(DeviceKind kind) {
+    switch (kind) {
+        case DeviceKind::Mouse: return "mouse (simulated hand)";
+        case DeviceKind::Trajectory: return "scripted trajectory";
+    }
+    return "?";
+}
+
+AppCore::AppCore(Runtime runtime) : runtime_(runtime) {}
+
+AppCore::~AppCore() {
+    threaded_.reset();  // joins the threads before the device and world go
+    lockstep_.reset();
+}
+
+AppParams AppCore::defaults_for(const std::string& scene_name) {
+    const Scene scene = find_scene(scene_name);
+    if (scene.objects.empty()) throw SceneError(scene.source_path + ": the scene has no object to touch");
+    AppParams p;
+    p.scene = scene_name;
+    p.coupling = scene.coupling;
+    if (p.coupling.kind == CouplingDesc::Kind::None) p.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    p.solver = scene.objects.front().solver;
+    return p;
+}
+
+void AppCore::build_session(World& world, const AppParams& p) {
+    haptics::SessionSettings s;
+    s.coupling = p.coupling;
+    s.object = 0;
+    if (const std::string e = haptics::session_problem(s, world); !e.empty()) throw ModelError("session: " + e);
+    WorldObject& o = world.objects.front();
+
+    std::unique_ptr<haptics::Device> device;
+    if (p.device == DeviceKind::Trajectory) {
+        Trajectory path;
+        if (p.trajectory == "press") {
+            if (!(p.press_depth_m >= 0.0 && p.press_depth_m <= 0.5))
+                throw std::invalid_argument("press_depth_m = " + std::to_string(p.press_depth_m) + ": must be in [0, 0.5] m");
+            path = haptics::make_press_trajectory(haptics::top_of(o.model), p.press_depth_m);
+        } else {
+            path = load_trajectory_csv(p.trajectory);
+        }
+        device = std::make_unique<haptics::TrajectoryDevice>(path, virtual_capabilities("scripted trajectory"));
+    } else {
+        MouseTarget* m = &mouse_;
+        device = std::make_unique<haptics::SimulatedHand>(
+            haptics::SimulatedHand::Target([m](double) { return m->get(); }), haptics::HandParams{},
+            virtual_capabilities("simulated hand following the mouse"));
+    }
+    if (runtime_ == Runtime::Threaded) {
+        auto t = std::make_unique<haptics::ThreadedSession>(world, *device, s);
+        threaded_.reset();
+        device_ = std::move(device);
+        threaded_ = std::move(t);
+        threaded_->set_paused(paused_);
+        threaded_->start();
+    } else {
+        auto l = std::make_unique<haptics::HapticSession>(world, *device, s);
+        lockstep_.reset();
+        device_ = std::move(device);
+        lockstep_ = std::move(l);
+        ticks_ = 0;
+    }
+    last_view_step_ = -1;
+}
+
+void AppCore::load(const AppParams& p) {
+    const Scene scene = find_scene(p.scene);
+    if (scene.objects.empty()) throw SceneError(scene.source_path + ": the scene has no object to touch");
+    auto world = std::make_unique<World>(make_world(scene, true));
+    set_solver(world->objects.front(), p.solver);  // validated: ModelError names the field
+    const Model& m = world->objects.front().model;
+    const Vec3 home = haptics::top_of(m) + Vec3(0.0, kHomeClearance_m, 0.0);
+    // stop the old session before its world goes
+    threaded_.reset();
+    lockstep_.reset();
+    const Vec3 old_mouse = mouse_.get();
+    mouse_.set(home);
+    try {
+        build_session(*world, p);
+    } catch (...) {
+        mouse_.set(old_mouse);
+        if (world_) build_session(*world_, params_);  // back to what ran before
+        throw;
+    }
+    world_ = std::move(world);
+    params_ = p;
+    grip_home_m_ = home;
+    rest_bounds_m_ = bounds(m.rest_surface.positions);
+    steps_ = 0;
+    plots_.clear();
+    tick_ = TickView{};
+    tick_.device_m = tick_.proxy_m = home;
+    take_view_from_world();
+}
+
+Applied AppCore::apply(const AppParams& p) {
+    if (!world_) {
+        load(p);
+        return Applied::Rebuilt;
+    }
+    if (p.scene != params_.scene) {
+        AppParams d = defaults_for(p.scene);
+        d.device = p.device;
+        d.trajectory = p.trajectory;
+        d.press_depth_m = p.press_depth_m;
+        load(d);
+        return Applied::Rebuilt;
+    }
+    const bool coupling_changed = !same(p.coupling, params_.coupling);
+    const bool solver_changed = !same(p.solver, params_.solver);
+    const bool rebuild = p.device != params_.device || p.trajectory != params_.trajectory ||
+                         p.press_depth_m != params_.press_depth_m || p.solver.dt_s != params_.solver.dt_s;
+    if (!coupling_changed && !solver_changed && !rebuild) return Applied::Nothing;
+    // validate everything before changing anything
+    if (const std::string e = solver_problem(p.solver); !e.empty()) throw ModelError(e);
+    {
+        if (const std::string e = haptics::proxy_settings_problem(haptics::proxy_settings_of(p.coupling)); !e.empty())
+            throw ModelError("proxy: " + e);
+        if (!(p.coupling.k_f_N_per_m > 0.0)) throw ModelError("coupling.k_f_N_per_m must be > 0");
+        if (!(p.coupling.k_c >= 0.0 && p.coupling.k_c <= 1.0)) throw ModelError("coupling.k_c must be in [0, 1]");
+        if (!(p.coupling.b_f_Ns_per_m >= 0.0)) throw ModelError("coupling.b_f_Ns_per_m must be >= 0");
+        const double ratio = p.solver.dt_s * 1000.0;  // ticks per step at the 1 kHz haptic rate
+        if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1.0)
+            throw ModelError("solver.dt_s = " + std::to_string(p.solver.dt_s) +
+                             ": the physics rate must divide the 1000 Hz haptic rate");
+    }
+    if (rebuild) {
+        threaded_.reset();
+        lockstep_.reset();
+        WorldObject& o = world_->objects.front();
+        const SolverSettings before = o.model.solver;
+        set_solver(o, p.solver);
+        try {
+            build_session(*world_, p);
+        } catch (...) {
+            set_solver(o, before);
+            build_session(*world_, params_);
+            throw;
+        }
+        params_ = p;
+        return Applied::Rebuilt;
+    }
+    if (coupling_changed) {
+        if (threaded_) threaded_->set_coupling(p.coupling);
+        if (lockstep_) lockstep_->set_coupling(p.coupling);
+        params_.coupling = p.coupling;
+    }
+    if (solver_changed) {
+        if (threaded_) threaded_->set_solver(p.solver);  // applied by the physics thread
+        if (lockstep_) set_solver(lockstep_->object(), p.solver);
+        params_.solver = p.solver;
+    }
+    return Applied::Live;
+}
+
+void AppCore::reset() { load(params_); }
+
+void AppCore::set_paused(bool paused) {
+    paused_ = paused;
+    if (threaded_) threaded_->set_paused(paused);
+}
+
+void AppCore::single_step() {
+    if (threaded_) {
+        threaded_->request_step();
+    } else if (lockstep_) {
+        run_lockstep_step();
+        take_view_from_world();
+    }
+}
+
+void AppCore::take_tick(const haptics::TickRecord& r) {
+    tick_.time_s = r.time_s;
+    tick_.device_m = r.device_m;
+    tick_.proxy_m = r.proxy_m;
+    tick_.particle_m = r.particle_m;
+    tick_.force_N = r.force_N;
+    tick_.contact = r.contact;
+}
+
+void AppCore::record(double deform_us, double blend_us, double haptic_us) {
+    plots_.force_y_N.push(static_cast<float>(tick_.force_N.y()));
+    plots_.force_N.push(static_cast<float>(tick_.force_N.norm()));
+    plots_.device_y_mm.push(static_cast<float>(1e3 * tick_.device_m.y()));
+    plots_.proxy_y_mm.push(static_cast<float>(1e3 * tick_.proxy_m.y()));
+    plots_.particle_y_mm.push(static_cast<float>(1e3 * tick_.particle_m.y()));
+    if (!measure_timing_) deform_us = blend_us = haptic_us = 0.0;
+    plots_.haptic_us.push(static_cast<float>(haptic_us));
+    plots_.deform_us.push(static_cast<float>(deform_us));
+    plots_.blend_us.push(static_cast<float>(blend_us));
+    plots_.total_us.push(static_cast<float>(haptic_us + deform_us + blend_us));
+    // a running mean over about 30 steps, shown next to the n_s and substeps controls
+    step_time_us_ = step_time_us_ == 0.0 ? deform_us + blend_us : 0.97 * step_time_us_ + 0.03 * (deform_us + blend_us);
+}
+
+void AppCore::run_lockstep_step() {
+    const int n = lockstep_->ticks_per_step();
+    const double h = lockstep_->tick_period_s();
+    double haptic_us = 0.0;
+    for (int k = 0; k < n; ++k) {
+        ++ticks_;
+        const haptics::TickRecord r = lockstep_->tick(static_cast<double>(ticks_) * h);
+        haptic_us += r.compute_us;
+        if (k == n - 1) take_tick(r);
+    }
+    const haptics::PhysicsStepReport rep = lockstep_->physics_step();
+    ++steps_;
+    record(rep.deform_us, rep.blend_us + rep.refit_us, haptic_us);
+}
+
+void AppCore::advance(int physics_steps) {
+    if (!lockstep_) throw std::logic_error("AppCore::advance: only the lockstep runtime advances on demand");
+    if (physics_steps < 0) throw std::invalid_argument("advance: physics_steps = " + std::to_string(physics_steps) + ": must be >= 0");
+    if (paused_) return;
+    for (int s = 0; s < physics_steps; ++s) run_lockstep_step();
+    take_view_from_world();
+}
+
+void AppCore::take_view_from_world() {
+    const WorldObject& o = world_->objects.front();
+    particles_m_ = o.state.position_m;
+    orientations_ = o.state.orientation;
+    surface_m_ = o.surface.positions_m;
+    normals_ = o.surface.normals;
+}
+
+void AppCore::poll() {
+    if (!threaded_) return;
+    take_tick(threaded_->latest_tick());
+    const haptics::PhysicsView& v = threaded_->latest_view();
+    if (v.step != last_view_step_) {
+        last_view_step_ = v.step;
+        particles_m_ = v.particles_m;
+        orientations_ = v.orientations;
+        surface_m_ = v.surface_m;
+        normals_ = v.normals;
+        steps_ = threaded_->physics_steps();
+    }
+    const double now =
+        std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    if (now - last_rate_poll_s_ >= 0.25) {  // the statistics sort the ring: 4 times a second
+        last_rate_poll_s_ = now;
+        const haptics::TimingStats st = threaded_->haptic_stats();
+        if (st.samples > 0 && st.period_p50_s > 0.0) {
+            rate_.measured = true;
+            rate_.rate_hz = 1.0 / st.period_p50_s;
+            rate_.p99_period_us = 1e6 * st.period_p99_s;
+            rate_.p99_jitter_us = 1e6 * (st.period_p99_s - st.nominal_period_s);
+            rate_.tick_compute_us = 1e6 * st.compute_mean_s;
+            rate_.overruns = static_cast<unsigned long>(st.overruns);
+        }
+    }
+    const haptics::PhysicsStepReport& r = v.report;
+    const double per_step_ticks = object().model.solver.dt_s * 1000.0;
+    record(r.deform_us, r.blend_us + r.refit_us, rate_.tick_compute_us * per_step_ticks);
+}
+
+double AppCore::max_surface_displacement_m() const {
+    const std::vector<Vec3>& rest = object().model.rest_surface.positions;
+    double d = 0.0;
+    for (std::size_t i = 0; i < surface_m_.size() && i < rest.size(); ++i) d = std::max(d, (surface_m_[i] - rest[i]).norm());
+    return d;
+}
+
+void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& show) const {
+    const Model& m = object().model;
+    out.show = show;
+    out.surface_positions_m.resize(3 * surface_m_.size());
+    out.surface_normals.resize(3 * normals_.size());
+    for (std::size_t i = 0; i < surface_m_.size(); ++i)
+        for (int k = 0; k < 3; ++k) out.surface_positions_m[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(surface_m_[i][k]);
+    for (std::size_t i = 0; i < normals_.size(); ++i)
+        for (int k = 0; k < 3; ++k) out.surface_normals[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(normals_[i][k]);
+    out.surface_triangles.resize(3 * m.rest_surface.triangles.size());
+    for (std::size_t t = 0; t < m.rest_surface.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k)
+            out.surface_triangles[3 * t + static_cast<std::size_t>(k)] = static_cast<std::uint32_t>(m.rest_surface.triangles[t][static_cast<std::size_t>(k)]);
+
+    out.particles.resize(particles_m_.size());
+    for (std::size_t i = 0; i < particles_m_.size(); ++i) {
+        render::Ellipsoid& e = out.particles[i];
+        e.center_m = f3(particles_m_[i]);
+        const Mat3 r = orientations_[i].normalized().toRotationMatrix();
+        for (int k = 0; k < 9; ++k) e.rotation[static_cast<std::size_t>(k)] = static_cast<float>(r.data()[k]);  // column-major
+        e.radii_m = f3(m.radii_m[i]);
+    }
+    out.group_links.clear();
+    for (int g = 0; g < m.num_groups(); ++g) {
+        const int c = m.group_center[static_cast<std::size_t>(g)];
+        for (int k = m.group_offsets[static_cast<std::size_t>(g)]; k < m.group_offsets[static_cast<std::size_t>(g) + 1]; ++k) {
+            const int j = m.group_members[static_cast<std::size_t>(k)];
+            if (j != c) out.group_links.push_back({f3(particles_m_[static_cast<std::size_t>(c)]), f3(particles_m_[static_cast<std::size_t>(j)])});
+        }
+    }
+    out.strings.clear();  // the simulated hand and scripted paths have no strings
+    out.has_proxy = true;
+    out.proxy_m = f3(tick_.proxy_m);
+    out.proxy_radius_m = static_cast<float>(params_.coupling.proxy_radius_m);
+    out.has_device = true;
+    out.device_m = f3(tick_.device_m);
+    out.force_N = f3(tick_.force_N);
+    out.contact = tick_.contact;
+    const double size = m.characteristic_length_m > 0.0 ? m.characteristic_length_m : 0.1;
+    out.force_scale_m_per_N = static_cast<float>(0.1 * size);  // 1 N = a tenth of the object
+    out.marker_m = static_cast<float>(0.012 * size);
+}
+
+}  // namespace oph::app

@@ -1,0 +1,167 @@
+// The app's core, shared by the window (op-haptics), the offscreen snapshot
+// (op-haptics-cli snapshot) and the headless app-loop test. No GL, no ImGui:
+//   - load a scene into a world, a device and a haptic session;
+//   - the one parameter-change path the panel uses (apply()), which routes each change to
+//     the cheapest safe way into the running simulation;
+//   - pause, single step, reset;
+//   - the latest state as a plain render::DrawList, and the live plots.
+//
+// Two runtimes: Threaded (haptics::ThreadedSession: a paced 1 kHz haptic thread and a
+// physics thread; changes reach them through lock-free triple buffers, the mouse through
+// a sequence lock) for the window, and Lockstep (haptics::HapticSession on the caller's
+// thread, advanced by advance()) for snapshots and tests: same inputs, same result.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "app/core/mouse_target.hpp"
+#include "app/core/plots.hpp"
+#include "engine/world.hpp"
+#include "haptics/device.hpp"
+#include "render/draw_list.hpp"
+
+namespace oph::haptics {
+struct TickRecord;
+class HapticSession;
+class ThreadedSession;
+}  // namespace oph::haptics
+
+namespace oph::app {
+
+/// What drives the device end-point.
+enum class DeviceKind {
+    Mouse,       ///< the simulated hand (haptics::SimulatedHand) following the mouse target
+    Trajectory,  ///< a scripted trajectory ("press" or a CSV), played exactly
+};
+
+/// Everything the panel edits (SI units).
+struct AppParams {
+    std::string scene = "bunny";       ///< a shipped scene name or a .toml path
+    CouplingDesc coupling;             ///< kind, k_f, b_f, k_c, proxy radius, shading, friction
+    SolverSettings solver;             ///< stiffness, n_s, substeps, dt_s (of the touched object)
+    DeviceKind device = DeviceKind::Mouse;
+    std::string trajectory = "press";  ///< DeviceKind::Trajectory: "press" or a CSV path
+    double press_depth_m = 0.01;       ///< depth of the built-in press below the object's top
+};
+
+enum class Runtime { Lockstep, Threaded };
+
+/// How apply() took a change.
+enum class Applied {
+    Nothing,  ///< nothing changed
+    Live,     ///< into the running session (coupling and solver: no restart)
+    Rebuilt,  ///< a new session on the same world state (dt, device) or a new scene
+};
+
+/// The haptic loop's timing (threaded runtime).
+struct HapticRate {
+    bool measured = false;
+    double rate_hz = 0.0;        ///< 1 / median period
+    double p99_period_us = 0.0;
+    double p99_jitter_us = 0.0;  ///< p99 period - nominal period
+    double tick_compute_us = 0.0;///< mean compute per tick
+    unsigned long overruns = 0;
+};
+
+class AppCore {
+public:
+    explicit AppCore(Runtime runtime);
+    ~AppCore();
+    AppCore(const AppCore&) = delete;
+    AppCore& operator=(const AppCore&) = delete;
+
+    /// The settings a scene starts with: its coupling (the haptic constraint when it names
+    /// none) and its first object's solver. Throws SceneError.
+    static AppParams defaults_for(const std::string& scene);
+
+    /// Builds world, device and session from `params` (validated first: the world stays as
+    /// it was on an error). Throws SceneError, ModelError or std::invalid_argument naming the
+    /// field and value.
+    void load(const AppParams& params);
+    /// The panel's change path. A new scene loads that scene with its own defaults; a new
+    /// dt or device rebuilds the session on the current world state; coupling, stiffness,
+    /// n_s and substeps go into the running session without a restart.
+    Applied apply(const AppParams& params);
+    /// Reloads the current parameters: the object back at rest.
+    void reset();
+    void set_paused(bool paused);
+    bool paused() const { return paused_; }
+    /// One physics step while paused (Lockstep: now; Threaded: at the physics thread's next
+    /// period).
+    void single_step();
+
+    /// Lockstep: runs `physics_steps` steps' worth of haptic ticks (nothing while paused).
+    void advance(int physics_steps);
+    /// Threaded: copies the latest tick, physics step and loop timing into the plots and
+    /// the draw state. Call once per frame. (Lockstep updates them in advance().)
+    void poll();
+
+    /// The latest state as a draw list (the surface, particles, groups, proxy, device,
+    /// force) with `show` as its toggles.
+    void fill_draw_list(render::DrawList& out, const render::ShowFlags& show) const;
+
+    /// The mouse's grip target (the Mouse device reads it in the haptic loop).
+    MouseTarget& mouse_target() { return mouse_; }
+    /// Where the grip starts: 1 cm above the object's top.
+    Vec3 grip_home_m() const { return grip_home_m_; }
+    /// The touched object's rest bounds (m).
+    const Aabb& rest_bounds_m() const { return rest_bounds_m_; }
+
+    const AppParams& params() const { return params_; }
+    Runtime runtime() const { return runtime_; }
+    const Plots& plots() const { return plots_; }
+    HapticRate haptic_rate() const { return rate_; }
+    const haptics::DeviceCapabilities& device_capabilities() const { return device_->capabilities(); }
+    /// Simulated time (s): the latest tick's.
+    double time_s() const { return tick_.time_s; }
+    long physics_steps() const { return steps_; }
+    /// Mean Deform + Blend time of the last steps (µs); 0 when timing is off.
+    double step_time_us() const { return step_time_us_; }
+    /// Lockstep: timing is not recorded (the plots get zeros) so two runs give equal plots.
+    void set_measure_timing(bool on) { measure_timing_ = on; }
+    bool measure_timing() const { return measure_timing_; }
+    /// The touched object (its model and the state of the latest published step).
+    const WorldObject& object() const { return world_->objects.front(); }
+    /// Largest distance of a surface vertex from its rest position (m), in the latest view.
+    double max_surface_displacement_m() const;
+
+private:
+    struct TickView {
+        double time_s = 0.0;
+        Vec3 device_m = Vec3::Zero(), proxy_m = Vec3::Zero(), particle_m = Vec3::Zero(), force_N = Vec3::Zero();
+        bool contact = false;
+    };
+    void build_session(World& world, const AppParams& params);
+    void take_view_from_world();
+    void take_tick(const haptics::TickRecord& r);
+    void record(double deform_us, double blend_us, double haptic_us);
+    void run_lockstep_step();
+
+    Runtime runtime_;
+    AppParams params_;
+    std::unique_ptr<World> world_;
+    MouseTarget mouse_;
+    std::unique_ptr<haptics::Device> device_;
+    std::unique_ptr<haptics::HapticSession> lockstep_;
+    std::unique_ptr<haptics::ThreadedSession> threaded_;
+    Vec3 grip_home_m_ = Vec3::Zero();
+    Aabb rest_bounds_m_;
+    bool paused_ = false;
+    bool measure_timing_ = true;
+    long steps_ = 0;
+    long last_view_step_ = -1;
+    double step_time_us_ = 0.0;
+    double last_rate_poll_s_ = -1.0;
+    HapticRate rate_;
+    Plots plots_;
+    long ticks_ = 0;  ///< lockstep: ticks run
+    // the latest view (copied from the session: the renderer never reads live buffers)
+    TickView tick_;
+    std::vector<Vec3> particles_m_, surface_m_, normals_;
+    std::vector<Quat> orientations_;
+};
+
+const char* to_string(DeviceKind kind);
+
+}  // namespace oph::app

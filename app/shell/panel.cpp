@@ -1,0 +1,230 @@
+#include "app/shell/panel.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+
+#include <imgui.h>
+
+namespace oph::app {
+
+namespace {
+
+// applies `p` through the core's change path; a rejected change is shown, not thrown
+void change(AppCore& core, PanelState& st, const AppParams& p) {
+    try {
+        core.apply(p);
+        st.last_error.clear();
+    } catch (const std::exception& e) {
+        st.last_error = e.what();
+    }
+}
+
+bool slider(const char* label, double& v, double lo, double hi, const char* format, bool log = false) {
+    float f = static_cast<float>(v);
+    const bool changed = ImGui::SliderFloat(label, &f, static_cast<float>(lo), static_cast<float>(hi), format,
+                                            log ? ImGuiSliderFlags_Logarithmic : ImGuiSliderFlags_None);
+    if (changed) v = f;
+    return changed;
+}
+
+void plot(const char* label, const Series& s, float lo, float hi, float height = 48.0f) {
+    char overlay[64];
+    std::snprintf(overlay, sizeof overlay, "%.3g", static_cast<double>(s.latest()));
+    ImGui::PlotLines(label, s.data(), s.count(), s.offset(), overlay, lo, hi, ImVec2(0.0f, height));
+}
+
+// a common vertical range for series shown together (so heights compare)
+void range_of(std::initializer_list<const Series*> series, float& lo, float& hi) {
+    lo = 1e30f;
+    hi = -1e30f;
+    for (const Series* s : series) {
+        if (!s->count()) continue;
+        lo = std::min(lo, s->min());
+        hi = std::max(hi, s->max());
+    }
+    if (lo > hi) lo = hi = 0.0f;
+    const float pad = std::max(0.05f * (hi - lo), 1e-3f);
+    lo -= pad;
+    hi += pad;
+}
+
+const char* kCouplings[] = {"none", "force-based", "haptic constraint", "XPBD"};
+const int kRates[] = {50, 100, 200, 500, 1000};
+
+}  // namespace
+
+void draw_panel(AppCore& core, PanelState& st) {
+    const ImGuiViewport* vp = ImGui::GetMainViewport();
+    ImGui::SetNextWindowPos(vp->Pos);
+    ImGui::SetNextWindowSize(ImVec2(st.width_px, vp->Size.y));
+    ImGui::Begin("op-haptics", nullptr,
+                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                     ImGuiWindowFlags_NoSavedSettings);
+    ImGui::PushItemWidth(-150.0f);
+    AppParams p = core.params();
+
+    // ---- scene ----
+    if (ImGui::CollapsingHeader("Scene", ImGuiTreeNodeFlags_DefaultOpen)) {
+        int current = -1;
+        for (std::size_t i = 0; i < st.scenes.size(); ++i)
+            if (st.scenes[i] == p.scene) current = static_cast<int>(i);
+        if (ImGui::BeginCombo("scene", p.scene.c_str())) {
+            for (std::size_t i = 0; i < st.scenes.size(); ++i)
+                if (ImGui::Selectable(st.scenes[i].c_str(), static_cast<int>(i) == current)) {
+                    AppParams q = p;
+                    q.scene = st.scenes[i];
+                    change(core, st, q);
+                }
+            ImGui::EndCombo();
+        }
+        if (ImGui::Button("reset")) {
+            try {
+                core.reset();
+            } catch (const std::exception& e) {
+                st.last_error = e.what();
+            }
+        }
+        ImGui::SameLine();
+        bool paused = core.paused();
+        if (ImGui::Checkbox("pause", &paused)) core.set_paused(paused);
+        ImGui::SameLine();
+        ImGui::BeginDisabled(!core.paused());
+        if (ImGui::Button("step")) core.single_step();
+        ImGui::EndDisabled();
+        ImGui::Text("t = %.2f s, %ld physics steps", core.time_s(), core.physics_steps());
+    }
+    p = core.params();
+
+    // ---- device ----
+    if (ImGui::CollapsingHeader("Device", ImGuiTreeNodeFlags_DefaultOpen)) {
+        int d = p.device == DeviceKind::Mouse ? 0 : 1;
+        bool dc = ImGui::RadioButton("mouse -> simulated hand", &d, 0);
+        ImGui::SameLine();
+        dc |= ImGui::RadioButton("scripted press", &d, 1);
+        if (dc) {
+            AppParams q = p;
+            q.device = d == 0 ? DeviceKind::Mouse : DeviceKind::Trajectory;
+            change(core, st, q);
+        }
+        if (p.device == DeviceKind::Trajectory) {
+            double depth_mm = 1e3 * p.press_depth_m;
+            // a new depth replays the press (a new session): on enter or a step button
+            if (ImGui::InputDouble("press depth (mm)", &depth_mm, 1.0, 5.0, "%.1f",
+                                   ImGuiInputTextFlags_EnterReturnsTrue)) {
+                AppParams q = p;
+                q.press_depth_m = 1e-3 * depth_mm;
+                change(core, st, q);
+            }
+        } else {
+            ImGui::TextWrapped("left drag: grip in the view plane; wheel: depth; right drag: orbit; "
+                               "ctrl+wheel: zoom");
+        }
+        ImGui::Text("%s", core.device_capabilities().name.c_str());
+    }
+    p = core.params();
+
+    // ---- coupling ----
+    if (ImGui::CollapsingHeader("Coupling", ImGuiTreeNodeFlags_DefaultOpen)) {
+        AppParams q = p;
+        int kind = static_cast<int>(q.coupling.kind);
+        bool c = ImGui::Combo("coupling", &kind, kCouplings, 4);
+        q.coupling.kind = static_cast<CouplingDesc::Kind>(kind);
+        c |= slider("k_c (P18)", q.coupling.k_c, 0.0, 1.0, "%.3f");
+        c |= slider("k_f (N/m)", q.coupling.k_f_N_per_m, 10.0, 3000.0, "%.0f", true);
+        c |= slider("b_f (N s/m)", q.coupling.b_f_Ns_per_m, 0.0, 5.0, "%.2f");
+        double r_mm = 1e3 * q.coupling.proxy_radius_m;
+        if (slider("proxy radius (mm)", r_mm, 0.2, 5.0, "%.2f")) {
+            q.coupling.proxy_radius_m = 1e-3 * r_mm;
+            c = true;
+        }
+        c |= ImGui::Checkbox("force shading", &q.coupling.force_shading);
+        c |= slider("friction mu_s", q.coupling.friction_static, 0.0, 1.0, "%.2f");
+        c |= slider("friction mu_d", q.coupling.friction_dynamic, 0.0, 1.0, "%.2f");
+        if (c) {
+            q.coupling.friction_dynamic = std::min(q.coupling.friction_dynamic, q.coupling.friction_static);
+            change(core, st, q);
+        }
+    }
+    p = core.params();
+
+    // ---- model ----
+    if (ImGui::CollapsingHeader("Model", ImGuiTreeNodeFlags_DefaultOpen)) {
+        AppParams q = p;
+        bool c = slider("stiffness k", q.solver.stiffness, 0.0, 1.0, "%.3f");
+        c |= ImGui::SliderInt("iterations n_s", &q.solver.iterations, 1, 64);
+        c |= ImGui::SliderInt("substeps", &q.solver.substeps, 1, 16);
+        const int rate = static_cast<int>(std::lround(1.0 / q.solver.dt_s));
+        char label[32];
+        std::snprintf(label, sizeof label, "%d Hz", rate);
+        if (ImGui::BeginCombo("physics rate", label)) {
+            for (int r : kRates) {
+                std::snprintf(label, sizeof label, "%d Hz (dt %.0f ms)", r, 1e3 / r);
+                if (ImGui::Selectable(label, r == rate)) {
+                    q.solver.dt_s = 1.0 / r;
+                    c = true;
+                }
+            }
+            ImGui::EndCombo();
+        }
+        if (c) change(core, st, q);
+        // what accuracy costs: the step time next to the knobs that buy accuracy
+        if (core.measure_timing())
+            ImGui::Text("step time: %.0f us (deform + blend, mean of the last steps)", core.step_time_us());
+        else
+            ImGui::TextDisabled("step time: not measured (deterministic snapshot)");
+    }
+
+    // ---- view ----
+    if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) {
+        render::ShowFlags& s = st.show;
+        ImGui::Checkbox("surface", &s.surface);
+        ImGui::SameLine();
+        ImGui::Checkbox("particles", &s.particles);
+        ImGui::SameLine();
+        ImGui::Checkbox("groups", &s.groups);
+        ImGui::Checkbox("proxy", &s.proxy);
+        ImGui::SameLine();
+        ImGui::Checkbox("device", &s.device);
+        ImGui::SameLine();
+        ImGui::Checkbox("force", &s.force);
+        ImGui::SameLine();
+        ImGui::Checkbox("strings", &s.strings);
+        if (st.frame_ms > 0.0) ImGui::Text("frame %.1f ms (scene %.2f ms)", st.frame_ms, st.render_ms);
+    }
+
+    // ---- plots ----
+    if (ImGui::CollapsingHeader("Plots", ImGuiTreeNodeFlags_DefaultOpen)) {
+        const Plots& pl = core.plots();
+        float lo, hi;
+        range_of({&pl.force_y_N, &pl.force_N}, lo, hi);
+        ImGui::TextUnformatted("force (N)");
+        plot("F_y", pl.force_y_N, lo, hi);
+        plot("|F|", pl.force_N, lo, hi);
+        range_of({&pl.device_y_mm, &pl.proxy_y_mm, &pl.particle_y_mm}, lo, hi);
+        ImGui::TextUnformatted("height (mm), as in Fig. 7");
+        plot("device", pl.device_y_mm, lo, hi, 36.0f);
+        plot("proxy", pl.proxy_y_mm, lo, hi, 36.0f);
+        plot("particle", pl.particle_y_mm, lo, hi, 36.0f);
+        if (core.measure_timing()) {
+            range_of({&pl.haptic_us, &pl.deform_us, &pl.blend_us, &pl.total_us}, lo, hi);
+            lo = 0.0f;
+            ImGui::TextUnformatted("time per step (us), as in Fig. 8");
+            plot("haptic", pl.haptic_us, lo, hi, 30.0f);
+            plot("deform", pl.deform_us, lo, hi, 30.0f);
+            plot("blend", pl.blend_us, lo, hi, 30.0f);
+            plot("total", pl.total_us, lo, hi, 30.0f);
+        }
+        const HapticRate r = core.haptic_rate();
+        if (r.measured)
+            ImGui::Text("haptic %.1f Hz, p99 period %.0f us (jitter %.0f us), %lu overruns", r.rate_hz, r.p99_period_us,
+                        r.p99_jitter_us, r.overruns);
+        else if (core.runtime() == Runtime::Lockstep)
+            ImGui::TextDisabled("haptic: lockstep, 1000 ticks per simulated second");
+    }
+    if (!st.last_error.empty()) ImGui::TextColored(ImVec4(0.85f, 0.1f, 0.1f, 1.0f), "%s", st.last_error.c_str());
+    ImGui::PopItemWidth();
+    ImGui::End();
+}
+
+}  // namespace oph::app

@@ -1,0 +1,26 @@
+// The live tuning panel (Dear ImGui, no GL): every control goes through AppCore::apply(),
+// the one parameter-change path, so the window, the snapshot and the tests change the
+// simulation the same way. Draws into the current ImGui frame.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "app/core/app_core.hpp"
+#include "render/draw_list.hpp"
+
+namespace oph::app {
+
+struct PanelState {
+    render::ShowFlags show;
+    std::vector<std::string> scenes;  ///< the scene picker's entries (shipped scenes)
+    std::string last_error;           ///< the last rejected change, shown in red
+    double frame_ms = 0.0;            ///< the window's frame time (0: not shown)
+    double render_ms = 0.0;           ///< of which drawing the scene
+    float width_px = 360.0f;          ///< the panel's width, docked at the left
+};
+
+/// Builds the panel window (ImGui::NewFrame must have been called). Changes go to `core`.
+void draw_panel(AppCore& core, PanelState& state);
+
+}  // namespace oph::app

@@ -1,0 +1,77 @@
+#include "app/shell/snapshot_image.hpp"
+
+#include <stdexcept>
+
+#include <imgui.h>
+#include <imgui_impl_opengl3.h>
+
+#include "app/shell/frame.hpp"
+#include "render/gl.hpp"
+#include "render/offscreen.hpp"
+#include "render/renderer.hpp"
+
+namespace oph::app {
+
+namespace {
+
+// an ImGui context for one snapshot, destroyed on every path
+struct ImGuiScope {
+    ImGuiScope() {
+        IMGUI_CHECKVERSION();
+        ImGui::CreateContext();
+        ImGui::GetIO().IniFilename = nullptr;  // writes no imgui.ini
+        ImGui::StyleColorsLight();
+    }
+    ~ImGuiScope() { ImGui::DestroyContext(); }
+};
+
+struct BackendScope {
+    BackendScope() {
+        if (!ImGui_ImplOpenGL3_Init("#version 330 core")) throw std::runtime_error("snapshot: the ImGui OpenGL 3 backend did not start");
+    }
+    ~BackendScope() { ImGui_ImplOpenGL3_Shutdown(); }
+};
+
+}  // namespace
+
+report::Image render_snapshot(AppCore& core, const SnapshotView& view) {
+    render::OffscreenContext gl(view.width_px, view.height_px);
+    render::Renderer renderer;
+    render::OrbitCamera camera = default_camera(core);
+    camera.yaw_rad = view.yaw_rad;
+    camera.pitch_rad = view.pitch_rad;
+    PanelState panel;
+    panel.show = view.show;
+    panel.scenes = shipped_scene_names();
+    const Viewport vp = scene_viewport(view.width_px, view.height_px, view.panel, panel.width_px);
+    render::DrawList list;
+
+    gl.begin_frame();
+    if (!view.panel) {
+        draw_scene(core, view.show, camera, vp, renderer, list);
+    } else {
+        ImGuiScope imgui;
+        BackendScope backend;
+        ImGuiIO& io = ImGui::GetIO();
+        io.DisplaySize = ImVec2(static_cast<float>(view.width_px), static_cast<float>(view.height_px));
+        io.DeltaTime = 1.0f / 60.0f;  // fixed: the same frames every time
+        io.MousePos = ImVec2(-1e6f, -1e6f);
+        // a few frames so the window's layout settles; the last one is drawn
+        for (int f = 0; f < 3; ++f) {
+            ImGui_ImplOpenGL3_NewFrame();
+            ImGui::NewFrame();
+            draw_panel(core, panel);
+            ImGui::Render();
+        }
+        draw_scene(core, view.show, camera, vp, renderer, list);
+        glViewport(0, 0, view.width_px, view.height_px);
+        ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    }
+    report::Image img;
+    img.width = view.width_px;
+    img.height = view.height_px;
+    img.rgb = gl.finish_frame();
+    return img;
+}
+
+}  // namespace oph::app

@@ -1,0 +1,24 @@
+// The offscreen snapshot: the app's frame (scene, and the panel when asked) rendered through
+// OSMesa into an RGB image. Deterministic: the same core state gives the same bytes.
+#pragma once
+
+#include "app/core/app_core.hpp"
+#include "app/report/png.hpp"
+#include "render/draw_list.hpp"
+
+namespace oph::app {
+
+struct SnapshotView {
+    int width_px = 640;
+    int height_px = 480;
+    bool panel = false;       ///< draw the ImGui panel at the left, the scene beside it
+    render::ShowFlags show;
+    float yaw_rad = 0.6f;     ///< orbit camera direction (render::OrbitCamera)
+    float pitch_rad = 0.45f;
+};
+
+/// Renders `core`'s current state. Throws std::runtime_error when no offscreen context can
+/// be made or the shaders do not build.
+report::Image render_snapshot(AppCore& core, const SnapshotView& view);
+
+}  // namespace oph::app

@@ -1,0 +1,62 @@
+// The renderer's input: plain data copied out of the simulation (single precision, metres).
+// The renderer sees nothing else of the engine or the haptic loop, so drawing a DrawList
+// never touches a lock or a live simulation buffer.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace oph::render {
+
+using F3 = std::array<float, 3>;
+
+/// One particle drawn as its ellipsoid: centre, rotation (column-major 3x3: body -> world)
+/// and semi-axes (m).
+struct Ellipsoid {
+    F3 center_m{};
+    std::array<float, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    F3 radii_m{};
+};
+
+/// A straight segment (m).
+struct Segment {
+    F3 a{};
+    F3 b{};
+};
+
+/// What to draw; the toggles of the view.
+struct ShowFlags {
+    bool surface = true;
+    bool particles = false;  ///< particles as ellipsoids
+    bool groups = false;     ///< shape-matching groups: centre particle to each member
+    bool proxy = true;       ///< the proxy sphere
+    bool device = true;      ///< the device end-point u
+    bool force = true;       ///< the rendered force as an arrow at the proxy
+    bool strings = true;     ///< SPIDAR strings (when the device has them)
+};
+
+struct DrawList {
+    // the blended surface: xyz per vertex, unit normals per vertex, three indices per triangle
+    std::vector<float> surface_positions_m;
+    std::vector<float> surface_normals;
+    std::vector<std::uint32_t> surface_triangles;
+    std::vector<Ellipsoid> particles;
+    std::vector<Segment> group_links;
+    std::vector<Segment> strings;  ///< SPIDAR strings, motor eyelet -> grip attachment
+    bool has_proxy = false;
+    F3 proxy_m{};
+    float proxy_radius_m = 0.0f;
+    bool has_device = false;
+    F3 device_m{};
+    F3 force_N{};                  ///< drawn at the proxy, scaled by force_scale_m_per_N
+    float force_scale_m_per_N = 0.01f;
+    bool contact = false;          ///< the proxy touches the surface (proxy drawn highlighted)
+    float marker_m = 0.001f;       ///< size of the device point and the arrow's shaft (m)
+    ShowFlags show;
+
+    /// Number of surface vertices.
+    std::size_t vertex_count() const { return surface_positions_m.size() / 3; }
+};
+
+}  // namespace oph::render

@@ -1,0 +1,365 @@
+#include "render/renderer.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "render/gl.hpp"
+
+namespace oph::render {
+
+namespace {
+
+const char* kLitVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+uniform mat4 u_view_projection;
+uniform mat4 u_model;
+uniform mat3 u_normal_matrix;
+out vec3 v_normal;
+out vec3 v_world;
+void main() {
+    vec4 w = u_model * vec4(a_position, 1.0);
+    v_world = w.xyz;
+    v_normal = u_normal_matrix * a_normal;
+    gl_Position = u_view_projection * w;
+}
+)";
+
+// Blinn-Phong with a fixed key light from above and a head light; two-sided, so the inside
+// of a dent or a translucent surface's far side is lit too.
+const char* kLitFragment = R"(#version 330 core
+in vec3 v_normal;
+in vec3 v_world;
+uniform vec3 u_eye;
+uniform vec4 u_color;
+out vec4 o_color;
+void main() {
+    vec3 n = normalize(v_normal);
+    vec3 v = normalize(u_eye - v_world);
+    if (dot(n, v) < 0.0) n = -n;
+    vec3 key = normalize(vec3(0.35, 1.0, 0.45));
+    vec3 h = normalize(key + v);
+    float diffuse = 0.55 * max(dot(n, key), 0.0) + 0.35 * max(dot(n, v), 0.0);
+    float specular = 0.22 * pow(max(dot(n, h), 0.0), 48.0);
+    o_color = vec4(u_color.rgb * (0.18 + diffuse) + vec3(specular), u_color.a);
+}
+)";
+
+const char* kLineVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_view_projection;
+void main() { gl_Position = u_view_projection * vec4(a_position, 1.0); }
+)";
+
+const char* kLineFragment = R"(#version 330 core
+uniform vec4 u_color;
+out vec4 o_color;
+void main() { o_color = u_color; }
+)";
+
+unsigned compile(GLenum type, const char* source, const char* name) {
+    const GLuint s = glCreateShader(type);
+    glShaderSource(s, 1, &source, nullptr);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[2048] = {};
+        glGetShaderInfoLog(s, sizeof log, nullptr, log);
+        glDeleteShader(s);
+        throw std::runtime_error(std::string("renderer: shader '") + name + "' does not compile: " + log);
+    }
+    return s;
+}
+
+unsigned link(const char* vertex, const char* fragment, const char* name) {
+    const GLuint vs = compile(GL_VERTEX_SHADER, vertex, name);
+    const GLuint fs = compile(GL_FRAGMENT_SHADER, fragment, name);
+    const GLuint p = glCreateProgram();
+    glAttachShader(p, vs);
+    glAttachShader(p, fs);
+    glLinkProgram(p);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[2048] = {};
+        glGetProgramInfoLog(p, sizeof log, nullptr, log);
+        glDeleteProgram(p);
+        throw std::runtime_error(std::string("renderer: program '") + name + "' does not link: " + log);
+    }
+    return p;
+}
+
+// interleaved position + normal
+struct MeshData {
+    std::vector<float> vertices;
+    std::vector<std::uint32_t> indices;
+    void add(const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
+        vertices.insert(vertices.end(), {p.x(), p.y(), p.z(), n.x(), n.y(), n.z()});
+    }
+};
+
+// unit sphere, latitude/longitude grid
+MeshData make_sphere(int stacks, int slices) {
+    MeshData m;
+    const float pi = 3.14159265358979f;
+    for (int i = 0; i <= stacks; ++i) {
+        const float th = pi * static_cast<float>(i) / static_cast<float>(stacks);
+        for (int j = 0; j <= slices; ++j) {
+            const float ph = 2.0f * pi * static_cast<float>(j) / static_cast<float>(slices);
+            const Eigen::Vector3f p(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph));
+            m.add(p, p);
+        }
+    }
+    const auto at = [slices](int i, int j) { return static_cast<std::uint32_t>(i * (slices + 1) + j); };
+    for (int i = 0; i < stacks; ++i)
+        for (int j = 0; j < slices; ++j) {
+            m.indices.insert(m.indices.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+            m.indices.insert(m.indices.end(), {at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+        }
+    return m;
+}
+
+// unit arrow along +z from 0 to 1: a shaft of radius 1 to z = 0.75, a cone of radius 2.2
+MeshData make_arrow(int slices) {
+    MeshData m;
+    const float pi = 3.14159265358979f;
+    const auto ring = [&](float r, float z, float nz, float nr) {
+        const auto base = static_cast<std::uint32_t>(m.vertices.size() / 6);
+        for (int j = 0; j <= slices; ++j) {
+            const float ph = 2.0f * pi * static_cast<float>(j) / static_cast<float>(slices);
+            const Eigen::Vector3f d(std::cos(ph), std::sin(ph), 0.0f);
+            m.add(Eigen::Vector3f(r * d.x(), r * d.y(), z), Eigen::Vector3f(nr * d.x(), nr * d.y(), nz).normalized());
+        }
+        return base;
+    };
+    const auto band = [&](std::uint32_t a, std::uint32_t b) {
+        for (int j = 0; j < slices; ++j) {
+            const auto u = static_cast<std::uint32_t>(j);
+            m.indices.insert(m.indices.end(), {a + u, b + u, b + u + 1, a + u, b + u + 1, a + u + 1});
+        }
+    };
+    band(ring(1.0f, 0.0f, 0.0f, 1.0f), ring(1.0f, 0.75f, 0.0f, 1.0f));
+    // the cone's side normal: (h, r) for height 0.25 and radius 2.2
+    band(ring(2.2f, 0.75f, 2.2f, 0.25f), ring(0.0f, 1.0f, 2.2f, 0.25f));
+    band(ring(0.0f, 0.75f, -1.0f, 0.0f), ring(2.2f, 0.75f, -1.0f, 0.0f));
+    return m;
+}
+
+void set_color(int location, const float rgba[4]) { glUniform4f(location, rgba[0], rgba[1], rgba[2], rgba[3]); }
+
+}  // namespace
+
+Renderer::Renderer() {
+    lit_program_ = link(kLitVertex, kLitFragment, "lit");
+    line_program_ = link(kLineVertex, kLineFragment, "line");
+    lit_view_projection_ = glGetUniformLocation(lit_program_, "u_view_projection");
+    lit_model_ = glGetUniformLocation(lit_program_, "u_model");
+    lit_normal_ = glGetUniformLocation(lit_program_, "u_normal_matrix");
+    lit_eye_ = glGetUniformLocation(lit_program_, "u_eye");
+    lit_color_ = glGetUniformLocation(lit_program_, "u_color");
+    line_view_projection_ = glGetUniformLocation(line_program_, "u_view_projection");
+    line_color_ = glGetUniformLocation(line_program_, "u_color");
+
+    const auto upload = [](const MeshData& d) {
+        Mesh m;
+        glGenVertexArrays(1, &m.vao);
+        glBindVertexArray(m.vao);
+        glGenBuffers(1, &m.vbo);
+        glBindBuffer(GL_ARRAY_BUFFER, m.vbo);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(d.vertices.size() * sizeof(float)), d.vertices.data(),
+                     GL_STATIC_DRAW);
+        glGenBuffers(1, &m.ebo);
+        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.ebo);
+        glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(d.indices.size() * sizeof(std::uint32_t)),
+                     d.indices.data(), GL_STATIC_DRAW);
+        glEnableVertexAttribArray(0);
+        glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+        glEnableVertexAttribArray(1);
+        glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                              reinterpret_cast<const void*>(3 * sizeof(float)));
+        m.index_count = static_cast<int>(d.indices.size());
+        glBindVertexArray(0);
+        return m;
+    };
+    sphere_ = upload(make_sphere(16, 24));
+    arrow_ = upload(make_arrow(20));
+
+    glGenVertexArrays(1, &surface_vao_);
+    glBindVertexArray(surface_vao_);
+    glGenBuffers(1, &surface_positions_);
+    glBindBuffer(GL_ARRAY_BUFFER, surface_positions_);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+    glGenBuffers(1, &surface_normals_);
+    glBindBuffer(GL_ARRAY_BUFFER, surface_normals_);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+    glGenBuffers(1, &surface_ebo_);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, surface_ebo_);
+
+    glGenVertexArrays(1, &line_vao_);
+    glBindVertexArray(line_vao_);
+    glGenBuffers(1, &line_vbo_);
+    glBindBuffer(GL_ARRAY_BUFFER, line_vbo_);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+    glBindVertexArray(0);
+}
+
+Renderer::~Renderer() {
+    for (Mesh* m : {&sphere_, &arrow_}) {
+        glDeleteBuffers(1, &m->vbo);
+        glDeleteBuffers(1, &m->ebo);
+        glDeleteVertexArrays(1, &m->vao);
+    }
+    const unsigned buffers[] = {surface_positions_, surface_normals_, surface_ebo_, line_vbo_};
+    glDeleteBuffers(4, buffers);
+    const unsigned arrays[] = {surface_vao_, line_vao_};
+    glDeleteVertexArrays(2, arrays);
+    glDeleteProgram(lit_program_);
+    glDeleteProgram(line_program_);
+}
+
+void Renderer::draw_lit(const Mesh& mesh, const Eigen::Matrix4f& model, const Eigen::Matrix3f& normal_matrix,
+                        const float rgba[4]) {
+    glUniformMatrix4fv(lit_model_, 1, GL_FALSE, model.data());
+    glUniformMatrix3fv(lit_normal_, 1, GL_FALSE, normal_matrix.data());
+    set_color(lit_color_, rgba);
+    glBindVertexArray(mesh.vao);
+    glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+}
+
+void Renderer::draw_sphere(const F3& c, float radius_m, const float rgba[4]) {
+    Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+    m.topLeftCorner<3, 3>() *= radius_m;
+    m.block<3, 1>(0, 3) = Eigen::Vector3f(c[0], c[1], c[2]);
+    draw_lit(sphere_, m, Eigen::Matrix3f::Identity(), rgba);
+}
+
+void Renderer::draw_surface(const DrawList& list, const float rgba[4]) {
+    glBindVertexArray(surface_vao_);
+    glBindBuffer(GL_ARRAY_BUFFER, surface_positions_);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(list.surface_positions_m.size() * sizeof(float)),
+                 list.surface_positions_m.data(), GL_STREAM_DRAW);
+    glBindBuffer(GL_ARRAY_BUFFER, surface_normals_);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(list.surface_normals.size() * sizeof(float)),
+                 list.surface_normals.data(), GL_STREAM_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(list.surface_triangles.size() * sizeof(std::uint32_t)),
+                 list.surface_triangles.data(), GL_STREAM_DRAW);
+    glUniformMatrix4fv(lit_model_, 1, GL_FALSE, Eigen::Matrix4f::Identity().eval().data());
+    glUniformMatrix3fv(lit_normal_, 1, GL_FALSE, Eigen::Matrix3f::Identity().eval().data());
+    set_color(lit_color_, rgba);
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(list.surface_triangles.size()), GL_UNSIGNED_INT, nullptr);
+}
+
+void Renderer::draw_segments(const std::vector<Segment>& segments, const float rgba[4]) {
+    if (segments.empty()) return;
+    glUseProgram(line_program_);
+    set_color(line_color_, rgba);
+    glBindVertexArray(line_vao_);
+    glBindBuffer(GL_ARRAY_BUFFER, line_vbo_);
+    // Segment is two F3s: six packed floats
+    static_assert(sizeof(Segment) == 6 * sizeof(float));
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(segments.size() * sizeof(Segment)), segments.data(),
+                 GL_STREAM_DRAW);
+    glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(2 * segments.size()));
+    glUseProgram(lit_program_);
+}
+
+void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px, int y_px, int width_px,
+                    int height_px) {
+    OrbitCamera camera = camera_in;
+    camera.aspect = static_cast<float>(width_px) / static_cast<float>(std::max(height_px, 1));
+    const Eigen::Matrix4f vp = camera.projection() * camera.view();
+    const Eigen::Vector3f eye = camera.eye();
+
+    glDisable(GL_SCISSOR_TEST);
+    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.0f);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glViewport(x_px, y_px, width_px, height_px);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+
+    glUseProgram(line_program_);
+    glUniformMatrix4fv(line_view_projection_, 1, GL_FALSE, vp.data());
+    glUseProgram(lit_program_);
+    glUniformMatrix4fv(lit_view_projection_, 1, GL_FALSE, vp.data());
+    glUniform3f(lit_eye_, eye.x(), eye.y(), eye.z());
+
+    const ShowFlags& show = list.show;
+    const bool see_inside = show.particles || show.groups;
+    static constexpr float kSurface[4] = {0.86f, 0.62f, 0.45f, 1.0f};
+    static constexpr float kSurfaceSeeThrough[4] = {0.86f, 0.62f, 0.45f, 0.32f};
+    static constexpr float kParticle[4] = {0.30f, 0.50f, 0.90f, 1.0f};
+    static constexpr float kGroup[4] = {0.05f, 0.45f, 0.20f, 1.0f};
+    static constexpr float kString[4] = {0.15f, 0.15f, 0.15f, 1.0f};
+    static constexpr float kProxyFree[4] = {0.95f, 0.80f, 0.15f, 1.0f};
+    static constexpr float kProxyContact[4] = {0.95f, 0.30f, 0.10f, 1.0f};
+    static constexpr float kDevice[4] = {0.75f, 0.10f, 0.55f, 1.0f};
+    static constexpr float kForce[4] = {0.10f, 0.60f, 0.85f, 1.0f};
+
+    if (show.surface && !see_inside && !list.surface_triangles.empty()) draw_surface(list, kSurface);
+
+    if (show.particles)
+        for (const Ellipsoid& e : list.particles) {
+            Eigen::Matrix3f r;
+            for (int k = 0; k < 9; ++k) r.data()[k] = e.rotation[static_cast<std::size_t>(k)];
+            const Eigen::Vector3f radii(std::max(e.radii_m[0], 1e-7f), std::max(e.radii_m[1], 1e-7f),
+                                        std::max(e.radii_m[2], 1e-7f));
+            Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+            m.topLeftCorner<3, 3>() = r * radii.asDiagonal();
+            m.block<3, 1>(0, 3) = Eigen::Vector3f(e.center_m[0], e.center_m[1], e.center_m[2]);
+            // normals transform by the inverse transpose of R S: R S^-1
+            const Eigen::Matrix3f nm = r * radii.cwiseInverse().asDiagonal();
+            draw_lit(sphere_, m, nm, kParticle);
+        }
+    if (show.groups) draw_segments(list.group_links, kGroup);
+    if (show.strings) draw_segments(list.strings, kString);
+    if (show.proxy && list.has_proxy) draw_sphere(list.proxy_m, list.proxy_radius_m, list.contact ? kProxyContact : kProxyFree);
+    if (show.device && list.has_device) draw_sphere(list.device_m, 0.7f * list.marker_m, kDevice);
+    if (show.force && list.has_proxy) {
+        const Eigen::Vector3f f(list.force_N[0], list.force_N[1], list.force_N[2]);
+        const float length = f.norm() * list.force_scale_m_per_N;
+        if (length > 0.5f * list.marker_m) {
+            const Eigen::Vector3f z = f.normalized();
+            const Eigen::Vector3f helper = std::abs(z.y()) < 0.9f ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitX();
+            const Eigen::Vector3f x = helper.cross(z).normalized(), y = z.cross(x);
+            const float shaft = 0.25f * list.marker_m;
+            Eigen::Matrix3f r;
+            r << x, y, z;
+            Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+            m.topLeftCorner<3, 3>() = r * Eigen::Vector3f(shaft, shaft, length).asDiagonal();
+            m.block<3, 1>(0, 3) = Eigen::Vector3f(list.proxy_m[0], list.proxy_m[1], list.proxy_m[2]);
+            const Eigen::Matrix3f nm = r * Eigen::Vector3f(1.0f / shaft, 1.0f / shaft, 1.0f / length).asDiagonal();
+            draw_lit(arrow_, m, nm, kForce);
+        }
+    }
+
+    if (show.surface && see_inside && !list.surface_triangles.empty()) {
+        // translucent last, without writing depth, so what is inside shows through
+        glEnable(GL_BLEND);
+        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+        glDepthMask(GL_FALSE);
+        glEnable(GL_CULL_FACE);
+        glCullFace(GL_BACK);
+        draw_surface(list, kSurfaceSeeThrough);
+        glDisable(GL_CULL_FACE);
+        glDepthMask(GL_TRUE);
+        glDisable(GL_BLEND);
+    }
+    glBindVertexArray(0);
+    glUseProgram(0);
+}
+
+}  // namespace oph::render
