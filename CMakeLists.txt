@@ -137,6 +137,7 @@ if(OPH_BUILD_TESTS)
   add_dependencies(oph_tests op-haptics)
   # golden-image comparisons: one test per line of tests/golden/cases.txt
   # ("NAME snapshot options..."), the same list tests/golden/regenerate.sh renders
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/golden)
   file(STRINGS ${CMAKE_SOURCE_DIR}/tests/golden/cases.txt OPH_GOLDEN_CASES REGEX "^[a-z]")
   foreach(line IN LISTS OPH_GOLDEN_CASES)
     separate_arguments(words UNIX_COMMAND "${line}")

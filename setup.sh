@@ -12,6 +12,7 @@ packages=(
   libglfw3-dev           # the interactive app's window
   libimgui-dev           # the app's tuning panel (backends ship as sources)
   libosmesa6-dev         # offscreen GL 4.5 core through llvmpipe, for snapshots
+  xvfb xauth             # a virtual X display: the app's window test (and xvfb-run)
   libgtest-dev           # GoogleTest
   libbenchmark-dev       # Google Benchmark
 )

@@ -47,7 +47,7 @@ Eigen::Matrix4f OrbitCamera::projection() const {
 void OrbitCamera::frame(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
     target_m = 0.5f * (lo + hi);
     const float radius = std::max(0.5f * (hi - lo).norm(), 1e-6f);
-    distance_m = 0.95f * radius / std::sin(0.5f * fov_y_rad);
+    distance_m = 1.05f * radius / std::sin(0.5f * fov_y_rad);
 }
 
 void OrbitCamera::orbit(float dx_px, float dy_px) {

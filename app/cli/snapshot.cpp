@@ -31,6 +31,8 @@ void print_snapshot_help() {
         "needed) and writes a PNG. The same inputs give the same image, byte for byte.\n"
         "  --trajectory   the device plays this path (press: down over the object's top by\n"
         "                 --depth-mm, default 10); without it the grip rests 1 cm above the top\n"
+        "  --press-at     the press comes down over the highest point near (X, Z) mm from the\n"
+        "                 centre of the object's bounds (default: its top, haptics::top_of)\n"
         "  --size         image size in pixels (default 640x480)\n"
         "  --panel        draw the tuning panel too (timings are not shown: deterministic)\n"
         "  --show/--hide  comma lists of surface,particles,groups,proxy,device,force,strings\n"
@@ -100,7 +102,7 @@ int run_snapshot(int argc, char** argv, int first) {
         return 0;
     }
     const Args args(argc, argv, first,
-                    {"scene", "steps", "trajectory", "depth-mm", "size", "show", "hide", "yaw-deg", "pitch-deg",
+                    {"scene", "steps", "trajectory", "depth-mm", "press-at", "size", "show", "hide", "yaw-deg", "pitch-deg",
                      "coupling", "k-c", "k-f", "stiffness", "iterations", "substeps", "out", "compare", "tolerance",
                      "max-differing-share", "diff"},
                     {"panel"});
@@ -128,6 +130,17 @@ int run_snapshot(int argc, char** argv, int first) {
         p.trajectory = args.str("trajectory", "press");
     }
     p.press_depth_m = 1e-3 * number(args, "depth-mm", 1e3 * p.press_depth_m, 0.0, 500.0);
+    if (args.has("press-at")) {
+        const std::string v = args.str("press-at", "");
+        double x = 0.0, z = 0.0;
+        char tail = 0;
+        if (std::sscanf(v.c_str(), "%lf,%lf%c", &x, &z, &tail) != 2 || !std::isfinite(x) || !std::isfinite(z) ||
+            std::abs(x) > 1e4 || std::abs(z) > 1e4)
+            throw UsageError("--press-at = '" + v + "': expected X,Z in mm (each within 10 m)");
+        p.press_at = true;
+        p.press_at_xz_m[0] = 1e-3 * x;
+        p.press_at_xz_m[1] = 1e-3 * z;
+    }
     if (args.has("coupling")) p.coupling.kind = parse_coupling(args.str("coupling", ""));
     p.coupling.k_c = number(args, "k-c", p.coupling.k_c, 0.0, 1.0);
     p.coupling.k_f_N_per_m = number(args, "k-f", p.coupling.k_f_N_per_m, 1e-6, 1e7);

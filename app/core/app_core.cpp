@@ -49,6 +49,27 @@ const char* to_string(DeviceKind kind) {
     return "?";
 }
 
+Vec3 press_point(const Model& m, const AppParams& p) {
+    if (!p.press_at) return haptics::top_of(m);
+    const Aabb b = bounds(m.rest_surface.positions);
+    const double x = b.center().x() + p.press_at_xz_m[0], z = b.center().z() + p.press_at_xz_m[1];
+    const double reach = 0.05 * b.diagonal();  // vertices this close (horizontally) compete on height
+    Vec3 best = m.rest_surface.positions.front();
+    double best_d = 1e300;
+    bool near = false;
+    for (const Vec3& v : m.rest_surface.positions) {
+        const double d = std::hypot(v.x() - x, v.z() - z);
+        if (d <= reach) {
+            if (!near || v.y() > best.y()) best = v;
+            near = true;
+        } else if (!near && d < best_d) {
+            best_d = d;
+            best = v;
+        }
+    }
+    return best;
+}
+
 AppCore::AppCore(Runtime runtime) : runtime_(runtime) {}
 
 AppCore::~AppCore() {
@@ -80,7 +101,7 @@ void AppCore::build_session(World& world, const AppParams& p) {
         if (p.trajectory == "press") {
             if (!(p.press_depth_m >= 0.0 && p.press_depth_m <= 0.5))
                 throw std::invalid_argument("press_depth_m = " + std::to_string(p.press_depth_m) + ": must be in [0, 0.5] m");
-            path = haptics::make_press_trajectory(haptics::top_of(o.model), p.press_depth_m);
+            path = haptics::make_press_trajectory(press_point(o.model, p), p.press_depth_m);
         } else {
             path = load_trajectory_csv(p.trajectory);
         }
@@ -148,13 +169,17 @@ Applied AppCore::apply(const AppParams& p) {
         d.device = p.device;
         d.trajectory = p.trajectory;
         d.press_depth_m = p.press_depth_m;
+        d.press_at = p.press_at;
+        d.press_at_xz_m[0] = p.press_at_xz_m[0];
+        d.press_at_xz_m[1] = p.press_at_xz_m[1];
         load(d);
         return Applied::Rebuilt;
     }
     const bool coupling_changed = !same(p.coupling, params_.coupling);
     const bool solver_changed = !same(p.solver, params_.solver);
     const bool rebuild = p.device != params_.device || p.trajectory != params_.trajectory ||
-                         p.press_depth_m != params_.press_depth_m || p.solver.dt_s != params_.solver.dt_s;
+                         p.press_depth_m != params_.press_depth_m || p.press_at != params_.press_at ||
+                         p.press_at_xz_m[0] != params_.press_at_xz_m[0] || p.press_at_xz_m[1] != params_.press_at_xz_m[1] || p.solver.dt_s != params_.solver.dt_s;
     if (!coupling_changed && !solver_changed && !rebuild) return Applied::Nothing;
     // validate everything before changing anything
     if (const std::string e = solver_problem(p.solver); !e.empty()) throw ModelError(e);

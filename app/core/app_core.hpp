@@ -43,7 +43,15 @@ struct AppParams {
     DeviceKind device = DeviceKind::Mouse;
     std::string trajectory = "press";  ///< DeviceKind::Trajectory: "press" or a CSV path
     double press_depth_m = 0.01;       ///< depth of the built-in press below the object's top
+    /// Where the built-in press comes down: false = over haptics::top_of (the highest,
+    /// most central point); true = over the highest rest vertex near press_at_xz_m, a
+    /// horizontal (x, z) offset from the centre of the object's rest bounds (m).
+    bool press_at = false;
+    double press_at_xz_m[2] = {0.0, 0.0};
 };
+
+/// The surface point the built-in press starts over (see AppParams::press_at).
+Vec3 press_point(const Model& model, const AppParams& params);
 
 enum class Runtime { Lockstep, Threaded };
 

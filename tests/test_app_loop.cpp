@@ -1,0 +1,268 @@
+// The app's core without a window: scene load, the panel's parameter-change path, stepping
+// and the offscreen snapshot (OSMesa), in the lockstep runtime (deterministic) and the
+// threaded one (the real haptic and physics threads, the mouse target).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "app/core/app_core.hpp"
+#include "app/core/image_compare.hpp"
+#include "app/shell/snapshot_image.hpp"
+#include "haptics/session.hpp"
+#include "haptics/simulated_hand.hpp"
+#include "haptics/threaded_session.hpp"
+#include "haptics/trajectory_device.hpp"
+
+namespace {
+
+using namespace oph;
+using app::AppCore;
+using app::AppParams;
+using app::Applied;
+using app::Runtime;
+
+AppParams bunny_press() {
+    AppParams p = AppCore::defaults_for("bunny");
+    p.device = app::DeviceKind::Trajectory;
+    p.trajectory = "press";
+    p.press_depth_m = 0.015;
+    p.press_at = true;
+    p.press_at_xz_m[0] = 0.010;  // on the back, away from the ears
+    return p;
+}
+
+app::SnapshotView small_view() {
+    app::SnapshotView v;
+    v.width_px = 320;
+    v.height_px = 240;
+    v.yaw_rad = 0.0f;
+    v.pitch_rad = 0.14f;
+    return v;
+}
+
+// the deepest point of the surface below its rest height near the press (m): the dent
+double dent_depth_m(const AppCore& core) { return core.max_surface_displacement_m(); }
+
+TEST(AppLoop, LowerStiffnessThroughThePanelPathGivesADeeperDentAndADifferentImage) {
+    AppCore stiff(Runtime::Lockstep);
+    stiff.set_measure_timing(false);
+    stiff.load(bunny_press());
+    stiff.advance(150);  // 1.5 s: the press at full depth (approach 0.5 s + press 1 s)
+    const double stiff_dent = dent_depth_m(stiff);
+
+    AppCore soft(Runtime::Lockstep);
+    soft.set_measure_timing(false);
+    soft.load(bunny_press());
+    soft.advance(100);
+    AppParams p = soft.params();
+    p.solver.stiffness = 0.1;  // what the panel's slider does
+    EXPECT_EQ(soft.apply(p), Applied::Live);
+    EXPECT_DOUBLE_EQ(soft.object().model.solver.stiffness, 0.1);  // reached the physics
+    soft.advance(50);
+    const double soft_dent = dent_depth_m(soft);
+
+    EXPECT_GT(stiff_dent, 1e-3);              // the press deforms the bunny at all
+    EXPECT_GT(soft_dent, 1.5 * stiff_dent);   // and the softer one clearly more
+    // the device went equally deep in both: the same trajectory
+    EXPECT_NEAR(stiff.plots().device_y_mm.latest(), soft.plots().device_y_mm.latest(), 1e-9);
+
+    const report::Image a = app::render_snapshot(stiff, small_view());
+    const report::Image b = app::render_snapshot(soft, small_view());
+    const app::CompareResult r = app::compare_images(b, a, app::CompareOptions{8, 0.0});
+    EXPECT_GT(r.differing_share, 0.002) << r.summary;  // visible in the picture
+}
+
+TEST(AppLoop, SameInputsGiveByteIdenticalSnapshots) {
+    report::Image first;
+    for (int run = 0; run < 2; ++run) {
+        AppCore core(Runtime::Lockstep);
+        core.set_measure_timing(false);
+        core.load(bunny_press());
+        core.advance(120);
+        app::SnapshotView v = small_view();
+        v.width_px = 480;
+        v.height_px = 400;
+        v.panel = true;
+        v.show.particles = true;
+        const report::Image img = app::render_snapshot(core, v);
+        if (run == 0) {
+            first = img;
+            continue;
+        }
+        ASSERT_EQ(img.width, first.width);
+        EXPECT_TRUE(img.rgb == first.rgb) << "two renders of the same inputs differ";
+    }
+    // and the image is not blank: the surface colour and the panel are in it
+    long non_background = 0;
+    for (std::size_t k = 0; k < first.rgb.size(); k += 3)
+        if (std::abs(first.rgb[k] - 235) > 12 || std::abs(first.rgb[k + 2] - 242) > 12) ++non_background;
+    EXPECT_GT(non_background, static_cast<long>(first.rgb.size() / 3 / 10));
+}
+
+TEST(AppLoop, ApplyRoutesEachChangeAndRejectsBadValuesWithoutChangingAnything) {
+    AppCore core(Runtime::Lockstep);
+    core.load(bunny_press());
+    AppParams p = core.params();
+    EXPECT_EQ(core.apply(p), Applied::Nothing);
+    p.coupling.kind = CouplingDesc::Kind::Xpbd;
+    p.coupling.k_f_N_per_m = 800.0;
+    EXPECT_EQ(core.apply(p), Applied::Live);
+    EXPECT_EQ(core.params().coupling.kind, CouplingDesc::Kind::Xpbd);
+
+    p.solver.dt_s = 0.005;  // 200 Hz physics: a new session on the same world
+    core.advance(10);
+    const auto before = core.object().state.steps;
+    EXPECT_EQ(core.apply(p), Applied::Rebuilt);
+    EXPECT_EQ(core.object().state.steps, before);  // the world state was kept
+    core.advance(4);
+    EXPECT_DOUBLE_EQ(core.object().model.solver.dt_s, 0.005);
+    EXPECT_NEAR(core.time_s(), 4 * 0.005, 1e-12);  // 5 ticks per step at 1 kHz
+
+    AppParams bad = core.params();
+    bad.coupling.k_c = 1.5;
+    EXPECT_THROW(core.apply(bad), ModelError);
+    bad = core.params();
+    bad.solver.dt_s = 0.0025;  // 400 Hz: 2.5 haptic ticks per step
+    EXPECT_THROW(core.apply(bad), ModelError);
+    bad = core.params();
+    bad.solver.iterations = 0;
+    EXPECT_THROW(core.apply(bad), ModelError);
+    EXPECT_EQ(core.params().solver.iterations, p.solver.iterations);
+    EXPECT_DOUBLE_EQ(core.params().coupling.k_c, p.coupling.k_c);
+
+    AppParams other = core.params();
+    other.scene = "paper-box";
+    EXPECT_EQ(core.apply(other), Applied::Rebuilt);
+    EXPECT_EQ(core.params().scene, "paper-box");
+    EXPECT_EQ(core.object().model.num_particles(), 25);
+    EXPECT_EQ(core.params().device, app::DeviceKind::Trajectory);  // kept across scenes
+
+    AppParams missing = core.params();
+    missing.scene = "no-such-scene";
+    EXPECT_THROW(core.apply(missing), SceneError);
+    EXPECT_EQ(core.params().scene, "paper-box");
+}
+
+TEST(AppLoop, PauseStopsStepsAndSingleStepAdvancesOne) {
+    AppCore core(Runtime::Lockstep);
+    core.load(bunny_press());
+    core.advance(3);
+    core.set_paused(true);
+    core.advance(5);
+    EXPECT_EQ(core.physics_steps(), 3);
+    core.single_step();
+    EXPECT_EQ(core.physics_steps(), 4);
+    core.set_paused(false);
+    core.reset();
+    EXPECT_EQ(core.physics_steps(), 0);
+    EXPECT_LT(core.max_surface_displacement_m(), 1e-12);  // back at rest (blending round-off)
+}
+
+TEST(AppLoop, DrawListCarriesTheSimulationState) {
+    AppCore core(Runtime::Lockstep);
+    core.load(bunny_press());
+    core.advance(150);
+    render::DrawList list;
+    render::ShowFlags show;
+    show.groups = true;
+    core.fill_draw_list(list, show);
+    const Model& m = core.object().model;
+    EXPECT_EQ(list.vertex_count(), static_cast<std::size_t>(m.num_vertices()));
+    EXPECT_EQ(list.surface_triangles.size(), 3 * m.rest_surface.triangles.size());
+    EXPECT_EQ(list.particles.size(), static_cast<std::size_t>(m.num_particles()));
+    std::size_t links = 0;
+    for (int g = 0; g < m.num_groups(); ++g) links += static_cast<std::size_t>(m.group_offsets[g + 1] - m.group_offsets[g] - 1);
+    EXPECT_EQ(list.group_links.size(), links);
+    EXPECT_TRUE(list.show.groups);
+    EXPECT_TRUE(list.contact);  // pressing at full depth
+    EXPECT_GT(list.force_N[1], 0.5f);  // the surface pushes the grip up (N)
+    // the proxy stays on the surface, above the device it is coupled to
+    EXPECT_GT(list.proxy_m[1], list.device_m[1] + 0.001f);
+    // each rotation is orthonormal
+    for (const render::Ellipsoid& e : list.particles) {
+        Eigen::Map<const Eigen::Matrix3f> r(e.rotation.data());
+        EXPECT_NEAR((r.transpose() * r - Eigen::Matrix3f::Identity()).norm(), 0.0f, 1e-5f);
+    }
+}
+
+TEST(AppLoop, MouseTargetNeverTearsUnderAConcurrentWriter) {
+    app::MouseTarget t;
+    t.set(Vec3::Zero());
+    std::atomic<bool> stop{false};
+    std::thread writer([&] {
+        for (int k = 1; k < 200000; ++k) t.set(Vec3::Constant(k));
+        stop = true;
+    });
+    long torn = 0, reads = 0;
+    while (!stop) {
+        const Vec3 p = t.get();
+        ++reads;
+        if (p.x() != p.y() || p.y() != p.z()) ++torn;
+    }
+    writer.join();
+    EXPECT_EQ(torn, 0);
+    EXPECT_GT(reads, 0);
+    EXPECT_EQ(t.get(), Vec3::Constant(199999));
+    EXPECT_EQ(t.writes(), 200000u);
+}
+
+// The window's runtime without the window: the mouse pushes the grip into the bunny through
+// the simulated hand on the 1 kHz thread; pause and single step reach the physics thread.
+TEST(AppLoop, ThreadedMouseGripTouchesTheBunnyAndPauseHoldsThePhysics) {
+    AppCore core(Runtime::Threaded);
+    core.load(AppCore::defaults_for("bunny"));
+    // over the back first (the home is over the ears), then 6 mm into it
+    const Vec3 back = app::press_point(core.object().model, bunny_press());
+    core.mouse_target().set(back + Vec3(0.0, 0.01, 0.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));  // the hand settles (8.7 Hz)
+    core.mouse_target().set(back - Vec3(0.0, 0.006, 0.0));
+    using clock = std::chrono::steady_clock;
+    const auto deadline = clock::now() + std::chrono::seconds(5);
+    bool touched = false;
+    render::DrawList list;
+    while (clock::now() < deadline && !touched) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        core.poll();
+        core.fill_draw_list(list, render::ShowFlags{});
+        touched = list.contact && list.force_N[1] > 0.2f;
+    }
+    EXPECT_TRUE(touched) << "force y " << list.force_N[1];
+
+    core.set_paused(true);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // a step in flight finishes
+    core.poll();
+    const long held = core.physics_steps();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // 10 periods at 100 Hz
+    core.poll();
+    EXPECT_EQ(core.physics_steps(), held);
+    core.single_step();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    core.poll();
+    EXPECT_EQ(core.physics_steps(), held + 1);
+    EXPECT_TRUE(core.haptic_rate().measured);
+}
+
+TEST(AppLoop, ThreadedSessionRejectsADtChangeAndBadSolverSettings) {
+    World world = make_world(find_scene("bunny"), true);
+    haptics::TrajectoryDevice device(haptics::make_press_trajectory(haptics::top_of(world.objects[0].model)),
+                                     haptics::DeviceCapabilities{});
+    haptics::SessionSettings s;
+    s.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    haptics::ThreadedSession session(world, device, s);
+    SolverSettings solver = world.objects[0].model.solver;
+    solver.dt_s = 0.005;
+    EXPECT_THROW(session.set_solver(solver), ModelError);
+    solver = world.objects[0].model.solver;
+    solver.stiffness = 2.0;
+    EXPECT_THROW(session.set_solver(solver), ModelError);
+    solver.stiffness = 0.3;
+    EXPECT_NO_THROW(session.set_solver(solver));
+    // not started: the change waits in the buffer and the view is the rest state, sized
+    const haptics::PhysicsView& v = session.latest_view();
+    EXPECT_EQ(v.particles_m.size(), static_cast<std::size_t>(world.objects[0].model.num_particles()));
+    EXPECT_EQ(v.surface_m.size(), static_cast<std::size_t>(world.objects[0].model.num_vertices()));
+}
+
+}  // namespace

@@ -1,0 +1,144 @@
+// The window code path of op-haptics: with no display it says so and points to the snapshot
+// command; under Xvfb (when installed) it opens the GL 3.3 core window, runs the threaded
+// simulation and the panel for some frames and draws the bunny.
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "app/report/png.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// built by appending (GCC 12 warns falsely on "literal" + std::to_string(...))
+std::string with_number(const char* prefix, int n, const char* suffix = "") {
+    std::string s(prefix);
+    s += std::to_string(n);
+    s += suffix;
+    return s;
+}
+
+int run(const std::string& cmd, std::string* output = nullptr) {
+    const fs::path log = fs::temp_directory_path() / with_number("oph_app_window_", ::getpid(), ".log");
+    const int s = std::system((cmd + " > " + log.string() + " 2>&1").c_str());
+    if (output) {
+        std::ifstream in(log);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        *output = ss.str();
+    }
+    fs::remove(log);
+    return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+}
+
+std::string find_xvfb() {
+    for (const char* p : {"/usr/bin/Xvfb", "/usr/local/bin/Xvfb", "/bin/Xvfb"})
+        if (fs::exists(p)) return p;
+    return "";
+}
+
+TEST(AppWindow, WithoutADisplayItPointsToTheSnapshotCommandAndFails) {
+    std::string out;
+    const int rc = run("env -u DISPLAY -u WAYLAND_DISPLAY " + std::string(OPH_GUI_PATH) + " --frames 1", &out);
+    EXPECT_EQ(rc, 2) << out;
+    EXPECT_NE(out.find("no display"), std::string::npos) << out;
+    EXPECT_NE(out.find("op-haptics-cli snapshot"), std::string::npos) << out;
+    EXPECT_NE(out.find("Xvfb"), std::string::npos) << out;
+}
+
+TEST(AppWindow, BadOptionsAndScenesAreNamed) {
+    std::string out;
+    EXPECT_EQ(run(std::string(OPH_GUI_PATH) + " --frames zero", &out), 2);
+    EXPECT_NE(out.find("--frames"), std::string::npos) << out;
+    EXPECT_EQ(run("DISPLAY=:9999 " + std::string(OPH_GUI_PATH) + " --scene no-such-scene --frames 1", &out), 1);
+    EXPECT_NE(out.find("no-such-scene"), std::string::npos) << out;
+}
+
+// Starts Xvfb on a free display number; stops it (by its own pid) on destruction.
+class Xvfb {
+public:
+    explicit Xvfb(const std::string& binary) {
+        for (int n = 91; n < 120 && display_.empty(); ++n) {
+            if (fs::exists(with_number("/tmp/.X11-unix/X", n)) || fs::exists(with_number("/tmp/.X", n, "-lock")))
+                continue;
+            const pid_t pid = ::fork();
+            if (pid == 0) {
+                const std::string d = with_number(":", n);
+                std::freopen("/dev/null", "w", stderr);
+                std::freopen("/dev/null", "w", stdout);
+                ::execl(binary.c_str(), binary.c_str(), d.c_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp",
+                        static_cast<char*>(nullptr));
+                ::_exit(127);
+            }
+            for (int k = 0; k < 100; ++k) {  // up to 10 s for the socket
+                if (fs::exists(with_number("/tmp/.X11-unix/X", n))) {
+                    pid_ = pid;
+                    display_ = with_number(":", n);
+                    break;
+                }
+                int status = 0;
+                if (::waitpid(pid, &status, WNOHANG) == pid) break;  // it exited: try the next number
+                std::this_thread::sleep_for(std::chrono::milliseconds(100));
+            }
+            if (display_.empty()) {
+                ::kill(pid, SIGTERM);
+                ::waitpid(pid, nullptr, 0);
+            }
+        }
+    }
+    ~Xvfb() {
+        if (pid_ > 0) {
+            ::kill(pid_, SIGTERM);
+            ::waitpid(pid_, nullptr, 0);
+        }
+    }
+    const std::string& display() const { return display_; }
+
+private:
+    pid_t pid_ = -1;
+    std::string display_;
+};
+
+TEST(AppWindow, UnderXvfbTheWindowRunsAndDrawsTheBunnyAndThePanel) {
+    const std::string xvfb = find_xvfb();
+    if (xvfb.empty()) GTEST_SKIP() << "Xvfb is not installed (apt-get install xvfb; setup.sh installs it): "
+                                      "the window path is not tested here";
+    Xvfb server(xvfb);
+    ASSERT_FALSE(server.display().empty()) << "Xvfb did not start";
+    const fs::path shot = fs::temp_directory_path() / with_number("oph_window_", ::getpid(), ".png");
+    std::string out;
+    const int rc = run("DISPLAY=" + server.display() + " " + std::string(OPH_GUI_PATH) +
+                           " --size 800x600 --frames 90 --screenshot " + shot.string(),
+                       &out);
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("physics steps"), std::string::npos) << out;
+    const oph::report::Image img = oph::report::read_png(shot.string());
+    fs::remove(shot);
+    ASSERT_EQ(img.width, 800);
+    ASSERT_EQ(img.height, 600);
+    // the bunny's colour (0.86, 0.62, 0.45 shaded: red clearly above blue) right of the panel,
+    // and the panel's light widgets at the left
+    long bunny = 0, panel = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const std::uint8_t* p = &img.rgb[3 * (static_cast<std::size_t>(y) * 800 + static_cast<std::size_t>(x))];
+            if (x > 380 && p[0] > p[2] + 40) ++bunny;
+            if (x < 340 && p[2] > p[0] + 30) ++panel;  // the panel's blue headers and sliders
+        }
+    EXPECT_GT(bunny, 4000) << "no bunny in the window";
+    EXPECT_GT(panel, 1000) << "no panel in the window";
+}
+
+}  // namespace
