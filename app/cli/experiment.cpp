@@ -82,8 +82,8 @@ void print_experiment_help() {
         "usage: op-haptics-cli experiment paper --out DIR [--scene NAME|FILE]\n"
         "\n"
         "Runs the paper's evaluation on the paper-box scene (method.md section 6):\n"
-        "  identification: for k_f = 100, 200, 300 N/m, the k_c whose press depth equals\n"
-        "                  the force-based one (the paper: 0.075, 0.15, 0.225)\n"
+        "  identification: for k_f = 100, 200, 300 N/m, the k_c whose static equilibrium\n"
+        "                  depth equals the force-based one (the paper: 0.075, 0.15, 0.225)\n"
         "  test 1:         press, hold, release with each published (k_f, k_c) pair, both\n"
         "                  couplings\n"
         "  test 2:         k_f = 300 N/m with stiffness 0.5, 0.4, 0.3, both couplings\n"
@@ -110,14 +110,24 @@ int run_experiment(int argc, char** argv, int first) {
     const double paper_kc[3] = {0.075, 0.15, 0.225};
     PressSpec base;
     std::vector<haptics::Identification> ids;
-    std::printf("identification (press depth %.1f mm, stiffness %.2f):\n", 1e3 * base.depth_m, base.stiffness);
-    std::printf("  k_f (N/m)   k_c ours   k_c paper   h_f (mm)   h_c (mm)\n");
+    std::printf("identification (static equilibrium, device held %.1f mm below the top, stiffness %.2f):\n",
+                1e3 * base.depth_m, base.stiffness);
+    const char* id_header =
+        "| k_f (N/m) | k_c ours | k_c paper | h_f static (mm) | h_c (mm) | F_f static (N) | K seen by force-based (N/m) | K the paper's pair implies (N/m) | h_f dynamic mean (mm) | note |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string id_table = id_header;
     for (int k = 0; k < 3; ++k) {
         ids.push_back(haptics::identify_k_c(scene, paper_kf[k], paper_kc[k], base));
         const auto& id = ids.back();
-        std::printf("  %9.0f   %8.4f   %9.3f   %8.3f   %8.3f\n", id.k_f_N_per_m, id.k_c, id.paper_k_c,
-                    1e3 * id.depth_force_m, 1e3 * id.depth_constraint_m);
+        char line[320];
+        std::snprintf(line, sizeof line, "| %.0f | %.4f | %.3f | %.3f | %.3f | %.4f | %.2f | %.0f | %.3f | %s |\n",
+                      id.k_f_N_per_m, id.k_c, id.paper_k_c, 1e3 * id.depth_force_m, 1e3 * id.depth_constraint_m,
+                      id.force_force_N, id.object_stiffness_N_per_m(), id.paper_implied_stiffness_N_per_m(),
+                      1e3 * id.dynamic_depth_force_m,
+                      !id.converged ? "k_c -> 1: h_c does not settle above k_c = 0.99" : id.saturated ? "saturated: h_f >= h_c(1)" : "matched");
+        id_table += line;
     }
+    std::printf("%s", id_table.c_str());
 
     std::vector<PressRun> runs;
     std::vector<std::string> tests;
@@ -143,12 +153,19 @@ int run_experiment(int argc, char** argv, int first) {
 
     std::ofstream md(out / "summary.md");
     std::ofstream js(out / "summary.json");
+    md << "## Identification\n\n" << id_table << "\n## Runs\n\n";
     md << "| test | coupling | k_f (N/m) | k_c | stiffness | p2p force (N) | zeta | passivity (J) | max penetration (m) | pop-through |\n";
     md << "|---|---|---|---|---|---|---|---|---|---|\n";
     js << "{\n  \"identification\": [";
     for (std::size_t k = 0; k < ids.size(); ++k)
         js << (k ? ", " : "") << "{\"k_f\": " << ids[k].k_f_N_per_m << ", \"k_c\": " << ids[k].k_c
-           << ", \"paper_k_c\": " << ids[k].paper_k_c << "}";
+           << ", \"paper_k_c\": " << ids[k].paper_k_c << ", \"h_f_m\": " << ids[k].depth_force_m
+           << ", \"h_c_m\": " << ids[k].depth_constraint_m << ", \"force_static_N\": " << ids[k].force_force_N
+           << ", \"h_f_dynamic_m\": " << ids[k].dynamic_depth_force_m
+           << ", \"object_stiffness_N_per_m\": " << ids[k].object_stiffness_N_per_m()
+           << ", \"paper_implied_stiffness_N_per_m\": " << ids[k].paper_implied_stiffness_N_per_m()
+           << ", \"saturated\": " << (ids[k].saturated ? "true" : "false")
+           << ", \"converged\": " << (ids[k].converged ? "true" : "false") << "}";
     js << "],\n  \"runs\": [\n";
     std::printf("runs:\n");
     for (std::size_t k = 0; k < runs.size(); ++k) {

@@ -1,0 +1,95 @@
+// The identification of method.md section 6 rests on static equilibria of a held press
+// (haptics::equilibrium_press). These tests pin what makes those depths meaningful: the
+// fixed point does not depend on the relaxation used to reach it, the force-based coupling
+// meets the box with the PBD stiffness m k / ((1 - k) dt^2) (linear in the mass), and the
+// paper's three (k_f, k_c) pairs are consistent with one linear object.
+#include <gtest/gtest.h>
+
+#include "haptics/paper_experiment.hpp"
+
+namespace oph::haptics {
+namespace {
+
+PressSpec spec(CouplingDesc::Kind kind, double k_f, double k_c) {
+    PressSpec s;
+    s.coupling = kind;
+    s.k_f_N_per_m = k_f;
+    s.k_c = k_c;
+    return s;
+}
+
+Equilibrium settle(const Scene& scene, const PressSpec& s, double relaxation) {
+    EquilibriumSettings es;
+    es.relaxation = relaxation;
+    return equilibrium_press(scene, s, es);
+}
+
+TEST(Identification, EquilibriumDoesNotDependOnRelaxation) {
+    const Scene box = find_scene("paper-box");
+    const PressSpec f = spec(CouplingDesc::Kind::ForceBased, 300.0, 0.0);
+    const Equilibrium f1 = settle(box, f, 0.02), f2 = settle(box, f, 0.05);
+    ASSERT_TRUE(f1.converged && f2.converged);
+    EXPECT_NEAR(f1.depth_m, f2.depth_m, 2e-6);
+    EXPECT_LT(f2.iterations, f1.iterations) << "a larger step must get there sooner";
+
+    const PressSpec c = spec(CouplingDesc::Kind::HapticConstraint, 300.0, 0.225);
+    const Equilibrium c1 = settle(box, c, 0.02), c2 = settle(box, c, 1.0);
+    ASSERT_TRUE(c1.converged && c2.converged);
+    EXPECT_NEAR(c1.depth_m, c2.depth_m, 2e-6);
+    // a real press: millimetres deep, a force of the order k_f x (gap)
+    EXPECT_GT(c1.depth_m, 1e-3);
+    EXPECT_GT(c1.force_N, 0.1);
+}
+
+TEST(Identification, ForceBasedMeetsTheBoxWithPbdStiffnessLinearInMass) {
+    // PBD under a constant force F: x = (1 - k) F dt^2 / (m k), so K = F / x scales with m.
+    Scene box = find_scene("paper-box");
+    const PressSpec f = spec(CouplingDesc::Kind::ForceBased, 300.0, 0.0);
+    const Equilibrium light = settle(box, f, 0.02);
+    for (ObjectDesc& o : box.objects) o.mass_kg *= 4.0;
+    const Equilibrium heavy = settle(box, f, 0.02);
+    ASSERT_TRUE(light.converged && heavy.converged);
+    const double k_light = light.force_N / light.depth_m, k_heavy = heavy.force_N / heavy.depth_m;
+    EXPECT_NEAR(k_heavy / k_light, 4.0, 0.2);
+    // m_eff k / ((1 - k) dt^2) with k = 0.5, dt = 0.01 s and m_eff between a tenth and all
+    // of one particle's 0.32 g
+    EXPECT_GT(k_light, 0.1 * 0.32e-3 * 1e4);
+    EXPECT_LT(k_light, 0.32e-3 * 1e4);
+}
+
+TEST(Identification, ForceBasedDepthMatchedByTheConstraintOrReportedSaturated) {
+    const Scene box = find_scene("paper-box");
+    const Identification id = identify_k_c(box, 300.0, 0.225, PressSpec{});
+    // k_f = 300 N/m against K of a few N/m: the box is pressed to nearly the device's depth
+    EXPECT_GT(id.depth_force_m, 0.9 * id.depth_constraint_full_m);
+    EXPECT_GE(id.k_c, 0.99);
+    EXPECT_LE(id.k_c, 1.0);
+    if (!id.saturated) {
+        EXPECT_NEAR(id.depth_constraint_m, id.depth_force_m, 0.2e-3);
+    }
+    // a stiffer spring presses deeper (or as deep)
+    const Identification soft = identify_k_c(box, 100.0, 0.075, PressSpec{});
+    EXPECT_LE(soft.depth_force_m, id.depth_force_m + 1e-7);
+}
+
+TEST(Identification, PaperPairsImplyOneLinearObject) {
+    // h = h_full k_f / (k_f + K) for a linear object: the K each published pair implies must
+    // agree (our constraint's depth grows with k_c as the paper's linearised k_c' predicts)
+    const Scene box = find_scene("paper-box");
+    double k_min = 1e300, k_max = 0.0;
+    for (const auto& [k_f, k_c] : {std::pair{100.0, 0.075}, std::pair{200.0, 0.15}, std::pair{300.0, 0.225}}) {
+        PressSpec c = spec(CouplingDesc::Kind::HapticConstraint, k_f, k_c);
+        const Equilibrium e = equilibrium_press(box, c);
+        c.k_c = 1.0;
+        const Equilibrium full = equilibrium_press(box, c);
+        ASSERT_TRUE(e.converged);
+        const double K = k_f * (full.depth_m / e.depth_m - 1.0);
+        k_min = std::min(k_min, K);
+        k_max = std::max(k_max, K);
+    }
+    EXPECT_GT(k_min, 100.0);
+    EXPECT_LT(k_max / k_min, 1.25) << "implied K from " << k_min << " to " << k_max << " N/m";
+}
+
+}  // namespace
+}  // namespace oph::haptics
