@@ -1,0 +1,171 @@
+#include "haptics/spidar_device.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "haptics/spidar_sim.hpp"
+
+namespace oph::haptics {
+
+// ---- tick-time histogram ----------------------------------------------------------------------
+
+void TickTimeHistogram::add(double us) {
+    const double b = us / kBin_us;
+    const int i = (std::isfinite(b) && b >= 0.0) ? static_cast<int>(std::min(b, static_cast<double>(kBins))) : kBins;
+    ++bins_[static_cast<std::size_t>(i)];
+    ++count_;
+}
+
+double TickTimeHistogram::quantile(double p) const {
+    if (count_ == 0) return 0.0;
+    const double want = std::clamp(p, 0.0, 1.0) * static_cast<double>(count_);
+    std::uint64_t cum = 0;
+    for (int i = 0; i <= kBins; ++i) {
+        cum += bins_[static_cast<std::size_t>(i)];
+        if (static_cast<double>(cum) >= want && cum > 0) return (i + 1) * kBin_us;
+    }
+    return (kBins + 1) * kBin_us;
+}
+
+void TickTimeHistogram::clear() {
+    bins_.fill(0);
+    count_ = 0;
+}
+
+// ---- the device ---------------------------------------------------------------------------------
+
+namespace {
+
+using clock_type = std::chrono::steady_clock;
+
+double micros_since(clock_type::time_point t0) {
+    return std::chrono::duration<double, std::micro>(clock_type::now() - t0).count();
+}
+
+SafetySettings safety_for(const SpidarFrame& frame, SafetySettings s, const TensionSettings& ts) {
+    s.max_force_N = std::min(s.max_force_N, SpidarDevice::centre_force_capacity_N(frame, ts));
+    return s;
+}
+
+}  // namespace
+
+double SpidarDevice::centre_force_capacity_N(const SpidarFrame& frame, const TensionSettings& ts) {
+    StructureMatrix w;
+    structure_matrix(frame, SpidarPose{}, w);
+    const double radius = grip_radius_m(frame);
+    double capacity = frame.tension_max_N * kSpidarMotors;
+    for (int axis = 0; axis < 6; ++axis) {
+        Vec3 dir = Vec3::Zero();
+        dir[axis / 2] = axis % 2 == 0 ? 1.0 : -1.0;
+        double lo = 0.0, hi = frame.tension_max_N * kSpidarMotors;
+        for (int k = 0; k < 40; ++k) {
+            const double mid = 0.5 * (lo + hi);
+            const Tensions start = Tensions::Constant(frame.tension_min_N);
+            const TensionResult r =
+                solve_tensions(w, mid * dir, Vec3::Zero(), frame.tension_min_N, frame.tension_max_N, start, ts, radius);
+            (r.feasible ? lo : hi) = mid;
+        }
+        capacity = std::min(capacity, lo);
+    }
+    return capacity;
+}
+
+SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, const SpidarDeviceSettings& settings)
+    : frame_(std::move(frame)),
+      io_(std::move(io)),
+      settings_(settings),
+      safety_((validate(frame_).empty() && validate(settings.tension).empty())
+                  ? safety_for(frame_, settings.safety, settings.tension)
+                  : settings.safety) {
+    if (const std::string e = validate(frame_); !e.empty()) throw std::invalid_argument("SPIDAR frame: " + e);
+    if (const std::string e = validate(settings_.pose); !e.empty()) throw std::invalid_argument("SPIDAR pose solver: " + e);
+    if (const std::string e = validate(settings_.tension); !e.empty()) throw std::invalid_argument("SPIDAR tensions: " + e);
+    if (!io_) throw std::invalid_argument("SPIDAR device: no hardware (SpidarIo) given");
+    if (io_->motor_count() != kSpidarMotors)
+        throw std::invalid_argument("SPIDAR device: the hardware '" + io_->describe() + "' drives " +
+                                    std::to_string(io_->motor_count()) + " motors, a SPIDAR-G6 needs 8");
+    sim_ = dynamic_cast<SimulatedSpidarHardware*>(io_.get());
+    grip_radius_m_ = grip_radius_m(frame_);
+    // calibration: one exchange at minimum tension, grip at the centre (method.md section 7)
+    tensions_.setConstant(frame_.tension_min_N);
+    volts_of(tensions_, volts_);
+    if (sim_) sim_->set_exchange_time(0.0);
+    if (!io_->exchange(volts_, counts_))
+        throw std::invalid_argument("SPIDAR device: no reply from '" + io_->describe() + "' during calibration");
+    calibration_ = calibrate(frame_, counts_);
+    const Aabb box = frame_.box_m();
+    capabilities_.name = io_->describe();
+    capabilities_.workspace_m.lo = settings_.centre_m + 0.5 * box.lo;  // the strings' good region
+    capabilities_.workspace_m.hi = settings_.centre_m + 0.5 * box.hi;
+    capabilities_.max_force_N = safety_.settings().max_force_N;
+    capabilities_.max_stiffness_N_per_m = 2000.0;
+    capabilities_.has_orientation = true;
+    last_position_m_ = settings_.centre_m;
+}
+
+void SpidarDevice::volts_of(const Tensions& t, std::array<double, kSpidarMotors>& out) const {
+    for (int i = 0; i < kSpidarMotors; ++i) {
+        const double v = t[i] * frame_.motors[static_cast<std::size_t>(i)].volts_per_newton;
+        const double lim = frame_.max_volts(i);
+        out[static_cast<std::size_t>(i)] = std::clamp(v, -lim, lim);
+    }
+}
+
+DeviceSample SpidarDevice::read(double t) {
+    const auto t0 = clock_type::now();
+    if (!read_once_) safety_.enable(t);  // forces on with the soft start from the first read
+    if (sim_) sim_->set_exchange_time(t);  // the simulated frame runs on the loop's clock
+    const bool fresh = io_->exchange(volts_, counts_);
+    if (!fresh) ++diag_.dropped_reads;
+    lengths_from_counts(frame_, calibration_, counts_, lengths_);
+    const SpidarPose before = pose_;
+    diag_.pose = solve_pose(frame_, lengths_, pose_, settings_.pose);
+    if (!diag_.pose.finite) {
+        pose_ = before;  // never a NaN pose: keep the last one
+        ++diag_.pose_non_finite;
+    }
+    if (!diag_.pose.converged) ++diag_.pose_not_converged;
+    structure_matrix(frame_, pose_, w_);
+    if (sim_) {
+        const SpidarPose& truth = sim_->snapshot().pose;
+        diag_.has_truth = true;
+        diag_.pose_error_m = (pose_.position_m - truth.position_m).norm();
+        diag_.pose_error_rad = truth.orientation.angularDistance(pose_.orientation);
+        diag_.max_pose_error_m = std::max(diag_.max_pose_error_m, diag_.pose_error_m);
+        diag_.max_pose_error_rad = std::max(diag_.max_pose_error_rad, diag_.pose_error_rad);
+    }
+    DeviceSample s;
+    s.time_s = t;
+    s.position_m = settings_.centre_m + pose_.position_m;
+    s.orientation = pose_.orientation;
+    s.velocity_mps = (read_once_ && t > last_time_s_) ? Vec3((s.position_m - last_position_m_) / (t - last_time_s_))
+                                                      : Vec3::Zero();
+    s.valid = fresh && diag_.pose.finite;
+    last_position_m_ = s.position_m;
+    last_time_s_ = t;
+    time_s_ = t;
+    read_once_ = true;
+    read_us_ = micros_since(t0);
+    return s;
+}
+
+void SpidarDevice::set_wrench(const Vec3& force_N, const Vec3& torque_Nm) {
+    const auto t0 = clock_type::now();
+    safety_.filter(time_s_, force_N, torque_Nm, 1.0, diag_.requested_force_N, diag_.requested_torque_Nm);
+    diag_.tension = solve_tensions(w_, diag_.requested_force_N, diag_.requested_torque_Nm, frame_.tension_min_N,
+                                   frame_.tension_max_N, tensions_, settings_.tension, grip_radius_m_);
+    tensions_ = diag_.tension.tension_N;
+    volts_of(tensions_, volts_);
+    diag_.volts = volts_;
+    if (!diag_.tension.feasible) ++diag_.infeasible;
+    if (!diag_.tension.converged) ++diag_.tension_not_converged;
+    diag_.max_force_error_N = std::max(diag_.max_force_error_N, diag_.tension.force_error_N);
+    diag_.max_torque_error_Nm = std::max(diag_.max_torque_error_Nm, diag_.tension.torque_error_Nm);
+    ++diag_.ticks;
+    diag_.tick_compute_us = read_us_ + micros_since(t0);
+    tick_times_.add(diag_.tick_compute_us);
+}
+
+}  // namespace oph::haptics
