@@ -45,6 +45,7 @@ const char* to_string(DeviceDesc::Kind k) {
         case DeviceDesc::Kind::Trajectory: return "trajectory";
         case DeviceDesc::Kind::SpidarSim: return "spidar-sim";
         case DeviceDesc::Kind::Mouse: return "mouse";
+        case DeviceDesc::Kind::Spidar: return "spidar";
     }
     return "?";
 }
@@ -267,7 +268,8 @@ void read_coupling(TableReader& r, CouplingDesc& c) {
 void read_device(TableReader& r, DeviceDesc& d, const fs::path& dir) {
     using K = DeviceDesc::Kind;
     d.kind = pick<K>(r, "kind", {{"none", K::None}, {"trajectory", K::Trajectory},
-                                 {"spidar-sim", K::SpidarSim}, {"mouse", K::Mouse}}, K::None);
+                                 {"spidar-sim", K::SpidarSim}, {"mouse", K::Mouse},
+                                 {"spidar", K::Spidar}}, K::None);
     if (const auto rate = r.number("haptic_rate_hz")) d.haptic_rate_hz = r.require_range("haptic_rate_hz", *rate, 100.0, 20000.0);
     if (const auto t = r.string("trajectory")) {
         const auto& names = builtin_trajectory_names();
@@ -289,6 +291,37 @@ void read_device(TableReader& r, DeviceDesc& d, const fs::path& dir) {
             }
             d.trajectory = p.string();
         }
+    }
+    if (const auto f = r.string("frame")) {
+        if (d.kind != K::SpidarSim && d.kind != K::Spidar)
+            r.fail("frame", std::string("conflicts with device.kind = '") + to_string(d.kind) +
+                                "' (a SPIDAR-G6 frame needs kind 'spidar-sim' or 'spidar')");
+        const bool is_path = f->find('/') != std::string::npos || fs::path(*f).extension() == ".toml";
+        if (is_path) {
+            const fs::path p = (dir / *f).lexically_normal();
+            if (!fs::exists(p)) r.fail("frame", "no such frame file: " + p.string());
+            d.frame = p.string();
+        } else {
+            std::vector<std::string> names;
+            std::error_code ec;
+            for (const auto& e : fs::directory_iterator(fs::path(asset_dir()) / "spidar", ec))
+                if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+            std::sort(names.begin(), names.end());
+            if (std::find(names.begin(), names.end(), *f) == names.end()) {
+                std::string msg = "unknown SPIDAR frame (shipped:";
+                for (const std::string& n : names) msg += " " + n;
+                msg += "; or a .toml path)";
+                if (const std::string c = closest(*f, names); !c.empty()) msg += " (did you mean '" + c + "'?)";
+                r.fail("frame", msg);
+            }
+            d.frame = *f;
+        }
+    }
+    if (const auto port = r.string("port")) {
+        if (d.kind != K::Spidar)
+            r.fail("port", std::string("conflicts with device.kind = '") + to_string(d.kind) +
+                               "' (only the real SPIDAR-G6, kind 'spidar', has a port)");
+        d.port = *port;
     }
     if (d.kind == K::Trajectory && d.trajectory.empty())
         r.fail("trajectory", "is required with device.kind = 'trajectory'");

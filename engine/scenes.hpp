@@ -27,9 +27,12 @@ struct CouplingDesc {
 
 /// What drives the device end-point.
 struct DeviceDesc {
-    enum class Kind { None, Trajectory, SpidarSim, Mouse };
+    enum class Kind { None, Trajectory, SpidarSim, Mouse, Spidar };
     Kind kind = Kind::None;
     std::string trajectory;       ///< a built-in motion name or an absolute CSV path
+    /// SPIDAR-G6 frame (spidar-sim, spidar): a name in assets/spidar/ or an absolute .toml path
+    std::string frame = "X5";
+    std::string port;             ///< spidar: the serial port ("" = probe every port)
     double haptic_rate_hz = 1000.0;
 };
 

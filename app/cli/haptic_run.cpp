@@ -2,7 +2,9 @@
 
 #include "app/cli/args.hpp"
 #include "haptics/session.hpp"
-#include "haptics/simulated_hand.hpp"
+#include <algorithm>
+
+#include "haptics/device_factory.hpp"
 
 namespace oph::cli {
 
@@ -11,26 +13,20 @@ Trajectory resolve_trajectory(const std::string& name, const Model& model, const
     return load_trajectory_csv(name);
 }
 
-namespace {
-
-haptics::DeviceCapabilities virtual_capabilities(const std::string& name) {
-    haptics::DeviceCapabilities c;
-    c.name = name;
-    c.workspace_m.lo = Vec3::Constant(-1.0);
-    c.workspace_m.hi = Vec3::Constant(1.0);
-    c.max_force_N = 20.0;
-    c.max_stiffness_N_per_m = 1e5;
-    return c;
-}
-
-}  // namespace
-
-std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Trajectory& path) {
-    if (kind == "trajectory")
-        return std::make_unique<haptics::TrajectoryDevice>(path, virtual_capabilities("scripted trajectory"));
-    if (kind == "hand")
-        return std::make_unique<haptics::SimulatedHand>(path, haptics::HandParams{}, virtual_capabilities("simulated hand"));
-    throw UsageError("--device = '" + kind + "': expected 'trajectory' or 'hand'");
+std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Trajectory& path,
+                                             const DeviceDesc& scene_device) {
+    const auto& kinds = haptics::device_kinds();
+    if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) {
+        std::string msg = "--device = '" + kind + "': expected";
+        for (const std::string& k : kinds) msg += " '" + k + "'";
+        throw UsageError(msg);
+    }
+    haptics::DeviceRequest q;
+    q.kind = kind;
+    q.trajectory = path;
+    q.frame = scene_device.frame;
+    q.port = scene_device.port;
+    return haptics::make_device(q);
 }
 
 CouplingDesc::Kind parse_coupling(const std::string& name) {

@@ -19,9 +19,11 @@ struct PressPlan {
 /// The trajectory a scene or option names: "press" (built over the object's top) or a CSV.
 Trajectory resolve_trajectory(const std::string& name_or_path, const Model& model, const PressPlan& plan);
 
-/// A device for `kind`: "trajectory" plays the path exactly, "hand" is the simulated hand
-/// holding the grip and following the path.
-std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Trajectory& path);
+/// A device for `kind` (haptics::make_device's kinds: "trajectory", "hand", "spidar-sim",
+/// "spidar") following `path`, with the scene's SPIDAR frame and port. An unknown kind is a
+/// UsageError; a device that cannot be built throws haptics::DeviceError.
+std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Trajectory& path,
+                                             const DeviceDesc& scene_device = {});
 
 /// The hold phase [start, end] of the built-in press, for the metrics.
 inline double press_hold_start(const PressPlan& p) { return p.timing.approach_s + p.timing.press_s; }

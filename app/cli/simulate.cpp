@@ -12,6 +12,7 @@
 #include "app/cli/haptic_run.hpp"
 #include "haptics/metrics.hpp"
 #include "haptics/session.hpp"
+#include "haptics/spidar_device.hpp"
 #include "haptics/threaded_session.hpp"
 #include <thread>
 
@@ -48,7 +49,8 @@ Totals totals_of(const World& world) {
 void print_simulate_help() {
     std::printf(
         "usage: op-haptics-cli simulate [--scene NAME|FILE] [--steps N] [--no-blend] [--json]\n"
-        "                               [--trajectory press|FILE.csv] [--device trajectory|hand]\n"
+        "                               [--trajectory press|FILE.csv]\n"
+        "                               [--device trajectory|hand|spidar-sim|spidar]\n"
         "                               [--coupling force|constraint|xpbd] [--k-f N_PER_M] [--k-c K]\n"
         "                               [--depth-mm D] [--realtime]\n"
         "\n"
@@ -66,8 +68,11 @@ void print_simulate_help() {
         "  --no-blend       skip blending when no device touches the surface\n"
         "  --trajectory T   'press' (down over the object's top, hold, release) or a CSV of\n"
         "                   time_s,x_m,y_m,z_m rows\n"
-        "  --device D       trajectory (played exactly, default) or hand (a simulated hand\n"
-        "                   holding the grip follows it and yields to the force)\n"
+        "  --device D       trajectory (played exactly, default), hand (a simulated hand\n"
+        "                   holding the grip follows it and yields to the force), spidar-sim\n"
+        "                   (that hand holds the grip of a simulated SPIDAR-G6: counts, pose,\n"
+        "                   tensions and volts every tick; the frame is the scene's\n"
+        "                   device.frame, default X5) or spidar (the real one on device.port)\n"
         "  --coupling C     force (the paper's baseline), constraint (the paper's haptic\n"
         "                   constraint, the default) or xpbd\n"
         "  --k-f K          virtual-coupling spring k_f (N/m, default the scene's or 300)\n"
@@ -80,7 +85,12 @@ void print_simulate_help() {
         "                   vertices, deform_us, blend_us (medians per step, us),\n"
         "                   max_displacement_m, finite, asleep_steps; with a device also\n"
         "                   coupling, haptic_tick_p50_us, haptic_tick_p99_us, max_force_N,\n"
-        "                   max_penetration_m, pop_through\n"
+        "                   max_penetration_m, pop_through; with spidar-sim also spidar_frame,\n"
+        "                   spidar_pose_error_m and _rad (max over the run, solved pose\n"
+        "                   against the simulated grip), spidar_wrench_error_N and\n"
+        "                   spidar_torque_error_Nm (max realised-wrench error),\n"
+        "                   spidar_tick_p50_us, spidar_tick_p99_us (pose + tensions),\n"
+        "                   spidar_infeasible_ticks, spidar_pose_not_converged\n"
         "\n"
         "Exit status: 0 on success, 1 when the scene cannot be built or a value became\n"
         "non-finite, 2 on a usage error.\n");
@@ -120,6 +130,8 @@ int run_simulate(int argc, char** argv, int first) {
     long long asleep = 0;
     long long steps = 0;
     haptics::RunMetrics metrics;
+    std::unique_ptr<haptics::Device> device;
+    const haptics::SpidarDevice* spidar = nullptr;
     if (!haptic) {
         steps = args.integer("steps", 1000, 1, 10000000);
         deform_us.resize(static_cast<std::size_t>(steps));
@@ -136,7 +148,11 @@ int run_simulate(int argc, char** argv, int first) {
         }
     } else {
         const Trajectory path = resolve_trajectory(trajectory, world.objects.front().model, plan);
-        const auto device = make_device(args.str("device", "trajectory"), path);
+        const char* scene_kind = scene.device.kind == DeviceDesc::Kind::SpidarSim ? "spidar-sim"
+                                 : scene.device.kind == DeviceDesc::Kind::Spidar  ? "spidar"
+                                                                                   : "trajectory";
+        device = make_device(args.str("device", scene_kind), path, scene.device);
+        spidar = dynamic_cast<const haptics::SpidarDevice*>(device.get());
         haptics::SessionSettings ss;
         ss.coupling = coupling;
         ss.haptic_rate_hz = scene.device.haptic_rate_hz;
@@ -193,6 +209,16 @@ int run_simulate(int argc, char** argv, int first) {
                     coupling.kind == CouplingDesc::Kind::HapticConstraint ? (", k_c " + std::to_string(coupling.k_c)).c_str() : "",
                     percentile(tick_us, 0.5), percentile(tick_us, 0.99), metrics.max_force_N,
                     metrics.max_penetration_m, metrics.pop_through);
+    if (spidar) {
+        const haptics::SpidarDiagnostics& d = spidar->diagnostics();
+        std::printf("SPIDAR-G6 %s (%s): %llu ticks, tick p50 %.2f us, p99 %.2f us; max pose error %.3g m, %.3g rad; "
+                    "max wrench error %.3g N, %.3g N m; infeasible %llu, pose not converged %llu\n",
+                    spidar->frame().name.c_str(), spidar->io().describe().c_str(),
+                    static_cast<unsigned long long>(d.ticks), spidar->tick_times().quantile(0.5),
+                    spidar->tick_times().quantile(0.99), d.max_pose_error_m, d.max_pose_error_rad,
+                    d.max_force_error_N, d.max_torque_error_Nm, static_cast<unsigned long long>(d.infeasible),
+                    static_cast<unsigned long long>(d.pose_not_converged));
+    }
     std::printf("particles %d, vertices %d, max displacement from rest %.6g m, finite %s\n", t.particles,
                 t.vertices, t.max_disp, t.finite ? "yes" : "NO");
     if (args.flag("json")) {
@@ -206,6 +232,16 @@ int run_simulate(int argc, char** argv, int first) {
                         "\"max_force_N\":%.9g,\"max_penetration_m\":%.9g,\"pop_through\":%d",
                         to_string(coupling.kind), percentile(tick_us, 0.5), percentile(tick_us, 0.99),
                         metrics.max_force_N, metrics.max_penetration_m, metrics.pop_through);
+        if (spidar) {
+            const haptics::SpidarDiagnostics& d = spidar->diagnostics();
+            std::printf(",\"spidar_frame\":\"%s\",\"spidar_pose_error_m\":%.9g,\"spidar_pose_error_rad\":%.9g,"
+                        "\"spidar_wrench_error_N\":%.9g,\"spidar_torque_error_Nm\":%.9g,\"spidar_tick_p50_us\":%.4f,"
+                        "\"spidar_tick_p99_us\":%.4f,\"spidar_infeasible_ticks\":%llu,\"spidar_pose_not_converged\":%llu",
+                        spidar->frame().name.c_str(), d.max_pose_error_m, d.max_pose_error_rad, d.max_force_error_N,
+                        d.max_torque_error_Nm, spidar->tick_times().quantile(0.5), spidar->tick_times().quantile(0.99),
+                        static_cast<unsigned long long>(d.infeasible),
+                        static_cast<unsigned long long>(d.pose_not_converged));
+        }
         std::printf("}\n");
     }
     return t.finite ? 0 : 1;
