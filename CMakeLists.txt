@@ -79,6 +79,16 @@ if(OPH_BUILD_TESTS)
   gtest_discover_tests(oph_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
 
+# ---- study: what accuracy costs in time (issue 7): sweeps, reference, live probe ----
+file(GLOB OPH_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/study/*.cpp)
+add_library(oph_study STATIC ${OPH_STUDY_SOURCES})
+target_include_directories(oph_study PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(oph_study PUBLIC oph_haptics oph_report)
+target_link_libraries(op-haptics-cli PRIVATE oph_study)
+if(OPH_BUILD_TESTS)
+  target_link_libraries(oph_tests PRIVATE oph_study)
+endif()
+
 # ---- benchmarks --------------------------------------------------------------
 if(OPH_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
