@@ -14,4 +14,8 @@ void print_experiment_help();
 int run_validate(int argc, char** argv, int first);
 void print_validate_help();
 
+/// `op-haptics-cli study --out DIR ...`: what accuracy costs in time.
+int run_study(int argc, char** argv, int first);
+void print_study_help();
+
 }  // namespace oph::cli

@@ -1,0 +1,104 @@
+// `study`: what accuracy costs in time (issue 7, method.md section 8). Sweeps n_s,
+// substeps, particle counts and couplings on the named scenarios, compares each with a
+// converged reference and writes study.csv, study.md and study.png.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "app/cli/args.hpp"
+#include "app/cli/commands.hpp"
+#include "app/study/report.hpp"
+
+namespace oph::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A scenario by its name or by its scene's name ("bunny" -> "bunny-poke").
+std::string scenario_name(const std::string& name) {
+    for (const study::Scenario& s : study::builtin_scenarios())
+        if (s.name == name || s.scene == name) return s.name;
+    std::string known;
+    for (const study::Scenario& s : study::builtin_scenarios()) {
+        if (!known.empty()) known += ", ";
+        known += s.name;
+    }
+    throw UsageError("--scene " + name + ": unknown scenario (known: " + known + ", or their scenes' names)");
+}
+
+// A bar of 40 cells, redrawn in place on stderr.
+void progress_bar(int done, int total, const std::string& what) {
+    const int width = 40;
+    const int filled = total > 0 ? done * width / total : width;
+    std::string bar(static_cast<std::size_t>(filled), '#');
+    bar.resize(width, '.');
+    std::fprintf(stderr, "\r[%s] %4d/%-4d %-48.48s", bar.c_str(), done, total, what.c_str());
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+}
+
+}  // namespace
+
+void print_study_help() {
+    std::printf(
+        "usage: op-haptics-cli study --out DIR [--scene S ...] [--quick] [--rounds N]\n"
+        "\n"
+        "What accuracy costs in time. On each scenario (paper-box-press, bunny-poke, bar-sag;\n"
+        "default all three; the scene names paper-box, bunny also work), sweeps n_s = 1..64,\n"
+        "substeps 1..16, the couplings force, constraint and xpbd, and for the bunny 40, 80,\n"
+        "160 and 320 particles; compares each with a converged reference (many substeps,\n"
+        "Richardson-extrapolated in n_s, double precision); times each physics step as the\n"
+        "median over N interleaved rounds (default 5; --quick: 3).\n"
+        "  --quick   n_s 1, 4, 16; substeps 1, 4, 16; bunny at 80 and 40; lighter references\n"
+        "Writes DIR/study.csv (scenario, coupling, iterations, substeps, particles, projections,\n"
+        "time_us, time_min_us, vertex_rms_mm, vertex_max_mm, force_err_N, residual [m],\n"
+        "reference_residual [m], energy_drift [J]), DIR/study.md (the equal-cost answer, the\n"
+        "references, every row) and DIR/study.png (vertex error against step time, log scales).\n");
+}
+
+int run_study(int argc, char** argv, int first) {
+    if (wants_help(argc, argv, first)) {
+        print_study_help();
+        return 0;
+    }
+    // --scene may repeat: collect its values, hand the rest to the strict parser
+    std::vector<std::string> scenes;
+    std::vector<char*> rest{argv[0]};
+    for (int i = first; i < argc; ++i) {
+        if (std::string(argv[i]) == "--scene") {
+            if (i + 1 >= argc) throw UsageError("option --scene needs a value");
+            scenes.push_back(scenario_name(argv[++i]));
+        } else {
+            rest.push_back(argv[i]);
+        }
+    }
+    const Args args(static_cast<int>(rest.size()), rest.data(), 1, {"out", "rounds"}, {"quick"});
+    if (!args.has("out")) throw UsageError("--out DIR is required");
+    study::SweepSpec spec = args.flag("quick") ? study::quick_spec() : study::full_spec();
+    if (!scenes.empty()) spec.scenarios = scenes;
+    spec.timing_rounds = static_cast<int>(args.integer("rounds", spec.timing_rounds, 1, 100));
+    if (const std::string p = study::spec_problem(spec); !p.empty()) throw UsageError(p);
+    const fs::path out = args.str("out", "");
+    fs::create_directories(out);
+
+    std::string command = "op-haptics-cli study --out " + out.string();
+    for (const std::string& s : scenes) command += " --scene " + s;
+    if (args.flag("quick")) command += " --quick";
+    if (args.has("rounds")) command += " --rounds " + args.str("rounds", "");
+
+    const study::StudyResult result = study::run_study(spec, progress_bar);
+    study::write_csv(result, (out / "study.csv").string());
+    study::write_markdown(result, command, (out / "study.md").string());
+    study::write_plot(result, (out / "study.png").string());
+    std::printf("%zu configurations, %zu references in %.1f s\n", result.rows.size(), result.references.size(),
+                result.wall_s);
+    for (const study::EqualCost& e : study::equal_cost_pairs(result))
+        std::printf("  %-16s %-10s P %2d: %2dx1 %9.4g mm %9.1f us | 1x%-2d %9.4g mm %9.1f us\n", e.scenario.c_str(),
+                    study::coupling_name(e.coupling), e.projections, e.projections, e.iterations->vertex_rms_mm,
+                    e.iterations->time_us, e.projections, e.substeps->vertex_rms_mm, e.substeps->time_us);
+    std::printf("wrote %s/{study.csv, study.md, study.png}\n", out.string().c_str());
+    return 0;
+}
+
+}  // namespace oph::cli

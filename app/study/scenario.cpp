@@ -1,0 +1,133 @@
+#include "app/study/scenario.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+#include "app/study/metrics.hpp"
+#include "engine/world.hpp"
+#include "haptics/session.hpp"
+
+namespace oph::study {
+
+const std::vector<Scenario>& builtin_scenarios() {
+    static const std::vector<Scenario> all = [] {
+        haptics::PressTiming t;
+        t.approach_s = 0.05;   // from 2 mm above the top
+        t.press_s = 0.2;       // down to the depth: the window starts at 0.25 s
+        t.hold_s = 1.0;        // held past the run's end
+        t.release_s = 0.5;
+        t.clearance_m = 0.002;
+        Scenario box{"paper-box-press", "paper-box", Scenario::Kind::Press, 0.003, t, 0.25, 0.40, {25}, 128};
+        Scenario bunny{"bunny-poke", "bunny", Scenario::Kind::Press, 0.008, t, 0.25, 0.40, {80, 40, 160, 320}, 128};
+        Scenario bar{"bar-sag", "bar-sag", Scenario::Kind::Sag, 0.0, t, 0.40, 0.50, {60}, 256};
+        return std::vector<Scenario>{box, bunny, bar};
+    }();
+    return all;
+}
+
+const Scenario& find_scenario(const std::string& name) {
+    std::string names;
+    for (const Scenario& s : builtin_scenarios()) {
+        if (s.name == name) return s;
+        names += (names.empty() ? "" : ", ") + s.name;
+    }
+    throw std::invalid_argument("unknown scenario '" + name + "' (known: " + names + ")");
+}
+
+const char* coupling_name(CouplingDesc::Kind k) {
+    switch (k) {
+        case CouplingDesc::Kind::ForceBased: return "force";
+        case CouplingDesc::Kind::HapticConstraint: return "constraint";
+        case CouplingDesc::Kind::Xpbd: return "xpbd";
+        case CouplingDesc::Kind::None: break;
+    }
+    return "none";
+}
+
+CouplingDesc::Kind parse_coupling(const std::string& name) {
+    for (auto k : {CouplingDesc::Kind::None, CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint,
+                   CouplingDesc::Kind::Xpbd})
+        if (name == coupling_name(k)) return k;
+    throw std::invalid_argument("coupling = '" + name + "': expected none, force, constraint or xpbd");
+}
+
+namespace {
+
+using clock = std::chrono::steady_clock;
+
+Scene configured_scene(const Scenario& sc, const Config& c) {
+    Scene scene = find_scene(sc.scene);
+    if (scene.objects.empty()) throw std::invalid_argument(sc.scene + ": the scene has no object");
+    for (ObjectDesc& o : scene.objects) {
+        o.solver.iterations = c.iterations;
+        o.solver.substeps = c.substeps;
+        if (c.particles > 0) o.placement.particles = c.particles;
+    }
+    scene.sleep.enabled = false;  // every configuration does the same work every step
+    return scene;
+}
+
+struct Recorder {
+    const Scenario& sc;
+    Trace& trace;
+    bool first = true;
+    void after_step(const WorldObject& o, double t, const Vec3& force) {
+        if (t < sc.window_start_s - 1e-9) return;
+        trace.surfaces.push_back(o.surface.positions_m);
+        trace.forces_N.push_back(force);
+        const double e = mechanical_energy(o.model, o.state);
+        if (first) trace.energy_start_J = e;
+        first = false;
+        trace.energy_end_J = e;
+    }
+};
+
+}  // namespace
+
+Trace run_config(const Scenario& sc, const Config& c) {
+    const Scene scene = configured_scene(sc, c);
+    World world = make_world(scene, true);
+    Trace trace;
+    Recorder rec{sc, trace};
+    WorldObject& o = world.objects.front();
+    trace.particles = o.model.num_particles();
+    const double dt = o.model.solver.dt_s;
+    const long steps = std::lround(sc.end_s / dt);
+    trace.step_us.reserve(static_cast<std::size_t>(steps));
+    if (sc.kind == Scenario::Kind::Sag) {
+        for (long k = 1; k <= steps; ++k) {
+            const auto t0 = clock::now();
+            step_world(world);
+            blend_world(world);
+            trace.step_us.push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count());
+            rec.after_step(o, static_cast<double>(k) * dt, Vec3::Zero());
+        }
+    } else {
+        if (c.coupling == CouplingDesc::Kind::None)
+            throw std::invalid_argument(sc.name + ": coupling = none: a press needs force, constraint or xpbd");
+        haptics::DeviceCapabilities caps;
+        caps.name = "study press";
+        caps.max_force_N = 20.0;
+        haptics::TrajectoryDevice device(haptics::make_press_trajectory(haptics::top_of(o.model), sc.depth_m, sc.timing),
+                                         caps);
+        haptics::SessionSettings ss;
+        ss.coupling = scene.coupling;
+        ss.coupling.kind = c.coupling;
+        haptics::HapticSession session(world, device, ss);
+        const int per_step = session.ticks_per_step();
+        const double h = session.tick_period_s();
+        long tick = 0;
+        for (long k = 1; k <= steps; ++k) {
+            for (int i = 0; i < per_step; ++i) session.tick(static_cast<double>(++tick) * h);
+            const Vec3 force = session.force_N();
+            const auto t0 = clock::now();
+            session.physics_step();
+            trace.step_us.push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count());
+            rec.after_step(session.object(), static_cast<double>(k) * dt, force);
+        }
+    }
+    trace.residual_m = shape_matching_residual(o.model, o.state);
+    return trace;
+}
+
+}  // namespace oph::study
