@@ -17,5 +17,8 @@ void print_validate_help();
 /// `op-haptics-cli snapshot ...`: offscreen render (OSMesa) and golden comparison.
 int run_snapshot(int argc, char** argv, int first);
 void print_snapshot_help();
+/// `op-haptics-cli study --out DIR ...`: what accuracy costs in time.
+int run_study(int argc, char** argv, int first);
+void print_study_help();
 
 }  // namespace oph::cli

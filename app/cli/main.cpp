@@ -19,6 +19,7 @@ void print_help() {
         "  validate   check a scene file without running it\n"
         "  experiment the paper's evaluation: 'experiment paper --out DIR'\n"
         "  snapshot   render a scene offscreen to PNG (OSMesa), optionally compare with a golden\n"
+        "  study      what accuracy costs in time: 'study --out DIR [--scene S ...] [--quick]'\n"
         "  help       this text; 'op-haptics-cli <command> --help' for a command's options\n");
 }
 
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
         if (cmd == "validate") return oph::cli::run_validate(argc, argv, 2);
         if (cmd == "experiment") return oph::cli::run_experiment(argc, argv, 2);
         if (cmd == "snapshot") return oph::cli::run_snapshot(argc, argv, 2);
+        if (cmd == "study") return oph::cli::run_study(argc, argv, 2);
         std::fprintf(stderr, "op-haptics-cli: unknown command '%s'\n\n", cmd.c_str());
         print_help();
         return 2;
