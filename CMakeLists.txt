@@ -106,7 +106,7 @@ endif()
 # process: they export the same gl* symbols.
 file(GLOB OPH_APP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/core/*.cpp)
 add_library(oph_app_core STATIC ${OPH_APP_CORE_SOURCES})
-target_link_libraries(oph_app_core PUBLIC oph_haptics oph_report)
+target_link_libraries(oph_app_core PUBLIC oph_haptics oph_report oph_study)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OPH_IMGUI REQUIRED IMPORTED_TARGET imgui)

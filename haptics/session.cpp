@@ -68,7 +68,10 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     const auto t0 = std::chrono::steady_clock::now();
     const double h = 1.0 / settings_.haptic_rate_hz;
     const DeviceSample s = device_.read(t);
-    if (s.valid) device_m_ = s.position_m;
+    if (s.valid) {
+        device_m_ = s.position_m;
+        device_orientation_ = s.orientation;
+    }
     proxy_.update(surf.positions_m, surf.normals, model_.rest_surface.triangles, surf.bvh, device_m_);
     const Vec3 l = proxy_.position();
     const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
@@ -88,6 +91,7 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     TickRecord r;
     r.time_s = t;
     r.device_m = device_m_;
+    r.device_orientation = device_orientation_;
     r.proxy_m = l;
     r.force_N = force_N_;
     r.contact = msg.contact;

@@ -31,6 +31,7 @@ struct TickRecord {
     double penetration_m = 0.0;       ///< proxy's signed distance to the surface minus radius
     bool contact = false;
     double compute_us = 0.0;          ///< this tick's compute time
+    Quat device_orientation = Quat::Identity();  ///< the grip's pose (6-DOF devices; the app draws strings)
 };
 
 /// One physics step, timed by phase (the paper's Fig. 8 breakdown).
@@ -91,6 +92,7 @@ private:
     Proxy proxy_;
     Vec3 force_N_ = Vec3::Zero();
     Vec3 device_m_ = Vec3::Zero();
+    Quat device_orientation_ = Quat::Identity();
     Vec3 previous_proxy_m_ = Vec3::Zero();
     Vec3 previous_device_m_ = Vec3::Zero();
 };
@@ -138,6 +140,8 @@ public:
     const Proxy& proxy() const { return haptic_.proxy(); }
     const Vec3& force_N() const { return haptic_.force_N(); }
     const SessionSettings& settings() const { return settings_; }
+    /// The latest tick's contact message (what the next physics step couples to).
+    const ContactMessage& last_contact() const { return contact_; }
     /// Changes the coupling live (kind, k_f, k_c, ...): validated, wakes the object.
     void set_coupling(const CouplingDesc& coupling);
     WorldObject& object() { return physics_.object(); }

@@ -13,8 +13,7 @@ PacedLoopConfig loop_at(double rate_hz) {
 // every view slot starts sized like this, so publishing one allocates nothing
 PhysicsView first_view(const WorldObject& o, const SurfaceSnapshot& surface) {
     PhysicsView v;
-    v.particles_m = o.state.position_m;
-    v.orientations = o.state.orientation;
+    v.state = o.state;
     v.surface_m = surface.positions_m;
     v.normals = surface.normals;
     return v;
@@ -39,8 +38,8 @@ ThreadedSession::ThreadedSession(World& world, Device& device, const SessionSett
 void ThreadedSession::publish_view(const PhysicsStepReport& report) {
     const WorldObject& o = physics_.object();
     PhysicsView& v = views_.write_buffer();
-    v.particles_m = o.state.position_m;  // equal sizes: no allocation
-    v.orientations = o.state.orientation;
+    v.state = o.state;  // equal sizes: no allocation
+    v.contact = contacts_.front();
     v.surface_m = o.surface.positions_m;
     v.normals = o.surface.normals;
     v.report = report;

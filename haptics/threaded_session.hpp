@@ -16,8 +16,8 @@ namespace oph::haptics {
 
 /// What an observer (the app's view) sees of the latest physics step: plain data, sized once.
 struct PhysicsView {
-    std::vector<Vec3> particles_m;    ///< x_i
-    std::vector<Quat> orientations;   ///< q_i
+    State state;                      ///< the touched object's state after the step
+    ContactMessage contact;           ///< the contact that step coupled to
     std::vector<Vec3> surface_m;      ///< blended surface
     std::vector<Vec3> normals;
     PhysicsStepReport report;         ///< the step's timing by phase

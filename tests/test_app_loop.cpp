@@ -261,8 +261,75 @@ TEST(AppLoop, ThreadedSessionRejectsADtChangeAndBadSolverSettings) {
     EXPECT_NO_THROW(session.set_solver(solver));
     // not started: the change waits in the buffer and the view is the rest state, sized
     const haptics::PhysicsView& v = session.latest_view();
-    EXPECT_EQ(v.particles_m.size(), static_cast<std::size_t>(world.objects[0].model.num_particles()));
+    EXPECT_EQ(v.state.position_m.size(), static_cast<std::size_t>(world.objects[0].model.num_particles()));
     EXPECT_EQ(v.surface_m.size(), static_cast<std::size_t>(world.objects[0].model.num_vertices()));
+}
+
+}  // namespace
+
+namespace {
+
+using namespace oph;
+
+// The mouse drives the simulated SPIDAR-G6 (the full device path); its eight strings run
+// from the frame's motors to the grip, and the real device, absent here, is a named error.
+TEST(AppLoop, MouseDrivesTheSimulatedSpidarAndItsStringsAreDrawn) {
+    app::AppCore core(app::Runtime::Lockstep);
+    core.load(app::AppCore::defaults_for("bunny"));
+    ASSERT_EQ(core.params().device, app::DeviceKind::Mouse);
+    EXPECT_NE(core.device_capabilities().name.find("SPIDAR"), std::string::npos) << core.device_capabilities().name;
+    core.mouse_target().set(core.grip_home_m() + Vec3(0.004, 0.0, 0.0));
+    core.advance(50);  // 0.5 s: the hand follows the 4 mm move (8.7 Hz, damped)
+    render::DrawList list;
+    core.fill_draw_list(list, render::ShowFlags{});
+    ASSERT_EQ(list.strings.size(), 8u);
+    const Eigen::Vector3f grip(list.device_m[0], list.device_m[1], list.device_m[2]);
+    const Eigen::Vector3f home = core.grip_home_m().cast<float>();
+    EXPECT_NEAR((grip - home).x(), 0.004f, 0.0008f);  // the grip followed the mouse
+    for (const render::Segment& s : list.strings) {
+        const Eigen::Vector3f a(s.a[0], s.a[1], s.a[2]), b(s.b[0], s.b[1], s.b[2]);
+        EXPECT_LT((b - grip).norm(), 0.05f);   // tied to the grip (within its radius)
+        EXPECT_GT((a - grip).norm(), 0.05f);   // from a motor out on the frame
+    }
+    app::AppParams real = core.params();
+    real.device = app::DeviceKind::Spidar;
+    real.spidar_port = "/dev/oph-no-such-port";
+    try {
+        core.apply(real);
+        ADD_FAILURE() << "the real SPIDAR-G6 is not here: apply must throw";
+    } catch (const std::exception& e) {
+        EXPECT_NE(std::string(e.what()).find("spidar"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(core.params().device, app::DeviceKind::Mouse);  // still the simulated one
+    core.advance(1);
+    core.fill_draw_list(list, render::ShowFlags{});
+    EXPECT_EQ(list.strings.size(), 8u);
+}
+
+// The study's accuracy probe, shown in the panel next to n_s and substeps: a cheap setting
+// (1 substep x 2 iterations) shows a clearly larger error against the converged step than
+// an expensive one (8 substeps x 16 iterations).
+TEST(AppLoop, AccuracyProbeShowsMoreErrorForCheaperSettings) {
+    double err[2] = {0.0, 0.0};
+    const int iterations[2] = {2, 16};
+    const int substeps[2] = {1, 8};
+    for (int k = 0; k < 2; ++k) {
+        app::AppCore core(app::Runtime::Lockstep);
+        app::AppParams p = app::AppCore::defaults_for("bunny");
+        p.device = app::DeviceKind::Trajectory;
+        p.press_depth_m = 0.015;
+        p.press_at = true;
+        p.press_at_xz_m[0] = 0.010;
+        p.solver.iterations = iterations[k];
+        p.solver.substeps = substeps[k];
+        core.load(p);
+        core.advance(120);
+        core.measure_accuracy();
+        ASSERT_NE(core.accuracy(), nullptr);
+        EXPECT_TRUE(core.accuracy()->in_contact);
+        err[k] = core.accuracy()->vertex_rms_mm;
+    }
+    EXPECT_GT(err[0], 2.0 * err[1]) << "1 x 2: " << err[0] << " mm, 8 x 16: " << err[1] << " mm";
 }
 
 }  // namespace

@@ -153,6 +153,7 @@ int run_snapshot(int argc, char** argv, int first) {
     core.load(p);
     const auto t0 = std::chrono::steady_clock::now();
     core.advance(steps);
+    if (view.panel) core.measure_accuracy();  // the panel shows residual and force error
     const auto t1 = std::chrono::steady_clock::now();
     const report::Image img = app::render_snapshot(core, view);
     const auto t2 = std::chrono::steady_clock::now();

@@ -4,8 +4,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "haptics/device_factory.hpp"
 #include "haptics/session.hpp"
-#include "haptics/simulated_hand.hpp"
+#include "haptics/spidar_device.hpp"
 #include "haptics/threaded_session.hpp"
 #include "haptics/trajectory_device.hpp"
 
@@ -25,16 +26,6 @@ bool same(const SolverSettings& a, const SolverSettings& b) {
            a.rotation_iterations == b.rotation_iterations;
 }
 
-haptics::DeviceCapabilities virtual_capabilities(const char* name) {
-    haptics::DeviceCapabilities c;
-    c.name = name;
-    c.workspace_m.lo = Vec3::Constant(-1.0);
-    c.workspace_m.hi = Vec3::Constant(1.0);
-    c.max_force_N = 20.0;
-    c.max_stiffness_N_per_m = 1e5;
-    return c;
-}
-
 render::F3 f3(const Vec3& v) { return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())}; }
 
 constexpr double kHomeClearance_m = 0.01;  // the grip starts this far above the object's top
@@ -43,8 +34,10 @@ constexpr double kHomeClearance_m = 0.01;  // the grip starts this far above the
 
 const char* to_string(DeviceKind kind) {
     switch (kind) {
-        case DeviceKind::Mouse: return "mouse (simulated hand)";
+        case DeviceKind::Mouse: return "mouse -> simulated SPIDAR-G6";
+        case DeviceKind::HandMouse: return "mouse -> simulated hand";
         case DeviceKind::Trajectory: return "scripted trajectory";
+        case DeviceKind::Spidar: return "SPIDAR-G6";
     }
     return "?";
 }
@@ -95,22 +88,37 @@ void AppCore::build_session(World& world, const AppParams& p) {
     if (const std::string e = haptics::session_problem(s, world); !e.empty()) throw ModelError("session: " + e);
     WorldObject& o = world.objects.front();
 
-    std::unique_ptr<haptics::Device> device;
-    if (p.device == DeviceKind::Trajectory) {
-        Trajectory path;
-        if (p.trajectory == "press") {
-            if (!(p.press_depth_m >= 0.0 && p.press_depth_m <= 0.5))
-                throw std::invalid_argument("press_depth_m = " + std::to_string(p.press_depth_m) + ": must be in [0, 0.5] m");
-            path = haptics::make_press_trajectory(press_point(o.model, p), p.press_depth_m);
-        } else {
-            path = load_trajectory_csv(p.trajectory);
+    haptics::DeviceRequest q;
+    q.frame = p.spidar_frame;
+    q.port = p.spidar_port;
+    switch (p.device) {
+        case DeviceKind::Trajectory:
+            q.kind = "trajectory";
+            if (p.trajectory == "press") {
+                if (!(p.press_depth_m >= 0.0 && p.press_depth_m <= 0.5))
+                    throw std::invalid_argument("press_depth_m = " + std::to_string(p.press_depth_m) +
+                                                ": must be in [0, 0.5] m");
+                q.trajectory = haptics::make_press_trajectory(press_point(o.model, p), p.press_depth_m);
+            } else {
+                q.trajectory = load_trajectory_csv(p.trajectory);
+            }
+            break;
+        case DeviceKind::Mouse:
+        case DeviceKind::HandMouse: {
+            q.kind = p.device == DeviceKind::Mouse ? "spidar-sim" : "hand";
+            MouseTarget* m = &mouse_;
+            q.target = [m](double) { return m->get(); };  // lock-free: a sequence lock
+            break;
         }
-        device = std::make_unique<haptics::TrajectoryDevice>(path, virtual_capabilities("scripted trajectory"));
-    } else {
-        MouseTarget* m = &mouse_;
-        device = std::make_unique<haptics::SimulatedHand>(
-            haptics::SimulatedHand::Target([m](double) { return m->get(); }), haptics::HandParams{},
-            virtual_capabilities("simulated hand following the mouse"));
+        case DeviceKind::Spidar: q.kind = "spidar"; break;
+    }
+    std::unique_ptr<haptics::Device> device = haptics::make_device(q);  // DeviceError names the field
+    // the strings to draw: the frame is constant, so it is copied here, before the loop runs
+    has_strings_ = false;
+    if (const auto* spidar = dynamic_cast<const haptics::SpidarDevice*>(device.get())) {
+        spidar_frame_ = spidar->frame();
+        spidar_centre_m_ = mouse_.get();  // centre_at_start: the target at t = 0
+        has_strings_ = true;
     }
     if (runtime_ == Runtime::Threaded) {
         auto t = std::make_unique<haptics::ThreadedSession>(world, *device, s);
@@ -127,6 +135,8 @@ void AppCore::build_session(World& world, const AppParams& p) {
         ticks_ = 0;
     }
     last_view_step_ = -1;
+    model_copy_ = o.model;
+    accuracy_valid_ = false;
 }
 
 void AppCore::load(const AppParams& p) {
@@ -219,6 +229,7 @@ Applied AppCore::apply(const AppParams& p) {
         if (threaded_) threaded_->set_solver(p.solver);  // applied by the physics thread
         if (lockstep_) set_solver(lockstep_->object(), p.solver);
         params_.solver = p.solver;
+        model_copy_.solver = p.solver;
     }
     return Applied::Live;
 }
@@ -245,6 +256,7 @@ void AppCore::take_tick(const haptics::TickRecord& r) {
     tick_.proxy_m = r.proxy_m;
     tick_.particle_m = r.particle_m;
     tick_.force_N = r.force_N;
+    tick_.device_orientation = r.device_orientation;
     tick_.contact = r.contact;
 }
 
@@ -288,6 +300,8 @@ void AppCore::advance(int physics_steps) {
 
 void AppCore::take_view_from_world() {
     const WorldObject& o = world_->objects.front();
+    probe_state_ = o.state;
+    if (lockstep_) probe_contact_ = lockstep_->last_contact();
     particles_m_ = o.state.position_m;
     orientations_ = o.state.orientation;
     surface_m_ = o.surface.positions_m;
@@ -300,8 +314,10 @@ void AppCore::poll() {
     const haptics::PhysicsView& v = threaded_->latest_view();
     if (v.step != last_view_step_) {
         last_view_step_ = v.step;
-        particles_m_ = v.particles_m;
-        orientations_ = v.orientations;
+        probe_state_ = v.state;
+        probe_contact_ = v.contact;
+        particles_m_ = v.state.position_m;
+        orientations_ = v.state.orientation;
         surface_m_ = v.surface_m;
         normals_ = v.normals;
         steps_ = threaded_->physics_steps();
@@ -320,9 +336,22 @@ void AppCore::poll() {
             rate_.overruns = static_cast<unsigned long>(st.overruns);
         }
     }
+    if (now - last_probe_s_ >= 0.5) {  // the probe takes milliseconds: twice a second
+        last_probe_s_ = now;
+        measure_accuracy();
+    }
     const haptics::PhysicsStepReport& r = v.report;
-    const double per_step_ticks = object().model.solver.dt_s * 1000.0;
+    const double per_step_ticks = params_.solver.dt_s * 1000.0;  // the physics thread owns the model's
     record(r.deform_us, r.blend_us + r.refit_us, rate_.tick_compute_us * per_step_ticks);
+}
+
+void AppCore::measure_accuracy() {
+    if (probe_state_.position_m.size() != static_cast<std::size_t>(model_copy_.num_particles())) return;
+    study::ProbeContact c;
+    c.coupling = params_.coupling;
+    c.contact = probe_contact_;
+    accuracy_ = probe_.measure(model_copy_, probe_state_, params_.solver, c);
+    accuracy_valid_ = true;
 }
 
 double AppCore::max_surface_displacement_m() const {
@@ -362,7 +391,12 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
             if (j != c) out.group_links.push_back({f3(particles_m_[static_cast<std::size_t>(c)]), f3(particles_m_[static_cast<std::size_t>(j)])});
         }
     }
-    out.strings.clear();  // the simulated hand and scripted paths have no strings
+    out.strings.clear();  // only a SPIDAR-G6 has strings: motor eyelet -> grip attachment
+    if (has_strings_) {
+        const Mat3 r = tick_.device_orientation.normalized().toRotationMatrix();
+        for (const haptics::SpidarMotor& motor : spidar_frame_.motors)
+            out.strings.push_back({f3(spidar_centre_m_ + motor.position_m), f3(tick_.device_m + r * motor.grip_point_m)});
+    }
     out.has_proxy = true;
     out.proxy_m = f3(tick_.proxy_m);
     out.proxy_radius_m = static_cast<float>(params_.coupling.proxy_radius_m);

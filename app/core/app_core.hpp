@@ -19,6 +19,8 @@
 #include "app/core/plots.hpp"
 #include "engine/world.hpp"
 #include "haptics/device.hpp"
+#include "app/study/accuracy_probe.hpp"
+#include "haptics/spidar_frame.hpp"
 #include "render/draw_list.hpp"
 
 namespace oph::haptics {
@@ -31,8 +33,11 @@ namespace oph::app {
 
 /// What drives the device end-point.
 enum class DeviceKind {
-    Mouse,       ///< the simulated hand (haptics::SimulatedHand) following the mouse target
+    Mouse,       ///< the simulated SPIDAR-G6 ("spidar-sim") held by a simulated hand that
+                 ///< follows the mouse target: the full device path
+    HandMouse,   ///< the simulated hand alone (haptics::SimulatedHand) following the mouse
     Trajectory,  ///< a scripted trajectory ("press" or a CSV), played exactly
+    Spidar,      ///< the real SPIDAR-G6 on spidar_port (haptics::make_device "spidar")
 };
 
 /// Everything the panel edits (SI units).
@@ -48,6 +53,8 @@ struct AppParams {
     /// horizontal (x, z) offset from the centre of the object's rest bounds (m).
     bool press_at = false;
     double press_at_xz_m[2] = {0.0, 0.0};
+    std::string spidar_frame = "X5";   ///< SPIDAR-G6 frame (assets/spidar/NAME.toml or a path)
+    std::string spidar_port;           ///< real SPIDAR-G6 serial port ("" = probe)
 };
 
 /// The surface point the built-in press starts over (see AppParams::press_at).
@@ -134,10 +141,17 @@ public:
     /// Largest distance of a surface vertex from its rest position (m), in the latest view.
     double max_surface_displacement_m() const;
 
+    /// What accuracy costs (issue 7): the study's probe on a copy of the latest state at the
+    /// live settings against a converged step. Threaded: poll() runs it twice a second on
+    /// the UI thread; Lockstep: call measure_accuracy(). nullptr before the first estimate.
+    void measure_accuracy();
+    const study::AccuracyEstimate* accuracy() const { return accuracy_valid_ ? &accuracy_ : nullptr; }
+
 private:
     struct TickView {
         double time_s = 0.0;
         Vec3 device_m = Vec3::Zero(), proxy_m = Vec3::Zero(), particle_m = Vec3::Zero(), force_N = Vec3::Zero();
+        Quat device_orientation = Quat::Identity();
         bool contact = false;
     };
     void build_session(World& world, const AppParams& params);
@@ -164,6 +178,16 @@ private:
     HapticRate rate_;
     Plots plots_;
     long ticks_ = 0;  ///< lockstep: ticks run
+    Model model_copy_;  ///< the touched object's model as the UI knows it (the probe's input)
+    State probe_state_;
+    haptics::ContactMessage probe_contact_;
+    study::AccuracyProbe probe_;
+    study::AccuracyEstimate accuracy_;
+    bool accuracy_valid_ = false;
+    double last_probe_s_ = -1.0;
+    bool has_strings_ = false;
+    haptics::SpidarFrame spidar_frame_;  ///< the simulated SPIDAR-G6's frame (strings)
+    Vec3 spidar_centre_m_ = Vec3::Zero();
     // the latest view (copied from the session: the renderer never reads live buffers)
     TickView tick_;
     std::vector<Vec3> particles_m_, surface_m_, normals_;

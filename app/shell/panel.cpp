@@ -98,13 +98,15 @@ void draw_panel(AppCore& core, PanelState& st) {
 
     // ---- device ----
     if (ImGui::CollapsingHeader("Device", ImGuiTreeNodeFlags_DefaultOpen)) {
-        int d = p.device == DeviceKind::Mouse ? 0 : 1;
-        bool dc = ImGui::RadioButton("mouse -> simulated hand", &d, 0);
-        ImGui::SameLine();
-        dc |= ImGui::RadioButton("scripted press", &d, 1);
-        if (dc) {
+        const DeviceKind kinds[] = {DeviceKind::Mouse, DeviceKind::HandMouse, DeviceKind::Trajectory, DeviceKind::Spidar};
+        const char* names[] = {"mouse -> simulated SPIDAR-G6", "mouse -> simulated hand", "scripted press",
+                               "SPIDAR-G6 (serial)"};
+        int d = 0;
+        for (int k = 0; k < 4; ++k)
+            if (kinds[k] == p.device) d = k;
+        if (ImGui::Combo("device", &d, names, 4)) {
             AppParams q = p;
-            q.device = d == 0 ? DeviceKind::Mouse : DeviceKind::Trajectory;
+            q.device = kinds[d];
             change(core, st, q);
         }
         if (p.device == DeviceKind::Trajectory) {
@@ -173,6 +175,14 @@ void draw_panel(AppCore& core, PanelState& st) {
             ImGui::Text("step time: %.0f us (deform + blend, mean of the last steps)", core.step_time_us());
         else
             ImGui::TextDisabled("step time: not measured (deterministic snapshot)");
+        // the study's probe: one step at these settings against a converged one
+        if (const study::AccuracyEstimate* a = core.accuracy()) {
+            if (core.measure_timing())
+                ImGui::Text("probe step %.0f us (reference %.0f us)", a->step_time_us, a->reference_step_time_us);
+            ImGui::Text("residual %.3g mm, force error %.3g N%s", 1e3 * a->residual_m, a->force_err_N,
+                        a->in_contact ? "" : " (no contact)");
+            ImGui::Text("vertex error vs converged: rms %.3g, max %.3g mm", a->vertex_rms_mm, a->vertex_max_mm);
+        }
     }
 
     // ---- view ----
@@ -220,7 +230,7 @@ void draw_panel(AppCore& core, PanelState& st) {
             ImGui::Text("haptic %.1f Hz, p99 period %.0f us (jitter %.0f us), %lu overruns", r.rate_hz, r.p99_period_us,
                         r.p99_jitter_us, r.overruns);
         else if (core.runtime() == Runtime::Lockstep)
-            ImGui::TextDisabled("haptic: lockstep, 1000 ticks per simulated second");
+            ImGui::TextDisabled("haptic: lockstep (1 kHz simulated)");
     }
     if (!st.last_error.empty()) ImGui::TextColored(ImVec4(0.85f, 0.1f, 0.1f, 1.0f), "%s", st.last_error.c_str());
     ImGui::PopItemWidth();
