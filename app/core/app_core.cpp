@@ -63,7 +63,19 @@ Vec3 press_point(const Model& m, const AppParams& p) {
     return best;
 }
 
-AppCore::AppCore(Runtime runtime) : runtime_(runtime) {}
+namespace {
+// the live probe's reference: 8 substeps x 32 iterations (a quarter of the study's default
+// cost, so the UI thread's estimate stays near 10 ms on the bunny)
+study::ProbeSettings live_probe_settings() {
+    study::ProbeSettings s;
+    s.reference_iterations = 32;
+    s.reference_substeps = 8;
+    s.timing_repeats = 3;
+    return s;
+}
+}  // namespace
+
+AppCore::AppCore(Runtime runtime) : runtime_(runtime), probe_(live_probe_settings()) {}
 
 AppCore::~AppCore() {
     threaded_.reset();  // joins the threads before the device and world go
@@ -336,7 +348,7 @@ void AppCore::poll() {
             rate_.overruns = static_cast<unsigned long>(st.overruns);
         }
     }
-    if (now - last_probe_s_ >= 0.5) {  // the probe takes milliseconds: twice a second
+    if (now - last_probe_s_ >= 1.0) {  // the probe takes milliseconds: once a second
         last_probe_s_ = now;
         measure_accuracy();
     }

@@ -142,7 +142,7 @@ public:
     double max_surface_displacement_m() const;
 
     /// What accuracy costs (issue 7): the study's probe on a copy of the latest state at the
-    /// live settings against a converged step. Threaded: poll() runs it twice a second on
+    /// live settings against a converged step. Threaded: poll() runs it once a second on
     /// the UI thread; Lockstep: call measure_accuracy(). nullptr before the first estimate.
     void measure_accuracy();
     const study::AccuracyEstimate* accuracy() const { return accuracy_valid_ ? &accuracy_ : nullptr; }

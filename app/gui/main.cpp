@@ -143,6 +143,8 @@ int run(const Options& opt) {
         std::string shown_scene = core.params().scene;
         using clock = std::chrono::steady_clock;
         auto last = clock::now();
+        double frame_sum_ms = 0.0, scene_sum_ms = 0.0, scene_max_ms = 0.0;
+        long timed = 0;
         for (long frame = 0; !glfwWindowShouldClose(window) && (opt.frames < 0 || frame < opt.frames); ++frame) {
             glfwPollEvents();
             core.poll();
@@ -192,11 +194,20 @@ int run(const Options& opt) {
             panel.frame_ms = std::chrono::duration<double, std::milli>(now - last).count();
             panel.render_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
             last = now;
+            if (frame >= 10) {  // after the first frames (shader compile, first uploads)
+                frame_sum_ms += panel.frame_ms;
+                scene_sum_ms += panel.render_ms;
+                scene_max_ms = std::max(scene_max_ms, panel.render_ms);
+                ++timed;
+            }
         }
         const oph::app::HapticRate r = core.haptic_rate();
-        if (r.measured)
-            std::printf("op-haptics: %ld physics steps; haptic %.1f Hz, p99 period %.0f us, %lu overruns; last frame %.1f ms (scene %.2f ms)\n",
-                        core.physics_steps(), r.rate_hz, r.p99_period_us, r.overruns, panel.frame_ms, panel.render_ms);
+        std::printf("op-haptics: %ld physics steps; haptic %.1f Hz, p99 period %.0f us, %lu overruns", core.physics_steps(),
+                    r.rate_hz, r.p99_period_us, r.overruns);
+        if (timed > 0)
+            std::printf("; %ld frames: mean frame %.2f ms, scene draw mean %.2f ms, max %.2f ms", timed,
+                        frame_sum_ms / static_cast<double>(timed), scene_sum_ms / static_cast<double>(timed), scene_max_ms);
+        std::printf("\n");
     }
     ImGui_ImplOpenGL3_Shutdown();
     ImGui_ImplGlfw_Shutdown();

@@ -99,8 +99,7 @@ void draw_panel(AppCore& core, PanelState& st) {
     // ---- device ----
     if (ImGui::CollapsingHeader("Device", ImGuiTreeNodeFlags_DefaultOpen)) {
         const DeviceKind kinds[] = {DeviceKind::Mouse, DeviceKind::HandMouse, DeviceKind::Trajectory, DeviceKind::Spidar};
-        const char* names[] = {"mouse -> simulated SPIDAR-G6", "mouse -> simulated hand", "scripted press",
-                               "SPIDAR-G6 (serial)"};
+        const char* names[] = {"mouse: sim. SPIDAR-G6", "mouse: sim. hand", "scripted press", "SPIDAR-G6 (serial)"};
         int d = 0;
         for (int k = 0; k < 4; ++k)
             if (kinds[k] == p.device) d = k;
@@ -172,16 +171,16 @@ void draw_panel(AppCore& core, PanelState& st) {
         if (c) change(core, st, q);
         // what accuracy costs: the step time next to the knobs that buy accuracy
         if (core.measure_timing())
-            ImGui::Text("step time: %.0f us (deform + blend, mean of the last steps)", core.step_time_us());
+            ImGui::Text("step %.0f us (deform + blend, mean)", core.step_time_us());
         else
-            ImGui::TextDisabled("step time: not measured (deterministic snapshot)");
+            ImGui::TextDisabled("step time: not shown (deterministic)");
         // the study's probe: one step at these settings against a converged one
         if (const study::AccuracyEstimate* a = core.accuracy()) {
             if (core.measure_timing())
-                ImGui::Text("probe step %.0f us (reference %.0f us)", a->step_time_us, a->reference_step_time_us);
-            ImGui::Text("residual %.3g mm, force error %.3g N%s", 1e3 * a->residual_m, a->force_err_N,
-                        a->in_contact ? "" : " (no contact)");
-            ImGui::Text("vertex error vs converged: rms %.3g, max %.3g mm", a->vertex_rms_mm, a->vertex_max_mm);
+                ImGui::Text("probe: step %.0f us, reference %.0f us", a->step_time_us, a->reference_step_time_us);
+            ImGui::Text("residual %.2g mm, force err %.2g N%s", 1e3 * a->residual_m, a->force_err_N,
+                        a->in_contact ? "" : " (free)");
+            ImGui::Text("vertex err rms %.2g, max %.2g mm", a->vertex_rms_mm, a->vertex_max_mm);
         }
     }
 

@@ -17,7 +17,7 @@ struct PanelState {
     std::string last_error;           ///< the last rejected change, shown in red
     double frame_ms = 0.0;            ///< the window's frame time (0: not shown)
     double render_ms = 0.0;           ///< of which drawing the scene
-    float width_px = 360.0f;          ///< the panel's width, docked at the left
+    float width_px = 380.0f;          ///< the panel's width, docked at the left
 };
 
 /// Builds the panel window (ImGui::NewFrame must have been called). Changes go to `core`.
