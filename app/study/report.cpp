@@ -218,10 +218,12 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
     char line[1024];
     f << "# What accuracy costs in time\n\n";
     f << "Command: `" << command << "` (" << r.rows.size() << " configurations, " << r.references.size()
-      << " references, " << r.spec.timing_rounds << " timing rounds, " << g(r.wall_s) << " s wall).\n\n";
+      << " references, " << r.spec.timing_rounds << " timing rounds, ";
+    std::snprintf(line, sizeof line, "%.0f s wall", r.wall_s);
+    f << line << ").\n\n";
     f << "Errors are against each scenario's converged reference (same coupling and particle count, double\n"
          "precision, many substeps, Richardson-extrapolated in n_s); time is the physics step (OP step with the\n"
-         "coupling, blend, BVH refit), the median over rounds of each run's mean, rounds in shuffled order.\n"
+         "coupling, blend, BVH refit), the median over rounds of each run's median step, rounds in shuffled order.\n"
          "`n_s x substeps` names a setting. Definitions: docs/notes/study.md.\n\n";
 
     // ---- the answer ----

@@ -1,6 +1,7 @@
 #include "app/study/scenario.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 #include "app/study/metrics.hpp"
@@ -17,9 +18,11 @@ const std::vector<Scenario>& builtin_scenarios() {
         t.hold_s = 1.0;        // held past the run's end
         t.release_s = 0.5;
         t.clearance_m = 0.002;
-        Scenario box{"paper-box-press", "paper-box", Scenario::Kind::Press, 0.003, t, 0.25, 0.40, {25}, 128};
-        Scenario bunny{"bunny-poke", "bunny", Scenario::Kind::Press, 0.008, t, 0.25, 0.40, {80, 40, 160, 320}, 128};
-        Scenario bar{"bar-sag", "bar-sag", Scenario::Kind::Sag, 0.0, t, 0.40, 0.50, {60}, 256};
+        Scenario box{"paper-box-press", "paper-box", Scenario::Kind::Press, 0.003, Scenario::Target::Top,
+                     t, 0.25, 0.40, {25}, 128};
+        Scenario bunny{"bunny-poke", "bunny", Scenario::Kind::Press, 0.005, Scenario::Target::Centroid,
+                       t, 0.25, 0.40, {80, 40, 160, 320}, 128};
+        Scenario bar{"bar-sag", "bar-sag", Scenario::Kind::Sag, 0.0, Scenario::Target::Top, t, 0.40, 0.50, {60}, 256};
         return std::vector<Scenario>{box, bunny, bar};
     }();
     return all;
@@ -84,6 +87,28 @@ struct Recorder {
 
 }  // namespace
 
+Vec3 press_point(const Scenario& sc, const Model& m) {
+    if (sc.target == Scenario::Target::Top) return haptics::top_of(m);
+    const std::vector<Vec3>& v = m.rest_surface.positions;
+    Vec3 c = Vec3::Zero();
+    for (const Vec3& p : v) c += p;
+    c /= static_cast<double>(v.size());
+    // highest crossing of the vertical line (c.x, c.z) with a triangle, by barycentric
+    // coordinates of (x, z) in the triangle's projection on the x-z plane
+    double best = -1e300;
+    for (const auto& t : m.rest_surface.triangles) {
+        const Vec3 &a = v[t[0]], &b = v[t[1]], &d = v[t[2]];
+        const double det = (b.x() - a.x()) * (d.z() - a.z()) - (d.x() - a.x()) * (b.z() - a.z());
+        if (std::abs(det) < 1e-300) continue;
+        const double u = ((c.x() - a.x()) * (d.z() - a.z()) - (d.x() - a.x()) * (c.z() - a.z())) / det;
+        const double w = ((b.x() - a.x()) * (c.z() - a.z()) - (c.x() - a.x()) * (b.z() - a.z())) / det;
+        if (u < 0.0 || w < 0.0 || u + w > 1.0) continue;
+        best = std::max(best, a.y() + u * (b.y() - a.y()) + w * (d.y() - a.y()));
+    }
+    if (best == -1e300) throw std::invalid_argument(sc.name + ": no surface above the centroid of " + sc.scene);
+    return Vec3(c.x(), best, c.z());
+}
+
 Trace run_config(const Scenario& sc, const Config& c) {
     const Scene scene = configured_scene(sc, c);
     World world = make_world(scene, true);
@@ -108,7 +133,7 @@ Trace run_config(const Scenario& sc, const Config& c) {
         haptics::DeviceCapabilities caps;
         caps.name = "study press";
         caps.max_force_N = 20.0;
-        haptics::TrajectoryDevice device(haptics::make_press_trajectory(haptics::top_of(o.model), sc.depth_m, sc.timing),
+        haptics::TrajectoryDevice device(haptics::make_press_trajectory(press_point(sc, o.model), sc.depth_m, sc.timing),
                                          caps);
         haptics::SessionSettings ss;
         ss.coupling = scene.coupling;

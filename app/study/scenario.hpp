@@ -18,7 +18,13 @@ struct Scenario {
     std::string name;           ///< "paper-box-press", "bunny-poke", "bar-sag"
     std::string scene;          ///< shipped scene (assets/scenes/<scene>.toml)
     Kind kind = Kind::Press;
-    double depth_m = 0.003;     ///< Press: device depth below the top at the bottom (m)
+    double depth_m = 0.003;     ///< Press: device depth below the touched point at the bottom (m)
+    /// Press: where the device comes down. Top: haptics::top_of (the highest, most central
+    /// point: the box's top face). Centroid: the highest surface point on the vertical line
+    /// through the rest surface's vertex centroid (the bunny's back; its top is an ear tip,
+    /// which bends away and lets the frictionless proxy slide off).
+    enum class Target { Top, Centroid };
+    Target target = Target::Top;
     haptics::PressTiming timing;  ///< Press: the motion (release is never reached)
     double window_start_s = 0.0;  ///< measurement window [start, end] (s)
     double end_s = 0.0;           ///< the run stops here
@@ -32,8 +38,8 @@ struct Scenario {
 /// The three scenarios:
 ///   paper-box-press  paper box (25 particles), 3 mm press in 0.2 s, held; window: the hold
 ///                    0.25-0.40 s;
-///   bunny-poke       bunny (80 particles; swept 40, 80, 160, 320), 8 mm poke on its top in
-///                    0.2 s, held; window 0.25-0.40 s;
+///   bunny-poke       bunny (80 particles; swept 40, 80, 160, 320), 5 mm poke down on its
+///                    back (Target::Centroid) in 0.2 s, held; window 0.25-0.40 s;
 ///   bar-sag          the 10 cm cantilever (60 particles) under gravity from rest, no
 ///                    device; window 0.40-0.50 s.
 const std::vector<Scenario>& builtin_scenarios();
@@ -65,6 +71,9 @@ struct Trace {
 /// Runs `config` on `scenario`. Throws std::invalid_argument / ModelError / SceneError
 /// naming the field for a configuration the engine refuses.
 Trace run_config(const Scenario& scenario, const Config& config);
+
+/// Where the press of `scenario` starts on `model`'s rest surface (its Target).
+Vec3 press_point(const Scenario& scenario, const Model& model);
 
 const char* coupling_name(CouplingDesc::Kind kind);  ///< "force", "constraint", "xpbd", "none"
 /// Inverse of coupling_name; std::invalid_argument naming the value otherwise.

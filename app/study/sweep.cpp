@@ -210,7 +210,7 @@ StudyResult run_study(const SweepSpec& spec, const Progress& progress) {
             const Config& c = configs[idx];
             const Trace t = run_config(find_scenario(c.scenario), c);
             if (round == 0) result.rows[idx] = compare(c, t, refs[ref_index.at(key_of(c))]);
-            times[idx].push_back(mean(t.step_us));
+            times[idx].push_back(median(t.step_us));
             if (progress) progress(++done, total, describe(c));
         }
     }

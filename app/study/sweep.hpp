@@ -43,8 +43,10 @@ std::string spec_problem(const SweepSpec& spec);
 /// One configuration's result (one CSV row). Errors are against the reference.
 struct Row {
     Config config;                    ///< particles filled in with the placed count
-    double time_us = 0.0;             ///< physics step time: median over rounds of each run's mean
-    double time_min_us = 0.0;         ///< fastest round
+    /// Physics step time (µs): the median over rounds of each run's median step (the median
+    /// of a run drops the steps another process preempted).
+    double time_us = 0.0;
+    double time_min_us = 0.0;         ///< the fastest round's median step
     double vertex_rms_mm = 0.0;       ///< RMS over surface vertices and window steps
     double vertex_max_mm = 0.0;       ///< max over the same
     double force_err_N = 0.0;         ///< RMS over window steps of |F - F_ref|
