@@ -1,5 +1,7 @@
 #include "haptics/session.hpp"
 
+#include <algorithm>
+
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -48,9 +50,24 @@ int ticks_per_step(const World& world, const SessionSettings& s) {
 
 // ---- the haptic side ------------------------------------------------------------------------
 
+namespace {
+
+WatchdogSettings watchdog_for(const Model& model) {
+    WatchdogSettings w;
+    w.timeout_s = std::max(w.timeout_s, 1.5 * model.solver.dt_s);
+    return w;
+}
+
+}  // namespace
+
 HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings& settings,
-                       const SurfaceSnapshot& /*first*/)
-    : model_(model), device_(device), settings_(settings), proxy_(proxy_settings_of(settings.coupling)) {
+                       const SurfaceSnapshot& first_surface)
+    : model_(model),
+      device_(device),
+      settings_(settings),
+      proxy_(proxy_settings_of(settings.coupling)),
+      watchdog_(watchdog_for(model), 0.0),
+      last_step_(first_surface.step) {
     const DeviceSample first = device_.read(0.0);
     device_m_ = previous_device_m_ = first.position_m;
     proxy_.reset(first.position_m);
@@ -74,9 +91,15 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
     const Vec3 l_dot = (l - previous_proxy_m_) / h;
     const CouplingDesc& c = settings_.coupling;
-    // F_user = k_f (l - u) - b_f (u̇ - l̇), clamped to the device and the scene, never zeroed
+    // F_user = k_f (l - u) - b_f (u̇ - l̇), clamped to the device and the scene, never zeroed;
+    // scaled by the watchdog's gain (1 while the physics side publishes)
     const Vec3 f = c.k_f_N_per_m * (l - device_m_) - c.b_f_Ns_per_m * (u_dot - l_dot);
-    force_N_ = clamp_force(f, std::min(c.max_force_N, device_.capabilities().max_force_N));
+    if (surf.step != last_step_) {
+        last_step_ = surf.step;
+        watchdog_.feed(t);
+    }
+    const double gain = watchdog_.update(t);
+    force_N_ = gain * clamp_force(f, std::min(c.max_force_N, device_.capabilities().max_force_N));
     device_.set_force(force_N_);
     previous_device_m_ = device_m_;
     previous_proxy_m_ = l;
@@ -90,6 +113,7 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     r.device_m = device_m_;
     r.proxy_m = l;
     r.force_N = force_N_;
+    r.force_gain = gain;
     r.contact = msg.contact;
     r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
     int particle = -1;

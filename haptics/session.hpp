@@ -18,6 +18,7 @@
 #include "haptics/device.hpp"
 #include "haptics/haptic_constraint.hpp"
 #include "haptics/proxy.hpp"
+#include "haptics/watchdog.hpp"
 
 namespace oph::haptics {
 
@@ -31,6 +32,7 @@ struct TickRecord {
     double penetration_m = 0.0;       ///< proxy's signed distance to the surface minus radius
     bool contact = false;
     double compute_us = 0.0;          ///< this tick's compute time
+    double force_gain = 1.0;          ///< the physics watchdog's gain on the force (haptics/watchdog.hpp)
 };
 
 /// One physics step, timed by phase (the paper's Fig. 8 breakdown).
@@ -83,12 +85,18 @@ public:
     const Proxy& proxy() const { return proxy_; }
     const Vec3& force_N() const { return force_N_; }
     void set_coupling(const CouplingDesc& coupling);
+    /// The physics watchdog: fed whenever the snapshot's step changes; when the physics side
+    /// stops publishing, the force ramps to zero (timeout max(20 ms, 1.5 physics steps), then
+    /// 25 ms) and back when it resumes.
+    const Watchdog& watchdog() const { return watchdog_; }
 
 private:
     const Model& model_;
     Device& device_;
     SessionSettings settings_;
     Proxy proxy_;
+    Watchdog watchdog_;
+    long last_step_ = 0;
     Vec3 force_N_ = Vec3::Zero();
     Vec3 device_m_ = Vec3::Zero();
     Vec3 previous_proxy_m_ = Vec3::Zero();

@@ -20,9 +20,10 @@ Watchdog::Watchdog(const WatchdogSettings& settings, double time_s)
     if (const std::string e = validate(settings); !e.empty()) throw std::invalid_argument("watchdog: " + e);
 }
 
-void Watchdog::feed(double time_s) { last_feed_s_ = std::max(last_feed_s_, time_s); }
+void Watchdog::feed(double time_s) { last_feed_s_ = time_s; }
 
 double Watchdog::update(double t) {
+    if (t < last_update_s_) last_update_s_ = last_feed_s_ = t;  // a restarted clock: re-base
     const double dt = std::max(0.0, t - last_update_s_);
     last_update_s_ = std::max(last_update_s_, t);
     const double age = t - last_feed_s_;
