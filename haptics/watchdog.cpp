@@ -32,7 +32,8 @@ double Watchdog::update(double t) {
         tripped_ = true;
         // the ramp starts at the timeout, not at this tick: never later than timeout + ramp
         const double since = std::min(dt, age - settings_.timeout_s);
-        gain_ = std::max(0.0, gain_ - since / settings_.ramp_down_s);
+        gain_ = gain_ - since / settings_.ramp_down_s;
+        if (gain_ < 1e-9) gain_ = 0.0;  // rounding must not leave a residue of force
     } else {
         tripped_ = false;
         gain_ = std::min(1.0, gain_ + dt / settings_.ramp_up_s);
