@@ -6,7 +6,9 @@
 #include <cstdlib>
 #include <new>
 
+#include "haptics/device_factory.hpp"
 #include "haptics/session.hpp"
+#include "haptics/spidar_device.hpp"
 #include "haptics/trajectory_device.hpp"
 #include "tests/test_support.hpp"
 
@@ -20,8 +22,13 @@ void* operator new(std::size_t size) {
     if (void* p = std::malloc(size ? size : 1)) return p;
     throw std::bad_alloc();
 }
+// operator new above is malloc, so free is its match; GCC 12 cannot see that once a
+// unique_ptr's delete is inlined here and warns (-Wmismatched-new-delete, a false positive).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace oph {
 namespace {
@@ -74,6 +81,31 @@ TEST(NoAllocation, HapticTicksAndCoupledPhysicsStepsAllocateNothing) {
         EXPECT_EQ(n, 0) << to_string(kind);
         EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
     }
+}
+
+// The SPIDAR-G6 tick (exchange, pose, safety, tensions, volts) inside a coupled session.
+TEST(NoAllocation, SpidarTicksAllocateNothing) {
+    World world = make_world(find_scene("paper-box"), true);
+    haptics::DeviceRequest q;
+    q.kind = "spidar-sim";
+    q.trajectory = haptics::make_press_trajectory(haptics::top_of(world.objects.at(0).model), 0.004);
+    auto device = haptics::make_device(q);
+    const auto* spidar = dynamic_cast<const haptics::SpidarDevice*>(device.get());
+    ASSERT_NE(spidar, nullptr);
+    haptics::SessionSettings ss;
+    ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    haptics::HapticSession session(world, *device, ss);
+    session.run_lockstep(0.6);
+    int in_contact = 0;
+    const long n = count_allocations([&] {
+        for (int k = 1; k <= 1000; ++k) {
+            in_contact += session.tick(0.6 + 1e-3 * k).contact ? 1 : 0;
+            if (k % 10 == 0) session.physics_step();
+        }
+    });
+    EXPECT_EQ(n, 0);
+    EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
+    EXPECT_GT(spidar->diagnostics().ticks, 1000u);
 }
 
 }  // namespace
