@@ -64,8 +64,10 @@ bool SimulatedSpidarHardware::exchange(std::span<const double> volts, std::span<
     if (exchange_time_s_ >= 0.0) dt = std::clamp(exchange_time_s_ - state_.time_s, 0.0, 1.0);
     exchange_time_s_ = -1.0;
     if (dt > 0.0) {
-        const double h = dt / params_.substeps;
-        for (int k = 0; k < params_.substeps; ++k) integrate(h);
+        // sub-steps no longer than a period's 1/substeps, also across a stalled loop's gap
+        const double h_max = 1.0 / (params_.rate_Hz * params_.substeps);
+        const int n = std::max(1, static_cast<int>(std::ceil(dt / h_max - 1e-9)));
+        for (int k = 0; k < n; ++k) integrate(dt / n);
     }
     // the reply: the counts at the start of the exchange (the board's header-time snapshot)
     snapshot_ = state_;

@@ -13,8 +13,9 @@
 // the grip's plus the hand's) and a rotational one towards the identity orientation:
 //   m p'' = sum_i T_i u_i + k (a(t) - p) + b (a'(t) - p')
 //   I w'  = sum_i (R a_i) x T_i u_i - k_r theta - b_r w        (theta: the rotation vector of R)
-// integrated by semi-implicit Euler in `substeps` sub-steps per exchange (no gravity: the
-// hand carries the grip's weight).
+// integrated by semi-implicit Euler in sub-steps of at most 1 / (rate_Hz substeps) (so a
+// stalled loop's long gap is integrated as finely; no gravity: the hand carries the grip's
+// weight).
 // Timing: an exchange first lets the previous commands act up to its time (one period,
 // 1 / rate_Hz, or up to the time given by set_exchange_time()), then replies with the counts
 // of that moment (the board's header-time snapshot); its own commands act until the next.
@@ -38,7 +39,7 @@ struct SpidarSimParams {
     double rotational_stiffness_N_m_per_rad = 0.5;  ///< k_r (N m/rad), > 0
     double rotational_damping_ratio = 0.9;      ///< zeta_r, >= 0
     double rate_Hz = 1000.0;                    ///< exchanges per second (100 .. 20000)
-    int substeps = 10;                          ///< integration sub-steps per exchange (1 .. 1000)
+    int substeps = 10;                          ///< integration sub-steps per period (1 .. 1000)
     SpidarCounts start_counts{1000, -2000, 3000, -4000, 5000, -6000, 7000, -8000};  ///< at the centre
 };
 /// Empty when usable, else the field, value and range.

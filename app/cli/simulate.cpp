@@ -44,6 +44,31 @@ Totals totals_of(const World& world) {
     return t;
 }
 
+// The SPIDAR-G6 chain's figures: a line for people, a JSON fragment (",\"key\":value...").
+void print_spidar_line(const haptics::SpidarDevice& spidar) {
+    const haptics::SpidarDiagnostics& d = spidar.diagnostics();
+    std::printf("SPIDAR-G6 %s (%s): %llu ticks, tick p50 %.2f us, p99 %.2f us; max pose error %.3g m, %.3g rad; "
+                "max wrench error %.3g N, %.3g N m; infeasible %llu, pose not converged %llu, lost replies %llu\n",
+                spidar.frame().name.c_str(), spidar.io().describe().c_str(), static_cast<unsigned long long>(d.ticks),
+                spidar.tick_times().quantile(0.5), spidar.tick_times().quantile(0.99), d.max_pose_error_m,
+                d.max_pose_error_rad, d.max_force_error_N, d.max_torque_error_Nm,
+                static_cast<unsigned long long>(d.infeasible), static_cast<unsigned long long>(d.pose_not_converged),
+                static_cast<unsigned long long>(d.dropped_reads));
+}
+
+std::string spidar_json(const haptics::SpidarDevice& spidar) {
+    const haptics::SpidarDiagnostics& d = spidar.diagnostics();
+    char buf[640];
+    std::snprintf(buf, sizeof buf,
+                  ",\"spidar_frame\":\"%s\",\"spidar_pose_error_m\":%.9g,\"spidar_pose_error_rad\":%.9g,"
+                  "\"spidar_wrench_error_N\":%.9g,\"spidar_torque_error_Nm\":%.9g,\"spidar_tick_p50_us\":%.4f,"
+                  "\"spidar_tick_p99_us\":%.4f,\"spidar_infeasible_ticks\":%llu,\"spidar_pose_not_converged\":%llu",
+                  spidar.frame().name.c_str(), d.max_pose_error_m, d.max_pose_error_rad, d.max_force_error_N,
+                  d.max_torque_error_Nm, spidar.tick_times().quantile(0.5), spidar.tick_times().quantile(0.99),
+                  static_cast<unsigned long long>(d.infeasible), static_cast<unsigned long long>(d.pose_not_converged));
+    return buf;
+}
+
 }  // namespace
 
 void print_simulate_help() {
@@ -163,6 +188,10 @@ int run_simulate(int argc, char** argv, int first) {
             rt.stop();
             const haptics::TimingStats h = rt.haptic_stats(), p = rt.physics_stats();
             std::printf("real time: %s\n", rt.realtime().message.c_str());
+            if (!rt.realtime().granted)
+                std::fprintf(stderr, "op-haptics-cli simulate: warning: the haptic (device) thread ran without real-time "
+                                     "scheduling: %s\n", rt.realtime().message.c_str());
+            if (spidar) print_spidar_line(*spidar);
             std::printf("haptic loop: %ld ticks, period p50 %.1f us, p99 %.1f us, max %.1f us, overruns %llu; "
                         "compute p99 %.2f us\n",
                         rt.haptic_ticks(), 1e6 * h.period_p50_s, 1e6 * h.period_p99_s, 1e6 * h.period_max_s,
@@ -172,10 +201,10 @@ int run_simulate(int argc, char** argv, int first) {
             if (args.flag("json"))
                 std::printf("{\"scene\":\"%s\",\"haptic_ticks\":%ld,\"physics_steps\":%ld,\"haptic_period_p50_us\":%.3f,"
                             "\"haptic_period_p99_us\":%.3f,\"haptic_period_max_us\":%.3f,\"overruns\":%llu,"
-                            "\"realtime_granted\":%s}\n",
+                            "\"realtime_granted\":%s%s}\n",
                             scene.name.c_str(), rt.haptic_ticks(), rt.physics_steps(), 1e6 * h.period_p50_s,
                             1e6 * h.period_p99_s, 1e6 * h.period_max_s, static_cast<unsigned long long>(h.overruns),
-                            rt.realtime().granted ? "true" : "false");
+                            rt.realtime().granted ? "true" : "false", spidar ? spidar_json(*spidar).c_str() : "");
             return all_finite(world.objects.front().state) ? 0 : 1;
         }
         haptics::HapticSession session(world, *device, ss);
@@ -209,16 +238,7 @@ int run_simulate(int argc, char** argv, int first) {
                     coupling.kind == CouplingDesc::Kind::HapticConstraint ? (", k_c " + std::to_string(coupling.k_c)).c_str() : "",
                     percentile(tick_us, 0.5), percentile(tick_us, 0.99), metrics.max_force_N,
                     metrics.max_penetration_m, metrics.pop_through);
-    if (spidar) {
-        const haptics::SpidarDiagnostics& d = spidar->diagnostics();
-        std::printf("SPIDAR-G6 %s (%s): %llu ticks, tick p50 %.2f us, p99 %.2f us; max pose error %.3g m, %.3g rad; "
-                    "max wrench error %.3g N, %.3g N m; infeasible %llu, pose not converged %llu\n",
-                    spidar->frame().name.c_str(), spidar->io().describe().c_str(),
-                    static_cast<unsigned long long>(d.ticks), spidar->tick_times().quantile(0.5),
-                    spidar->tick_times().quantile(0.99), d.max_pose_error_m, d.max_pose_error_rad,
-                    d.max_force_error_N, d.max_torque_error_Nm, static_cast<unsigned long long>(d.infeasible),
-                    static_cast<unsigned long long>(d.pose_not_converged));
-    }
+    if (spidar) print_spidar_line(*spidar);
     std::printf("particles %d, vertices %d, max displacement from rest %.6g m, finite %s\n", t.particles,
                 t.vertices, t.max_disp, t.finite ? "yes" : "NO");
     if (args.flag("json")) {
@@ -232,16 +252,7 @@ int run_simulate(int argc, char** argv, int first) {
                         "\"max_force_N\":%.9g,\"max_penetration_m\":%.9g,\"pop_through\":%d",
                         to_string(coupling.kind), percentile(tick_us, 0.5), percentile(tick_us, 0.99),
                         metrics.max_force_N, metrics.max_penetration_m, metrics.pop_through);
-        if (spidar) {
-            const haptics::SpidarDiagnostics& d = spidar->diagnostics();
-            std::printf(",\"spidar_frame\":\"%s\",\"spidar_pose_error_m\":%.9g,\"spidar_pose_error_rad\":%.9g,"
-                        "\"spidar_wrench_error_N\":%.9g,\"spidar_torque_error_Nm\":%.9g,\"spidar_tick_p50_us\":%.4f,"
-                        "\"spidar_tick_p99_us\":%.4f,\"spidar_infeasible_ticks\":%llu,\"spidar_pose_not_converged\":%llu",
-                        spidar->frame().name.c_str(), d.max_pose_error_m, d.max_pose_error_rad, d.max_force_error_N,
-                        d.max_torque_error_Nm, spidar->tick_times().quantile(0.5), spidar->tick_times().quantile(0.99),
-                        static_cast<unsigned long long>(d.infeasible),
-                        static_cast<unsigned long long>(d.pose_not_converged));
-        }
+        if (spidar) std::printf("%s", spidar_json(*spidar).c_str());
         std::printf("}\n");
     }
     return t.finite ? 0 : 1;
