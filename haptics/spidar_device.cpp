@@ -44,6 +44,16 @@ double micros_since(clock_type::time_point t0) {
     return std::chrono::duration<double, std::micro>(clock_type::now() - t0).count();
 }
 
+// Validates what the device is built from (before anything is computed from it).
+SpidarFrame checked(SpidarFrame frame, const SpidarDeviceSettings& s) {
+    if (const std::string e = validate(frame); !e.empty()) throw std::invalid_argument("SPIDAR frame: " + e);
+    if (const std::string e = validate(s.pose); !e.empty()) throw std::invalid_argument("SPIDAR pose solver: " + e);
+    if (const std::string e = validate(s.tension); !e.empty()) throw std::invalid_argument("SPIDAR tensions: " + e);
+    return frame;
+}
+
+// The safety settings with the force clamp no larger than the frame can render everywhere
+// around the centre.
 SafetySettings safety_for(const SpidarFrame& frame, SafetySettings s, const TensionSettings& ts) {
     s.max_force_N = std::min(s.max_force_N, SpidarDevice::centre_force_capacity_N(frame, ts));
     return s;
@@ -73,15 +83,10 @@ double SpidarDevice::centre_force_capacity_N(const SpidarFrame& frame, const Ten
 }
 
 SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, const SpidarDeviceSettings& settings)
-    : frame_(std::move(frame)),
+    : frame_(checked(std::move(frame), settings)),
       io_(std::move(io)),
       settings_(settings),
-      safety_((validate(frame_).empty() && validate(settings.tension).empty())
-                  ? safety_for(frame_, settings.safety, settings.tension)
-                  : settings.safety) {
-    if (const std::string e = validate(frame_); !e.empty()) throw std::invalid_argument("SPIDAR frame: " + e);
-    if (const std::string e = validate(settings_.pose); !e.empty()) throw std::invalid_argument("SPIDAR pose solver: " + e);
-    if (const std::string e = validate(settings_.tension); !e.empty()) throw std::invalid_argument("SPIDAR tensions: " + e);
+      safety_(safety_for(frame_, settings.safety, settings.tension)) {
     if (!io_) throw std::invalid_argument("SPIDAR device: no hardware (SpidarIo) given");
     if (io_->motor_count() != kSpidarMotors)
         throw std::invalid_argument("SPIDAR device: the hardware '" + io_->describe() + "' drives " +

@@ -204,6 +204,32 @@ TEST(SpidarDeviceTest, LostRepliesAreCountedAndMarkedInvalid) {
     }
 }
 
+TEST(SpidarDeviceTest, VoltsCarryTheFrameSignsAndAreClamped) {
+    SpidarFrame f = find_spidar_frame("X5");
+    SpidarDevice dev(f, std::make_unique<SimulatedSpidarHardware>(f, SpidarSimParams{}, [](double) { return Vec3::Zero(); }));
+    std::array<double, 8> v{};
+    Tensions t;
+    t << 0.3, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 100.0;
+    dev.volts_of(t, v);
+    for (int i = 0; i < 7; ++i) EXPECT_NEAR(v[static_cast<std::size_t>(i)], t[i] * (i % 2 ? -0.091 : 0.091), 1e-12) << i;
+    EXPECT_NEAR(v[7], -0.546, 1e-12) << "100 N is clamped to the 6 N string limit's volts";
+    // a tighter volt limit wins over t_max |V/N|
+    f.volt_limit_V = 0.2;
+    SpidarDevice tight(f, std::make_unique<SimulatedSpidarHardware>(f, SpidarSimParams{}, [](double) { return Vec3::Zero(); }));
+    tight.volts_of(t, v);
+    EXPECT_NEAR(v[0], 0.0273, 1e-12);
+    EXPECT_NEAR(v[3], -0.2, 1e-12);
+    EXPECT_NEAR(v[6], 0.2, 1e-12);
+    // and a bad frame is refused, naming the field
+    f.motors[4].metres_per_count = 0.0;
+    try {
+        SpidarDevice bad(f, std::make_unique<FlakyIo>(SpidarCounts{}));
+        ADD_FAILURE() << "a zero metres_per_count must be refused";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("motor[4].metres_per_count = 0"), std::string::npos) << e.what();
+    }
+}
+
 TEST(SpidarDeviceTest, NonFiniteForceHoldsTheLastSafeOutput) {
     const SpidarFrame f = find_spidar_frame("X5");
     SpidarDeviceSettings ds;
@@ -344,6 +370,9 @@ TEST(SpidarClosedLoop, SimulatedSpidarAndHandPressingPaperBoxStayStable) {
     EXPECT_EQ(m.pop_through, 0);
     EXPECT_LT(m.max_penetration_m, 1e-4);
     for (const TickRecord& r : ticks) ASSERT_TRUE(r.force_N.allFinite());
+    std::printf("spidar-sim closed loop on paper-box: max force %.3f N, p2p %.2e N, passivity %.2e J, "
+                "penetration %.2e m, pop-through %d\n",
+                m.max_force_N, m.p2p_force_N, m.passivity_J, m.max_penetration_m, m.pop_through);
     // the chain itself: pose against the simulated grip, wrench realised, nothing infeasible
     const SpidarDiagnostics& d = spidar->diagnostics();
     EXPECT_EQ(d.ticks, ticks.size() + 0u);
