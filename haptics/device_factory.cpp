@@ -32,6 +32,26 @@ const std::vector<std::string>& device_kinds() {
     return kinds;
 }
 
+std::string device_kind_of(DeviceDesc::Kind kind) {
+    switch (kind) {
+        case DeviceDesc::Kind::None: return "";
+        case DeviceDesc::Kind::Trajectory: return "trajectory";
+        case DeviceDesc::Kind::SpidarSim: return "spidar-sim";
+        case DeviceDesc::Kind::Spidar: return "spidar";
+        case DeviceDesc::Kind::Mouse: return "hand";
+    }
+    return "";
+}
+
+DeviceRequest device_request(const DeviceDesc& d, Trajectory path) {
+    DeviceRequest q;
+    q.kind = device_kind_of(d.kind);
+    q.trajectory = std::move(path);
+    q.frame = d.frame;
+    q.port = d.port;
+    return q;
+}
+
 std::unique_ptr<Device> make_device(const DeviceRequest& q) {
     const bool live = static_cast<bool>(q.target);
     if (!live && (q.kind == "trajectory" || q.kind == "hand" || q.kind == "spidar-sim"))

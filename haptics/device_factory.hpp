@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/scenes.hpp"
 #include "engine/trajectory.hpp"
 #include "haptics/device.hpp"
 #include "haptics/simulated_hand.hpp"
@@ -47,6 +48,14 @@ struct DeviceRequest {
 
 /// The kinds make_device knows, in the order above.
 const std::vector<std::string>& device_kinds();
+
+/// The request kind a scene's [device] kind names: trajectory -> "trajectory", spidar-sim ->
+/// "spidar-sim", spidar -> "spidar", mouse -> "hand" (the mouse moves a simulated hand's
+/// target), none -> "".
+std::string device_kind_of(DeviceDesc::Kind kind);
+
+/// A request from a scene's [device] section (kind, frame, port) and the path to follow.
+DeviceRequest device_request(const DeviceDesc& scene_device, Trajectory path);
 
 /// Builds the device. Throws DeviceError naming the field and value for an unknown kind,
 /// a bad trajectory, a frame that cannot be loaded, or hardware that is not there.

@@ -295,6 +295,19 @@ TEST(SpidarFactory, BuildsEachKindAndNamesBadRequests) {
     EXPECT_NE(e.find("device 'hand': trajectory"), std::string::npos) << e;
 }
 
+TEST(SpidarFactory, ARequestFromASceneCarriesItsFrameAndPort) {
+    DeviceDesc d;
+    d.kind = DeviceDesc::Kind::SpidarSim;
+    d.frame = "X4";
+    const DeviceRequest q = device_request(d, make_press_trajectory(Vec3::Zero()));
+    EXPECT_EQ(q.kind, "spidar-sim");
+    EXPECT_EQ(q.frame, "X4");
+    EXPECT_EQ(dynamic_cast<SpidarDevice&>(*make_device(q)).frame().name, "X4");
+    EXPECT_EQ(device_kind_of(DeviceDesc::Kind::Spidar), "spidar");
+    EXPECT_EQ(device_kind_of(DeviceDesc::Kind::Mouse), "hand");
+    EXPECT_EQ(device_kind_of(DeviceDesc::Kind::None), "");
+}
+
 TEST(SpidarFactory, SpidarSimFollowsALiveTarget) {
     DeviceRequest q;
     q.kind = "spidar-sim";

@@ -21,11 +21,8 @@ std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Traj
         for (const std::string& k : kinds) msg += " '" + k + "'";
         throw UsageError(msg);
     }
-    haptics::DeviceRequest q;
+    haptics::DeviceRequest q = haptics::device_request(scene_device, path);
     q.kind = kind;
-    q.trajectory = path;
-    q.frame = scene_device.frame;
-    q.port = scene_device.port;
     return haptics::make_device(q);
 }
 

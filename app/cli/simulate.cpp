@@ -10,6 +10,7 @@
 #include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
 #include "app/cli/haptic_run.hpp"
+#include "haptics/device_factory.hpp"
 #include "haptics/metrics.hpp"
 #include "haptics/session.hpp"
 #include "haptics/spidar_device.hpp"
@@ -173,10 +174,10 @@ int run_simulate(int argc, char** argv, int first) {
         }
     } else {
         const Trajectory path = resolve_trajectory(trajectory, world.objects.front().model, plan);
-        const char* scene_kind = scene.device.kind == DeviceDesc::Kind::SpidarSim ? "spidar-sim"
-                                 : scene.device.kind == DeviceDesc::Kind::Spidar  ? "spidar"
-                                                                                   : "trajectory";
-        device = make_device(args.str("device", scene_kind), path, scene.device);
+        const bool scene_names_spidar =
+            scene.device.kind == DeviceDesc::Kind::SpidarSim || scene.device.kind == DeviceDesc::Kind::Spidar;
+        device = make_device(args.str("device", scene_names_spidar ? haptics::device_kind_of(scene.device.kind) : "trajectory"),
+                             path, scene.device);
         spidar = dynamic_cast<const haptics::SpidarDevice*>(device.get());
         haptics::SessionSettings ss;
         ss.coupling = coupling;
