@@ -216,9 +216,9 @@ PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapsh
         out.normals = o.surface.normals;
         out.particles_m = o.state.position_m;
         out.bvh.refit(out.positions_m);
-        out.step = steps_;
         t3 = clock::now();
     }
+    out.step = steps_;  // also when asleep: the haptic side's watchdog sees the physics is alive
     report.deform_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
     report.blend_us = std::chrono::duration<double, std::micro>(t2 - t1).count();
     report.refit_us = std::chrono::duration<double, std::micro>(t3 - t2).count();

@@ -67,7 +67,7 @@ struct SurfaceSnapshot {
     std::vector<Vec3> normals;
     std::vector<Vec3> particles_m;    ///< particle positions (for the records)
     Bvh bvh;                          ///< built on the rest triangles, refitted
-    long step = 0;
+    long step = 0;                    ///< the physics step that published it (every step, asleep or not)
 };
 
 /// "" or the problem ("field = value: expected").

@@ -200,5 +200,30 @@ TEST(SpidarWatchdog, HapticSideForceFadesWhenPhysicsStopsAndReturnsWhenItResumes
     EXPECT_NEAR(haptic.force_N().norm(), pressed, 0.2 * pressed);
 }
 
+// A sleeping object is not stepped, but the physics side still publishes: no trip.
+TEST(SpidarWatchdog, ASleepingObjectDoesNotTripIt) {
+    Scene scene = find_scene("paper-box");
+    scene.sleep.enabled = true;
+    scene.sleep.time_s = 0.2;
+    World world = make_world(scene, true);
+    const Vec3 top = top_of(world.objects.at(0).model);
+    Trajectory path;  // 1 cm above the box for 1.5 s, then 2 mm into it
+    path.time_s = {0.0, 1.5, 2.0, 3.0};
+    path.position_m = {top + Vec3(0, 0.01, 0), top + Vec3(0, 0.01, 0), top - Vec3(0, 0.002, 0), top - Vec3(0, 0.002, 0)};
+    DeviceCapabilities caps;
+    TrajectoryDevice device(path, caps);
+    SessionSettings ss;
+    ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    HapticSession session(world, device, ss);
+    std::vector<TickRecord> ticks;
+    std::vector<PhysicsStepReport> steps;
+    session.run_lockstep(3.0, &ticks, &steps);
+    long asleep = 0;
+    for (const PhysicsStepReport& r : steps) asleep += r.world.asleep;
+    EXPECT_GT(asleep, 50) << "the box must have slept";
+    for (const TickRecord& r : ticks) ASSERT_EQ(r.force_gain, 1.0) << "at t = " << r.time_s;
+    EXPECT_GT(ticks.back().force_N.norm(), 0.05) << "and it pressed at the end";
+}
+
 }  // namespace
 }  // namespace oph::haptics
