@@ -171,6 +171,7 @@ void SpidarDevice::set_wrench(const Vec3& force_N, const Vec3& torque_Nm) {
     ++diag_.ticks;
     diag_.tick_compute_us = read_us_ + micros_since(t0);
     tick_times_.add(diag_.tick_compute_us);
+    published_.write(diag_);  // plain data into a preallocated slot: no allocation
 }
 
 }  // namespace oph::haptics

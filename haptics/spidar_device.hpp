@@ -16,6 +16,7 @@
 #include "haptics/spidar_io.hpp"
 #include "haptics/spidar_pose.hpp"
 #include "haptics/spidar_tension.hpp"
+#include "haptics/triple_buffer.hpp"
 
 namespace oph::haptics {
 
@@ -89,7 +90,11 @@ public:
     void enable_forces(double time_s) { safety_.enable(time_s); }
     void disable_forces() { safety_.disable(); }
 
+    /// The diagnostics, on the thread that runs the device (or after it stopped).
     const SpidarDiagnostics& diagnostics() const { return diag_; }
+    /// The latest tick's diagnostics for one observer thread (a UI) while the device runs on
+    /// another: published every tick through a lock-free triple buffer.
+    SpidarDiagnostics latest_diagnostics() { return published_.read(); }
     const TickTimeHistogram& tick_times() const { return tick_times_; }
     const SafetyStatus& safety_status() const { return safety_.status(); }
     const SpidarFrame& frame() const { return frame_; }
@@ -125,6 +130,7 @@ private:
     double read_us_ = 0.0;
     double time_s_ = 0.0;
     SpidarDiagnostics diag_;
+    TripleBuffer<SpidarDiagnostics> published_;
     TickTimeHistogram tick_times_;
 };
 

@@ -136,6 +136,8 @@ TEST(SpidarDeviceTest, SolvedPoseFollowsTheSimulatedGripWithinTheResolution) {
     EXPECT_EQ(d.infeasible, 0u);
     EXPECT_LT(d.max_force_error_N, 1e-6);
     EXPECT_EQ(d.ticks, 3001u);
+    EXPECT_EQ(dev.latest_diagnostics().ticks, 3001u) << "published for an observer thread";
+    EXPECT_EQ(dev.latest_diagnostics().max_pose_error_m, d.max_pose_error_m);
     EXPECT_EQ(dev.tick_times().count(), 3001u);
     EXPECT_GT(dev.tick_times().quantile(0.99), 0.0);
     // the grip really moved: 2 cm amplitude
