@@ -18,6 +18,7 @@
 #include "haptics/device.hpp"
 #include "haptics/haptic_constraint.hpp"
 #include "haptics/proxy.hpp"
+#include "haptics/watchdog.hpp"
 
 namespace oph::haptics {
 
@@ -32,6 +33,7 @@ struct TickRecord {
     bool contact = false;
     double compute_us = 0.0;          ///< this tick's compute time
     Quat device_orientation = Quat::Identity();  ///< the grip's pose (6-DOF devices; the app draws strings)
+    double force_gain = 1.0;          ///< the physics watchdog's gain on the force (haptics/watchdog.hpp)
 };
 
 /// One physics step, timed by phase (the paper's Fig. 8 breakdown).
@@ -66,7 +68,7 @@ struct SurfaceSnapshot {
     std::vector<Vec3> normals;
     std::vector<Vec3> particles_m;    ///< particle positions (for the records)
     Bvh bvh;                          ///< built on the rest triangles, refitted
-    long step = 0;
+    long step = 0;                    ///< the physics step that published it (every step, asleep or not)
 };
 
 /// "" or the problem ("field = value: expected").
@@ -84,12 +86,18 @@ public:
     const Proxy& proxy() const { return proxy_; }
     const Vec3& force_N() const { return force_N_; }
     void set_coupling(const CouplingDesc& coupling);
+    /// The physics watchdog: fed whenever the snapshot's step changes; when the physics side
+    /// stops publishing, the force ramps to zero (timeout max(20 ms, 1.5 physics steps), then
+    /// 25 ms) and back when it resumes.
+    const Watchdog& watchdog() const { return watchdog_; }
 
 private:
     const Model& model_;
     Device& device_;
     SessionSettings settings_;
     Proxy proxy_;
+    Watchdog watchdog_;
+    long last_step_ = 0;
     Vec3 force_N_ = Vec3::Zero();
     Vec3 device_m_ = Vec3::Zero();
     Quat device_orientation_ = Quat::Identity();
