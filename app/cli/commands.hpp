@@ -14,4 +14,8 @@ void print_experiment_help();
 int run_validate(int argc, char** argv, int first);
 void print_validate_help();
 
+/// `op-haptics-cli device list ...`: SPIDAR-G6 motor boards on serial ports.
+int run_device(int argc, char** argv, int first);
+void print_device_help();
+
 }  // namespace oph::cli

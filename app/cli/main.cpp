@@ -18,6 +18,7 @@ void print_help() {
         "  simulate   step a scene with no device and report timing and state\n"
         "  validate   check a scene file without running it\n"
         "  experiment the paper's evaluation: 'experiment paper --out DIR'\n"
+        "  device     SPIDAR-G6 motor boards on serial ports: 'device list'\n"
         "  help       this text; 'op-haptics-cli <command> --help' for a command's options\n");
 }
 
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
         if (cmd == "simulate") return oph::cli::run_simulate(argc, argv, argc > 1 ? 2 : 1);
         if (cmd == "validate") return oph::cli::run_validate(argc, argv, 2);
         if (cmd == "experiment") return oph::cli::run_experiment(argc, argv, 2);
+        if (cmd == "device") return oph::cli::run_device(argc, argv, 2);
         std::fprintf(stderr, "op-haptics-cli: unknown command '%s'\n\n", cmd.c_str());
         print_help();
         return 2;

@@ -1,0 +1,105 @@
+// `device list`: probes serial ports for SPIDAR-G6 motor boards (shared/docs/spidar-uart.md
+// section 3) and lists what answers.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/cli/args.hpp"
+#include "app/cli/commands.hpp"
+#include "haptics/serial_port.hpp"
+#include "haptics/spidar_uart.hpp"
+
+namespace oph::cli {
+namespace {
+
+constexpr const char* kPortPrefixes[] = {"ttyUSB", "ttyACM", "ttyS"};
+
+/// The serial device nodes in `dir`: ttyUSB<n>, ttyACM<n>, ttyS<n>, in that order, by number.
+std::vector<std::string> serial_ports_in(const std::string& dir) {
+    std::vector<std::string> ports;
+    std::error_code ec;
+    for (const char* prefix : kPortPrefixes) {
+        std::vector<std::pair<long, std::string>> found;
+        const std::string p = prefix;
+        for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+            const std::string name = e.path().filename().string();
+            if (name.size() <= p.size() || name.compare(0, p.size(), p) != 0) continue;
+            const std::string num = name.substr(p.size());
+            if (!std::all_of(num.begin(), num.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
+            found.emplace_back(std::stol(num), e.path().string());
+        }
+        std::sort(found.begin(), found.end());
+        for (auto& f : found) ports.push_back(f.second);
+    }
+    return ports;
+}
+
+}  // namespace
+
+void print_device_help() {
+    std::printf(
+        "usage: op-haptics-cli device list [--port PATH] [--dev-dir DIR] [--timeout-ms N]\n"
+        "\n"
+        "Probes serial ports for SPIDAR-G6 motor boards (the StuffedV3 UART protocol at\n"
+        "2000000 baud 8N1): each board id 0-7 gets a BOARD_INFO request, and every board that\n"
+        "answers is listed with its model and channels.\n"
+        "  --port PATH      probe this port only (a device, or a board emulator's pty)\n"
+        "  --dev-dir DIR    where to look for ttyUSB*, ttyACM*, ttyS* (default /dev)\n"
+        "  --timeout-ms N   wait per board id, 1-1000 ms (default 15)\n"
+        "Exit status: 0 at least one board found, 1 none found, 2 usage error.\n");
+}
+
+int run_device(int argc, char** argv, int first) {
+    if (wants_help(argc, argv, first)) {
+        print_device_help();
+        return 0;
+    }
+    if (first >= argc || std::string(argv[first]) != "list")
+        throw UsageError("expected 'device list' (see 'op-haptics-cli device --help')");
+    const Args args(argc, argv, first + 1, {"port", "dev-dir", "timeout-ms"}, {});
+    const long timeout_us = static_cast<long>(args.integer("timeout-ms", 15, 1, 1000)) * 1000;
+    const std::string dev_dir = args.str("dev-dir", "/dev");
+    std::vector<std::string> ports;
+    if (args.has("port")) {
+        ports.push_back(args.str("port", ""));
+    } else {
+        ports = serial_ports_in(dev_dir);
+        if (ports.empty()) {
+            std::printf("no SPIDAR board found: no serial ports in %s (looked for ttyUSB*, ttyACM*, ttyS*)\n",
+                        dev_dir.c_str());
+            return 1;
+        }
+    }
+    int boards = 0, ports_with_boards = 0;
+    std::vector<std::string> tried;
+    for (const std::string& port : ports) {
+        try {
+            haptics::SerialPort sp = haptics::SerialPort::open(port);
+            const auto found = haptics::probe_spidar_boards(sp, timeout_us);
+            if (found.empty()) {
+                tried.push_back(port + ": no answer to BOARD_INFO on board ids 0-7");
+                continue;
+            }
+            std::printf("%s: %zu board%s\n", port.c_str(), found.size(), found.size() == 1 ? "" : "s");
+            for (const auto& b : found) std::printf("  %s\n", b.summary().c_str());
+            boards += static_cast<int>(found.size());
+            ++ports_with_boards;
+        } catch (const std::exception& e) {
+            tried.push_back(port + ": " + e.what());
+        }
+    }
+    if (boards > 0) {
+        std::printf("found %d board%s on %d port%s\n", boards, boards == 1 ? "" : "s", ports_with_boards,
+                    ports_with_boards == 1 ? "" : "s");
+        return 0;
+    }
+    std::printf("no SPIDAR board found; tried %zu port%s at 2000000 baud 8N1, %ld ms per board id:\n", ports.size(),
+                ports.size() == 1 ? "" : "s", timeout_us / 1000);
+    for (const std::string& t : tried) std::printf("  %s\n", t.c_str());
+    return 1;
+}
+
+}  // namespace oph::cli

@@ -1,0 +1,53 @@
+// A serial port on Linux through termios, for the SPIDAR-G6 motor boards: raw mode,
+// 2,000,000 baud, 8N1, no flow control (spidar-uart.md section 1). Every wait is a ppoll()
+// with a timeout in microseconds, so a caller inside the 1 kHz loop never blocks longer than
+// it asked. read_some/write_all/discard_input neither allocate nor throw.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+
+namespace oph::haptics {
+
+class SerialPort {
+public:
+    static constexpr int kBaud = 2000000;
+
+    SerialPort() = default;
+    SerialPort(const SerialPort&) = delete;
+    SerialPort& operator=(const SerialPort&) = delete;
+    SerialPort(SerialPort&& other) noexcept;
+    SerialPort& operator=(SerialPort&& other) noexcept;
+    ~SerialPort();
+
+    /// Opens and configures `path`; std::runtime_error naming the port, the step that failed
+    /// and the errno text (e.g. "cannot open serial port '/dev/ttyUSB0': No such file or
+    /// directory").
+    static SerialPort open(const std::string& path);
+
+    /// The same without throwing or allocating (the reconnect path inside the loop): returns
+    /// 0, or the errno of the step that failed, and leaves the port closed then.
+    int try_open(const char* path);
+
+    void close();
+    bool is_open() const { return fd_ >= 0; }
+
+    /// Waits up to timeout_us (microseconds) for input, then reads what is there, at most
+    /// out.size() bytes. Returns the bytes read (0 on timeout), or -1 when the port is gone
+    /// (hang-up, EIO: the device was unplugged); the port is closed then.
+    long read_some(std::span<std::uint8_t> out, long timeout_us);
+
+    /// Writes all of `bytes`, waiting at most timeout_us for room in the output buffer.
+    /// Returns the bytes written (fewer on timeout), or -1 when the port is gone (closed then).
+    long write_all(std::span<const std::uint8_t> bytes, long timeout_us);
+
+    /// Drops input the kernel has received but nobody has read (tcflush TCIFLUSH).
+    void discard_input();
+
+private:
+    explicit SerialPort(int fd) : fd_(fd) {}
+    int fd_ = -1;
+};
+
+}  // namespace oph::haptics
