@@ -82,14 +82,15 @@ OpenResult open_configured(const char* path) {
     return r;
 }
 
-const char* step_text(OpenStep s) {
-    switch (s) {
-        case OpenStep::Open: return "cannot open serial port";
-        case OpenStep::NotATerminal: return "not a serial port (tcgetattr failed)";
-        case OpenStep::Configure: return "cannot configure serial port (tcsetattr failed)";
-        case OpenStep::Speed: return "serial port does not accept 2000000 baud";
+std::string open_error(const std::string& path, const OpenResult& r) {
+    const std::string err = std::strerror(r.error);
+    switch (r.step) {
+        case OpenStep::Open: return "cannot open serial port '" + path + "': " + err;
+        case OpenStep::NotATerminal: return "'" + path + "' is not a serial port (tcgetattr: " + err + ")";
+        case OpenStep::Configure: return "cannot configure serial port '" + path + "' (tcsetattr: " + err + ")";
+        case OpenStep::Speed: return "serial port '" + path + "' does not accept 2000000 baud: " + err;
     }
-    return "serial port error";
+    return "serial port '" + path + "': " + err;
 }
 
 }  // namespace
@@ -109,7 +110,7 @@ SerialPort::~SerialPort() { close(); }
 SerialPort SerialPort::open(const std::string& path) {
     const OpenResult r = open_configured(path.c_str());
     if (r.fd < 0)
-        throw std::runtime_error(std::string(step_text(r.step)) + " '" + path + "': " + std::strerror(r.error));
+        throw std::runtime_error(open_error(path, r));
     return SerialPort(r.fd);
 }
 
@@ -121,7 +122,10 @@ int SerialPort::try_open(const char* path) {
 }
 
 void SerialPort::close() {
-    if (fd_ >= 0) ::close(fd_);
+    if (fd_ >= 0) {
+        (void)::ioctl(fd_, TIOCNXCL);  // the exclusive flag outlives us while others hold the tty
+        ::close(fd_);
+    }
     fd_ = -1;
 }
 

@@ -1,12 +1,18 @@
 // Nothing allocates inside a physics step or a blend: counted by replacing operator new.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
+#include <chrono>
+#include <thread>
+#include <unistd.h>
 #include <functional>
 #include <cstdlib>
 #include <new>
 
 #include "haptics/session.hpp"
+#include "haptics/spidar_board_emulator.hpp"
+#include "haptics/spidar_uart.hpp"
 #include "haptics/trajectory_device.hpp"
 #include "tests/test_support.hpp"
 
@@ -74,6 +80,55 @@ TEST(NoAllocation, HapticTicksAndCoupledPhysicsStepsAllocateNothing) {
         EXPECT_EQ(n, 0) << to_string(kind);
         EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
     }
+}
+
+TEST(NoAllocation, SpidarUartExchangesAllocateNothingEvenWithFaults) {
+    // The driver's 1 kHz exchange against the board emulator (its thread allocates nothing
+    // in steady state either): good ticks, garbage, short replies, a silent board, and the
+    // reconnect path after an unplug.
+    const std::string link = "/tmp/oph_noalloc_spidar_" + std::to_string(::getpid());
+    haptics::SpidarBoardEmulator::Options eo;
+    eo.link_path = link;
+    haptics::SpidarBoardEmulator emu(eo);
+    haptics::SpidarUartOptions o;
+    o.port = link;
+    o.reply_timeout_us = 5000;
+    o.reconnect_interval_ms = 1;
+    haptics::SpidarUart d(o);
+    std::array<double, 8> volts{};
+    std::array<std::int32_t, 8> counts{};
+    int ok = 0;
+    auto ticks = [&](int n) {
+        for (int k = 0; k < n; ++k) {
+            volts[static_cast<std::size_t>(k % 8)] = 0.01 * (k % 50);
+            ok += d.exchange(volts, counts) ? 1 : 0;
+        }
+    };
+    long n = count_allocations([&] {
+        ticks(100);
+        emu.inject_garbage(10, 30);
+        ticks(20);
+        emu.drop_reply_bytes(5, 3);
+        ticks(20);
+        emu.set_silent(1, true);
+        ticks(10);
+        emu.set_silent(1, false);
+        ticks(10);
+        emu.unplug();
+        ticks(5);
+    });
+    EXPECT_EQ(n, 0);
+    emu.replug();  // makes a new pty (allocates, outside the loop)
+    n = count_allocations([&] {
+        for (int k = 0; k < 2000 && d.stats().reconnects == 0; ++k) {
+            ticks(1);
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
+        }
+        ticks(20);
+    });
+    EXPECT_EQ(n, 0);
+    EXPECT_EQ(d.stats().reconnects, 1u);
+    EXPECT_GT(ok, 140);  // the counted ticks did talk to the board
 }
 
 }  // namespace

@@ -94,6 +94,8 @@ int run_device(int argc, char** argv, int first) {
     if (boards > 0) {
         std::printf("found %d board%s on %d port%s\n", boards, boards == 1 ? "" : "s", ports_with_boards,
                     ports_with_boards == 1 ? "" : "s");
+        if (!tried.empty()) std::printf("no board on:\n");
+        for (const std::string& t : tried) std::printf("  %s\n", t.c_str());
         return 0;
     }
     std::printf("no SPIDAR board found; tried %zu port%s at 2000000 baud 8N1, %ld ms per board id:\n", ports.size(),
