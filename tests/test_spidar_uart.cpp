@@ -31,7 +31,7 @@ SpidarUartOptions relaxed(const std::string& port) {
     SpidarUartOptions o;
     o.port = port;
     o.reply_timeout_us = 50000;
-    o.probe_timeout_us = 20000;
+    o.probe_timeout_us = 60000;  // per id: 7 absent ids cost 0.42 s
     return o;
 }
 

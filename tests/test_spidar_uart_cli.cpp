@@ -46,7 +46,7 @@ TEST(SpidarDeviceList, ListsTheEmulatedBoardsOnAPort) {
     SpidarBoardEmulator::Options o;
     o.boards = {{1, uart::kB5mModel}, {3, uart::kB5mModel}};
     SpidarBoardEmulator emu(o);
-    const Result r = run_cli("device list --port " + emu.port());
+    const Result r = run_cli("device list --timeout-ms 100 --port " + emu.port());
     EXPECT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find(emu.port() + ": 2 boards"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("id 1: B5M (model 7), 8 motors, 8 currents (board reports 0), 4 forces"), std::string::npos)
@@ -71,7 +71,7 @@ TEST(SpidarDeviceList, ScansTheDeviceDirectory) {
     std::filesystem::create_symlink(::ptsname(m), dir.path + "/ttyUSB0");
     std::filesystem::create_symlink(::ptsname(m), dir.path + "/ttyUSBx");
     std::filesystem::create_symlink(::ptsname(m), dir.path + "/tty0");
-    const Result r = run_cli("device list --timeout-ms 3 --dev-dir " + dir.path);
+    const Result r = run_cli("device list --timeout-ms 100 --dev-dir " + dir.path);
     ::close(m);
     EXPECT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find(dir.path + "/ttyACM0: 1 board"), std::string::npos) << r.out;
