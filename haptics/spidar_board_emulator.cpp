@@ -149,6 +149,11 @@ std::uint64_t SpidarBoardEmulator::skipped_bytes(int board_id) const {
     return board(board_id).skipped;
 }
 
+std::uint32_t SpidarBoardEmulator::encoder_mask(int board_id) const {
+    std::lock_guard lock(mutex_);
+    return board(board_id).encoder_mask;
+}
+
 void SpidarBoardEmulator::set_silent(int board_id, bool silent) {
     std::lock_guard lock(mutex_);
     board(board_id).silent = silent;
@@ -245,6 +250,8 @@ void SpidarBoardEmulator::on_packet(Board& b) {
         for (int i = 0; i < uart::kB5mMotors; ++i) b.current[static_cast<std::size_t>(i)] = uart::get_i16(&b.packet[static_cast<std::size_t>(1 + 2 * i)]);
         ++b.current_commands;
     }
+    if (command == uart::kSetParam && b.have >= 6 && b.packet[1] == uart::kParamEncoderFlags)
+        b.encoder_mask = uart::get_u32(&b.packet[2]);
 }
 
 void SpidarBoardEmulator::write_line(const std::uint8_t* data, int n) {

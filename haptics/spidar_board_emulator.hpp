@@ -69,6 +69,8 @@ public:
     /// The command-length table a board stored for target_id by SET_CMDLEN, if any.
     std::optional<uart::LengthTable> negotiated_lengths(int board_id, int target_id) const;
     std::uint64_t skipped_bytes(int board_id) const;  ///< 0x00 / >= 0x60 between packets
+    /// The encoder mask last set by SET_PARAM (type 7); 0, the firmware default, until then.
+    std::uint32_t encoder_mask(int board_id) const;
 
     // ---- faults ----
     void set_silent(int board_id, bool silent);  ///< parses and applies, never answers
@@ -92,6 +94,7 @@ private:
         std::array<std::int16_t, uart::kB5mForces> force{};
         std::array<std::uint64_t, uart::kCommandCount> headers{};
         std::uint64_t current_commands = 0, skipped = 0;
+        std::uint32_t encoder_mask = 0;
         bool silent = false;
         // parser: a packet in progress when need > 0
         std::array<std::uint8_t, 128> packet{};

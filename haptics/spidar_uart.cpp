@@ -130,6 +130,8 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
 
     negotiate_lengths();
     if (!port_.is_open()) throw lost_during(options_.port, "length negotiation");
+    if (options_.encoder_mask) write_encoder_mask();
+    if (!port_.is_open()) throw lost_during(options_.port, "SET_PARAM");
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
     port_.discard_input();  // nothing answers SET_CMDLEN: whatever came is noise
 
@@ -171,6 +173,20 @@ void SpidarUart::negotiate_lengths() {
         for (std::uint8_t len : uart::kB5mCommandLength) pkt[n++] = len;
     }
     n += uart::kNegotiationTrailingZeros;
+    (void)port_.write_all(std::span(pkt).first(n), options_.write_timeout_us);
+}
+
+void SpidarUart::write_encoder_mask() {
+    constexpr int kLength = uart::kB5mCommandLength[uart::kSetParam];  // 34
+    constexpr int kPadding = 5;  // no reply; the trailing zeros push the last bytes in
+    std::array<std::uint8_t, uart::kMaxBoards * (kLength + kPadding)> pkt{};
+    std::size_t n = 0;
+    for (int k = 0; k < board_count_; ++k) {
+        pkt[n] = uart::header(uart::kSetParam, board_[static_cast<std::size_t>(k)].id);
+        pkt[n + 1] = uart::kParamEncoderFlags;
+        uart::put_u32(&pkt[n + 2], *options_.encoder_mask);
+        n += kLength + kPadding;
+    }
     (void)port_.write_all(std::span(pkt).first(n), options_.write_timeout_us);
 }
 
@@ -279,6 +295,7 @@ void SpidarUart::try_reconnect() {
     }
     last_reopen_error_ = 0;
     negotiate_lengths();
+    if (port_.is_open() && options_.encoder_mask) write_encoder_mask();
     if (!port_.is_open()) return;
     discard_ring();
     // A board that was power-cycled restarts its counters: take its next reply as it is.

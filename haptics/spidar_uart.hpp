@@ -24,6 +24,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -58,6 +59,10 @@ struct SpidarUartOptions {
     long probe_timeout_us = 15000;   ///< per board id during enumeration (not in the loop)
     int reconnect_interval_ms = 100;  ///< between reopen attempts while the port is gone
     int max_count_step = 1024;       ///< plausible counts per tick per motor (23 m/s of string)
+    /// When set, SET_PARAM writes this encoder mask (bit i: motor i counts a quadrature
+    /// encoder) to every board after the negotiation, as PCController does; the firmware's
+    /// default is 0 (magnetic mode). Unset (the default), nothing is written, as Springhead.
+    std::optional<std::uint32_t> encoder_mask;
 };
 
 class SpidarUart final : public SpidarIo {
@@ -96,6 +101,7 @@ private:
     static constexpr int kMaxChannels = uart::kMaxBoards * uart::kB5mMotors;
 
     void negotiate_lengths();
+    void write_encoder_mask();
     void build_current_packets(std::span<const double> motor_volts);
     void pump(long timeout_us);          // read what arrives within timeout_us and parse it
     void parse();                        // consume complete packets from the ring

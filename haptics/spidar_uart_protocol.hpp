@@ -99,6 +99,19 @@ inline constexpr int kCurrentReplyPosOffset = 1;   ///< int16 pos[8]
 inline constexpr int kCurrentReplyVelOffset = 17;  ///< int16 vel[8]
 inline constexpr int kCurrentReplyForceOffset = 33;  ///< int16 force[4]
 
+/// SET_PARAM for the encoder flags (spidar-uart.md section 4, as PCController sends it):
+/// byte 1 = 7 (the parameter type), bytes 2..5 = uint32 little-endian mask of the motors
+/// counted from quadrature encoders (bit i = motor i); the rest of the 34 bytes are 0.
+inline constexpr std::uint8_t kParamEncoderFlags = 7;
+
+inline void put_u32(std::uint8_t* p, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+inline std::uint32_t get_u32(const std::uint8_t* p) {
+    return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
+           (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
+}
+
 inline void put_i16(std::uint8_t* p, std::int16_t v) {
     const auto u = static_cast<std::uint16_t>(v);
     p[0] = static_cast<std::uint8_t>(u & 0xFF);

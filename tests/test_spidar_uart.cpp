@@ -137,6 +137,27 @@ TEST(SpidarUart, NegotiatesEveryBoardsCommandLengths) {
     }
 }
 
+TEST(SpidarUart, WritesTheEncoderMaskOnlyWhenAsked) {
+    Emulator emu(boards({1, 2}));
+    {
+        SpidarUart d(relaxed(emu.port()));  // as Springhead: no SET_PARAM
+        EXPECT_EQ(emu.headers_seen(1, uart::kSetParam), 0u);
+    }
+    SpidarUartOptions o = relaxed(emu.port());
+    o.encoder_mask = 0x000000A5u;
+    SpidarUart d(o);
+    EXPECT_EQ(emu.headers_seen(1, uart::kSetParam), 1u);
+    EXPECT_EQ(emu.encoder_mask(1), 0xA5u);
+    EXPECT_EQ(emu.encoder_mask(2), 0xA5u);
+    // the 34-byte packets were framed right: the CI_CURRENT that followed was understood
+    std::array<double, 16> volts{};
+    volts[15] = 0.5;
+    std::array<std::int32_t, 16> counts{};
+    ASSERT_TRUE(d.exchange(volts, counts));
+    ASSERT_TRUE(wait_for_commands(emu, 2, 3));
+    EXPECT_EQ(emu.currents(2)[7], 620);  // trunc(0.5 x 4096 / 3.3 = 620.6)
+}
+
 TEST(SpidarUart, VoltsBecomeClampedSdecDigitsWithTheX5rSigns) {
     // method: 0.091 V/N on even motors, -0.091 on odd; 6 N -> 677 digits, 0.3 N -> 33 (spidar-uart.md §6)
     EXPECT_EQ(SpidarUart::volts_to_digits(6.0 * 0.091), 677);
