@@ -240,8 +240,9 @@ void SpidarUart::parse() {
     while (ring_used() > 0) {
         const std::uint8_t h = ring_at(0);
         const int index = board_of_id_[static_cast<std::size_t>(uart::header_board(h))];
-        const bool expected = uart::header_command(h) == uart::kCurrent && index >= 0 &&
-                              !board_[static_cast<std::size_t>(index)].answered;
+        // A CI_CURRENT reply of a known board. A second one in a tick means the first was the
+        // previous tick's, late: the newer one is taken too.
+        const bool expected = uart::header_command(h) == uart::kCurrent && index >= 0;
         if (expected) {
             if (ring_used() < packet.size()) return;  // keep the partial packet for the next read
             for (std::size_t i = 0; i < packet.size(); ++i) packet[i] = ring_at(i);
@@ -251,7 +252,7 @@ void SpidarUart::parse() {
                 continue;
             }
         }
-        // Not a reply we wait for (garbage, a duplicate, a false header): drop one byte.
+        // Not a reply we wait for (garbage, a false header): drop one byte.
         ++ring_head_;
         if (!skipping_) ++stats_.resyncs;
         skipping_ = true;

@@ -55,7 +55,7 @@ std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_
 struct SpidarUartOptions {
     std::string port;                ///< e.g. /dev/ttyUSB0, or an emulator's pty or symlink
     long reply_timeout_us = 600;     ///< longest wait for a tick's replies (of the 1 ms tick)
-    long write_timeout_us = 200;     ///< longest wait for room in the output buffer
+    long write_timeout_us = 100;     ///< longest wait for room in the output buffer
     long probe_timeout_us = 15000;   ///< per board id during enumeration (not in the loop)
     int reconnect_interval_ms = 100;  ///< between reopen attempts while the port is gone
     int max_count_step = 1024;       ///< plausible counts per tick per motor (23 m/s of string)

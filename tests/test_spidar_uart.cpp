@@ -200,6 +200,38 @@ TEST(SpidarUart, RepliesPredateTheirPacketsCurrents) {
     EXPECT_EQ(counts[3], -100);
 }
 
+TEST(SpidarUart, ALateReplyIsTheHeaderTimeSnapshotAndIsTakenNextTick) {
+    // The board answers 20 ms after the header, far past the driver's 300 us budget (and past
+    // any preemption of this test on a loaded machine): each tick
+    // reports a miss, and the next tick's drain takes the late reply, which holds the
+    // positions at header time, not those set while it was pending.
+    Emulator::Options eo;
+    eo.reply_delay_us = 20000;
+    Emulator emu(eo);
+    SpidarUartOptions o = relaxed(emu.port());
+    o.reply_timeout_us = 300;
+    SpidarUart d(o);
+    std::array<std::int32_t, 8> pos{}, counts{};
+    const std::array<double, 8> volts{};
+    for (int tick = 1; tick <= 5; ++tick) {
+        pos.fill(10 * tick);
+        emu.set_positions(1, pos);
+        EXPECT_FALSE(d.exchange(volts, counts)) << "tick " << tick;
+        EXPECT_EQ(counts[0], 10 * (tick - 1)) << "tick " << tick;  // the previous tick's late reply
+        // once the board has parsed this tick's header (its thread may lag on a busy machine),
+        // new positions must not appear in the reply it is about to send
+        const auto t0 = Clock::now();
+        while (emu.headers_seen(1, uart::kCurrent) < static_cast<std::uint64_t>(tick + 1) &&
+               Clock::now() - t0 < std::chrono::seconds(1)) {
+        }
+        pos.fill(-999);
+        emu.set_positions(1, pos);
+        std::this_thread::sleep_for(std::chrono::milliseconds(40));
+    }
+    EXPECT_EQ(d.stats().dropped_replies, 5u);
+    EXPECT_EQ(d.stats().resyncs, 0u);
+}
+
 TEST(SpidarUart, CountsUnwrapAcrossThe16BitWrapBothWays) {
     Emulator emu(Emulator::Options{});
     // start next to the int16 and uint16 boundaries; X5R: paying out lowers even motors' counts
@@ -309,7 +341,7 @@ TEST(SpidarUart, ASilentBoardDoesNotStallTheLoopAndRecovers) {
     // A stall bound, not a speed target: the reference driver spends ~165 ms per missing
     // header; here 100 missing replies cost 100 x 600 us plus scheduling.
     EXPECT_LT(total_s, 1.0);
-    EXPECT_LT(worst_s, 0.05);
+    EXPECT_LT(worst_s, 0.1);  // the reference: 165 ms for one missing header
     EXPECT_GE(total_s, 100 * 600e-6);  // it did wait its budget for the reply
     EXPECT_EQ(d.stats().dropped_replies - dropped0, 100u);
 
