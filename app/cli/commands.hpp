@@ -14,6 +14,9 @@ void print_experiment_help();
 int run_validate(int argc, char** argv, int first);
 void print_validate_help();
 
+/// `op-haptics-cli study --out DIR ...`: what accuracy costs in time.
+int run_study(int argc, char** argv, int first);
+void print_study_help();
 /// `op-haptics-cli device list ...`: SPIDAR-G6 motor boards on serial ports.
 int run_device(int argc, char** argv, int first);
 void print_device_help();
