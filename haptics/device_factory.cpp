@@ -1,8 +1,10 @@
 #include "haptics/device_factory.hpp"
 
 #include "engine/scenes.hpp"
+#include "haptics/serial_port.hpp"
 #include "haptics/spidar_device.hpp"
 #include "haptics/spidar_sim.hpp"
+#include "haptics/spidar_uart.hpp"
 #include "haptics/trajectory_device.hpp"
 
 namespace oph::haptics {
@@ -23,6 +25,34 @@ std::string kinds_text() {
     std::string s;
     for (const std::string& k : device_kinds()) s += (s.empty() ? "'" : ", '") + k + "'";
     return s;
+}
+
+/// The UART boards on `port`, or on the first serial port where they answer when `port` is
+/// empty. DeviceError naming the port(s) and what each said.
+std::unique_ptr<SpidarUart> open_spidar_boards(const std::string& port) {
+    SpidarUartOptions o;
+    if (!port.empty()) {
+        o.port = port;
+        try {
+            return std::make_unique<SpidarUart>(o);
+        } catch (const std::runtime_error& e) {
+            throw DeviceError("device 'spidar': port = '" + port + "': " + e.what());
+        }
+    }
+    const std::vector<std::string> ports = list_serial_ports("/dev");
+    if (ports.empty())
+        throw DeviceError("device 'spidar': no serial ports in /dev (looked for ttyUSB*, ttyACM*, ttyS*); "
+                          "connect the SPIDAR-G6 or set device.port");
+    std::string tried;
+    for (const std::string& p : ports) {
+        o.port = p;
+        try {
+            return std::make_unique<SpidarUart>(o);
+        } catch (const std::runtime_error& e) {
+            tried += std::string("\n  ") + e.what();
+        }
+    }
+    throw DeviceError("device 'spidar': no SPIDAR-G6 found on any serial port; tried:" + tried);
 }
 
 }  // namespace
@@ -72,11 +102,26 @@ std::unique_ptr<Device> make_device(const DeviceRequest& q) {
             return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);
         }
         if (q.kind == "spidar") {
-            // The UART driver (haptics/spidar_uart.*) is built on its own branch and wired in
-            // here when it is merged.
-            throw DeviceError("device 'spidar' on port '" + (q.port.empty() ? std::string("(probe all)") : q.port) +
-                              "': the SPIDAR-G6 UART driver is not linked in this build; use 'spidar-sim' for the "
-                              "simulated SPIDAR-G6");
+            SpidarFrame frame;
+            try {
+                frame = find_spidar_frame(q.frame);
+            } catch (const SceneError& e) {
+                throw DeviceError(std::string("device 'spidar': frame = '") + q.frame + "': " + e.what());
+            }
+            // The scene position of the frame centre: where the user holds the grip when the
+            // device calibrates (at construction).
+            Vec3 centre = q.frame_centre_m;
+            if (q.centre_at_start) {
+                if (live)
+                    centre = q.target(0.0);
+                else if (validate_trajectory(q.trajectory).empty())
+                    centre = q.trajectory.sample(0.0);
+            }
+            if (!centre.allFinite()) throw DeviceError("device 'spidar': the frame centre is not finite");
+            std::unique_ptr<SpidarIo> io = open_spidar_boards(q.port);
+            SpidarDeviceSettings ds;
+            ds.centre_m = centre;
+            return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);
         }
     } catch (const std::invalid_argument& e) {
         throw DeviceError("device '" + q.kind + "': " + e.what());

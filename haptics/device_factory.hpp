@@ -1,6 +1,6 @@
 // Building a device from what a user asked for (a scene's [device] section, a command-line
 // option, the app's device menu): the scripted trajectory, the simulated hand, the
-// simulated SPIDAR-G6 and, where the UART driver is linked, the real SPIDAR-G6. Shared by
+// simulated SPIDAR-G6 and the real SPIDAR-G6 on its UART boards (spidar_uart.hpp). Shared by
 // the CLI and the GUI app.
 #pragma once
 

@@ -7,8 +7,10 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <filesystem>
 #include <cstring>
 #include <ctime>
 #include <stdexcept>
@@ -94,6 +96,25 @@ std::string open_error(const std::string& path, const OpenResult& r) {
 }
 
 }  // namespace
+
+std::vector<std::string> list_serial_ports(const std::string& dir) {
+    std::vector<std::string> ports;
+    for (const std::string prefix : {"ttyUSB", "ttyACM", "ttyS"}) {
+        std::vector<std::pair<long, std::string>> found;
+        std::error_code ec;
+        for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+            const std::string name = e.path().filename().string();
+            if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+            const std::string num = name.substr(prefix.size());
+            if (num.size() > 9 || !std::all_of(num.begin(), num.end(), [](char c) { return c >= '0' && c <= '9'; }))
+                continue;
+            found.emplace_back(std::stol(num), e.path().string());
+        }
+        std::sort(found.begin(), found.end());
+        for (auto& f : found) ports.push_back(f.second);
+    }
+    return ports;
+}
 
 SerialPort::SerialPort(SerialPort&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
 

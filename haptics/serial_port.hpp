@@ -7,8 +7,13 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace oph::haptics {
+
+/// The serial device nodes in `dir` (default /dev): ttyUSB<n>, ttyACM<n>, then ttyS<n>, each
+/// group by number. Names that are not a prefix plus digits are left out.
+std::vector<std::string> list_serial_ports(const std::string& dir = "/dev");
 
 class SerialPort {
 public:

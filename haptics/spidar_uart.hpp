@@ -50,13 +50,14 @@ struct SpidarBoardInfo {
 /// Probes board ids 0..7 on an open port (spidar-uart.md section 3), waiting up to
 /// timeout_us per id for the 7-byte BOARD_INFO reply. A board is accepted when the reply
 /// arrived whole, echoes the probed header, has model > 0 and 0 < nMotor+nCurrent+nForce < 100.
-std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_us = 15000);
+std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_us = 50000);
 
 struct SpidarUartOptions {
     std::string port;                ///< e.g. /dev/ttyUSB0, or an emulator's pty or symlink
     long reply_timeout_us = 600;     ///< longest wait for a tick's replies (of the 1 ms tick)
     long write_timeout_us = 100;     ///< longest wait for room in the output buffer
-    long probe_timeout_us = 15000;   ///< per board id during enumeration (not in the loop)
+    long probe_timeout_us = 50000;   ///< per board id during enumeration (not in the loop); a
+                                     ///< board answers at once, so only absent ids cost this
     int reconnect_interval_ms = 100;  ///< between reopen attempts while the port is gone
     int max_count_step = 1024;       ///< plausible counts per tick per motor (23 m/s of string)
     /// When set, SET_PARAM writes this encoder mask (bit i: motor i counts a quadrature

@@ -1,8 +1,6 @@
 // `device list`: probes serial ports for SPIDAR-G6 motor boards (shared/docs/spidar-uart.md
 // section 3) and lists what answers.
-#include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -13,31 +11,6 @@
 #include "haptics/spidar_uart.hpp"
 
 namespace oph::cli {
-namespace {
-
-constexpr const char* kPortPrefixes[] = {"ttyUSB", "ttyACM", "ttyS"};
-
-/// The serial device nodes in `dir`: ttyUSB<n>, ttyACM<n>, ttyS<n>, in that order, by number.
-std::vector<std::string> serial_ports_in(const std::string& dir) {
-    std::vector<std::string> ports;
-    std::error_code ec;
-    for (const char* prefix : kPortPrefixes) {
-        std::vector<std::pair<long, std::string>> found;
-        const std::string p = prefix;
-        for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
-            const std::string name = e.path().filename().string();
-            if (name.size() <= p.size() || name.compare(0, p.size(), p) != 0) continue;
-            const std::string num = name.substr(p.size());
-            if (!std::all_of(num.begin(), num.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
-            found.emplace_back(std::stol(num), e.path().string());
-        }
-        std::sort(found.begin(), found.end());
-        for (auto& f : found) ports.push_back(f.second);
-    }
-    return ports;
-}
-
-}  // namespace
 
 void print_device_help() {
     std::printf(
@@ -48,7 +21,7 @@ void print_device_help() {
         "answers is listed with its model and channels.\n"
         "  --port PATH      probe this port only (a device, or a board emulator's pty)\n"
         "  --dev-dir DIR    where to look for ttyUSB*, ttyACM*, ttyS* (default /dev)\n"
-        "  --timeout-ms N   wait per board id, 1-1000 ms (default 15)\n"
+        "  --timeout-ms N   wait per board id, 1-1000 ms (default 50; only absent ids wait)\n"
         "Exit status: 0 at least one board found, 1 none found, 2 usage error.\n");
 }
 
@@ -60,13 +33,13 @@ int run_device(int argc, char** argv, int first) {
     if (first >= argc || std::string(argv[first]) != "list")
         throw UsageError("expected 'device list' (see 'op-haptics-cli device --help')");
     const Args args(argc, argv, first + 1, {"port", "dev-dir", "timeout-ms"}, {});
-    const long timeout_us = static_cast<long>(args.integer("timeout-ms", 15, 1, 1000)) * 1000;
+    const long timeout_us = static_cast<long>(args.integer("timeout-ms", 50, 1, 1000)) * 1000;
     const std::string dev_dir = args.str("dev-dir", "/dev");
     std::vector<std::string> ports;
     if (args.has("port")) {
         ports.push_back(args.str("port", ""));
     } else {
-        ports = serial_ports_in(dev_dir);
+        ports = haptics::list_serial_ports(dev_dir);
         if (ports.empty()) {
             std::printf("no SPIDAR board found: no serial ports in %s (looked for ttyUSB*, ttyACM*, ttyS*)\n",
                         dev_dir.c_str());
