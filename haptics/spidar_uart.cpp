@@ -101,6 +101,17 @@ std::int16_t SpidarUart::volts_to_digits(double volts) {
 }
 
 SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options)) {
+    auto check = [](const char* field, long long v, long long lo, long long hi) {
+        if (v < lo || v > hi)
+            throw std::invalid_argument(std::string("SpidarUartOptions.") + field + " = " + std::to_string(v) +
+                                        ": expected " + std::to_string(lo) + " to " + std::to_string(hi));
+    };
+    check("reply_timeout_us", options_.reply_timeout_us, 0, 100000);
+    check("write_timeout_us", options_.write_timeout_us, 0, 100000);
+    check("probe_timeout_us", options_.probe_timeout_us, 1, 10000000);
+    check("reconnect_interval_ms", options_.reconnect_interval_ms, 0, 3600000);
+    check("max_count_step", options_.max_count_step, 1, 32768);
+    if (options_.port.empty()) throw std::invalid_argument("SpidarUartOptions.port is empty: name a serial port");
     board_of_id_.fill(-1);
     port_ = SerialPort::open(options_.port);
     boards_ = probe_spidar_boards(port_, options_.probe_timeout_us);
@@ -124,7 +135,7 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
         board_of_id_[static_cast<std::size_t>(info.id)] = board_count_++;
     }
     motor_count_ = std::min(counters, currents);
-    if (options_.reply_timeout_us <= 0)  // auto: 600 us, plus the wire time of each further board's packets
+    if (options_.reply_timeout_us == 0)  // auto: 600 us, plus the wire time of each further board's packets
         options_.reply_timeout_us =
             600 + (board_count_ - 1) * (kCurrentCommandLength + kCurrentPadding) * kByteTime_us;
 

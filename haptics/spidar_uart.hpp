@@ -54,12 +54,15 @@ std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_
 
 struct SpidarUartOptions {
     std::string port;                ///< e.g. /dev/ttyUSB0, or an emulator's pty or symlink
-    long reply_timeout_us = 600;     ///< longest wait for a tick's replies (of the 1 ms tick)
-    long write_timeout_us = 100;     ///< longest wait for room in the output buffer
+    /// Longest wait for a tick's replies (us); 0 = auto: 600 us, plus the wire time of each
+    /// further board's packets (305 us at 2 Mbit/s). In [0, 100000].
+    long reply_timeout_us = 0;
+    long write_timeout_us = 100;     ///< longest wait for room in the output buffer, [0, 100000]
     long probe_timeout_us = 50000;   ///< per board id during enumeration (not in the loop); a
                                      ///< board answers at once, so only absent ids cost this
-    int reconnect_interval_ms = 100;  ///< between reopen attempts while the port is gone
-    int max_count_step = 1024;       ///< plausible counts per tick per motor (23 m/s of string)
+    int reconnect_interval_ms = 100;  ///< between reopen attempts while the port is gone, >= 0
+    int max_count_step = 1024;       ///< plausible counts per tick per motor (23 m/s of string),
+                                     ///< in [1, 32768]
     /// When set, SET_PARAM writes this encoder mask (bit i: motor i counts a quadrature
     /// encoder) to every board after the negotiation, as PCController does; the firmware's
     /// default is 0 (magnetic mode). Unset (the default), nothing is written, as Springhead.
@@ -68,6 +71,7 @@ struct SpidarUartOptions {
 
 class SpidarUart final : public SpidarIo {
 public:
+    /// std::invalid_argument naming the field and value when an option is out of range.
     /// Opens the port, enumerates, negotiates lengths and makes one exchange at zero current
     /// to read the starting counts. std::runtime_error naming the port when it cannot be
     /// opened, no board answers (and what was tried), a board's model is unsupported, or the

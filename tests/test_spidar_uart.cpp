@@ -125,7 +125,10 @@ TEST(SpidarUart, EnumeratesTwoBoardsAndNumbersChannelsBoardByBoard) {
 
 TEST(SpidarUart, NegotiatesEveryBoardsCommandLengths) {
     Emulator emu(boards({0, 3}));
-    SpidarUart d(relaxed(emu.port()));
+    SpidarUartOptions o = relaxed(emu.port());
+    o.reply_timeout_us = 0;  // auto: 600 us + the second board's 61 bytes x 5 us
+    SpidarUart d(o);
+    EXPECT_NE(d.describe().find("reply timeout 905 us"), std::string::npos) << d.describe();
     for (int board : {0, 3}) {
         for (int target : {0, 3}) {
             const auto t = emu.negotiated_lengths(board, target);
@@ -320,7 +323,7 @@ TEST(SpidarUart, GarbageOnTheLineIsSkippedAndCounted) {
 
 TEST(SpidarUart, ASilentBoardDoesNotStallTheLoopAndRecovers) {
     Emulator emu(Emulator::Options{});
-    SpidarUartOptions o;  // the driver's default reply budget (600 us)
+    SpidarUartOptions o;  // the driver's default reply budget (auto: 600 us for one board)
     o.port = emu.port();
     SpidarUart d(o);
     std::array<std::int32_t, 8> pos{}, counts{};
@@ -343,6 +346,7 @@ TEST(SpidarUart, ASilentBoardDoesNotStallTheLoopAndRecovers) {
     EXPECT_LT(total_s, 1.0);
     EXPECT_LT(worst_s, 0.1);  // the reference: 165 ms for one missing header
     EXPECT_GE(total_s, 100 * 600e-6);  // it did wait its budget for the reply
+    EXPECT_NE(d.describe().find("reply timeout 600 us"), std::string::npos) << d.describe();
     EXPECT_EQ(d.stats().dropped_replies - dropped0, 100u);
 
     emu.set_silent(1, false);
@@ -406,6 +410,22 @@ TEST(SpidarUart, AMissingPortIsNamedWithTheError) {
     const std::string msg2 = expect_throw(relaxed(file));
     EXPECT_NE(msg2.find("not a serial port"), std::string::npos) << msg2;
     EXPECT_NE(msg2.find(file), std::string::npos) << msg2;
+}
+
+TEST(SpidarUart, OutOfRangeOptionsAreNamed) {
+    SpidarUartOptions o = relaxed("/dev/null");
+    o.max_count_step = 0;
+    try {
+        SpidarUart d(o);
+        ADD_FAILURE() << "no error";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_STREQ(e.what(), "SpidarUartOptions.max_count_step = 0: expected 1 to 32768");
+    }
+    o = relaxed("/dev/null");
+    o.reply_timeout_us = -5;
+    EXPECT_THROW(SpidarUart d(o), std::invalid_argument);
+    o = relaxed("");
+    EXPECT_THROW(SpidarUart d(o), std::invalid_argument);
 }
 
 TEST(SpidarUart, APortWithoutBoardsSaysWhatWasTried) {
