@@ -170,7 +170,7 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
     description_ = "SPIDAR UART on '" + options_.port + "' (2000000 baud), " + std::to_string(board_count_) +
                    (board_count_ == 1 ? " board" : " boards");
     for (const SpidarBoardInfo& info : boards_) description_ += "; " + info.summary();
-    description_ += "; " + std::to_string(motor_count_) + " motors, reply timeout " +
+    description_ += "; " + std::to_string(motor_count_) + " motors in all, reply timeout " +
                     std::to_string(options_.reply_timeout_us) + " us";
 }
 

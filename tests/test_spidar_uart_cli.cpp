@@ -9,6 +9,8 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "haptics/spidar_board_emulator.hpp"
@@ -113,6 +115,28 @@ TEST(SpidarDeviceList, AMissingPortIsNamedWithTheError) {
                          "file or directory"),
               std::string::npos)
         << r.out;
+}
+
+TEST(SpidarUartSimulate, ASceneRunsTheRealSpidarPathOnTheEmulator) {
+    // paper-box with [device] kind = "spidar" on the emulator's pty: the whole chain of the
+    // real device (exchange, counts, pose, tensions, digits on the wire) from the command line
+    SpidarBoardEmulator emu(SpidarBoardEmulator::Options{});
+    TempDir dir;
+    std::ifstream in(std::string(OPH_ASSET_DIR) + "/scenes/paper-box.toml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string scene = text.str();
+    const std::string rel = "\"../meshes/box.obj\"";
+    ASSERT_NE(scene.find(rel), std::string::npos);
+    scene.replace(scene.find(rel), rel.size(), "\"" + std::string(OPH_ASSET_DIR) + "/meshes/box.obj\"");
+    scene += "\n[device]\nkind = \"spidar\"\nport = \"" + emu.port() + "\"\n";
+    const std::string file = dir.path + "/spidar-box.toml";
+    std::ofstream(file) << scene;
+    const Result r = run_cli("simulate --scene " + file + " --trajectory press --steps 30 --json");
+    EXPECT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("\"spidar_frame\":\"X5"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"finite\":true"), std::string::npos) << r.out;
+    EXPECT_GE(emu.current_commands(1), 300u) << r.out;  // 30 steps of 10 ms at 1 kHz
 }
 
 TEST(SpidarDeviceList, UsageErrors) {
