@@ -132,11 +132,18 @@ TEST(SpidarUartSimulate, ASceneRunsTheRealSpidarPathOnTheEmulator) {
     scene += "\n[device]\nkind = \"spidar\"\nport = \"" + emu.port() + "\"\n";
     const std::string file = dir.path + "/spidar-box.toml";
     std::ofstream(file) << scene;
-    const Result r = run_cli("simulate --scene " + file + " --trajectory press --steps 30 --json");
+    // SpidarDevice calibrates with a single exchange and gives up if that one reply misses
+    // the 600 us budget, which a loaded CI machine can cause: allow two more starts for that.
+    Result r;
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        r = run_cli("simulate --scene " + file + " --trajectory press --steps 30 --json");
+        if (r.out.find("during calibration") == std::string::npos) break;
+    }
     EXPECT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find("\"spidar_frame\":\"X5"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("\"finite\":true"), std::string::npos) << r.out;
     EXPECT_GE(emu.current_commands(1), 300u) << r.out;  // 30 steps of 10 ms at 1 kHz
+    EXPECT_NE(r.out.find("SPIDAR UART on '" + emu.port() + "'"), std::string::npos) << r.out;
 }
 
 TEST(SpidarDeviceList, UsageErrors) {

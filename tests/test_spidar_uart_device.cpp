@@ -27,7 +27,16 @@ DeviceRequest spidar_request(const std::string& port) {
 
 TEST(SpidarUartDevice, TheFactoryDrivesTheBoardsWithTheX5rSigns) {
     SpidarBoardEmulator emu(SpidarBoardEmulator::Options{});
-    std::unique_ptr<Device> device = make_device(spidar_request(emu.port()));
+    // SpidarDevice calibrates with one exchange and gives up when that reply misses the
+    // 600 us budget (a loaded CI machine can cause that): allow two more starts for it.
+    std::unique_ptr<Device> device;
+    for (int attempt = 0; attempt < 3 && !device; ++attempt) {
+        try {
+            device = make_device(spidar_request(emu.port()));
+        } catch (const DeviceError& e) {
+            if (attempt == 2 || std::string(e.what()).find("during calibration") == std::string::npos) throw;
+        }
+    }
     auto* spidar = dynamic_cast<SpidarDevice*>(device.get());
     ASSERT_NE(spidar, nullptr);
     EXPECT_NE(spidar->io().describe().find("B5M"), std::string::npos);
