@@ -14,11 +14,12 @@
 //     deadline of reply_timeout_us per exchange: a lost or short reply drops that tick's
 //     update (counted), never stalls the loop, and never leaves a stale read position: bytes
 //     still incomplete at the start of the next tick are discarded (counted as a resync);
+//     a late reply that is complete by then is taken (the newest counts win);
 //   - a reply that would move a string faster than max_count_step counts per tick is taken
 //     for a false header (no checksum on this line) and skipped byte by byte;
 //   - when the port goes away (unplugged), every reconnect_interval_ms it is reopened and the
 //     lengths renegotiated, without leaving the loop; exchange() reports false meanwhile.
-// Nothing in exchange() allocates, locks or logs.
+// Nothing in exchange() allocates, locks or logs. One thread owns a SpidarUart.
 #pragma once
 
 #include <array>
