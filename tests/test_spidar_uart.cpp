@@ -125,10 +125,10 @@ TEST(SpidarUart, EnumeratesTwoBoardsAndNumbersChannelsBoardByBoard) {
 
 TEST(SpidarUart, NegotiatesEveryBoardsCommandLengths) {
     Emulator emu(boards({0, 3}));
-    SpidarUartOptions o = relaxed(emu.port());
-    o.reply_timeout_us = 0;  // auto: 600 us + the second board's 61 bytes x 5 us
-    SpidarUart d(o);
-    EXPECT_NE(d.describe().find("reply timeout 905 us"), std::string::npos) << d.describe();
+    std::array<std::int32_t, 8> p0{};
+    p0.fill(-1234);
+    emu.set_positions(0, p0);  // read by the start-up exchange
+    SpidarUart d(relaxed(emu.port()));
     for (int board : {0, 3}) {
         for (int target : {0, 3}) {
             const auto t = emu.negotiated_lengths(board, target);
@@ -138,6 +138,23 @@ TEST(SpidarUart, NegotiatesEveryBoardsCommandLengths) {
         for (int absent : {1, 2, 4, 5, 6, 7}) EXPECT_FALSE(emu.negotiated_lengths(board, absent).has_value());
         EXPECT_EQ(emu.headers_seen(board, uart::kSetCmdLen), 1u);
     }
+    // board id 0: its NONE header is 0x00, the padding byte, which no board may take for a
+    // packet; ticks work and no reply-less header confuses the reader
+    std::array<double, 16> volts{};
+    std::array<std::int32_t, 16> counts{};
+    for (int tick = 0; tick < 20; ++tick) ASSERT_TRUE(d.exchange(volts, counts)) << "tick " << tick;
+    EXPECT_EQ(counts[0], -1234);
+    EXPECT_EQ(counts[8], 0);
+    EXPECT_EQ(emu.headers_seen(0, uart::kNone), 0u);
+    EXPECT_EQ(d.stats().resyncs, 0u);
+}
+
+TEST(SpidarUart, TheAutomaticReplyBudgetGrowsWithTheBoards) {
+    Emulator emu(boards({2, 6}));
+    SpidarUartOptions o = relaxed(emu.port());
+    o.reply_timeout_us = 0;  // auto: 600 us + the second board's 61 bytes x 5 us at 2 Mbit/s
+    SpidarUart d(o);
+    EXPECT_NE(d.describe().find("reply timeout 905 us"), std::string::npos) << d.describe();
 }
 
 TEST(SpidarUart, WritesTheEncoderMaskOnlyWhenAsked) {
@@ -260,6 +277,9 @@ TEST(SpidarUart, CountsUnwrapAcrossThe16BitWrapBothWays) {
     EXPECT_GT(counts[7], 2 * 65536);
     EXPECT_EQ(d.stats().dropped_replies, 0u);
     EXPECT_EQ(d.stats().exchanges, 300u);
+    // one CI_CURRENT per tick and no per-tick BOARD_INFO (the reference's leftover probe)
+    EXPECT_EQ(emu.headers_seen(1, uart::kCurrent), 301u);  // + the start-up exchange
+    EXPECT_EQ(emu.headers_seen(1, uart::kBoardInfo), 1u);
 }
 
 TEST(SpidarUart, AnImplausibleJumpIsTakenOnlyAtTheSpeedBound) {
