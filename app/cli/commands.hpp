@@ -14,6 +14,9 @@ void print_experiment_help();
 int run_validate(int argc, char** argv, int first);
 void print_validate_help();
 
+/// `op-haptics-cli snapshot ...`: offscreen render (OSMesa) and golden comparison.
+int run_snapshot(int argc, char** argv, int first);
+void print_snapshot_help();
 /// `op-haptics-cli study --out DIR ...`: what accuracy costs in time.
 int run_study(int argc, char** argv, int first);
 void print_study_help();
