@@ -97,8 +97,14 @@ SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, cons
     tensions_.setConstant(frame_.tension_min_N);
     volts_of(tensions_, volts_);
     if (sim_) sim_->set_exchange_time(0.0);
-    if (!io_->exchange(volts_, counts_))
-        throw std::invalid_argument("SPIDAR device: no reply from '" + io_->describe() + "' during calibration");
+    // outside the 1 kHz loop, so a reply lost to a busy machine is retried; a board that
+    // never answers is an error naming it
+    constexpr int kCalibrationTries = 10;
+    bool replied = false;
+    for (int k = 0; k < kCalibrationTries && !replied; ++k) replied = io_->exchange(volts_, counts_);
+    if (!replied)
+        throw std::invalid_argument("SPIDAR device: no reply from '" + io_->describe() + "' in " +
+                                    std::to_string(kCalibrationTries) + " calibration exchanges");
     calibration_ = calibrate(frame_, counts_);
     const Aabb box = frame_.box_m();
     capabilities_.name = io_->describe();

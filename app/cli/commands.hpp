@@ -20,5 +20,8 @@ void print_snapshot_help();
 /// `op-haptics-cli study --out DIR ...`: what accuracy costs in time.
 int run_study(int argc, char** argv, int first);
 void print_study_help();
+/// `op-haptics-cli device list ...`: SPIDAR-G6 motor boards on serial ports.
+int run_device(int argc, char** argv, int first);
+void print_device_help();
 
 }  // namespace oph::cli

@@ -20,6 +20,7 @@ void print_help() {
         "  experiment the paper's evaluation: 'experiment paper --out DIR'\n"
         "  snapshot   render a scene offscreen to PNG (OSMesa), optionally compare with a golden\n"
         "  study      what accuracy costs in time: 'study --out DIR [--scene S ...] [--quick]'\n"
+        "  device     SPIDAR-G6 motor boards on serial ports: 'device list'\n"
         "  help       this text; 'op-haptics-cli <command> --help' for a command's options\n");
 }
 
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
         if (cmd == "experiment") return oph::cli::run_experiment(argc, argv, 2);
         if (cmd == "snapshot") return oph::cli::run_snapshot(argc, argv, 2);
         if (cmd == "study") return oph::cli::run_study(argc, argv, 2);
+        if (cmd == "device") return oph::cli::run_device(argc, argv, 2);
         std::fprintf(stderr, "op-haptics-cli: unknown command '%s'\n\n", cmd.c_str());
         print_help();
         return 2;
