@@ -112,6 +112,8 @@ TEST(NoAllocation, SpidarTicksAllocateNothing) {
     EXPECT_EQ(n, 0);
     EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
     EXPECT_GT(spidar->diagnostics().ticks, 1000u);
+}
+
 TEST(NoAllocation, SpidarUartExchangesAllocateNothingEvenWithFaults) {
     // The driver's 1 kHz exchange against the board emulator (its thread allocates nothing
     // in steady state either): good ticks, garbage, short replies, a silent board, and the
