@@ -283,10 +283,10 @@ TEST(SpidarFactory, BuildsEachKindAndNamesBadRequests) {
     EXPECT_NE(e.find("frame = 'X9'"), std::string::npos) << e;
     EXPECT_NE(e.find("X3 X4 X5"), std::string::npos) << e;
     q.kind = "spidar";
-    q.port = "/dev/ttyUSB7";
+    q.frame = "X5";
+    q.port = "/dev/ttyUSB7-absent";
     e = factory_error(q);
-    EXPECT_NE(e.find("/dev/ttyUSB7"), std::string::npos) << e;
-    EXPECT_NE(e.find("UART driver is not linked"), std::string::npos) << e;
+    EXPECT_NE(e.find("/dev/ttyUSB7-absent"), std::string::npos) << e;  // a port that is not there is named
     q.kind = "joystick";
     e = factory_error(q);
     EXPECT_NE(e.find("kind = 'joystick'"), std::string::npos) << e;
@@ -433,8 +433,8 @@ TEST(SpidarCli, SimulateRunsTheWholeChainAndReportsIt) {
     EXPECT_EQ(json_value(out, "spidar_infeasible_ticks"), 0.0) << out;
     EXPECT_EQ(json_value(out, "pop_through"), 0.0) << out;
     const std::string bad = run_cli("simulate --scene paper-box --device spidar --trajectory press", status);
-    EXPECT_EQ(status, 1);
-    EXPECT_NE(bad.find("UART driver is not linked"), std::string::npos) << bad;
+    EXPECT_EQ(status, 1);  // no board on this machine: a clear error, not a crash
+    EXPECT_NE(bad.find("device 'spidar'"), std::string::npos) << bad;
 }
 
 }  // namespace
