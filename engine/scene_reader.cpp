@@ -2,11 +2,24 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "engine/scenes.hpp"
 
 namespace oph {
+
+toml::table parse_toml_file(const std::string& path, const char* what) {
+    if (!std::filesystem::exists(path)) throw SceneError(path + ": " + what + " file not found");
+    try {
+        return toml::parse_file(path);
+    } catch (const toml::parse_error& e) {
+        std::ostringstream o;
+        o << path << ":" << e.source().begin.line << ":" << e.source().begin.column
+          << ": TOML syntax error: " << e.description();
+        throw SceneError(o.str());
+    }
+}
 
 int edit_distance(const std::string& a, const std::string& b) {
     std::vector<int> row(b.size() + 1);

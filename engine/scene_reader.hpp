@@ -19,6 +19,10 @@ int edit_distance(const std::string& a, const std::string& b);
 /// The closest of `candidates` to `word`, or "" when none is close.
 std::string closest(const std::string& word, const std::vector<std::string>& candidates);
 
+/// Parses a TOML file. Throws SceneError "PATH: <what> file not found" or
+/// "PATH:LINE:COLUMN: TOML syntax error: ..." (`what` names the kind of file: "scene").
+toml::table parse_toml_file(const std::string& path, const char* what);
+
 class TableReader {
 public:
     /// `prefix` names the table in messages ("solver", "object[2]"); file for messages.

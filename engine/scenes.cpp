@@ -348,16 +348,7 @@ void read_sleep(TableReader& r, SleepDesc& s) {
 }  // namespace
 
 Scene load_scene_file(const std::string& path) {
-    if (!fs::exists(path)) throw SceneError(path + ": scene file not found");
-    toml::table root;
-    try {
-        root = toml::parse_file(path);
-    } catch (const toml::parse_error& e) {
-        std::ostringstream o;
-        o << path << ":" << e.source().begin.line << ":" << e.source().begin.column
-          << ": TOML syntax error: " << e.description();
-        throw SceneError(o.str());
-    }
+    const toml::table root = parse_toml_file(path, "scene");
     const fs::path dir = fs::path(path).parent_path();
     TableReader top(root, "", path);
     Scene scene;

@@ -77,16 +77,7 @@ double require_number(TableReader& r, const std::string& key, const char* what) 
 }  // namespace
 
 SpidarFrame load_spidar_frame_file(const std::string& path) {
-    if (!fs::exists(path)) throw SceneError(path + ": SPIDAR frame file not found");
-    toml::table root;
-    try {
-        root = toml::parse_file(path);
-    } catch (const toml::parse_error& e) {
-        std::ostringstream o;
-        o << path << ":" << e.source().begin.line << ":" << e.source().begin.column
-          << ": TOML syntax error: " << e.description();
-        throw SceneError(o.str());
-    }
+    const toml::table root = parse_toml_file(path, "SPIDAR frame");
     SpidarFrame f;
     f.source_path = path;
     f.name = fs::path(path).stem().string();

@@ -5,26 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
-#include <sys/wait.h>
+#include "tests/cli_runner.hpp"
 
 namespace {
 
-struct Result {
-    int status = -1;
-    std::string out;
-};
+using Result = oph::test::CliResult;
 
-Result run(const std::string& args) {
-    const std::string cmd = std::string(OPH_CLI_PATH) + " " + args + " 2>&1";
-    Result r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf;
-    while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-    const int s = pclose(p);
-    r.status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
-    return r;
-}
+Result run(const std::string& args) { return oph::test::run_cli(args); }
 
 std::string last_line(const std::string& s) {
     std::size_t end = s.find_last_not_of('\n');

@@ -19,6 +19,7 @@
 #include "haptics/spidar_device.hpp"
 #include "haptics/spidar_sim.hpp"
 #include "haptics/trajectory_device.hpp"
+#include "tests/cli_runner.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -402,15 +403,9 @@ TEST(SpidarClosedLoop, SimulatedSpidarAndHandPressingPaperBoxStayStable) {
 // ---- the command line -------------------------------------------------------------------------
 
 std::string run_cli(const std::string& args, int& status) {
-    const std::string cmd = std::string(OPH_CLI_PATH) + " " + args + " 2>&1";
-    std::string out;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return out;
-    std::array<char, 4096> buf;
-    while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-    const int s = pclose(p);
-    status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
-    return out;
+    test::CliResult r = test::run_cli(args);
+    status = r.status;
+    return r.out;
 }
 
 double json_value(const std::string& out, const std::string& key) {

@@ -14,26 +14,13 @@
 #include <string>
 
 #include "haptics/spidar_board_emulator.hpp"
+#include "tests/cli_runner.hpp"
 
 namespace oph::haptics {
 namespace {
 
-struct Result {
-    int status = -1;
-    std::string out;
-};
-
-Result run_cli(const std::string& args) {
-    const std::string cmd = std::string(OPH_CLI_PATH) + " " + args + " 2>&1";
-    Result r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf;
-    while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-    const int s = pclose(p);
-    r.status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
-    return r;
-}
+using Result = test::CliResult;
+using test::run_cli;
 
 struct TempDir {
     std::string path;

@@ -14,6 +14,7 @@
 
 #include "app/study/report.hpp"
 #include "app/study/sweep.hpp"
+#include "tests/cli_runner.hpp"
 
 namespace oph::study {
 namespace {
@@ -176,12 +177,9 @@ TEST(StudySpec, BadSpecsAreNamed) {
 }
 
 int cli(const std::string& args, std::string& out) {
-    FILE* p = popen((std::string(OPH_CLI_PATH) + " " + args + " 2>&1").c_str(), "r");
-    if (!p) return -1;
-    std::array<char, 4096> buf;
-    while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-    const int s = pclose(p);
-    return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+    test::CliResult r = test::run_cli(args);
+    out += r.out;
+    return r.status;
 }
 
 TEST(StudyCli, UsageErrorsNameTheOption) {
