@@ -214,14 +214,16 @@ PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapsh
     if (o.surface_stale) {
         blend(o.model, o.state, o.surface);
         o.surface_stale = false;
-        t2 = clock::now();
-        // publish: equal sizes, so these copies allocate nothing
-        out.positions_m = o.surface.positions_m;
-        out.normals = o.surface.normals;
-        out.particles_m = o.state.position_m;
-        out.bvh.refit(out.positions_m);
-        t3 = clock::now();
     }
+    t2 = clock::now();
+    // publish the current surface into `out` even when it did not change (a sleeping
+    // object): under the threaded session `out` is whichever triple-buffer slot came back,
+    // which may hold a surface two publishes old. Equal sizes: these copies allocate nothing.
+    out.positions_m = o.surface.positions_m;
+    out.normals = o.surface.normals;
+    out.particles_m = o.state.position_m;
+    out.bvh.refit(out.positions_m);
+    t3 = clock::now();
     out.step = steps_;  // also when asleep: the haptic side's watchdog sees the physics is alive
     report.deform_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
     report.blend_us = std::chrono::duration<double, std::micro>(t2 - t1).count();

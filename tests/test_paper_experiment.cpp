@@ -2,6 +2,8 @@
 // coupling oscillates (method.md section 6), and the hard cases of haptic rendering.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "haptics/paper_experiment.hpp"
 #include "haptics/session.hpp"
 
@@ -38,6 +40,41 @@ TEST(PaperResult, HapticConstraintSettlesAndStaysPassive) {
     EXPECT_LT(c.metrics.max_penetration_m, 1e-4);
 }
 
+TEST(PaperResult, HapticConstraintSettlesWithinAThirdOfASecondOfContact) {
+    // a quick press: the device goes from touching the top to 5 mm deep in 50 ms, so the
+    // time from contact is the coupling's settling, not the device's motion
+    PressSpec s;
+    s.coupling = CouplingDesc::Kind::HapticConstraint;
+    s.k_f_N_per_m = 300.0;
+    s.k_c = 0.225;
+    s.timing.press_s = 0.05;
+    const PressRun r = run_press(find_scene("paper-box"), s);
+    double contact_s = -1.0;
+    for (const TickRecord& t : r.records)
+        if (t.contact) {
+            contact_s = t.time_s;
+            break;
+        }
+    ASSERT_GE(contact_s, 0.0) << "the press must touch";
+    // the settled force: the mean over the last 0.2 s of the hold
+    double sum = 0.0;
+    int n = 0;
+    for (const TickRecord& t : r.records)
+        if (t.time_s > r.hold_end_s - 0.2 && t.time_s <= r.hold_end_s) {
+            sum += t.force_N.y();
+            ++n;
+        }
+    ASSERT_GT(n, 100);
+    const double settled = sum / n;
+    ASSERT_GT(std::abs(settled), 0.05) << "a real press";
+    // the last time within the hold the force is more than 5 % off its settled value
+    double last_off_s = contact_s;
+    for (const TickRecord& t : r.records)
+        if (t.time_s >= contact_s && t.time_s <= r.hold_end_s && std::abs(t.force_N.y() - settled) > 0.05 * std::abs(settled))
+            last_off_s = t.time_s;
+    EXPECT_LT(last_off_s - contact_s, 0.3) << "settled force " << settled << " N";
+}
+
 TEST(PaperResult, LargeBunnyPressNeverFallsThrough) {
     Scene scene = find_scene("bunny");
     PressSpec s;
@@ -46,9 +83,8 @@ TEST(PaperResult, LargeBunnyPressNeverFallsThrough) {
     s.k_c = 0.5;
     const PressRun r = run_press(scene, s);
     EXPECT_EQ(r.metrics.pop_through, 0);
-    // never below the surface by more than ε (skin 1e-5 m) plus the surface's own motion
-    // within one physics step
-    EXPECT_LT(r.metrics.max_penetration_m, 5e-4);
+    // never below the surface by more than its skin ε (1e-5 m); measured about half of it
+    EXPECT_LT(r.metrics.max_penetration_m, 1e-5);
     EXPECT_GT(r.surface_depth_m, 0.005) << "a large deformation";
 }
 

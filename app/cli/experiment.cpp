@@ -47,6 +47,13 @@ void write_figure(const std::vector<const PressRun*>& runs, const std::vector<st
     pos.x_label = "time (s)";
     pos.y_label = "y (mm)";
     pos.height = 420;
+    // the box's scale: from 25 mm below the press's start to 10 mm above it, so a diverging
+    // run (the force-based proxy thrown metres away) leaves the frame instead of flattening
+    // every other curve; the title says when that happened
+    double start_y_mm = 0.0;
+    bool left_frame = false;
+    if (!runs.empty() && !runs.front()->records.empty()) start_y_mm = 1e3 * runs.front()->records.front().device_m.y();
+    pos.y_range = report::AxisRange{start_y_mm - 25.0, start_y_mm + 10.0};
     for (std::size_t k = 0; k < runs.size(); ++k) {
         report::Series f{labels[k], {}, {}, report::palette(k)};
         report::Series dev{labels[k] + " device", {}, {}, report::palette(k)};
@@ -66,12 +73,15 @@ void write_figure(const std::vector<const PressRun*>& runs, const std::vector<st
             prox.y.push_back(1e3 * r.proxy_m.y());
             part.x.push_back(r.time_s);
             part.y.push_back(1e3 * r.particle_m.y());
+            for (double y : {r.proxy_m.y(), r.particle_m.y()})
+                if (1e3 * y < pos.y_range->lo || 1e3 * y > pos.y_range->hi) left_frame = true;
         }
         force.series.push_back(f);
         pos.series.push_back(dev);
         pos.series.push_back(prox);
         pos.series.push_back(part);
     }
+    if (left_frame) pos.title = "proxy or particle left this frame: the coupling diverged";
     report::write_png(report::stack_vertically({report::render_plot(force), report::render_plot(pos)}), path);
 }
 
