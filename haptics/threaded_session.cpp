@@ -61,6 +61,17 @@ const PhysicsView& ThreadedSession::latest_view() {
 
 ThreadedSession::~ThreadedSession() { stop(); }
 
+void ThreadedSession::record_ticks(std::size_t capacity) {
+    if (running_) throw ModelError("session: record_ticks() must come before start()");
+    recorded_.assign(capacity, TickRecord{});
+    recorded_count_.store(0, std::memory_order_relaxed);
+}
+
+std::vector<TickRecord> ThreadedSession::recorded_ticks() const {
+    const std::size_t n = recorded_count_.load(std::memory_order_acquire);
+    return std::vector<TickRecord>(recorded_.begin(), recorded_.begin() + static_cast<std::ptrdiff_t>(n));
+}
+
 void ThreadedSession::start() {
     if (running_) return;
     stop_ = false;
@@ -78,6 +89,10 @@ void ThreadedSession::start() {
                 const TickRecord r = haptic_->tick(t, surfaces_.front(), msg);
                 contacts_.publish();
                 ticks_.write(r);
+                if (const std::size_t n = recorded_count_.load(std::memory_order_relaxed); n < recorded_.size()) {
+                    recorded_[n] = r;
+                    recorded_count_.store(n + 1, std::memory_order_release);
+                }
                 haptic_ticks_.fetch_add(1, std::memory_order_relaxed);
             },
             stop_);

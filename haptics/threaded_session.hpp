@@ -47,6 +47,12 @@ public:
     long physics_steps() const { return physics_steps_.load(std::memory_order_relaxed); }
     /// The latest tick, for one observer thread (a UI, a recorder), without locking.
     TickRecord latest_tick();
+    /// Before start(): keep every tick of the run in a buffer of `capacity` records sized
+    /// here (ticks beyond it are counted, not kept). The haptic thread writes each record
+    /// into its own slot: no allocation, no lock.
+    void record_ticks(std::size_t capacity);
+    /// After stop(): the ticks kept, in order.
+    std::vector<TickRecord> recorded_ticks() const;
     /// Changes the coupling live (kind, k_f, k_c, proxy options) from one control thread:
     /// validated here, then picked up by each loop at its next tick through a triple buffer.
     void set_coupling(const CouplingDesc& coupling);
@@ -84,6 +90,8 @@ private:
     PacedLoop physics_loop_;
     std::atomic<bool> stop_{false};
     std::atomic<long> haptic_ticks_{0};
+    std::vector<TickRecord> recorded_;             ///< sized by record_ticks(), haptic thread writes
+    std::atomic<std::size_t> recorded_count_{0};
     std::atomic<long> physics_steps_{0};
     std::thread haptic_thread_;
     std::thread physics_thread_;

@@ -24,10 +24,12 @@ TEST(ThreadedSession, PressesThePaperBoxInRealTime) {
     SessionSettings ss;
     ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
     ThreadedSession session(world, device, ss);
+    session.record_ticks(200);  // fewer slots than ticks: the rest are counted, not kept
     session.start();
     EXPECT_FALSE(session.realtime().message.empty()) << "it must say whether SCHED_FIFO was granted";
     std::this_thread::sleep_for(std::chrono::milliseconds(650));  // inside the hold
     const TickRecord held = session.latest_tick();
+    EXPECT_THROW(session.record_ticks(10), ModelError) << "not while running";
     // a live change of the coupling: bad values are refused by name, good ones taken
     CouplingDesc bad = ss.coupling;
     bad.k_c = 1.5;
@@ -53,6 +55,11 @@ TEST(ThreadedSession, PressesThePaperBoxInRealTime) {
     const TimingStats hs = session.haptic_stats();
     EXPECT_LE(hs.period_p50_s, hs.period_p99_s);
     EXPECT_NEAR(hs.period_p50_s, 1e-3, 3e-4);
+    // the recorder kept the first 200 ticks, in order, at the haptic period
+    const std::vector<TickRecord> kept = session.recorded_ticks();
+    ASSERT_EQ(kept.size(), 200u);
+    for (std::size_t i = 1; i < kept.size(); ++i) EXPECT_GT(kept[i].time_s, kept[i - 1].time_s);
+    EXPECT_NEAR(kept.back().time_s - kept.front().time_s, 199e-3, 50e-3);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // 1 / physics rate) and reports the haptic figures too.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -184,9 +185,18 @@ int run_simulate(int argc, char** argv, int first) {
         ss.haptic_rate_hz = scene.device.haptic_rate_hz;
         if (args.flag("realtime")) {
             haptics::ThreadedSession rt(world, *device, ss);
+            const double run_s = path.time_s.back() + 0.2;
+            rt.record_ticks(static_cast<std::size_t>(std::ceil(1.5 * run_s * ss.haptic_rate_hz)) + 64);
             rt.start();
-            std::this_thread::sleep_for(std::chrono::duration<double>(path.time_s.back() + 0.2));
+            std::this_thread::sleep_for(std::chrono::duration<double>(run_s));
             rt.stop();
+            const std::vector<haptics::TickRecord> recorded = rt.recorded_ticks();
+            std::vector<double> compute_us;
+            compute_us.reserve(recorded.size());
+            for (const auto& r : recorded) compute_us.push_back(r.compute_us);
+            // the device's clock starts at the first tick, so the press's phases are on it
+            metrics = haptics::measure_run(recorded, Vec3::UnitY(), coupling.proxy_radius_m, press_hold_start(plan),
+                                           press_hold_end(plan));
             const haptics::TimingStats h = rt.haptic_stats(), p = rt.physics_stats();
             std::printf("real time: %s\n", rt.realtime().message.c_str());
             if (!rt.realtime().granted)
@@ -199,13 +209,20 @@ int run_simulate(int argc, char** argv, int first) {
                         static_cast<unsigned long long>(h.overruns), 1e6 * h.compute_p99_s);
             std::printf("physics loop: %ld steps, period p50 %.1f us, p99 %.1f us; compute p50 %.1f us\n",
                         rt.physics_steps(), 1e6 * p.period_p50_s, 1e6 * p.period_p99_s, 1e6 * p.compute_p50_s);
+            std::printf("haptic (%s coupling): max force %.4g N, max penetration %.3g m, pop-through %d\n",
+                        to_string(coupling.kind), metrics.max_force_N, metrics.max_penetration_m, metrics.pop_through);
             if (args.flag("json"))
-                std::printf("{\"scene\":\"%s\",\"haptic_ticks\":%ld,\"physics_steps\":%ld,\"haptic_period_p50_us\":%.3f,"
-                            "\"haptic_period_p99_us\":%.3f,\"haptic_period_max_us\":%.3f,\"overruns\":%llu,"
-                            "\"realtime_granted\":%s%s}\n",
-                            scene.name.c_str(), rt.haptic_ticks(), rt.physics_steps(), 1e6 * h.period_p50_s,
-                            1e6 * h.period_p99_s, 1e6 * h.period_max_s, static_cast<unsigned long long>(h.overruns),
-                            rt.realtime().granted ? "true" : "false", spidar ? spidar_json(*spidar).c_str() : "");
+                std::printf("{\"scene\":\"%s\",\"haptic_ticks\":%ld,\"physics_steps\":%ld,\"haptic_period_mean_us\":%.3f,"
+                            "\"haptic_period_p50_us\":%.3f,\"haptic_period_p99_us\":%.3f,\"haptic_period_max_us\":%.3f,"
+                            "\"overruns\":%llu,\"realtime_granted\":%s,\"coupling\":\"%s\",\"haptic_tick_p50_us\":%.4f,"
+                            "\"haptic_tick_p99_us\":%.4f,\"max_force_N\":%.9g,\"max_penetration_m\":%.9g,"
+                            "\"pop_through\":%d%s}\n",
+                            scene.name.c_str(), rt.haptic_ticks(), rt.physics_steps(), 1e6 * h.period_mean_s,
+                            1e6 * h.period_p50_s, 1e6 * h.period_p99_s, 1e6 * h.period_max_s,
+                            static_cast<unsigned long long>(h.overruns), rt.realtime().granted ? "true" : "false",
+                            to_string(coupling.kind), percentile(compute_us, 0.5), percentile(compute_us, 0.99),
+                            metrics.max_force_N, metrics.max_penetration_m, metrics.pop_through,
+                            spidar ? spidar_json(*spidar).c_str() : "");
             return all_finite(world.objects.front().state) ? 0 : 1;
         }
         haptics::HapticSession session(world, *device, ss);
