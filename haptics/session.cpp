@@ -29,10 +29,11 @@ std::string session_problem(const SessionSettings& s, const World& world) {
         return o.str();
     }
     const double dt = world.objects[static_cast<std::size_t>(s.object)].model.solver.dt_s;
-    const double ratio = dt * s.haptic_rate_hz;
-    if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1.0) {
-        o << "haptic_rate_hz = " << s.haptic_rate_hz << ": must be a whole multiple of the physics rate "
-          << 1.0 / dt << " Hz";
+    // any physics rate up to the haptic rate (a step may fall between two ticks: the
+    // lockstep session steps at the first tick at or after each step's time)
+    if (dt * s.haptic_rate_hz < 1.0 - 1e-9) {
+        o << "haptic_rate_hz = " << s.haptic_rate_hz << ": must be at least the physics rate " << 1.0 / dt
+          << " Hz (solver.dt_s = " << dt << " s)";
         return o.str();
     }
     const CouplingDesc& c = s.coupling;
@@ -257,7 +258,10 @@ TickRecord HapticSession::tick(double t) {
     return haptic_.tick(t, surface_, contact_);
 }
 
-PhysicsStepReport HapticSession::physics_step() { return physics_.step(contact_, surface_); }
+PhysicsStepReport HapticSession::physics_step() {
+    ++steps_;
+    return physics_.step(contact_, surface_);
+}
 
 void HapticSession::run_lockstep(double seconds, std::vector<TickRecord>* out,
                                  std::vector<PhysicsStepReport>* steps) {
@@ -265,11 +269,14 @@ void HapticSession::run_lockstep(double seconds, std::vector<TickRecord>* out,
     if (out) out->reserve(out->size() + static_cast<std::size_t>(ticks));
     if (steps) steps->reserve(steps->size() + static_cast<std::size_t>(ticks / ticks_per_step_ + 1));
     const double h = tick_period_s();
+    const double dt = physics_.object().model.solver.dt_s;
     for (long i = 0; i < ticks; ++i) {
         const long n = ticks_ + 1;
         const TickRecord r = tick(static_cast<double>(n) * h);
         if (out) out->push_back(r);
-        if (n % ticks_per_step_ == 0) {
+        // step k is due at time k dt; it runs at the first tick at or after that time (in
+        // tick units, with a tolerance for round-off, so a whole ratio steps every ratio ticks)
+        if (static_cast<double>(steps_ + 1) * dt <= (static_cast<double>(n) + 1e-6) * h) {
             const PhysicsStepReport p = physics_step();
             if (steps) steps->push_back(p);
         }

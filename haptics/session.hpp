@@ -129,7 +129,8 @@ private:
 class HapticSession {
 public:
     /// The world must outlive the session; its object `settings.object` is touched. The
-    /// physics rate must divide the haptic rate (10 haptic ticks per 100 Hz step).
+    /// physics rate may be any rate up to the haptic rate (10 haptic ticks per 100 Hz step;
+    /// at 300 Hz a step every 3 or 4 ticks).
     HapticSession(World& world, Device& device, const SessionSettings& settings);
 
     /// One haptic tick at time t. Allocates nothing.
@@ -137,8 +138,8 @@ public:
     /// One physics step of the touched object (others are stepped too). Allocates nothing.
     PhysicsStepReport physics_step();
 
-    /// Runs `seconds` of simulated time: ticks at the haptic rate and a physics step every
-    /// ticks_per_step() ticks. Records every tick (and step) when given (reserved first).
+    /// Runs `seconds` of simulated time: ticks at the haptic rate, and physics step k at the
+    /// first tick at or after time k dt (counting every physics_step() so far). Records every tick (and step) when given (reserved first).
     void run_lockstep(double seconds, std::vector<TickRecord>* out = nullptr,
                       std::vector<PhysicsStepReport>* steps = nullptr);
 
@@ -161,11 +162,13 @@ private:
     HapticSide haptic_;
     ContactMessage contact_;
     int ticks_per_step_ = 10;
+    long steps_ = 0;                  ///< physics steps run so far
     double time_s_ = 0.0;
     long ticks_ = 0;
 };
 
-/// Ticks per physics step for a world object and a haptic rate (validated by session_problem).
+/// Ticks per physics step for a world object and a haptic rate, rounded to a whole number
+/// (exact when the physics rate divides the haptic rate).
 int ticks_per_step(const World& world, const SessionSettings& settings);
 
 /// The highest surface point of an object's rest surface nearest its vertical axis: where

@@ -116,26 +116,31 @@ TEST(HapticConstraint, NoPushWhenTheDeviceIsOutside) {
 
 TEST(HapticConstraint, XpbdConvergesToTheSpringWithComplianceOneOverKf) {
     // one free particle, no shape matching effect on it (k = 0), pushed by XPBD: over
-    // many iterations the multiplier reaches the spring solution λ = k_f h² d_final.
+    // many iterations the multiplier reaches the spring solution λ = k_f h² d_final, at
+    // every step h and spring k_f (the compliance is physical: 1/k_f in m/N)
     ObjectDesc d = test::plain_object("paper-box");
     d.placement.particles = 1;
     d.solver.stiffness = 0.0;
-    test::Sim sim(d);
-    const auto [tri, bary] = triangle_at_particle(sim.model, 0);
-    CouplingConstraint c;
-    c.kind = CouplingConstraint::Kind::Xpbd;
-    c.active = true;
-    c.binding = bind_contact(sim.model, tri, bary);
-    c.proxy_offset_m = Vec3(0, 0.001, 0);
-    c.device_m = sim.state.predicted_m[0] + c.proxy_offset_m - Vec3(0, 0.002, 0);  // 2 mm in
-    c.k_f_N_per_m = 300.0;
-    c.dt_s = 0.01;
-    const double m = sim.model.mass_kg[0];
-    for (int it = 0; it < 200; ++it) project_xpbd_coupling(sim.model, sim.state, c);
-    // equilibrium of m Δx / h² = k_f (D - Δx): Δx = D k_f h² / (m + k_f h²)
-    const double D = 0.002, kh2 = 300.0 * 1e-4;
-    const double expected = D * kh2 / (m + kh2);
-    EXPECT_NEAR(-(sim.state.predicted_m[0].y() - sim.state.position_m[0].y()), expected, 1e-9);
+    for (const double h : {0.01, 0.004, 0.001})
+        for (const double k_f : {100.0, 300.0, 3000.0}) {
+            test::Sim sim(d);
+            const auto [tri, bary] = triangle_at_particle(sim.model, 0);
+            CouplingConstraint c;
+            c.kind = CouplingConstraint::Kind::Xpbd;
+            c.active = true;
+            c.binding = bind_contact(sim.model, tri, bary);
+            c.proxy_offset_m = Vec3(0, 0.001, 0);
+            c.device_m = sim.state.predicted_m[0] + c.proxy_offset_m - Vec3(0, 0.002, 0);  // 2 mm in
+            c.k_f_N_per_m = k_f;
+            c.dt_s = h;
+            const double m = sim.model.mass_kg[0];
+            for (int it = 0; it < 400; ++it) project_xpbd_coupling(sim.model, sim.state, c);
+            // equilibrium of m Δx / h² = k_f (D - Δx): Δx = D k_f h² / (m + k_f h²)
+            const double D = 0.002, kh2 = k_f * h * h;
+            const double expected = D * kh2 / (m + kh2);
+            SCOPED_TRACE(testing::Message() << "h " << h << " s, k_f " << k_f << " N/m");
+            EXPECT_NEAR(-(sim.state.predicted_m[0].y() - sim.state.position_m[0].y()), expected, 1e-9 + 1e-6 * expected);
+        }
 }
 
 }  // namespace

@@ -14,9 +14,10 @@ struct PlayedRun {
 };
 
 // Plays `path` on the paper box with the given coupling.
-PlayedRun play(const Trajectory& path, CouplingDesc::Kind kind, double k_c, int iterations = 10) {
+PlayedRun play(const Trajectory& path, CouplingDesc::Kind kind, double k_c, int iterations = 10, double dt_s = 0.01) {
     Scene scene = find_scene("paper-box");
     scene.objects[0].solver.iterations = iterations;
+    scene.objects[0].solver.dt_s = dt_s;
     World world = make_world(scene, true);
     DeviceCapabilities caps;
     caps.max_force_N = 20.0;
@@ -105,7 +106,7 @@ TEST(SessionHardCases, OneIteration) {
     EXPECT_LT(m.p2p_force_N, 0.01);
 }
 
-TEST(SessionHardCases, XpbdForceIsIndependentOfIterationsAndStep) {
+TEST(SessionHardCases, XpbdForceIsIndependentOfIterations) {
     // XPBD's compliance 1/k_f is physical: the settled force barely depends on n_s
     auto settled = [](int iterations) {
         const PlayedRun r = play(make_press_trajectory(box_top(), 0.005), CouplingDesc::Kind::Xpbd, 0.0, iterations);
@@ -114,6 +115,35 @@ TEST(SessionHardCases, XpbdForceIsIndependentOfIterationsAndStep) {
     const RunMetrics a = settled(5), b = settled(40);
     EXPECT_GT(a.max_force_N, 0.0);
     EXPECT_NEAR(a.max_force_N, b.max_force_N, 0.25 * b.max_force_N);
+    // (its independence of the step is checked on the constraint alone, analytically, in
+    // HapticConstraint.XpbdConvergesToTheSpringWithComplianceOneOverKf: the box itself is
+    // not step-independent, PBD's stiffness against a force being m k / ((1 - k) dt^2))
+}
+
+TEST(SessionRates, PhysicsAtAnyRateUpToTheHapticRate) {
+    // 300 Hz physics under a 1 kHz haptic loop: a step every 3 or 4 ticks, 300 a second
+    Scene scene = find_scene("paper-box");
+    scene.objects[0].solver.dt_s = 1.0 / 300.0;
+    World world = make_world(scene, true);
+    DeviceCapabilities caps;
+    TrajectoryDevice device(make_press_trajectory(box_top(), 0.004), caps);
+    SessionSettings ss;
+    HapticSession session(world, device, ss);
+    std::vector<TickRecord> ticks;
+    std::vector<PhysicsStepReport> steps;
+    session.run_lockstep(1.0, &ticks, &steps);
+    EXPECT_EQ(ticks.size(), 1000u);
+    EXPECT_NEAR(static_cast<double>(steps.size()), 300.0, 1.0);
+    EXPECT_TRUE(all_finite(world.objects[0].state));
+    // a physics rate above the haptic rate is refused, naming the field and value
+    scene.objects[0].solver.dt_s = 1.0 / 2000.0;
+    World fast = make_world(scene, true);
+    try {
+        HapticSession bad(fast, device, ss);
+        FAIL() << "a 2 kHz physics rate under a 1 kHz haptic loop must be refused";
+    } catch (const ModelError& e) {
+        EXPECT_NE(std::string(e.what()).find("haptic_rate_hz = 1000"), std::string::npos) << e.what();
+    }
 }
 
 }  // namespace
