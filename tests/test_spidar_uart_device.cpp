@@ -71,9 +71,14 @@ TEST(SpidarUartDevice, TheFactoryDrivesTheBoardsWithTheX5rSigns) {
     std::array<std::int32_t, 8> counts{};
     counts[0] = -200;  // 4.5 mm of string
     emu.set_positions(1, counts);
-    s = read_valid();
-    ASSERT_TRUE(s.valid);
-    const double moved = (s.position_m - Vec3(0.0, 0.1, 0.0)).norm();
+    // a reply predates its packet's currents and a late one is taken a tick later, so the
+    // new counts show within a few valid reads, not necessarily the first
+    double moved = 0.0;
+    for (int k = 0; k < 20 && moved <= 1e-4; ++k) {
+        s = read_valid();
+        ASSERT_TRUE(s.valid);
+        moved = (s.position_m - Vec3(0.0, 0.1, 0.0)).norm();
+    }
     EXPECT_GT(moved, 1e-4);
     EXPECT_LT(moved, 0.05);
 }
