@@ -106,6 +106,7 @@ SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, cons
         throw std::invalid_argument("SPIDAR device: no reply from '" + io_->describe() + "' in " +
                                     std::to_string(kCalibrationTries) + " calibration exchanges");
     calibration_ = calibrate(frame_, counts_);
+    reconnects_seen_ = io_->stats().reconnects;
     const Aabb box = frame_.box_m();
     capabilities_.name = io_->describe();
     capabilities_.workspace_m.lo = settings_.centre_m + 0.5 * box.lo;  // the strings' good region
@@ -114,6 +115,19 @@ SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, cons
     capabilities_.max_stiffness_N_per_m = 2000.0;
     capabilities_.has_orientation = true;
     last_position_m_ = settings_.centre_m;
+}
+
+bool SpidarDevice::recalibrate(double time_s) {
+    if (!last_fresh_) return false;
+    calibration_ = calibrate(frame_, counts_);  // the grip is at the centre now
+    reconnects_seen_ = io_->stats().reconnects;
+    pose_ = SpidarPose{};
+    last_position_m_ = settings_.centre_m;
+    last_time_s_ = time_s;
+    diag_.needs_calibration = false;
+    ++diag_.recalibrations;
+    safety_.enable(time_s);  // the soft start again
+    return true;
 }
 
 void SpidarDevice::volts_of(const Tensions& t, std::array<double, kSpidarMotors>& out) const {
@@ -130,6 +144,13 @@ DeviceSample SpidarDevice::read(double t) {
     if (sim_) sim_->set_exchange_time(t);  // the simulated frame runs on the loop's clock
     const bool fresh = io_->exchange(volts_, counts_);
     if (!fresh) ++diag_.dropped_reads;
+    last_fresh_ = fresh;
+    if (io_->stats().reconnects != reconnects_seen_) {
+        // the board may have restarted its counters: the calibration no longer holds
+        reconnects_seen_ = io_->stats().reconnects;
+        if (!diag_.needs_calibration) uncalibrated_since_s_ = t;
+        diag_.needs_calibration = true;
+    }
     lengths_from_counts(frame_, calibration_, counts_, lengths_);
     const SpidarPose before = pose_;
     diag_.pose = solve_pose(frame_, lengths_, pose_, settings_.pose);
@@ -153,7 +174,7 @@ DeviceSample SpidarDevice::read(double t) {
     s.orientation = pose_.orientation;
     s.velocity_mps = (read_once_ && t > last_time_s_) ? Vec3((s.position_m - last_position_m_) / (t - last_time_s_))
                                                       : Vec3::Zero();
-    s.valid = fresh && diag_.pose.finite;
+    s.valid = fresh && diag_.pose.finite && !diag_.needs_calibration;
     last_position_m_ = s.position_m;
     last_time_s_ = t;
     time_s_ = t;
@@ -164,10 +185,16 @@ DeviceSample SpidarDevice::read(double t) {
 
 void SpidarDevice::set_wrench(const Vec3& force_N, const Vec3& torque_Nm) {
     const auto t0 = clock_type::now();
-    safety_.filter(time_s_, force_N, torque_Nm, 1.0, diag_.requested_force_N, diag_.requested_torque_Nm);
+    // uncalibrated: the output ramps to zero over kRecalibrationRamp_s, then stays off
+    const double gain = diag_.needs_calibration
+                            ? std::clamp(1.0 - (time_s_ - uncalibrated_since_s_) / kRecalibrationRamp_s, 0.0, 1.0)
+                            : 1.0;
+    safety_.filter(time_s_, force_N, torque_Nm, gain, diag_.requested_force_N, diag_.requested_torque_Nm);
     diag_.tension = solve_tensions(w_, diag_.requested_force_N, diag_.requested_torque_Nm, frame_.tension_min_N,
                                    frame_.tension_max_N, tensions_, settings_.tension, grip_radius_m_);
     tensions_ = diag_.tension.tension_N;
+    // off: every string at the minimum tension, as at calibration (the pose is not trusted)
+    if (diag_.needs_calibration && gain == 0.0) tensions_.setConstant(frame_.tension_min_N);
     volts_of(tensions_, volts_);
     diag_.volts = volts_;
     if (!diag_.tension.feasible) ++diag_.infeasible;

@@ -6,6 +6,12 @@
 //                 the next exchange. So the output lags one tick, as on the hardware.
 // The hardware is a SpidarIo: the simulated frame (spidar_sim.hpp) or the UART boards.
 // Positions are reported in scene coordinates: the frame's centre sits at centre_m.
+//
+// A reconnect of the hardware (SpidarIoStats::reconnects grows: an unplugged, maybe
+// power-cycled board restarts its counters) voids the calibration: the output ramps to zero
+// over kRecalibrationRamp_s, the strings stay at minimum tension, samples are invalid and
+// diagnostics().needs_calibration is set until recalibrate() (grip at the centre) re-arms
+// the soft start.
 #pragma once
 
 #include <array>
@@ -68,6 +74,9 @@ struct SpidarDiagnostics {
     std::uint64_t infeasible = 0;         ///< ticks whose wrench could not be realised
     std::uint64_t tension_not_converged = 0;
     std::uint64_t dropped_reads = 0;      ///< exchanges whose reply was lost
+    /// The hardware reconnected since the last calibration: forces are off until recalibrate().
+    bool needs_calibration = false;
+    std::uint64_t recalibrations = 0;     ///< successful recalibrate() calls
 };
 
 class SpidarDevice final : public Device {
@@ -89,6 +98,14 @@ public:
     /// Forces on with a soft start from time t (the first read enables them by default).
     void enable_forces(double time_s) { safety_.enable(time_s); }
     void disable_forces() { safety_.disable(); }
+    /// Re-zeroes the calibration at the last exchange's counts (the user holds the grip at the
+    /// frame centre), clears needs_calibration and restarts the soft start at time t (s). On
+    /// the thread that runs the device, between a read and the next. False (nothing changed)
+    /// when the last exchange brought no reply. Allocation-free.
+    bool recalibrate(double time_s);
+
+    /// After a reconnect the output falls linearly to zero over this time (s).
+    static constexpr double kRecalibrationRamp_s = 0.010;
 
     /// The diagnostics, on the thread that runs the device (or after it stopped).
     const SpidarDiagnostics& diagnostics() const { return diag_; }
@@ -127,6 +144,9 @@ private:
     Vec3 last_position_m_ = Vec3::Zero();
     double last_time_s_ = 0.0;
     bool read_once_ = false;
+    bool last_fresh_ = false;               ///< the last exchange brought a reply
+    std::uint64_t reconnects_seen_ = 0;     ///< io stats().reconnects at the last calibration
+    double uncalibrated_since_s_ = 0.0;     ///< when needs_calibration was set (s)
     double read_us_ = 0.0;
     double time_s_ = 0.0;
     SpidarDiagnostics diag_;

@@ -6,6 +6,8 @@
 #include <array>
 #include <chrono>
 #include <string>
+#include <thread>
+#include <unistd.h>
 
 #include "haptics/device_factory.hpp"
 #include "haptics/spidar_board_emulator.hpp"
@@ -76,6 +78,84 @@ TEST(SpidarUartDevice, TheFactoryDrivesTheBoardsWithTheX5rSigns) {
     const double moved = (s.position_m - Vec3(0.0, 0.1, 0.0)).norm();
     EXPECT_GT(moved, 1e-4);
     EXPECT_LT(moved, 0.05);
+}
+
+// Unplug, power-cycle (counters restart at 0) and replug: the device must not go on with the
+// old calibration. It flags needs_calibration, ramps the output to zero within the ramp and
+// keeps the strings at minimum tension until recalibrate() at the centre.
+TEST(SpidarUartDevice, AReconnectVoidsTheCalibrationUntilRecalibrated) {
+    SpidarBoardEmulator::Options eo;
+    eo.link_path = "/tmp/oph_spidar_reconnect_" + std::to_string(::getpid());
+    SpidarBoardEmulator emu(eo);
+    std::array<std::int32_t, 8> pos{};
+    pos.fill(-300);  // the grip at the centre with these counts
+    emu.set_positions(1, pos);
+    const std::unique_ptr<Device> device = make_device(spidar_request(eo.link_path));
+    auto* spidar = dynamic_cast<SpidarDevice*>(device.get());
+    ASSERT_NE(spidar, nullptr);
+    double t = 0.0;  // s
+    const Vec3 push(1.0, 0.0, 0.0);  // N
+    auto tick = [&] {
+        const DeviceSample s = device->read(t);
+        device->set_force(push);
+        t += 1e-3;
+        return s;
+    };
+    // past the 0.5 s soft start: the push is rendered
+    for (int k = 0; k < 600; ++k) tick();
+    ASSERT_FALSE(spidar->diagnostics().needs_calibration);
+    EXPECT_NEAR((spidar->diagnostics().requested_force_N - push).norm(), 0.0, 1e-9);
+
+    emu.unplug();
+    pos.fill(0);  // power-cycled: the counters restart
+    emu.set_positions(1, pos);
+    tick();
+    emu.replug();
+    const auto t0 = std::chrono::steady_clock::now();
+    while (spidar->io().stats().reconnects == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(3)) {
+        tick();
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ASSERT_EQ(spidar->io().stats().reconnects, 1u);
+    EXPECT_TRUE(spidar->diagnostics().needs_calibration);
+    const double since = t;
+    // the output falls to zero within the ramp and stays there; samples are invalid
+    bool any_valid = false;
+    double last_force = 1e9;
+    for (int k = 0; k < 100; ++k) {
+        any_valid = tick().valid || any_valid;
+        const double f = spidar->diagnostics().requested_force_N.norm();
+        EXPECT_LE(f, last_force + 1e-12) << "the ramp only goes down";
+        last_force = f;
+        if (t - since > SpidarDevice::kRecalibrationRamp_s + 2e-3) {
+            EXPECT_EQ(f, 0.0) << "at " << t - since << " s after the reconnect";
+            for (int m = 0; m < 8; ++m)  // minimum tension 0.3 N x |0.091| V/N
+                EXPECT_NEAR(std::abs(spidar->diagnostics().volts[static_cast<std::size_t>(m)]), 0.3 * 0.091, 1e-12) << m;
+        }
+    }
+    EXPECT_FALSE(any_valid);
+    EXPECT_TRUE(spidar->diagnostics().needs_calibration);
+
+    // recalibrate at the centre: the counts 0 are the centre now, and the soft start restarts
+    bool recalibrated = false;
+    double t_recal = 0.0;
+    for (int k = 0; k < 100 && !recalibrated; ++k) {
+        device->read(t);
+        if ((recalibrated = spidar->recalibrate(t))) t_recal = t;
+        device->set_force(push);
+        t += 1e-3;
+    }
+    ASSERT_TRUE(recalibrated);
+    DeviceSample s = tick();
+    for (int k = 0; k < 100 && !s.valid; ++k) s = tick();
+    ASSERT_TRUE(s.valid);
+    EXPECT_FALSE(spidar->diagnostics().needs_calibration);
+    EXPECT_EQ(spidar->diagnostics().recalibrations, 1u);
+    EXPECT_LT((s.position_m - Vec3(0.0, 0.1, 0.0)).norm(), 1e-6);
+    // the soft start: gain (t - t_recal) / 0.5 s
+    EXPECT_LE(spidar->diagnostics().requested_force_N.norm(), (s.time_s - t_recal) / 0.5 + 1e-9);
+    for (int k = 0; k < 600; ++k) tick();
+    EXPECT_NEAR((spidar->diagnostics().requested_force_N - push).norm(), 0.0, 1e-9);
 }
 
 TEST(SpidarUartDevice, AMissingPortIsADeviceErrorNamingIt) {
