@@ -16,6 +16,12 @@ std::string validate(const SafetySettings& s) {
     positive("max_torque_Nm", s.max_torque_Nm, "N m");
     positive("max_force_rate_N_per_s", s.max_force_rate_N_per_s, "N/s");
     positive("max_torque_rate_Nm_per_s", s.max_torque_rate_Nm_per_s, "N m/s");
+    if (o.str().empty() && s.max_force_N / s.max_force_rate_N_per_s > kMaxSafetyLag_s * (1.0 + 1e-9))
+        o << "max_force_rate_N_per_s = " << s.max_force_rate_N_per_s << ": expected >= max_force_N / "
+          << kMaxSafetyLag_s << " s = " << s.max_force_N / kMaxSafetyLag_s << " N/s (the watchdog's 50 ms budget)";
+    if (o.str().empty() && s.max_torque_Nm / s.max_torque_rate_Nm_per_s > kMaxSafetyLag_s * (1.0 + 1e-9))
+        o << "max_torque_rate_Nm_per_s = " << s.max_torque_rate_Nm_per_s << ": expected >= max_torque_Nm / "
+          << kMaxSafetyLag_s << " s = " << s.max_torque_Nm / kMaxSafetyLag_s << " N m/s (the watchdog's 50 ms budget)";
     if (o.str().empty() && !(s.soft_start_s >= 0.0 && s.soft_start_s <= 60.0))
         o << "soft_start_s = " << s.soft_start_s << ": expected [0, 60] s";
     return o.str();

@@ -5,9 +5,13 @@
 //      (clamped, never zeroed);
 //   3. rate limit: |F_k - F_{k-1}| <= max_force_rate_N_per_s x dt (and the same for torque);
 //   4. gain: the soft-start ramp (0 -> 1 linearly over soft_start_s after enable()) times an
-//      external gain in [0, 1] (the physics watchdog's, haptics/watchdog.hpp).
-// The rate limit acts before the gain, so a watchdog or a disable ramps down at the gain's
-// own pace, not the rate limit's.
+//      external gain in [0, 1] (the device's own: SpidarDevice's ramp to zero after a
+//      reconnect).
+// The rate limit acts before the gain, so a disable or the external gain ramps down at its own
+// pace, not the rate limit's. The session's physics watchdog (watchdog.hpp) scales the force
+// before the device sees it, so its ramp does pass through the rate limit: the output reaches
+// zero at most max_force_N / max_force_rate_N_per_s after the request did; validate() keeps
+// that lag (and the torque's) within kMaxSafetyLag_s, the watchdog's 50 ms budget.
 #pragma once
 
 #include <cstdint>
@@ -24,6 +28,8 @@ struct SafetySettings {
     double max_torque_rate_Nm_per_s = 40.0;    ///< |dtau/dt| limit (N m/s), > 0
     double soft_start_s = 0.5;             ///< ramp time after enable() (s), >= 0 (0 = at once)
 };
+/// The largest max_force_N / max_force_rate_N_per_s (and torque) validate() accepts (s).
+inline constexpr double kMaxSafetyLag_s = 0.005;
 /// Empty when usable, else the field, value and range.
 std::string validate(const SafetySettings& s);
 

@@ -1,5 +1,7 @@
 #include "haptics/session.hpp"
 
+#include "haptics/force_safety.hpp"
+
 #include <algorithm>
 
 #include <chrono>
@@ -29,6 +31,11 @@ std::string session_problem(const SessionSettings& s, const World& world) {
         return o.str();
     }
     const double dt = world.objects[static_cast<std::size_t>(s.object)].model.solver.dt_s;
+    if (!(dt > 0.0 && dt <= kMaxHapticPhysicsDt_s * (1.0 + 1e-9))) {
+        o << "object " << s.object << " dt_s = " << dt << ": a haptic session needs dt_s <= "
+          << kMaxHapticPhysicsDt_s << " s (physics >= 50 Hz), so the watchdog zeroes the force within 50 ms";
+        return o.str();
+    }
     const double ratio = dt * s.haptic_rate_hz;
     if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1.0) {
         o << "haptic_rate_hz = " << s.haptic_rate_hz << ": must be a whole multiple of the physics rate "
@@ -52,9 +59,13 @@ int ticks_per_step(const World& world, const SessionSettings& s) {
 
 namespace {
 
+// timeout max(20 ms, 1.5 dt) <= 30 ms for the dt session_problem allows, then the 15 ms ramp
+// and at most kMaxSafetyLag_s of the device's rate limit: <= 50 ms (watchdog.hpp)
 WatchdogSettings watchdog_for(const Model& model) {
     WatchdogSettings w;
-    w.timeout_s = std::max(w.timeout_s, 1.5 * model.solver.dt_s);
+    w.timeout_s = std::max(w.timeout_s, 1.5 * std::min(model.solver.dt_s, kMaxHapticPhysicsDt_s));
+    static_assert(1.5 * kMaxHapticPhysicsDt_s + WatchdogSettings{}.ramp_down_s + kMaxSafetyLag_s <=
+                  kWatchdogZeroBound_s + 1e-12);
     return w;
 }
 

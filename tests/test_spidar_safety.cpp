@@ -7,6 +7,8 @@
 #include "engine/world.hpp"
 #include "haptics/force_safety.hpp"
 #include "haptics/session.hpp"
+#include "haptics/spidar_device.hpp"
+#include "haptics/spidar_sim.hpp"
 #include "haptics/trajectory_device.hpp"
 #include "haptics/watchdog.hpp"
 
@@ -116,6 +118,91 @@ TEST(SpidarSafety, SettingsAreValidated) {
     EXPECT_NE(validate(w).find("ramp_down_s = -1"), std::string::npos);
 }
 
+// The rate limit's lag behind a request that drops to zero, max_force_N / rate, is part of
+// the watchdog's 50 ms budget: at most 5 ms.
+TEST(SpidarSafety, ARateLimitTooSlowForTheWatchdogIsRefused) {
+    SafetySettings s;
+    s.max_force_N = 6.0;
+    s.max_force_rate_N_per_s = 1200.0;  // 6 N / 1200 N/s = 5 ms: the limit, accepted
+    EXPECT_EQ(validate(s), "");
+    s.max_force_rate_N_per_s = 1000.0;  // 6 ms
+    EXPECT_NE(validate(s).find("max_force_rate_N_per_s = 1000: expected >= max_force_N / 0.005 s = 1200 N/s"),
+              std::string::npos)
+        << validate(s);
+    s.max_force_rate_N_per_s = 2000.0;
+    s.max_torque_rate_Nm_per_s = 10.0;  // 0.1 N m / 10 = 10 ms
+    EXPECT_NE(validate(s).find("max_torque_rate_Nm_per_s = 10"), std::string::npos) << validate(s);
+}
+
+// A physics step longer than 20 ms would let the timeout alone (1.5 dt) eat the 50 ms.
+TEST(SpidarWatchdog, HapticSessionsNeedPhysicsAtLeast50Hz) {
+    Scene scene = find_scene("paper-box");
+    SessionSettings ss;
+    scene.objects.at(0).solver.dt_s = 0.025;
+    World slow = make_world(scene, true);
+    EXPECT_NE(session_problem(ss, slow).find("object 0 dt_s = 0.025: a haptic session needs dt_s <= 0.02 s"),
+              std::string::npos)
+        << session_problem(ss, slow);
+    scene.objects.at(0).solver.dt_s = 0.02;
+    World ok = make_world(scene, true);
+    EXPECT_EQ(session_problem(ss, ok), "");
+}
+
+// The whole pipeline, watchdog -> device safety (rate limit) -> tensions, at the slowest
+// physics a session allows (dt 20 ms, so a 30 ms timeout): once the physics stops publishing,
+// the SPIDAR's requested force is exactly zero and the strings realise a zero force within
+// 50 ms of the last publish; it comes back when the physics resumes.
+TEST(SpidarWatchdog, SpidarForceFallsToZeroWithin50msAtTheSlowestPhysics) {
+    Scene scene = find_scene("paper-box");
+    scene.objects.at(0).solver.dt_s = 0.02;
+    World world = make_world(scene, true);
+    const Vec3 top = top_of(world.objects.at(0).model);
+    const SpidarFrame frame = find_spidar_frame("X5");
+    SpidarDeviceSettings ds;
+    ds.centre_m = top - Vec3(0.0, 0.003, 0.0);  // the grip held 3 mm into the box
+    ds.safety.soft_start_s = 0.0;
+    SpidarSimParams sp;
+    sp.hand.stiffness_N_per_m = 3000.0;
+    SpidarDevice device(frame, std::make_unique<SimulatedSpidarHardware>(frame, sp, [](double) { return Vec3::Zero(); }),
+                        ds);
+    SessionSettings ss;
+    ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    ASSERT_EQ(session_problem(ss, world), "");
+    PhysicsSide physics(world, ss);
+    SurfaceSnapshot surf = physics.make_snapshot();
+    HapticSide haptic(world.objects.at(0).model, device, ss, surf);
+    ContactMessage msg;
+    double t = kTick;
+    for (int k = 0; k < 400; ++k, t += kTick) {  // physics steps every 20 ticks
+        if (k % 20 == 0) physics.step(msg, surf);
+        haptic.tick(t, surf, msg);
+    }
+    const double pressed = device.diagnostics().requested_force_N.norm();
+    ASSERT_GT(pressed, 0.1) << "the device must press";
+    const double stop = t - 20 * kTick;  // the last publish
+    double zero_at = -1.0;
+    for (int k = 0; k < 100; ++k, t += kTick) {
+        haptic.tick(t, surf, msg);
+        const SpidarDiagnostics& d = device.diagnostics();
+        if (t - stop < 0.030 - 1e-9) {
+            EXPECT_GT(d.requested_force_N.norm(), 0.5 * pressed) << "still within the 30 ms timeout at " << t - stop;
+        }
+        if (d.requested_force_N.norm() == 0.0 && zero_at < 0.0) zero_at = t;
+        if (zero_at > 0.0) {
+            EXPECT_EQ(d.requested_force_N.norm(), 0.0) << t;
+            EXPECT_LT(d.tension.force_error_N, 1e-6) << "|D t| with the request 0, at " << t;
+        }
+    }
+    ASSERT_GT(zero_at, 0.0) << "the force must reach zero";
+    EXPECT_LE(zero_at - stop, 0.050 + 1e-9);
+    for (int k = 0; k < 400; ++k, t += kTick) {
+        if (k % 20 == 0) physics.step(msg, surf);
+        haptic.tick(t, surf, msg);
+    }
+    EXPECT_FALSE(haptic.watchdog().tripped());
+    EXPECT_GT(device.diagnostics().requested_force_N.norm(), 0.5 * pressed);
+}
+
 TEST(SpidarWatchdog, RampsToZeroWithin50msOfTheLastPublishAndRecovers) {
     Watchdog w({}, 0.0);
     double t = 0.0;
@@ -134,7 +221,7 @@ TEST(SpidarWatchdog, RampsToZeroWithin50msOfTheLastPublishAndRecovers) {
     }
     ASSERT_GT(zero_at, 0.0);
     EXPECT_LE(zero_at - last, 0.050);
-    EXPECT_GE(zero_at - last, 0.040);
+    EXPECT_GE(zero_at - last, 0.034);  // 20 ms timeout + 15 ms ramp
     EXPECT_TRUE(w.tripped());
     EXPECT_EQ(w.trips(), 1u);
     // resumes, publishing every 10 ms again: ramps back to 1 over 100 ms, counted from the
