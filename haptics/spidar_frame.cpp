@@ -5,10 +5,12 @@
 #include <filesystem>
 #include <sstream>
 
+#include <Eigen/SVD>
 #include <toml++/toml.h>
 
 #include "engine/scene_reader.hpp"
 #include "engine/scenes.hpp"
+#include "haptics/spidar_pose.hpp"
 
 namespace oph::haptics {
 
@@ -57,6 +59,27 @@ std::string validate(const SpidarFrame& f) {
     for (const SpidarMotor& m : f.motors)
         if (!(m.grip_point_m.array() > b.lo.array()).all() || !(m.grip_point_m.array() < b.hi.array()).all())
             return "a grip point lies outside the box of the motors: the grip must fit inside the frame";
+    double radius = 0.0;  // m
+    for (const SpidarMotor& m : f.motors) radius = std::max(radius, m.grip_point_m.norm());
+    if (radius < kMinGripRadius_m) {
+        o << "every grip_point_m is within " << 1e3 * kMinGripRadius_m
+          << " mm of the grip centre: the grip has no size, so no torque can be rendered";
+        return o.str();
+    }
+    // rank 6 at the centre pose: every wrench direction is reachable (method.md section 7)
+    StructureMatrix w;
+    structure_matrix(f, SpidarPose{}, w);
+    Eigen::Matrix<double, 6, kSpidarMotors> scaled = w;
+    scaled.bottomRows<3>() /= radius;  // torque rows in newtons at the grip's rim
+    const Eigen::JacobiSVD<Eigen::Matrix<double, 6, kSpidarMotors>> svd(scaled);
+    const auto& sv = svd.singularValues();
+    int rank = 0;
+    for (int i = 0; i < 6; ++i) rank += sv[i] > kMinRelativeSingularValue * sv[0] ? 1 : 0;
+    if (rank < 6) {
+        o << "the structure matrix W at the centre pose has rank " << rank
+          << " (needs 6): the strings cannot hold the grip in every direction (re-pair the grip points)";
+        return o.str();
+    }
     return "";
 }
 

@@ -1,7 +1,7 @@
 // SPIDAR-G6 frame geometry as data (method.md section 7): eight motors at the corners of a
 // box frame, each winding one string to an attachment point on the grip. The shipped frames
 // are assets/spidar/X3.toml, X4.toml and X5.toml; a user adds one by writing a file of the
-// same form (docs/notes/spidar.md lists the keys).
+// same form (docs/spidar.md lists the keys).
 //
 // Coordinates: the frame's own, origin at its centre (where calibration puts the grip), y up,
 // metres. Grip points are in the grip's body frame (origin at the grip centre).
@@ -45,7 +45,15 @@ struct SpidarFrame {
     double max_volts(int motor) const;
 };
 
-/// Empty when the frame is usable, else what is wrong (naming the motor and field).
+/// validate() refuses a grip whose points all lie closer than this to its centre (m).
+inline constexpr double kMinGripRadius_m = 1e-3;
+/// and a structure matrix at the centre (torque rows / grip radius) whose smallest singular
+/// value is below this fraction of its largest (rank < 6).
+inline constexpr double kMinRelativeSingularValue = 1e-6;
+
+/// Empty when the frame is usable, else what is wrong (naming the motor and field): bad
+/// numbers, a grip point outside the motors' box, a grip with no size, or a structure matrix
+/// of rank < 6 at the centre pose.
 std::string validate(const SpidarFrame& frame);
 
 /// Reads a frame file. Throws SceneError "FILE:LINE: key = value: problem" for a missing

@@ -30,7 +30,7 @@ void structure_matrix(const SpidarFrame& f, const SpidarPose& pose, StructureMat
 double grip_radius_m(const SpidarFrame& f) {
     double r = 0.0;
     for (const SpidarMotor& m : f.motors) r = std::max(r, m.grip_point_m.norm());
-    return r > 0.0 ? r : 1.0;
+    return r;  // >= kMinGripRadius_m for a frame validate() accepts
 }
 
 SpidarCalibration calibrate(const SpidarFrame& f, std::span<const std::int32_t> counts) {

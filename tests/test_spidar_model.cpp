@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <regex>
+#include <sstream>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -86,6 +88,32 @@ TEST(SpidarFrame, EveryShippedFrameHoldsTheGripInForceClosureAtTheCentre) {
         EXPECT_TRUE(r.feasible) << name << ": zero wrench with every string taut";
         EXPECT_GE(r.tension_N.minCoeff(), f.tension_min_N - 1e-12);
     }
+}
+
+// X5's file with every grip point moved to `point`.
+std::string x5_with_grip_points(const std::string& point) {
+    std::ifstream in(find_spidar_frame("X5").source_path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return std::regex_replace(text.str(), std::regex(R"(grip_point_m = \[[^\]]*\])"), "grip_point_m = " + point);
+}
+
+TEST(SpidarFrame, DegenerateGripsAreRefusedNamingTheFile) {
+    // every string tied to the grip centre: no torque at all
+    const std::string centre = write_temp("grip_at_centre", x5_with_grip_points("[0.0, 0.0, 0.0]"));
+    const std::string e1 = error_of(centre);
+    EXPECT_NE(e1.find(centre + ": every grip_point_m is within 1 mm of the grip centre"), std::string::npos) << e1;
+    // every string tied to one point off the centre: W = [I; [a]x] U has rank 3
+    const std::string point = write_temp("grip_one_point", x5_with_grip_points("[0.01, 0.0, 0.0]"));
+    const std::string e2 = error_of(point);
+    EXPECT_NE(e2.find(point + ": the structure matrix W at the centre pose has rank 3 (needs 6)"), std::string::npos)
+        << e2;
+    // a grip point beyond the motors' box
+    const std::string outside = write_temp("grip_outside", x5_with_grip_points("[0.0, 0.2, 0.0]"));
+    EXPECT_NE(error_of(outside).find(outside + ": a grip point lies outside the box of the motors"), std::string::npos)
+        << error_of(outside);
+    // and the shipped X5 itself passes
+    EXPECT_EQ(validate(find_spidar_frame("X5")), "");
 }
 
 TEST(SpidarFrame, AUserFrameFileLoads) {
