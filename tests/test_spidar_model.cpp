@@ -261,7 +261,7 @@ TEST(SpidarPose, RoundTripThroughQuantisedCountsIsWithinTheEncoderResolution) {
         }
         // about 0.1 mm and 0.1 degree (X5: 22.5 um counts on a 15 mm grip)
         EXPECT_LT(worst_m, 1e-4) << name;
-        EXPECT_LT(worst_rad, 0.2 * M_PI / 180.0) << name;
+        EXPECT_LT(worst_rad, 0.12 * M_PI / 180.0) << name;
         EXPECT_GT(worst_m, 1e-7) << name << ": quantisation must show (the counts were really rounded)";
         std::printf("%s round trip over 1000 poses: worst %.1f um, %.3f deg\n", name, 1e6 * worst_m,
                     worst_rad * 180.0 / M_PI);
@@ -337,27 +337,26 @@ struct TensionCase {
 };
 
 TEST(SpidarTension, FeasibleWrenchesAreRealisedTo1e6WithinTheBounds) {
+    // w = W t0 with t0 strictly inside the bounds is feasible by construction: the solver must
+    // realise it to 1e-6 N and 1e-6 N m, every time
     std::mt19937 rng(5);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    int n = 0;
+    std::uniform_real_distribution<double> u(0.0, 1.0);
     for (int k = 0; k < 300; ++k) {
         const TensionCase c(random_pose(rng, 0.02, 0.3));
-        const Vec3 f = 2.0 * Vec3(u(rng), u(rng), u(rng));
-        const Vec3 tau = 0.01 * Vec3(u(rng), u(rng), u(rng));
+        const double lo = c.frame.tension_min_N, hi = c.frame.tension_max_N, margin = 0.05 * (hi - lo);
+        Tensions t0;
+        for (int i = 0; i < kSpidarMotors; ++i) t0[i] = lo + margin + (hi - lo - 2.0 * margin) * u(rng);
+        const Vec3 f = c.w.topRows<3>() * t0, tau = c.w.bottomRows<3>() * t0;
         const TensionResult r = c.solve(f, tau);
-        EXPECT_TRUE(r.converged);
-        EXPECT_GE(r.tension_N.minCoeff(), c.frame.tension_min_N);
-        EXPECT_LE(r.tension_N.maxCoeff(), c.frame.tension_max_N);
+        EXPECT_TRUE(r.converged) << k;
+        EXPECT_TRUE(r.feasible) << k;
+        EXPECT_GE(r.tension_N.minCoeff(), lo);
+        EXPECT_LE(r.tension_N.maxCoeff(), hi);
         // realised wrench recomputed here from W and t, not taken from the solver
         const Vec3 rf = c.w.topRows<3>() * r.tension_N, rt = c.w.bottomRows<3>() * r.tension_N;
-        EXPECT_NEAR((rf - r.force_N).norm(), 0.0, 1e-12);
-        if (r.feasible) {
-            ++n;
-            EXPECT_LT((rf - f).norm(), 1e-6) << k;
-            EXPECT_LT((rt - tau).norm(), 1e-6) << k;
-        }
+        EXPECT_LT((rf - f).norm(), 1e-6) << k << ": |f| = " << f.norm() << " N";
+        EXPECT_LT((rt - tau).norm(), 1e-6) << k << ": |tau| = " << tau.norm() << " N m";
     }
-    EXPECT_GT(n, 250) << "2 N and 10 mN m are well inside the X5's range: almost all must be feasible";
 }
 
 TEST(SpidarTension, SolutionsSatisfyTheKktConditions) {

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <chrono>
@@ -353,19 +354,24 @@ TEST(SpidarUart, ASilentBoardDoesNotStallTheLoopAndRecovers) {
     emu.set_positions(1, pos);
     const auto dropped0 = d.stats().dropped_replies;
     double worst_s = 0.0;
+    std::array<double, 100> tick_s{};
     const auto t0 = Clock::now();
     for (int tick = 0; tick < 100; ++tick) {
         const auto ts = Clock::now();
         ASSERT_FALSE(d.exchange(volts, counts));
-        worst_s = std::max(worst_s, std::chrono::duration<double>(Clock::now() - ts).count());
+        tick_s[static_cast<std::size_t>(tick)] = std::chrono::duration<double>(Clock::now() - ts).count();
+        worst_s = std::max(worst_s, tick_s[static_cast<std::size_t>(tick)]);
         ASSERT_EQ(counts[0], 0);  // the last good value is held
     }
     const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::sort(tick_s.begin(), tick_s.end());
     // A stall bound, not a speed target: the reference driver spends ~165 ms per missing
-    // header; here 100 missing replies cost 100 x 600 us plus scheduling.
-    EXPECT_LT(total_s, 1.0);
-    EXPECT_LT(worst_s, 0.1);  // the reference: 165 ms for one missing header
-    EXPECT_GE(total_s, 100 * 600e-6);  // it did wait its budget for the reply
+    // header; here a silent tick costs its 600 us budget plus scheduling. The margins allow
+    // for a loaded machine (2 cores shared): each tick < 20 ms, the median < 2 ms.
+    EXPECT_LT(worst_s, 0.020);
+    EXPECT_LT(0.5 * (tick_s[49] + tick_s[50]), 0.002);
+    EXPECT_GE(tick_s[0], 600e-6);  // every tick did wait its budget for the reply
+    EXPECT_GE(total_s, 100 * 600e-6);
     EXPECT_NE(d.describe().find("reply timeout 600 us"), std::string::npos) << d.describe();
     EXPECT_EQ(d.stats().dropped_replies - dropped0, 100u);
 
