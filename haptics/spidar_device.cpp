@@ -34,6 +34,13 @@ void TickTimeHistogram::clear() {
     count_ = 0;
 }
 
+bool any_safety_event(const SpidarDiagnostics& d) {
+    return d.nan_guard_events + d.force_clamped_ticks + d.rate_limited_ticks + d.slack_events + d.dropped_replies +
+                   d.resyncs + d.reconnects + d.pose_non_finite >
+               0 ||
+           d.needs_calibration;
+}
+
 // ---- the device ---------------------------------------------------------------------------------
 
 namespace {
@@ -139,10 +146,13 @@ void SpidarDevice::volts_of(const Tensions& t, std::array<double, kSpidarMotors>
 }
 
 DeviceSample SpidarDevice::read(double t) {
-    const auto t0 = clock_type::now();
     if (!read_once_) safety_.enable(t);  // forces on with the soft start from the first read
     if (sim_) sim_->set_exchange_time(t);  // the simulated frame runs on the loop's clock
+    const auto t_exchange = clock_type::now();
     const bool fresh = io_->exchange(volts_, counts_);
+    diag_.exchange_us = micros_since(t_exchange);
+    exchange_times_.add(diag_.exchange_us);
+    const auto t0 = clock_type::now();  // the pose's time starts here
     if (!fresh) ++diag_.dropped_reads;
     last_fresh_ = fresh;
     if (io_->stats().reconnects != reconnects_seen_) {
@@ -199,6 +209,15 @@ void SpidarDevice::set_wrench(const Vec3& force_N, const Vec3& torque_Nm) {
     diag_.volts = volts_;
     if (!diag_.tension.feasible) ++diag_.infeasible;
     if (!diag_.tension.converged) ++diag_.tension_not_converged;
+    const SafetyStatus& ss = safety_.status();
+    diag_.nan_guard_events = ss.non_finite;
+    diag_.force_clamped_ticks = ss.clamped;
+    diag_.rate_limited_ticks = ss.rate_limited;
+    diag_.slack_events = sim_ ? sim_->slack_events() : 0;
+    const SpidarIoStats& io = io_->stats();
+    diag_.dropped_replies = io.dropped_replies;
+    diag_.resyncs = io.resyncs;
+    diag_.reconnects = io.reconnects;
     diag_.max_force_error_N = std::max(diag_.max_force_error_N, diag_.tension.force_error_N);
     diag_.max_torque_error_Nm = std::max(diag_.max_torque_error_Nm, diag_.tension.torque_error_Nm);
     ++diag_.ticks;

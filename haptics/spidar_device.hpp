@@ -60,7 +60,8 @@ struct SpidarDiagnostics {
     Vec3 requested_force_N = Vec3::Zero();  ///< after the safety filter
     Vec3 requested_torque_Nm = Vec3::Zero();
     std::array<double, kSpidarMotors> volts{};  ///< the last commands (V)
-    double tick_compute_us = 0.0;         ///< last read + set_force compute time
+    double tick_compute_us = 0.0;         ///< last tick's pose + tensions time (us), no exchange
+    double exchange_us = 0.0;             ///< last exchange with the hardware (us)
     // against the simulated grip (only when the hardware is simulated)
     bool has_truth = false;
     double pose_error_m = 0.0;            ///< |p_solved - p_true| at the exchange's snapshot
@@ -74,10 +75,23 @@ struct SpidarDiagnostics {
     std::uint64_t infeasible = 0;         ///< ticks whose wrench could not be realised
     std::uint64_t tension_not_converged = 0;
     std::uint64_t dropped_reads = 0;      ///< exchanges whose reply was lost
+    // the safety events, counted since the device was built (copied every tick)
+    std::uint64_t nan_guard_events = 0;   ///< non-finite requests replaced by the held output
+    std::uint64_t force_clamped_ticks = 0;  ///< ticks whose force or torque was clamped
+    std::uint64_t rate_limited_ticks = 0; ///< ticks whose change of force was limited
+    std::uint64_t slack_events = 0;       ///< simulated hardware: commands that asked a string to push
+    std::uint64_t dropped_replies = 0;    ///< the hardware's lost or short replies (SpidarIoStats)
+    std::uint64_t resyncs = 0;            ///< times its reader skipped bytes to find a header
+    std::uint64_t reconnects = 0;         ///< times its port was reopened
     /// The hardware reconnected since the last calibration: forces are off until recalibrate().
     bool needs_calibration = false;
     std::uint64_t recalibrations = 0;     ///< successful recalibrate() calls
 };
+
+/// Whether anything the user should hear about happened: a NaN guard, a clamp, a rate limit,
+/// a slack string, a lost reply, a resync, a reconnect, a pose that was not finite, or a
+/// calibration that no longer holds.
+bool any_safety_event(const SpidarDiagnostics& d);
 
 class SpidarDevice final : public Device {
 public:
@@ -112,7 +126,11 @@ public:
     /// The latest tick's diagnostics for one observer thread (a UI) while the device runs on
     /// another: published every tick through a lock-free triple buffer.
     SpidarDiagnostics latest_diagnostics() { return published_.read(); }
+    /// Pose + tensions per tick (us), without the exchange with the hardware.
     const TickTimeHistogram& tick_times() const { return tick_times_; }
+    /// The exchange with the hardware per tick (us): the simulated frame's step or the UART's
+    /// write and reply wait.
+    const TickTimeHistogram& exchange_times() const { return exchange_times_; }
     const SafetyStatus& safety_status() const { return safety_.status(); }
     const SpidarFrame& frame() const { return frame_; }
     const SpidarPose& pose() const { return pose_; }
@@ -152,6 +170,7 @@ private:
     SpidarDiagnostics diag_;
     TripleBuffer<SpidarDiagnostics> published_;
     TickTimeHistogram tick_times_;
+    TickTimeHistogram exchange_times_;
 };
 
 }  // namespace oph::haptics

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -197,6 +199,11 @@ TEST(SpidarDeviceTest, LostRepliesAreCountedAndMarkedInvalid) {
     EXPECT_FALSE(dev.read(0.002).valid);  // exchange 3: lost
     EXPECT_EQ(dev.diagnostics().dropped_reads, 1u);
     EXPECT_TRUE(dev.read(0.003).position_m.allFinite());
+    dev.set_force(Vec3::Zero());
+    // the hardware's own count reaches the diagnostics (and so the CLI and the app)
+    EXPECT_EQ(dev.diagnostics().dropped_replies, dev.io().stats().dropped_replies);
+    EXPECT_EQ(dev.diagnostics().dropped_replies, 1u);
+    EXPECT_TRUE(any_safety_event(dev.diagnostics()));
     auto wrong = std::make_unique<FlakyIo>(SpidarCounts{});
     wrong->motors = 4;
     try {
@@ -205,6 +212,37 @@ TEST(SpidarDeviceTest, LostRepliesAreCountedAndMarkedInvalid) {
     } catch (const std::invalid_argument& e) {
         EXPECT_NE(std::string(e.what()).find("'flaky test board' drives 4 motors"), std::string::npos) << e.what();
     }
+}
+
+// a board that takes 2 ms to answer (a slow USB adapter)
+class SlowIo final : public SpidarIo {
+public:
+    int motor_count() const override { return kSpidarMotors; }
+    bool exchange(std::span<const double>, std::span<std::int32_t> counts) override {
+        ++stats_.exchanges;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        for (std::int32_t& c : counts) c = 0;
+        return true;
+    }
+    const SpidarIoStats& stats() const override { return stats_; }
+    std::string describe() const override { return "slow test board"; }
+    SpidarIoStats stats_;
+};
+
+// The tick time is pose + tensions (the 20 us target); the exchange is timed on its own.
+TEST(SpidarDeviceTest, TickTimesExcludeTheHardwareExchange) {
+    const SpidarFrame f = find_spidar_frame("X5");
+    SpidarDevice dev(f, std::make_unique<SlowIo>());
+    for (int k = 1; k <= 21; ++k) {
+        dev.read(1e-3 * k);
+        dev.set_force(Vec3(0.5, 0.0, 0.0));
+    }
+    EXPECT_EQ(dev.tick_times().count(), 21u);
+    EXPECT_EQ(dev.exchange_times().count(), 21u);
+    EXPECT_GE(dev.diagnostics().exchange_us, 2000.0);
+    EXPECT_GT(dev.exchange_times().quantile(0.5), 1000.0) << "2 ms exchanges (beyond the 1 ms histogram)";
+    EXPECT_LT(dev.tick_times().quantile(0.5), 1000.0) << "pose + tensions alone";
+    EXPECT_LT(dev.diagnostics().tick_compute_us, 2000.0);
 }
 
 TEST(SpidarDeviceTest, VoltsCarryTheFrameSignsAndAreClamped) {
@@ -244,6 +282,8 @@ TEST(SpidarDeviceTest, NonFiniteForceHoldsTheLastSafeOutput) {
     dev.read(0.001);
     dev.set_force(Vec3(std::nan(""), 0.0, 0.0));
     EXPECT_EQ(dev.safety_status().non_finite, 1u);
+    EXPECT_EQ(dev.diagnostics().nan_guard_events, 1u);  // reported, not only held
+    EXPECT_TRUE(any_safety_event(dev.diagnostics()));
     EXPECT_NEAR((dev.diagnostics().requested_force_N - Vec3(0.0, 1.0, 0.0)).norm(), 0.0, 1e-12);
     for (int i = 0; i < 8; ++i) {
         EXPECT_TRUE(std::isfinite(dev.diagnostics().volts[static_cast<std::size_t>(i)]));
@@ -256,6 +296,8 @@ TEST(SpidarDeviceTest, NonFiniteForceHoldsTheLastSafeOutput) {
     }
     EXPECT_NEAR(dev.diagnostics().requested_force_N.z(), -dev.capabilities().max_force_N, 1e-9);
     EXPECT_TRUE(dev.diagnostics().tension.feasible);
+    EXPECT_EQ(dev.diagnostics().force_clamped_ticks, 10u);
+    EXPECT_GT(dev.diagnostics().rate_limited_ticks, 0u);
 }
 
 // ---- the factory ------------------------------------------------------------------------------
@@ -427,6 +469,14 @@ TEST(SpidarCli, SimulateRunsTheWholeChainAndReportsIt) {
     EXPECT_GT(p99, 0.0) << out;
     EXPECT_EQ(json_value(out, "spidar_infeasible_ticks"), 0.0) << out;
     EXPECT_EQ(json_value(out, "pop_through"), 0.0) << out;
+    // the exchange (the simulated frame's step) on its own, and the safety counters
+    EXPECT_GT(json_value(out, "spidar_exchange_p99_us"), 0.0) << out;
+    // (a 0.65 N press changes slower than 2000 N/s and stays below the clamp: no event)
+    for (const char* key : {"spidar_pose_non_finite", "spidar_nan_guard_events", "spidar_force_clamped_ticks",
+                            "spidar_rate_limited_ticks", "spidar_slack_events", "spidar_dropped_replies",
+                            "spidar_resyncs", "spidar_reconnects"})
+        EXPECT_EQ(json_value(out, key), 0.0) << key << ": " << out;
+    EXPECT_NE(out.find("\"spidar_needs_calibration\":false"), std::string::npos) << out;
     const std::string bad = run_cli("simulate --scene paper-box --device spidar --trajectory press", status);
     EXPECT_EQ(status, 1);  // no board on this machine: a clear error, not a crash
     EXPECT_NE(bad.find("device 'spidar'"), std::string::npos) << bad;

@@ -49,25 +49,50 @@ Totals totals_of(const World& world) {
 void print_spidar_line(const haptics::SpidarDevice& spidar) {
     const haptics::SpidarDiagnostics& d = spidar.diagnostics();
     std::printf("SPIDAR-G6 %s (%s): %llu ticks, tick p50 %.2f us, p99 %.2f us; max pose error %.3g m, %.3g rad; "
-                "max wrench error %.3g N, %.3g N m; infeasible %llu, pose not converged %llu, lost replies %llu\n",
+                "max wrench error %.3g N, %.3g N m; infeasible %llu, pose not converged %llu, lost replies %llu; "
+                "exchange p50 %.2f us, p99 %.2f us\n",
                 spidar.frame().name.c_str(), spidar.io().describe().c_str(), static_cast<unsigned long long>(d.ticks),
                 spidar.tick_times().quantile(0.5), spidar.tick_times().quantile(0.99), d.max_pose_error_m,
                 d.max_pose_error_rad, d.max_force_error_N, d.max_torque_error_Nm,
                 static_cast<unsigned long long>(d.infeasible), static_cast<unsigned long long>(d.pose_not_converged),
-                static_cast<unsigned long long>(d.dropped_reads));
+                static_cast<unsigned long long>(d.dropped_reads), spidar.exchange_times().quantile(0.5),
+                spidar.exchange_times().quantile(0.99));
 }
 
 std::string spidar_json(const haptics::SpidarDevice& spidar) {
     const haptics::SpidarDiagnostics& d = spidar.diagnostics();
-    char buf[640];
+    auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    char buf[1280];
     std::snprintf(buf, sizeof buf,
                   ",\"spidar_frame\":\"%s\",\"spidar_pose_error_m\":%.9g,\"spidar_pose_error_rad\":%.9g,"
                   "\"spidar_wrench_error_N\":%.9g,\"spidar_torque_error_Nm\":%.9g,\"spidar_tick_p50_us\":%.4f,"
-                  "\"spidar_tick_p99_us\":%.4f,\"spidar_infeasible_ticks\":%llu,\"spidar_pose_not_converged\":%llu",
+                  "\"spidar_tick_p99_us\":%.4f,\"spidar_exchange_p50_us\":%.4f,\"spidar_exchange_p99_us\":%.4f,"
+                  "\"spidar_infeasible_ticks\":%llu,\"spidar_pose_not_converged\":%llu,"
+                  "\"spidar_pose_non_finite\":%llu,\"spidar_nan_guard_events\":%llu,"
+                  "\"spidar_force_clamped_ticks\":%llu,\"spidar_rate_limited_ticks\":%llu,"
+                  "\"spidar_slack_events\":%llu,\"spidar_dropped_replies\":%llu,\"spidar_resyncs\":%llu,"
+                  "\"spidar_reconnects\":%llu,\"spidar_needs_calibration\":%s",
                   spidar.frame().name.c_str(), d.max_pose_error_m, d.max_pose_error_rad, d.max_force_error_N,
                   d.max_torque_error_Nm, spidar.tick_times().quantile(0.5), spidar.tick_times().quantile(0.99),
-                  static_cast<unsigned long long>(d.infeasible), static_cast<unsigned long long>(d.pose_not_converged));
+                  spidar.exchange_times().quantile(0.5), spidar.exchange_times().quantile(0.99), u(d.infeasible),
+                  u(d.pose_not_converged), u(d.pose_non_finite), u(d.nan_guard_events), u(d.force_clamped_ticks),
+                  u(d.rate_limited_ticks), u(d.slack_events), u(d.dropped_replies), u(d.resyncs), u(d.reconnects),
+                  d.needs_calibration ? "true" : "false");
     return buf;
+}
+
+// One line on stderr when the device's safety acted or the hardware misbehaved during the run.
+void warn_spidar_events(const haptics::SpidarDevice& spidar) {
+    const haptics::SpidarDiagnostics& d = spidar.diagnostics();
+    if (!haptics::any_safety_event(d)) return;
+    auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    std::fprintf(stderr,
+                 "op-haptics-cli simulate: warning: SPIDAR-G6 safety events: NaN guard %llu, force clamped %llu "
+                 "ticks, rate limited %llu ticks, slack strings %llu, pose not finite %llu, lost replies %llu, "
+                 "resyncs %llu, reconnects %llu%s\n",
+                 u(d.nan_guard_events), u(d.force_clamped_ticks), u(d.rate_limited_ticks), u(d.slack_events),
+                 u(d.pose_non_finite), u(d.dropped_replies), u(d.resyncs), u(d.reconnects),
+                 d.needs_calibration ? "; the hardware reconnected: forces are off until it is recalibrated" : "");
 }
 
 }  // namespace
@@ -116,7 +141,13 @@ void print_simulate_help() {
         "                   against the simulated grip), spidar_wrench_error_N and\n"
         "                   spidar_torque_error_Nm (max realised-wrench error),\n"
         "                   spidar_tick_p50_us, spidar_tick_p99_us (pose + tensions),\n"
-        "                   spidar_infeasible_ticks, spidar_pose_not_converged\n"
+        "                   spidar_exchange_p50_us, spidar_exchange_p99_us (the hardware\n"
+        "                   exchange alone), spidar_infeasible_ticks, spidar_pose_not_converged,\n"
+        "                   and the safety counters spidar_pose_non_finite,\n"
+        "                   spidar_nan_guard_events, spidar_force_clamped_ticks,\n"
+        "                   spidar_rate_limited_ticks, spidar_slack_events,\n"
+        "                   spidar_dropped_replies, spidar_resyncs, spidar_reconnects,\n"
+        "                   spidar_needs_calibration (any event is also a warning on stderr)\n"
         "\n"
         "Exit status: 0 on success, 1 when the scene cannot be built or a value became\n"
         "non-finite, 2 on a usage error.\n");
@@ -206,6 +237,7 @@ int run_simulate(int argc, char** argv, int first) {
                             scene.name.c_str(), rt.haptic_ticks(), rt.physics_steps(), 1e6 * h.period_p50_s,
                             1e6 * h.period_p99_s, 1e6 * h.period_max_s, static_cast<unsigned long long>(h.overruns),
                             rt.realtime().granted ? "true" : "false", spidar ? spidar_json(*spidar).c_str() : "");
+            if (spidar) warn_spidar_events(*spidar);
             return all_finite(world.objects.front().state) ? 0 : 1;
         }
         haptics::HapticSession session(world, *device, ss);
@@ -256,6 +288,7 @@ int run_simulate(int argc, char** argv, int first) {
         if (spidar) std::printf("%s", spidar_json(*spidar).c_str());
         std::printf("}\n");
     }
+    if (spidar) warn_spidar_events(*spidar);
     return t.finite ? 0 : 1;
 }
 
