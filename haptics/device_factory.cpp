@@ -136,6 +136,11 @@ std::unique_ptr<Device> make_device(const DeviceRequest& q) {
                     centre = q.target(0.0);
                 else if (validate_trajectory(q.trajectory).empty())
                     centre = q.trajectory.sample(0.0);
+                else  // never the scene origin by default: it may lie inside the object
+                    throw DeviceError(
+                        "device 'spidar': centre_at_start is set but there is neither a trajectory nor a target "
+                        "to take the frame centre from; set centre_at_start = false and frame_centre_m to the "
+                        "scene position (m) where the grip is held at calibration (e.g. above the object's top)");
             }
             if (!centre.allFinite()) throw DeviceError("device 'spidar': the frame centre is not finite");
             std::unique_ptr<SpidarIo> io = open_spidar_boards(q.port);

@@ -39,7 +39,11 @@ struct DeviceRequest {
     /// SPIDAR-G6 frame: a name shipped in assets/spidar/ ("X3", "X4", "X5") or a .toml path.
     std::string frame = "X5";
     /// Scene position (m) of the frame's centre, where calibration puts the grip. When
-    /// `centre_at_start` is true it is taken from the target at t = 0 instead.
+    /// `centre_at_start` is true (the default, and what device_request() gives) it is taken
+    /// from the target at t = 0 instead, or from the trajectory's start: for the press that is
+    /// above the touched object's top. A "spidar" request with centre_at_start and neither a
+    /// target nor a trajectory is refused (never the scene origin, which may lie inside the
+    /// object).
     Vec3 frame_centre_m = Vec3::Zero();
     bool centre_at_start = true;
     /// Serial port of the real SPIDAR-G6 ("spidar"), e.g. "/dev/ttyUSB0"; "" = probe.

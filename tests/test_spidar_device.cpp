@@ -338,6 +338,15 @@ TEST(SpidarFactory, BuildsEachKindAndNamesBadRequests) {
     q.trajectory = {};
     e = factory_error(q);
     EXPECT_NE(e.find("device 'hand': trajectory"), std::string::npos) << e;
+    // the real SPIDAR with nothing to take its centre from: refused before any port is opened,
+    // not calibrated at the scene origin
+    q.kind = "spidar";
+    e = factory_error(q);
+    EXPECT_NE(e.find("device 'spidar': centre_at_start is set but there is neither a trajectory nor a target"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("frame_centre_m"), std::string::npos) << e;
+    EXPECT_EQ(e.find("/dev/ttyUSB7-absent"), std::string::npos) << e;
 }
 
 TEST(SpidarFactory, ARequestFromASceneCarriesItsFrameAndPort) {
