@@ -334,8 +334,15 @@ bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::in
     ++stats_.exchanges;
     if (!port_.is_open()) try_reconnect();
     bool sent = false;
-    if (port_.is_open()) drain_previous_tick();
+    // A reply of the previous tick that came after its budget (steady USB latency) is news
+    // too: this tick reports it, so a board ~1 ms late never freezes the pose.
+    std::array<bool, uart::kMaxBoards> late{};
     for (int k = 0; k < board_count_; ++k) board_[static_cast<std::size_t>(k)].answered = false;
+    if (port_.is_open()) drain_previous_tick();
+    for (int k = 0; k < board_count_; ++k) {
+        late[static_cast<std::size_t>(k)] = board_[static_cast<std::size_t>(k)].answered;
+        board_[static_cast<std::size_t>(k)].answered = false;
+    }
     if (port_.is_open()) {
         // One CI_CURRENT per board, back to back with their padding.
         build_current_packets(motor_volts);
@@ -353,7 +360,7 @@ bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::in
     bool ok = sent;
     for (int k = 0; k < board_count_; ++k) {
         Board& b = board_[static_cast<std::size_t>(k)];
-        if (!b.answered) {
+        if (!b.answered && !late[static_cast<std::size_t>(k)]) {
             ++b.ticks_since_reply;
             ok = false;
         }

@@ -14,7 +14,8 @@
 //     deadline of reply_timeout_us per exchange: a lost or short reply drops that tick's
 //     update (counted), never stalls the loop, and never leaves a stale read position: bytes
 //     still incomplete at the start of the next tick are discarded (counted as a resync);
-//     a late reply that is complete by then is taken (the newest counts win);
+//     a late reply that is complete by then is taken (the newest counts win) and makes that
+//     tick report true, so a steady ~1 ms USB latency does not freeze the pose;
 //   - a reply that would move a string faster than max_count_step counts per tick is taken
 //     for a false header (no checksum on this line) and skipped byte by byte;
 //   - when the port goes away (unplugged), every reconnect_interval_ms it is reopened and the

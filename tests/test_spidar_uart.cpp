@@ -223,9 +223,9 @@ TEST(SpidarUart, RepliesPredateTheirPacketsCurrents) {
 
 TEST(SpidarUart, ALateReplyIsTheHeaderTimeSnapshotAndIsTakenNextTick) {
     // The board answers 20 ms after the header, far past the driver's 300 us budget (and past
-    // any preemption of this test on a loaded machine): each tick
-    // reports a miss, and the next tick's drain takes the late reply, which holds the
-    // positions at header time, not those set while it was pending.
+    // any preemption of this test on a loaded machine): the first tick reports a miss; each
+    // later tick's drain takes the previous tick's late reply (new counts: the tick reports
+    // true), which holds the positions at header time, not those set while it was pending.
     Emulator::Options eo;
     eo.reply_delay_us = 20000;
     Emulator emu(eo);
@@ -237,7 +237,7 @@ TEST(SpidarUart, ALateReplyIsTheHeaderTimeSnapshotAndIsTakenNextTick) {
     for (int tick = 1; tick <= 5; ++tick) {
         pos.fill(10 * tick);
         emu.set_positions(1, pos);
-        EXPECT_FALSE(d.exchange(volts, counts)) << "tick " << tick;
+        EXPECT_EQ(d.exchange(volts, counts), tick > 1) << "tick " << tick;
         EXPECT_EQ(counts[0], 10 * (tick - 1)) << "tick " << tick;  // the previous tick's late reply
         // once the board has parsed this tick's header (its thread may lag on a busy machine),
         // new positions must not appear in the reply it is about to send
@@ -249,7 +249,7 @@ TEST(SpidarUart, ALateReplyIsTheHeaderTimeSnapshotAndIsTakenNextTick) {
         emu.set_positions(1, pos);
         std::this_thread::sleep_for(std::chrono::milliseconds(40));
     }
-    EXPECT_EQ(d.stats().dropped_replies, 5u);
+    EXPECT_EQ(d.stats().dropped_replies, 1u);  // only the first tick brought nothing
     EXPECT_EQ(d.stats().resyncs, 0u);
 }
 
@@ -381,6 +381,37 @@ TEST(SpidarUart, ASilentBoardDoesNotStallTheLoopAndRecovers) {
     EXPECT_LT(ticks_to_recover, 200);
     EXPECT_EQ(counts[0], 400);
     EXPECT_EQ(counts[7], 400);
+}
+
+// A USB bridge that delivers every reply 0.8 or 1.2 ms late (past the 600 us budget): each
+// tick takes the previous tick's reply, reports true and the counts keep moving.
+TEST(SpidarUart, ASteadyLateReplyKeepsTheCountsUpdating) {
+    for (const long latency_us : {800L, 1200L}) {
+        Emulator::Options eo;
+        eo.reply_delay_us = latency_us;
+        Emulator emu(eo);
+        SpidarUartOptions o = relaxed(emu.port());
+        o.reply_timeout_us = 0;  // the automatic 600 us budget, shorter than the latency
+        SpidarUart d(o);
+        std::array<std::int32_t, 8> pos{}, counts{};
+        const std::array<double, 8> volts{};
+        int fresh = 0, moved = 0;
+        std::int32_t last = 0;
+        auto next = Clock::now();
+        for (int tick = 1; tick <= 100; ++tick) {
+            next += std::chrono::milliseconds(1);  // paced at 1 kHz
+            std::this_thread::sleep_until(next);
+            pos.fill(3 * tick);  // the string moves 3 counts per tick
+            emu.set_positions(1, pos);
+            if (d.exchange(volts, counts)) ++fresh;
+            if (counts[0] != last) ++moved;
+            last = counts[0];
+        }
+        // loaded-machine margins; without taking late replies no tick would be fresh
+        EXPECT_GT(fresh, 60) << latency_us << " us";
+        EXPECT_GT(moved, 60) << latency_us << " us";
+        EXPECT_GE(counts[0], 3 * 90) << latency_us << " us: at most a few ticks behind";
+    }
 }
 
 TEST(SpidarUart, ReconnectsWhenThePortComesBack) {
