@@ -99,7 +99,9 @@ void BM_SpidarDeviceTick(benchmark::State& st) {
     for (int i = 0; i < 1000; ++i) tick();
     for (auto _ : st) tick();
     tail(st, tick);
+    // the device's own histograms: pose + tensions, and the (simulated) exchange on its own
     st.counters["device_p99_us"] = dev.tick_times().quantile(0.99);
+    st.counters["exchange_p99_us"] = dev.exchange_times().quantile(0.99);
 }
 
 BENCHMARK(BM_SpidarTick)->Unit(benchmark::kMicrosecond);
