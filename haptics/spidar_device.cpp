@@ -34,6 +34,13 @@ void TickTimeHistogram::clear() {
     count_ = 0;
 }
 
+bool any_safety_event(const SpidarDiagnostics& d) {
+    return d.nan_guard_events + d.force_clamped_ticks + d.rate_limited_ticks + d.slack_events + d.dropped_replies +
+                   d.resyncs + d.reconnects + d.pose_non_finite >
+               0 ||
+           d.needs_calibration;
+}
+
 // ---- the device ---------------------------------------------------------------------------------
 
 namespace {
@@ -106,6 +113,7 @@ SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, cons
         throw std::invalid_argument("SPIDAR device: no reply from '" + io_->describe() + "' in " +
                                     std::to_string(kCalibrationTries) + " calibration exchanges");
     calibration_ = calibrate(frame_, counts_);
+    reconnects_seen_ = io_->stats().reconnects;
     const Aabb box = frame_.box_m();
     capabilities_.name = io_->describe();
     capabilities_.workspace_m.lo = settings_.centre_m + 0.5 * box.lo;  // the strings' good region
@@ -114,6 +122,19 @@ SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, cons
     capabilities_.max_stiffness_N_per_m = 2000.0;
     capabilities_.has_orientation = true;
     last_position_m_ = settings_.centre_m;
+}
+
+bool SpidarDevice::recalibrate(double time_s) {
+    if (!last_fresh_) return false;
+    calibration_ = calibrate(frame_, counts_);  // the grip is at the centre now
+    reconnects_seen_ = io_->stats().reconnects;
+    pose_ = SpidarPose{};
+    last_position_m_ = settings_.centre_m;
+    last_time_s_ = time_s;
+    diag_.needs_calibration = false;
+    ++diag_.recalibrations;
+    safety_.enable(time_s);  // the soft start again
+    return true;
 }
 
 void SpidarDevice::volts_of(const Tensions& t, std::array<double, kSpidarMotors>& out) const {
@@ -125,11 +146,21 @@ void SpidarDevice::volts_of(const Tensions& t, std::array<double, kSpidarMotors>
 }
 
 DeviceSample SpidarDevice::read(double t) {
-    const auto t0 = clock_type::now();
     if (!read_once_) safety_.enable(t);  // forces on with the soft start from the first read
     if (sim_) sim_->set_exchange_time(t);  // the simulated frame runs on the loop's clock
+    const auto t_exchange = clock_type::now();
     const bool fresh = io_->exchange(volts_, counts_);
+    diag_.exchange_us = micros_since(t_exchange);
+    exchange_times_.add(diag_.exchange_us);
+    const auto t0 = clock_type::now();  // the pose's time starts here
     if (!fresh) ++diag_.dropped_reads;
+    last_fresh_ = fresh;
+    if (io_->stats().reconnects != reconnects_seen_) {
+        // the board may have restarted its counters: the calibration no longer holds
+        reconnects_seen_ = io_->stats().reconnects;
+        if (!diag_.needs_calibration) uncalibrated_since_s_ = t;
+        diag_.needs_calibration = true;
+    }
     lengths_from_counts(frame_, calibration_, counts_, lengths_);
     const SpidarPose before = pose_;
     diag_.pose = solve_pose(frame_, lengths_, pose_, settings_.pose);
@@ -153,7 +184,7 @@ DeviceSample SpidarDevice::read(double t) {
     s.orientation = pose_.orientation;
     s.velocity_mps = (read_once_ && t > last_time_s_) ? Vec3((s.position_m - last_position_m_) / (t - last_time_s_))
                                                       : Vec3::Zero();
-    s.valid = fresh && diag_.pose.finite;
+    s.valid = fresh && diag_.pose.finite && !diag_.needs_calibration;
     last_position_m_ = s.position_m;
     last_time_s_ = t;
     time_s_ = t;
@@ -164,14 +195,29 @@ DeviceSample SpidarDevice::read(double t) {
 
 void SpidarDevice::set_wrench(const Vec3& force_N, const Vec3& torque_Nm) {
     const auto t0 = clock_type::now();
-    safety_.filter(time_s_, force_N, torque_Nm, 1.0, diag_.requested_force_N, diag_.requested_torque_Nm);
+    // uncalibrated: the output ramps to zero over kRecalibrationRamp_s, then stays off
+    const double gain = diag_.needs_calibration
+                            ? std::clamp(1.0 - (time_s_ - uncalibrated_since_s_) / kRecalibrationRamp_s, 0.0, 1.0)
+                            : 1.0;
+    safety_.filter(time_s_, force_N, torque_Nm, gain, diag_.requested_force_N, diag_.requested_torque_Nm);
     diag_.tension = solve_tensions(w_, diag_.requested_force_N, diag_.requested_torque_Nm, frame_.tension_min_N,
                                    frame_.tension_max_N, tensions_, settings_.tension, grip_radius_m_);
     tensions_ = diag_.tension.tension_N;
+    // off: every string at the minimum tension, as at calibration (the pose is not trusted)
+    if (diag_.needs_calibration && gain == 0.0) tensions_.setConstant(frame_.tension_min_N);
     volts_of(tensions_, volts_);
     diag_.volts = volts_;
     if (!diag_.tension.feasible) ++diag_.infeasible;
     if (!diag_.tension.converged) ++diag_.tension_not_converged;
+    const SafetyStatus& ss = safety_.status();
+    diag_.nan_guard_events = ss.non_finite;
+    diag_.force_clamped_ticks = ss.clamped;
+    diag_.rate_limited_ticks = ss.rate_limited;
+    diag_.slack_events = sim_ ? sim_->slack_events() : 0;
+    const SpidarIoStats& io = io_->stats();
+    diag_.dropped_replies = io.dropped_replies;
+    diag_.resyncs = io.resyncs;
+    diag_.reconnects = io.reconnects;
     diag_.max_force_error_N = std::max(diag_.max_force_error_N, diag_.tension.force_error_N);
     diag_.max_torque_error_Nm = std::max(diag_.max_torque_error_Nm, diag_.tension.torque_error_Nm);
     ++diag_.ticks;

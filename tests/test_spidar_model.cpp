@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <regex>
+#include <sstream>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -86,6 +88,32 @@ TEST(SpidarFrame, EveryShippedFrameHoldsTheGripInForceClosureAtTheCentre) {
         EXPECT_TRUE(r.feasible) << name << ": zero wrench with every string taut";
         EXPECT_GE(r.tension_N.minCoeff(), f.tension_min_N - 1e-12);
     }
+}
+
+// X5's file with every grip point moved to `point`.
+std::string x5_with_grip_points(const std::string& point) {
+    std::ifstream in(find_spidar_frame("X5").source_path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return std::regex_replace(text.str(), std::regex(R"(grip_point_m = \[[^\]]*\])"), "grip_point_m = " + point);
+}
+
+TEST(SpidarFrame, DegenerateGripsAreRefusedNamingTheFile) {
+    // every string tied to the grip centre: no torque at all
+    const std::string centre = write_temp("grip_at_centre", x5_with_grip_points("[0.0, 0.0, 0.0]"));
+    const std::string e1 = error_of(centre);
+    EXPECT_NE(e1.find(centre + ": every grip_point_m is within 1 mm of the grip centre"), std::string::npos) << e1;
+    // every string tied to one point off the centre: W = [I; [a]x] U has rank 3
+    const std::string point = write_temp("grip_one_point", x5_with_grip_points("[0.01, 0.0, 0.0]"));
+    const std::string e2 = error_of(point);
+    EXPECT_NE(e2.find(point + ": the structure matrix W at the centre pose has rank 3 (needs 6)"), std::string::npos)
+        << e2;
+    // a grip point beyond the motors' box
+    const std::string outside = write_temp("grip_outside", x5_with_grip_points("[0.0, 0.2, 0.0]"));
+    EXPECT_NE(error_of(outside).find(outside + ": a grip point lies outside the box of the motors"), std::string::npos)
+        << error_of(outside);
+    // and the shipped X5 itself passes
+    EXPECT_EQ(validate(find_spidar_frame("X5")), "");
 }
 
 TEST(SpidarFrame, AUserFrameFileLoads) {
@@ -233,7 +261,7 @@ TEST(SpidarPose, RoundTripThroughQuantisedCountsIsWithinTheEncoderResolution) {
         }
         // about 0.1 mm and 0.1 degree (X5: 22.5 um counts on a 15 mm grip)
         EXPECT_LT(worst_m, 1e-4) << name;
-        EXPECT_LT(worst_rad, 0.2 * M_PI / 180.0) << name;
+        EXPECT_LT(worst_rad, 0.12 * M_PI / 180.0) << name;
         EXPECT_GT(worst_m, 1e-7) << name << ": quantisation must show (the counts were really rounded)";
         std::printf("%s round trip over 1000 poses: worst %.1f um, %.3f deg\n", name, 1e6 * worst_m,
                     worst_rad * 180.0 / M_PI);
@@ -309,27 +337,26 @@ struct TensionCase {
 };
 
 TEST(SpidarTension, FeasibleWrenchesAreRealisedTo1e6WithinTheBounds) {
+    // w = W t0 with t0 strictly inside the bounds is feasible by construction: the solver must
+    // realise it to 1e-6 N and 1e-6 N m, every time
     std::mt19937 rng(5);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    int n = 0;
+    std::uniform_real_distribution<double> u(0.0, 1.0);
     for (int k = 0; k < 300; ++k) {
         const TensionCase c(random_pose(rng, 0.02, 0.3));
-        const Vec3 f = 2.0 * Vec3(u(rng), u(rng), u(rng));
-        const Vec3 tau = 0.01 * Vec3(u(rng), u(rng), u(rng));
+        const double lo = c.frame.tension_min_N, hi = c.frame.tension_max_N, margin = 0.05 * (hi - lo);
+        Tensions t0;
+        for (int i = 0; i < kSpidarMotors; ++i) t0[i] = lo + margin + (hi - lo - 2.0 * margin) * u(rng);
+        const Vec3 f = c.w.topRows<3>() * t0, tau = c.w.bottomRows<3>() * t0;
         const TensionResult r = c.solve(f, tau);
-        EXPECT_TRUE(r.converged);
-        EXPECT_GE(r.tension_N.minCoeff(), c.frame.tension_min_N);
-        EXPECT_LE(r.tension_N.maxCoeff(), c.frame.tension_max_N);
+        EXPECT_TRUE(r.converged) << k;
+        EXPECT_TRUE(r.feasible) << k;
+        EXPECT_GE(r.tension_N.minCoeff(), lo);
+        EXPECT_LE(r.tension_N.maxCoeff(), hi);
         // realised wrench recomputed here from W and t, not taken from the solver
         const Vec3 rf = c.w.topRows<3>() * r.tension_N, rt = c.w.bottomRows<3>() * r.tension_N;
-        EXPECT_NEAR((rf - r.force_N).norm(), 0.0, 1e-12);
-        if (r.feasible) {
-            ++n;
-            EXPECT_LT((rf - f).norm(), 1e-6) << k;
-            EXPECT_LT((rt - tau).norm(), 1e-6) << k;
-        }
+        EXPECT_LT((rf - f).norm(), 1e-6) << k << ": |f| = " << f.norm() << " N";
+        EXPECT_LT((rt - tau).norm(), 1e-6) << k << ": |tau| = " << tau.norm() << " N m";
     }
-    EXPECT_GT(n, 250) << "2 N and 10 mN m are well inside the X5's range: almost all must be feasible";
 }
 
 TEST(SpidarTension, SolutionsSatisfyTheKktConditions) {

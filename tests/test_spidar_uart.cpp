@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <chrono>
@@ -222,9 +223,9 @@ TEST(SpidarUart, RepliesPredateTheirPacketsCurrents) {
 
 TEST(SpidarUart, ALateReplyIsTheHeaderTimeSnapshotAndIsTakenNextTick) {
     // The board answers 20 ms after the header, far past the driver's 300 us budget (and past
-    // any preemption of this test on a loaded machine): each tick
-    // reports a miss, and the next tick's drain takes the late reply, which holds the
-    // positions at header time, not those set while it was pending.
+    // any preemption of this test on a loaded machine): the first tick reports a miss; each
+    // later tick's drain takes the previous tick's late reply (new counts: the tick reports
+    // true), which holds the positions at header time, not those set while it was pending.
     Emulator::Options eo;
     eo.reply_delay_us = 20000;
     Emulator emu(eo);
@@ -236,7 +237,7 @@ TEST(SpidarUart, ALateReplyIsTheHeaderTimeSnapshotAndIsTakenNextTick) {
     for (int tick = 1; tick <= 5; ++tick) {
         pos.fill(10 * tick);
         emu.set_positions(1, pos);
-        EXPECT_FALSE(d.exchange(volts, counts)) << "tick " << tick;
+        EXPECT_EQ(d.exchange(volts, counts), tick > 1) << "tick " << tick;
         EXPECT_EQ(counts[0], 10 * (tick - 1)) << "tick " << tick;  // the previous tick's late reply
         // once the board has parsed this tick's header (its thread may lag on a busy machine),
         // new positions must not appear in the reply it is about to send
@@ -248,7 +249,7 @@ TEST(SpidarUart, ALateReplyIsTheHeaderTimeSnapshotAndIsTakenNextTick) {
         emu.set_positions(1, pos);
         std::this_thread::sleep_for(std::chrono::milliseconds(40));
     }
-    EXPECT_EQ(d.stats().dropped_replies, 5u);
+    EXPECT_EQ(d.stats().dropped_replies, 1u);  // only the first tick brought nothing
     EXPECT_EQ(d.stats().resyncs, 0u);
 }
 
@@ -353,19 +354,24 @@ TEST(SpidarUart, ASilentBoardDoesNotStallTheLoopAndRecovers) {
     emu.set_positions(1, pos);
     const auto dropped0 = d.stats().dropped_replies;
     double worst_s = 0.0;
+    std::array<double, 100> tick_s{};
     const auto t0 = Clock::now();
     for (int tick = 0; tick < 100; ++tick) {
         const auto ts = Clock::now();
         ASSERT_FALSE(d.exchange(volts, counts));
-        worst_s = std::max(worst_s, std::chrono::duration<double>(Clock::now() - ts).count());
+        tick_s[static_cast<std::size_t>(tick)] = std::chrono::duration<double>(Clock::now() - ts).count();
+        worst_s = std::max(worst_s, tick_s[static_cast<std::size_t>(tick)]);
         ASSERT_EQ(counts[0], 0);  // the last good value is held
     }
     const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::sort(tick_s.begin(), tick_s.end());
     // A stall bound, not a speed target: the reference driver spends ~165 ms per missing
-    // header; here 100 missing replies cost 100 x 600 us plus scheduling.
-    EXPECT_LT(total_s, 1.0);
-    EXPECT_LT(worst_s, 0.1);  // the reference: 165 ms for one missing header
-    EXPECT_GE(total_s, 100 * 600e-6);  // it did wait its budget for the reply
+    // header; here a silent tick costs its 600 us budget plus scheduling. The margins allow
+    // for a loaded machine (2 cores shared): each tick < 20 ms, the median < 2 ms.
+    EXPECT_LT(worst_s, 0.020);
+    EXPECT_LT(0.5 * (tick_s[49] + tick_s[50]), 0.002);
+    EXPECT_GE(tick_s[0], 600e-6);  // every tick did wait its budget for the reply
+    EXPECT_GE(total_s, 100 * 600e-6);
     EXPECT_NE(d.describe().find("reply timeout 600 us"), std::string::npos) << d.describe();
     EXPECT_EQ(d.stats().dropped_replies - dropped0, 100u);
 
@@ -375,6 +381,37 @@ TEST(SpidarUart, ASilentBoardDoesNotStallTheLoopAndRecovers) {
     EXPECT_LT(ticks_to_recover, 200);
     EXPECT_EQ(counts[0], 400);
     EXPECT_EQ(counts[7], 400);
+}
+
+// A USB bridge that delivers every reply 0.8 or 1.2 ms late (past the 600 us budget): each
+// tick takes the previous tick's reply, reports true and the counts keep moving.
+TEST(SpidarUart, ASteadyLateReplyKeepsTheCountsUpdating) {
+    for (const long latency_us : {800L, 1200L}) {
+        Emulator::Options eo;
+        eo.reply_delay_us = latency_us;
+        Emulator emu(eo);
+        SpidarUartOptions o = relaxed(emu.port());
+        o.reply_timeout_us = 0;  // the automatic 600 us budget, shorter than the latency
+        SpidarUart d(o);
+        std::array<std::int32_t, 8> pos{}, counts{};
+        const std::array<double, 8> volts{};
+        int fresh = 0, moved = 0;
+        std::int32_t last = 0;
+        auto next = Clock::now();
+        for (int tick = 1; tick <= 100; ++tick) {
+            next += std::chrono::milliseconds(1);  // paced at 1 kHz
+            std::this_thread::sleep_until(next);
+            pos.fill(3 * tick);  // the string moves 3 counts per tick
+            emu.set_positions(1, pos);
+            if (d.exchange(volts, counts)) ++fresh;
+            if (counts[0] != last) ++moved;
+            last = counts[0];
+        }
+        // loaded-machine margins; without taking late replies no tick would be fresh
+        EXPECT_GT(fresh, 60) << latency_us << " us";
+        EXPECT_GT(moved, 60) << latency_us << " us";
+        EXPECT_GE(counts[0], 3 * 90) << latency_us << " us: at most a few ticks behind";
+    }
 }
 
 TEST(SpidarUart, ReconnectsWhenThePortComesBack) {
