@@ -326,7 +326,8 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
         }
     if (show.groups) draw_segments(list.group_links, kGroup);
     if (show.strings) draw_segments(list.strings, kString);
-    if (show.proxy && list.has_proxy) draw_sphere(list.proxy_m, list.proxy_radius_m, list.contact ? kProxyContact : kProxyFree);
+    const float* proxy_rgba = list.contact ? kProxyContact : kProxyFree;
+    if (show.proxy && list.has_proxy) draw_sphere(list.proxy_m, list.proxy_radius_m, proxy_rgba);
     if (show.device && list.has_device) draw_sphere(list.device_m, 0.7f * list.marker_m, kDevice);
     if (show.force && list.has_proxy) {
         const Eigen::Vector3f f(list.force_N[0], list.force_N[1], list.force_N[2]);
@@ -344,6 +345,25 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
             const Eigen::Matrix3f nm = r * Eigen::Vector3f(1.0f / shaft, 1.0f / shaft, 1.0f / length).asDiagonal();
             draw_lit(arrow_, m, nm, kForce);
         }
+    }
+
+    // The proxy's true radius (1 mm on the bunny) is about a pixel: a translucent shell of at
+    // least kProxyShellMarkers * marker_m and kProxyShellPx pixels (in the camera plane through
+    // the target) around it keeps it visible. Depth-tested against the surface and drawn
+    // without writing depth, so in contact only the cap outside the surface shows, sitting in
+    // the dent (its colour says contact), and the device point inside still shows when free.
+    static constexpr float kProxyShellMarkers = 0.9f;  // radius in marker sizes (device point: 0.7)
+    static constexpr float kProxyShellPx = 6.0f;       // minimum on-screen radius (pixels)
+    const float shell_m = std::max(kProxyShellMarkers * list.marker_m,
+                                   kProxyShellPx * camera.metres_per_pixel(static_cast<float>(height_px)));
+    if (show.proxy && list.has_proxy && list.proxy_radius_m < shell_m) {
+        const float shell[4] = {proxy_rgba[0], proxy_rgba[1], proxy_rgba[2], 0.55f};
+        glEnable(GL_BLEND);
+        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+        glDepthMask(GL_FALSE);
+        draw_sphere(list.proxy_m, shell_m, shell);
+        glDepthMask(GL_TRUE);
+        glDisable(GL_BLEND);
     }
 
     if (show.surface && see_inside && !list.surface_triangles.empty()) {

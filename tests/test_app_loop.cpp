@@ -3,12 +3,16 @@
 // threaded one (the real haptic and physics threads, the mouse target).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <thread>
 
 #include "app/core/app_core.hpp"
 #include "app/core/image_compare.hpp"
+#include "app/shell/frame.hpp"
 #include "app/shell/snapshot_image.hpp"
 #include "haptics/session.hpp"
 #include "haptics/simulated_hand.hpp"
@@ -184,6 +188,38 @@ TEST(AppLoop, DrawListCarriesTheSimulationState) {
     for (const render::Ellipsoid& e : list.particles) {
         Eigen::Map<const Eigen::Matrix3f> r(e.rotation.data());
         EXPECT_NEAR((r.transpose() * r - Eigen::Matrix3f::Identity()).norm(), 0.0f, 1e-5f);
+    }
+}
+
+// pixels whose colour differs by more than 8 in a channel
+long differing_pixels(const report::Image& a, const report::Image& b) {
+    long n = 0;
+    for (std::size_t k = 0; k + 2 < a.rgb.size() && k + 2 < b.rgb.size(); k += 3)
+        if (std::abs(a.rgb[k] - b.rgb[k]) > 8 || std::abs(a.rgb[k + 1] - b.rgb[k + 1]) > 8 ||
+            std::abs(a.rgb[k + 2] - b.rgb[k + 2]) > 8)
+            ++n;
+    return n;
+}
+
+TEST(AppLoop, TheProxyToggleChangesPixelsOnTheBunnyFreeAndInContact) {
+    // The bunny's proxy is 1 mm (about a pixel): the renderer gives it a shell of at least
+    // 6 px radius, a disk of about 113 px; in contact at least the cap outside the surface.
+    for (const int steps : {20, 150}) {  // 20: the grip still above the bunny; 150: pressing
+        AppCore core(Runtime::Lockstep);
+        core.set_measure_timing(false);
+        core.load(bunny_press());
+        core.advance(steps);
+        render::DrawList list;
+        core.fill_draw_list(list, render::ShowFlags{});
+        EXPECT_EQ(list.contact, steps == 150);
+        EXPECT_LT(list.proxy_radius_m, 0.0015f);  // the case this is about: a tiny proxy
+        app::SnapshotView with = small_view(), without = small_view();
+        with.pitch_rad = without.pitch_rad = 1.2f;  // from above: the press is on the back
+        with.show.device = without.show.device = false;  // the proxy alone makes the difference
+        without.show.proxy = false;
+        const long n = differing_pixels(app::render_snapshot(core, with), app::render_snapshot(core, without));
+        EXPECT_GT(n, steps == 150 ? 30 : 80) << "steps " << steps;
+        EXPECT_LT(n, 400) << "steps " << steps;  // a marker, not a blob over the bunny
     }
 }
 
