@@ -223,6 +223,53 @@ TEST(AppLoop, TheProxyToggleChangesPixelsOnTheBunnyFreeAndInContact) {
     }
 }
 
+// The bunny-pressed golden's case (tests/golden/cases.txt): pressed 20 mm at (10, 0) mm with
+// stiffness 0.1, seen from above (pitch 80 deg). Against the rest state in the same view, the
+// pixels within 25 px of the contact change (the dent's shading), not only the silhouette.
+TEST(AppLoop, ThePressedGoldensViewShowsTheDentAroundTheContact) {
+    AppParams p = bunny_press();
+    p.press_depth_m = 0.020;
+    p.solver.stiffness = 0.1;
+    AppCore pressed(Runtime::Lockstep), rest(Runtime::Lockstep);
+    pressed.set_measure_timing(false);
+    rest.set_measure_timing(false);
+    pressed.load(p);
+    rest.load(p);
+    pressed.advance(150);  // the press at full depth
+    rest.advance(10);      // the grip still above the bunny
+    ASSERT_GT(pressed.max_surface_displacement_m(), 0.008);
+    ASSERT_LT(rest.max_surface_displacement_m(), 1e-4);
+    app::SnapshotView v;
+    v.width_px = 480;
+    v.height_px = 360;
+    v.yaw_rad = 0.0f;
+    v.pitch_rad = 80.0f * 3.14159265f / 180.0f;
+    v.show.proxy = v.show.device = v.show.force = false;  // the surface alone
+    const report::Image a = app::render_snapshot(pressed, v), b = app::render_snapshot(rest, v);
+    // the contact's pixel, through the snapshot's camera
+    render::OrbitCamera cam = app::default_camera(pressed);
+    cam.yaw_rad = v.yaw_rad;
+    cam.pitch_rad = v.pitch_rad;
+    cam.aspect = 480.0f / 360.0f;
+    render::DrawList list;
+    pressed.fill_draw_list(list, render::ShowFlags{});
+    ASSERT_TRUE(list.contact);
+    const Eigen::Vector4f c = cam.projection() * cam.view() * Eigen::Vector4f(list.proxy_m[0], list.proxy_m[1], list.proxy_m[2], 1.0f);
+    const float px = (0.5f * c.x() / c.w() + 0.5f) * 480.0f, py = (0.5f - 0.5f * c.y() / c.w()) * 360.0f;  // rows from the top
+    ASSERT_TRUE(px > 25 && px < 455 && py > 25 && py < 335) << px << ", " << py;
+    long near = 0, all = 0;
+    for (int y = 0; y < 360; ++y)
+        for (int x = 0; x < 480; ++x) {
+            const std::size_t k = 3 * (static_cast<std::size_t>(y) * 480 + static_cast<std::size_t>(x));
+            int d = 0;
+            for (int ch = 0; ch < 3; ++ch) d = std::max(d, std::abs(int(a.rgb[k + ch]) - int(b.rgb[k + ch])));
+            if (d <= 8) continue;
+            ++all;
+            if (std::hypot(static_cast<float>(x) - px, static_cast<float>(y) - py) < 25.0f) ++near;
+        }
+    EXPECT_GT(near, 400) << "of " << all << " differing pixels";  // of the disk's 1963
+}
+
 TEST(AppLoop, MouseTargetNeverTearsUnderAConcurrentWriter) {
     app::MouseTarget t;
     t.set(Vec3::Zero());
