@@ -327,6 +327,79 @@ TEST(AppLoop, ThreadedMouseGripTouchesTheBunnyAndPauseHoldsThePhysics) {
     EXPECT_TRUE(core.haptic_rate().measured);
 }
 
+// The mean of the rendered force (y, N) and the dent (m) over `ms` of frames, as the window sees them.
+struct Seen {
+    double force_y_N = 0.0, dent_m = 0.0;
+};
+Seen watch(AppCore& core, int ms) {
+    Seen s;
+    int n = 0;
+    for (int t = 0; t < ms; t += 10, ++n) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        core.poll();
+        s.force_y_N += core.plots().force_y_N.latest();
+        s.dent_m += core.max_surface_displacement_m();
+    }
+    s.force_y_N /= n;
+    s.dent_m /= n;
+    return s;
+}
+
+// The window's runtime: k_f, stiffness, k_c and the coupling kind changed through apply()
+// while the grip is held in the bunny reach the running 1 kHz and physics threads.
+TEST(AppLoop, ThreadedLiveChangesReachTheRunningThreads) {
+    AppCore core(Runtime::Threaded);
+    core.load(AppCore::defaults_for("bunny"));
+    const Vec3 back = app::press_point(core.object().model, bunny_press());
+    core.mouse_target().set(back + Vec3(0.0, 0.01, 0.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    core.mouse_target().set(back - Vec3(0.0, 0.006, 0.0));
+    watch(core, 800);  // the hand settles in the bunny
+    const Seen base = watch(core, 300);
+    const long steps_before = core.physics_steps();
+
+    AppParams p = core.params();
+    ASSERT_EQ(p.coupling.kind, CouplingDesc::Kind::HapticConstraint);
+    p.coupling.kind = CouplingDesc::Kind::Xpbd;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen xpbd = watch(core, 300);
+
+    p = core.params();
+    p.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen back_to_hc = watch(core, 300);
+
+    p = core.params();
+    p.coupling.k_f_N_per_m *= 0.25;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 400);
+    const Seen soft_coupling = watch(core, 300);
+
+    p = core.params();
+    p.solver.stiffness *= 0.2;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen soft_model = watch(core, 300);
+
+    p = core.params();
+    p.coupling.k_c = 0.0;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen no_constraint = watch(core, 300);
+    // measured (N, mm): base 0.69, 0.86; XPBD 0.16, 6.3; back 0.74, 3.7; k_f / 4 0.24, 3.2;
+    // stiffness / 5 0.13, 9.8; k_c = 0 0.26, 3.7. Each change moves its quantity 2-7x.
+    EXPECT_LT(xpbd.force_y_N, 0.5 * base.force_y_N);  // XPBD: the proxy pulls less
+    EXPECT_GT(xpbd.dent_m, 3.0 * base.dent_m);
+    EXPECT_GT(back_to_hc.force_y_N, 2.0 * xpbd.force_y_N);
+    EXPECT_LT(soft_coupling.force_y_N, 0.6 * back_to_hc.force_y_N);  // F = k_f (l - u): a quarter of k_f
+    EXPECT_GT(soft_model.dent_m, 1.8 * soft_coupling.dent_m);       // a fifth of the stiffness
+    EXPECT_LT(no_constraint.dent_m, 0.7 * soft_model.dent_m);       // k_c = 0: the constraint stops pressing
+    EXPECT_GT(base.force_y_N, 0.2);                                  // it was pressing at all
+    EXPECT_GT(core.physics_steps(), steps_before + 100);  // the session kept running: no restart
+}
+
 TEST(AppLoop, ThreadedSessionRejectsADtChangeAndBadSolverSettings) {
     World world = make_world(find_scene("bunny"), true);
     haptics::TrajectoryDevice device(haptics::make_press_trajectory(haptics::top_of(world.objects[0].model)),

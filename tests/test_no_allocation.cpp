@@ -16,6 +16,8 @@
 #include "haptics/spidar_board_emulator.hpp"
 #include "haptics/spidar_uart.hpp"
 #include "haptics/trajectory_device.hpp"
+#include "haptics/threaded_session.hpp"
+#include "app/core/mouse_target.hpp"
 #include "tests/test_support.hpp"
 
 namespace {
@@ -112,6 +114,45 @@ TEST(NoAllocation, SpidarTicksAllocateNothing) {
     EXPECT_EQ(n, 0);
     EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
     EXPECT_GT(spidar->diagnostics().ticks, 1000u);
+}
+
+// The window's runtime: the 1 kHz thread reading the mouse target through the simulated
+// SPIDAR-G6, the physics thread, and live coupling changes (kind, k_f, k_c) taken by both
+// while the grip is in contact. The counter sees every thread, this one's set() calls too.
+TEST(NoAllocation, ThreadedMouseTicksWithLiveCouplingChangesAllocateNothing) {
+    World world = make_world(find_scene("paper-box"), true);  // a flat top: contact for sure
+    const Vec3 top = haptics::top_of(world.objects.at(0).model);
+    app::MouseTarget mouse;
+    mouse.set(top + Vec3(0.0, 0.01, 0.0));
+    haptics::DeviceRequest q;
+    q.kind = "spidar-sim";
+    app::MouseTarget* m = &mouse;
+    q.target = [m](double) { return m->get(); };
+    auto device = haptics::make_device(q);
+    haptics::SessionSettings ss;
+    ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    haptics::ThreadedSession session(world, *device, ss);
+    session.start();
+    mouse.set(top - Vec3(0.0, 0.005, 0.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));  // into contact, buffers warm
+    const long ticks_before = session.haptic_ticks();
+    CouplingDesc c = ss.coupling;
+    const long n = count_allocations([&] {
+        for (int k = 0; k < 6; ++k) {
+            c.kind = k % 2 == 0 ? CouplingDesc::Kind::Xpbd : CouplingDesc::Kind::HapticConstraint;
+            c.k_f_N_per_m = 200.0 + 50.0 * k;
+            c.k_c = 0.5 + 0.05 * k;
+            session.set_coupling(c);
+            mouse.set(top - Vec3(0.0, 0.004 + 0.0005 * k, 0.0));
+            std::this_thread::sleep_for(std::chrono::milliseconds(60));
+        }
+    });
+    const long ticks = session.haptic_ticks() - ticks_before;
+    const bool contact = session.latest_tick().contact;
+    session.stop();
+    EXPECT_EQ(n, 0);
+    EXPECT_GT(ticks, 250);  // 360 ms at 1 kHz: the loop ran through the changes
+    EXPECT_TRUE(contact) << "the grip must be in the box";
 }
 
 TEST(NoAllocation, SpidarUartExchangesAllocateNothingEvenWithFaults) {
