@@ -270,6 +270,43 @@ TEST(AppLoop, ThePressedGoldensViewShowsTheDentAroundTheContact) {
     EXPECT_GT(near, 400) << "of " << all << " differing pixels";  // of the disk's 1963
 }
 
+// The panel's particle-count control: apply() rebuilds the object with N particles at rest,
+// keeps the other settings, and a bad N is named and changes nothing.
+TEST(AppLoop, ParticleCountThroughApplyRebuildsTheObjectWithNParticles) {
+    AppCore core(Runtime::Lockstep);
+    core.set_measure_timing(false);
+    core.load(bunny_press());
+    EXPECT_EQ(core.params().particles, 80);  // the scene's own (assets/scenes/bunny.toml)
+    EXPECT_EQ(core.object().model.num_particles(), 80);
+    AppParams p = core.params();
+    p.coupling.k_f_N_per_m = 640.0;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    core.advance(30);
+    p = core.params();
+    p.particles = 40;
+    EXPECT_EQ(core.apply(p), Applied::Rebuilt);
+    EXPECT_EQ(core.object().model.num_particles(), 40);
+    EXPECT_EQ(core.params().particles, 40);
+    EXPECT_DOUBLE_EQ(core.params().coupling.k_f_N_per_m, 640.0);  // kept
+    EXPECT_EQ(core.physics_steps(), 0);                           // restarted at rest
+    render::DrawList list;
+    core.fill_draw_list(list, render::ShowFlags{});
+    EXPECT_EQ(list.particles.size(), 40u);
+    core.advance(150);  // the rebuilt object is pressed like the old one
+    EXPECT_GT(core.max_surface_displacement_m(), 1e-3);
+
+    p = core.params();
+    p.particles = 3;  // fewer than a group
+    try {
+        core.apply(p);
+        ADD_FAILURE() << "3 particles must be rejected";
+    } catch (const ModelError& e) {
+        EXPECT_NE(std::string(e.what()).find("particles = 3"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(core.object().model.num_particles(), 40);
+    EXPECT_EQ(core.params().particles, 40);
+}
+
 TEST(AppLoop, MouseTargetNeverTearsUnderAConcurrentWriter) {
     app::MouseTarget t;
     t.set(Vec3::Zero());

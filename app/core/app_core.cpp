@@ -90,6 +90,7 @@ AppParams AppCore::defaults_for(const std::string& scene_name) {
     p.coupling = scene.coupling;
     if (p.coupling.kind == CouplingDesc::Kind::None) p.coupling.kind = CouplingDesc::Kind::HapticConstraint;
     p.solver = scene.objects.front().solver;
+    p.particles = scene.objects.front().placement.particles;
     return p;
 }
 
@@ -152,8 +153,16 @@ void AppCore::build_session(World& world, const AppParams& p) {
 }
 
 void AppCore::load(const AppParams& p) {
-    const Scene scene = find_scene(p.scene);
+    Scene scene = find_scene(p.scene);
     if (scene.objects.empty()) throw SceneError(scene.source_path + ": the scene has no object to touch");
+    if (p.particles != 0) {
+        const int group = scene.objects.front().placement.group_size;
+        if (p.particles < group || p.particles > kMaxParticles)
+            throw ModelError(scene.objects.front().name + ": particles = " + std::to_string(p.particles) +
+                             ": must be in [" + std::to_string(group) + " (the group size), " +
+                             std::to_string(kMaxParticles) + "]");
+        scene.objects.front().placement.particles = p.particles;
+    }
     auto world = std::make_unique<World>(make_world(scene, true));
     set_solver(world->objects.front(), p.solver);  // validated: ModelError names the field
     const Model& m = world->objects.front().model;
@@ -195,6 +204,11 @@ Applied AppCore::apply(const AppParams& p) {
         d.press_at_xz_m[0] = p.press_at_xz_m[0];
         d.press_at_xz_m[1] = p.press_at_xz_m[1];
         load(d);
+        return Applied::Rebuilt;
+    }
+    if (p.particles != params_.particles) {
+        // a new model: the object rebuilt at rest with N particles, the other settings kept
+        load(p);
         return Applied::Rebuilt;
     }
     const bool coupling_changed = !same(p.coupling, params_.coupling);

@@ -45,6 +45,9 @@ struct AppParams {
     std::string scene = "bunny";       ///< a shipped scene name or a .toml path
     CouplingDesc coupling;             ///< kind, k_f, b_f, k_c, proxy radius, shading, friction
     SolverSettings solver;             ///< stiffness, n_s, substeps, dt_s (of the touched object)
+    /// The touched object's particle count N (0: the scene's own). A change rebuilds the
+    /// object with N particles, at rest, and a new session (Applied::Rebuilt).
+    int particles = 0;
     DeviceKind device = DeviceKind::Mouse;
     std::string trajectory = "press";  ///< DeviceKind::Trajectory: "press" or a CSV path
     double press_depth_m = 0.01;       ///< depth of the built-in press below the object's top
@@ -66,7 +69,8 @@ enum class Runtime { Lockstep, Threaded };
 enum class Applied {
     Nothing,  ///< nothing changed
     Live,     ///< into the running session (coupling and solver: no restart)
-    Rebuilt,  ///< a new session on the same world state (dt, device) or a new scene
+    Rebuilt,  ///< a new session on the same world state (dt, device), or a new scene or
+              ///< particle count (the object rebuilt at rest)
 };
 
 /// The haptic loop's timing (threaded runtime).

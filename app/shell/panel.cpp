@@ -155,6 +155,16 @@ void draw_panel(AppCore& core, PanelState& st) {
         bool c = slider("stiffness k", q.solver.stiffness, 0.0, 1.0, "%.3f");
         c |= ImGui::SliderInt("iterations n_s", &q.solver.iterations, 1, 64);
         c |= ImGui::SliderInt("substeps", &q.solver.substeps, 1, 16);
+        // N rebuilds the object (placement, groups, skinning): on enter or a step button
+        int n = core.object().model.num_particles();
+        if (ImGui::InputInt("particles N", &n, 10, 40, ImGuiInputTextFlags_EnterReturnsTrue) &&
+            n != core.object().model.num_particles()) {
+            AppParams r = p;
+            r.particles = n;
+            change(core, st, r);
+        }
+        ImGui::TextDisabled("%d particles, %d vertices; a new N restarts at rest", core.object().model.num_particles(),
+                            core.object().model.num_vertices());
         const int rate = static_cast<int>(std::lround(1.0 / q.solver.dt_s));
         char label[32];
         std::snprintf(label, sizeof label, "%d Hz", rate);
