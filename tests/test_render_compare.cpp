@@ -90,6 +90,13 @@ TEST(RenderCompare, SizeMismatchFailsAndBadOptionsAreRejected) {
     EXPECT_FALSE(r.pass);
     EXPECT_FALSE(r.same_size);
     EXPECT_NE(r.summary.find("10x10"), std::string::npos);
+    // the diff has the golden's size: the covered 10x10 matches (grey), the row below is red
+    ASSERT_EQ(r.diff.width, 10);
+    ASSERT_EQ(r.diff.height, 11);
+    EXPECT_EQ(r.differing_pixels, 10);
+    EXPECT_EQ(red_at(r.diff, 3, 10), 255);
+    EXPECT_EQ(green_at(r.diff, 3, 10), 0);
+    EXPECT_GT(green_at(r.diff, 3, 5), 150);
     EXPECT_THROW(compare_images(gradient(4, 4), gradient(4, 4), CompareOptions{256, 0.0}), std::invalid_argument);
     EXPECT_THROW(compare_images(gradient(4, 4), gradient(4, 4), CompareOptions{0, 1.5}), std::invalid_argument);
 }
@@ -127,6 +134,15 @@ TEST(RenderCompare, SnapshotCommandExitsNonZeroBeyondToleranceAndWritesTheDiff) 
     EXPECT_EQ(run(base + "--out " + out.string() + " --compare " + golden.string() + " --tolerance 300"), 2);
     EXPECT_EQ(run(base + "--out " + out.string() + " --size 10x10"), 2);
     EXPECT_EQ(run(base + "--out " + out.string() + " --show elbows"), 2);
+    // a golden of another size fails and still writes the diff it names
+    fs::remove(diff);
+    EXPECT_EQ(run(cli + " snapshot --scene paper-box --steps 5 --size 160x100 --out " + out.string() + " --compare " +
+                  golden.string() + " --diff " + diff.string()), 3);
+    ASSERT_TRUE(fs::exists(diff));
+    const Image sized = oph::report::read_png(diff.string());
+    EXPECT_EQ(sized.width, 160);
+    EXPECT_EQ(sized.height, 120);          // the golden's size
+    EXPECT_EQ(red_at(sized, 10, 110), 255);  // rows 100-119 are not covered: marked
     fs::remove_all(dir);
 }
 

@@ -172,7 +172,7 @@ int run_snapshot(int argc, char** argv, int first) {
         const std::size_t dot = out.rfind(".png");
         diff = (dot == std::string::npos ? out : out.substr(0, dot)) + "-diff.png";
     }
-    if (!diff.empty() && r.same_size) report::write_png(r.diff, diff);
+    if (!diff.empty()) report::write_png(r.diff, diff);
     std::printf("compare with %s: %s%s%s\n", golden_path.c_str(), r.summary.c_str(), diff.empty() ? "" : "; diff: ",
                 diff.c_str());
     return r.pass ? 0 : 3;

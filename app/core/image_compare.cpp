@@ -24,18 +24,20 @@ CompareResult compare_images(const report::Image& a, const report::Image& g, con
     if (const std::string p = compare_options_problem(o); !p.empty()) throw std::invalid_argument(p);
     CompareResult r;
     char buf[256];
-    if (a.width != g.width || a.height != g.height) {
-        std::snprintf(buf, sizeof buf, "fail: the image is %dx%d, the golden %dx%d", a.width, a.height, g.width, g.height);
-        r.summary = buf;
-        return r;
-    }
-    r.same_size = true;
-    r.pixels = static_cast<long>(a.width) * a.height;
-    r.diff = report::make_image(a.width, a.height);
+    r.same_size = a.width == g.width && a.height == g.height;
+    // the diff has the golden's size; where the image does not cover it (sizes differ), the
+    // pixel counts as differing by 255
+    r.pixels = static_cast<long>(g.width) * g.height;
+    r.diff = report::make_image(g.width, g.height);
     for (long i = 0; i < r.pixels; ++i) {
         const std::size_t k = 3 * static_cast<std::size_t>(i);
-        int d = 0;
-        for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(a.rgb[k + c]) - int(g.rgb[k + c])));
+        const int x = static_cast<int>(i % g.width), y = static_cast<int>(i / g.width);
+        int d = 255;
+        if (x < a.width && y < a.height) {
+            const std::size_t ka = 3 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(a.width) + static_cast<std::size_t>(x));
+            d = 0;
+            for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(a.rgb[ka + c]) - int(g.rgb[k + c])));
+        }
         r.max_channel_difference = std::max(r.max_channel_difference, d);
         if (d > o.tolerance) {
             ++r.differing_pixels;
@@ -50,7 +52,13 @@ CompareResult compare_images(const report::Image& a, const report::Image& g, con
         }
     }
     r.differing_share = r.pixels ? static_cast<double>(r.differing_pixels) / static_cast<double>(r.pixels) : 0.0;
-    r.pass = r.differing_share <= o.max_differing_share;
+    r.pass = r.same_size && r.differing_share <= o.max_differing_share;
+    if (!r.same_size) {
+        std::snprintf(buf, sizeof buf, "fail: the image is %dx%d, the golden %dx%d (the diff marks the golden's pixels "
+                      "the image does not cover as differing)", a.width, a.height, g.width, g.height);
+        r.summary = buf;
+        return r;
+    }
     std::snprintf(buf, sizeof buf, "%s: %ld of %ld pixels differ by more than %d (%.4f %%, allowed %.4f %%), max difference %d",
                   r.pass ? "pass" : "fail", r.differing_pixels, r.pixels, o.tolerance, 100.0 * r.differing_share,
                   100.0 * o.max_differing_share, r.max_channel_difference);

@@ -22,7 +22,7 @@ struct CompareResult {
     long pixels = 0;
     double differing_share = 0.0;
     int max_channel_difference = 0;
-    report::Image diff;   ///< empty when the sizes differ
+    report::Image diff;   ///< the golden's size; when the sizes differ, what the image does not cover is marked
     std::string summary;  ///< one line: "pass: 12 of 307200 pixels differ (0.0039 %), max 40"
 };
 
