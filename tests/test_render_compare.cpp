@@ -134,6 +134,9 @@ TEST(RenderCompare, SnapshotCommandExitsNonZeroBeyondToleranceAndWritesTheDiff) 
     EXPECT_EQ(run(base + "--out " + out.string() + " --compare " + golden.string() + " --tolerance 300"), 2);
     EXPECT_EQ(run(base + "--out " + out.string() + " --size 10x10"), 2);
     EXPECT_EQ(run(base + "--out " + out.string() + " --show elbows"), 2);
+    // comparison options without --compare are usage errors, not silently ignored
+    for (const std::string& o : {std::string(" --tolerance 4"), std::string(" --max-differing-share 0.1"), " --diff " + diff.string()})
+        EXPECT_EQ(run(base + "--out " + out.string() + o), 2) << o;
     // a golden of another size fails and still writes the diff it names
     fs::remove(diff);
     EXPECT_EQ(run(cli + " snapshot --scene paper-box --steps 5 --size 160x100 --out " + out.string() + " --compare " +

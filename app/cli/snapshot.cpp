@@ -107,6 +107,9 @@ int run_snapshot(int argc, char** argv, int first) {
                      "max-differing-share", "diff"},
                     {"panel"});
     if (!args.has("out")) throw UsageError("--out FILE.png is required");
+    for (const char* o : {"tolerance", "max-differing-share", "diff"})
+        if (args.has(o) && !args.has("compare"))
+            throw UsageError(std::string("--") + o + " applies to a comparison: give --compare GOLDEN.png too");
     const std::string out = args.str("out", "");
     const int steps = static_cast<int>(args.integer("steps", 0, 0, 1000000));
 
