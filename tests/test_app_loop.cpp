@@ -437,6 +437,29 @@ TEST(AppLoop, ThreadedLiveChangesReachTheRunningThreads) {
     EXPECT_GT(core.physics_steps(), steps_before + 100);  // the session kept running: no restart
 }
 
+// The window's plots: polled every 2 ms (faster than the 100 Hz physics), the Fig. 8 timing
+// gets one sample per new physics step (none repeated per frame), the force one per frame,
+// and the haptic rate and p99 jitter a sample per statistics window (4 per second).
+TEST(AppLoop, ThreadedTimingPlotsTakeOneSamplePerPhysicsStepAndTheRateIsPlotted) {
+    AppCore core(Runtime::Threaded);
+    core.load(AppCore::defaults_for("bunny"));
+    const long first = core.physics_steps();
+    int frames = 0;
+    for (; frames < 500; ++frames) {  // about a second
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        core.poll();
+    }
+    const long steps = core.physics_steps() - first;
+    const app::Plots& pl = core.plots();
+    EXPECT_EQ(pl.force_y_N.count(), std::min(frames, app::Series::kCapacity));
+    EXPECT_GT(pl.total_us.count(), 10);
+    EXPECT_LE(pl.total_us.count(), steps + 1);   // at most one per step (was one per frame)
+    EXPECT_LT(pl.total_us.count(), pl.force_y_N.count() / 2);
+    EXPECT_GE(pl.rate_hz.count(), 2);
+    EXPECT_NEAR(pl.rate_hz.latest(), 1000.0f, 100.0f);  // the paced 1 kHz loop
+    EXPECT_EQ(pl.p99_jitter_us.count(), pl.rate_hz.count());
+}
+
 TEST(AppLoop, ThreadedSessionRejectsADtChangeAndBadSolverSettings) {
     World world = make_world(find_scene("bunny"), true);
     haptics::TrajectoryDevice device(haptics::make_press_trajectory(haptics::top_of(world.objects[0].model)),

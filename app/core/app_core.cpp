@@ -286,12 +286,15 @@ void AppCore::take_tick(const haptics::TickRecord& r) {
     tick_.contact = r.contact;
 }
 
-void AppCore::record(double deform_us, double blend_us, double haptic_us) {
+void AppCore::record_tick() {
     plots_.force_y_N.push(static_cast<float>(tick_.force_N.y()));
     plots_.force_N.push(static_cast<float>(tick_.force_N.norm()));
     plots_.device_y_mm.push(static_cast<float>(1e3 * tick_.device_m.y()));
     plots_.proxy_y_mm.push(static_cast<float>(1e3 * tick_.proxy_m.y()));
     plots_.particle_y_mm.push(static_cast<float>(1e3 * tick_.particle_m.y()));
+}
+
+void AppCore::record_step(double deform_us, double blend_us, double haptic_us) {
     if (!measure_timing_) deform_us = blend_us = haptic_us = 0.0;
     plots_.haptic_us.push(static_cast<float>(haptic_us));
     plots_.deform_us.push(static_cast<float>(deform_us));
@@ -313,7 +316,8 @@ void AppCore::run_lockstep_step() {
     }
     const haptics::PhysicsStepReport rep = lockstep_->physics_step();
     ++steps_;
-    record(rep.deform_us, rep.blend_us + rep.refit_us, haptic_us);
+    record_tick();
+    record_step(rep.deform_us, rep.blend_us + rep.refit_us, haptic_us);
 }
 
 void AppCore::advance(int physics_steps) {
@@ -338,7 +342,8 @@ void AppCore::poll() {
     if (!threaded_) return;
     take_tick(threaded_->latest_tick());
     const haptics::PhysicsView& v = threaded_->latest_view();
-    if (v.step != last_view_step_) {
+    const bool new_step = v.step != last_view_step_;
+    if (new_step) {
         last_view_step_ = v.step;
         probe_state_ = v.state;
         probe_contact_ = v.contact;
@@ -360,15 +365,20 @@ void AppCore::poll() {
             rate_.p99_jitter_us = 1e6 * (st.period_p99_s - st.nominal_period_s);
             rate_.tick_compute_us = 1e6 * st.compute_mean_s;
             rate_.overruns = static_cast<unsigned long>(st.overruns);
+            plots_.rate_hz.push(static_cast<float>(rate_.rate_hz));
+            plots_.p99_jitter_us.push(static_cast<float>(rate_.p99_jitter_us));
         }
     }
     if (now - last_probe_s_ >= 1.0) {  // the probe takes milliseconds: once a second
         last_probe_s_ = now;
         measure_accuracy();
     }
-    const haptics::PhysicsStepReport& r = v.report;
-    const double per_step_ticks = params_.solver.dt_s * 1000.0;  // the physics thread owns the model's
-    record(r.deform_us, r.blend_us + r.refit_us, rate_.tick_compute_us * per_step_ticks);
+    record_tick();
+    if (new_step) {  // Fig. 8: one sample per physics step seen (a frame may skip steps, never repeat one)
+        const haptics::PhysicsStepReport& r = v.report;
+        const double per_step_ticks = params_.solver.dt_s * 1000.0;  // the physics thread owns the model's
+        record_step(r.deform_us, r.blend_us + r.refit_us, rate_.tick_compute_us * per_step_ticks);
+    }
 }
 
 void AppCore::measure_accuracy() {

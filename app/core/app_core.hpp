@@ -161,7 +161,8 @@ private:
     void build_session(World& world, const AppParams& params);
     void take_view_from_world();
     void take_tick(const haptics::TickRecord& r);
-    void record(double deform_us, double blend_us, double haptic_us);
+    void record_tick();  ///< force and heights: one sample per frame (threaded) or step (lockstep)
+    void record_step(double deform_us, double blend_us, double haptic_us);  ///< Fig. 8: one per new step
     void run_lockstep_step();
 
     Runtime runtime_;

@@ -41,9 +41,11 @@ struct Plots {
     Series deform_us;        ///< the OP step with the coupling
     Series blend_us;         ///< skinning + BVH refit
     Series total_us;
+    Series rate_hz;          ///< haptic loop rate, 1 / median period (threaded; 4 samples per second)
+    Series p99_jitter_us;    ///< p99 period - nominal period over the same window (µs)
     void clear() {
         for (Series* s : {&force_y_N, &force_N, &device_y_mm, &proxy_y_mm, &particle_y_mm, &haptic_us, &deform_us,
-                          &blend_us, &total_us})
+                          &blend_us, &total_us, &rate_hz, &p99_jitter_us})
             s->clear();
     }
 };

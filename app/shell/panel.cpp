@@ -235,9 +235,15 @@ void draw_panel(AppCore& core, PanelState& st) {
             plot("total", pl.total_us, lo, hi, 30.0f);
         }
         const HapticRate r = core.haptic_rate();
-        if (r.measured)
+        if (r.measured) {
             ImGui::Text("haptic %.1f Hz, p99 period %.0f us (jitter %.0f us), %lu overruns", r.rate_hz, r.p99_period_us,
                         r.p99_jitter_us, r.overruns);
+            range_of({&pl.rate_hz}, lo, hi);
+            plot("rate (Hz)", pl.rate_hz, lo, hi, 30.0f);
+            range_of({&pl.p99_jitter_us}, lo, hi);
+            lo = std::min(lo, 0.0f);
+            plot("p99 jitter (us)", pl.p99_jitter_us, lo, hi, 30.0f);
+        }
         else if (core.runtime() == Runtime::Lockstep)
             ImGui::TextDisabled("haptic: lockstep (1 kHz simulated)");
     }
