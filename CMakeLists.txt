@@ -148,6 +148,8 @@ if(OPH_BUILD_TESTS)
   # golden-image comparisons: one test per line of tests/golden/cases.txt
   # ("NAME snapshot options..."), the same list tests/golden/regenerate.sh renders
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/golden)
+  # a changed cases.txt re-runs the configure step, so the tests take its new options
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/golden/cases.txt)
   file(STRINGS ${CMAKE_SOURCE_DIR}/tests/golden/cases.txt OPH_GOLDEN_CASES REGEX "^[a-z]")
   foreach(line IN LISTS OPH_GOLDEN_CASES)
     separate_arguments(words UNIX_COMMAND "${line}")
