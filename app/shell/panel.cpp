@@ -62,6 +62,9 @@ void draw_panel(AppCore& core, PanelState& st) {
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
                      ImGuiWindowFlags_NoSavedSettings);
     ImGui::PushItemWidth(-150.0f);
+    // a tight layout so everything down to the haptic-rate plot fits 800 px (1280x800)
+    ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(6.0f, 2.0f));
+    ImGui::PushStyleVar(ImGuiStyleVar_FramePadding, ImVec2(4.0f, 1.0f));
     AppParams p = core.params();
 
     // ---- scene ----
@@ -108,6 +111,9 @@ void draw_panel(AppCore& core, PanelState& st) {
             q.device = kinds[d];
             change(core, st, q);
         }
+        ImGui::SameLine();
+        ImGui::TextDisabled("(restarts)");
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("a new device restarts the session on the current state");
         if (p.device == DeviceKind::Trajectory) {
             double depth_mm = 1e3 * p.press_depth_m;
             // a new depth replays the press (a new session): on enter or a step button
@@ -118,8 +124,10 @@ void draw_panel(AppCore& core, PanelState& st) {
                 change(core, st, q);
             }
         } else {
-            ImGui::TextWrapped("left drag: grip in the view plane; wheel: depth; right drag: orbit; "
-                               "ctrl+wheel: zoom");
+            // one line (room for the plots at 1280x800), the rest on hover
+            ImGui::TextDisabled("drag: grip, wheel: depth (more)");
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip("left drag: grip in the view plane; wheel: depth; right drag: orbit; ctrl+wheel: zoom");
         }
         ImGui::Text("%s", core.device_capabilities().name.c_str());
     }
@@ -139,9 +147,13 @@ void draw_panel(AppCore& core, PanelState& st) {
             q.coupling.proxy_radius_m = 1e-3 * r_mm;
             c = true;
         }
-        c |= ImGui::Checkbox("force shading", &q.coupling.force_shading);
-        c |= slider("friction mu_s", q.coupling.friction_static, 0.0, 1.0, "%.2f");
-        c |= slider("friction mu_d", q.coupling.friction_dynamic, 0.0, 1.0, "%.2f");
+        // closed at start (room for the plots at 1280x800)
+        if (ImGui::TreeNode("shading, friction")) {
+            c |= ImGui::Checkbox("force shading", &q.coupling.force_shading);
+            c |= slider("friction mu_s", q.coupling.friction_static, 0.0, 1.0, "%.2f");
+            c |= slider("friction mu_d", q.coupling.friction_dynamic, 0.0, 1.0, "%.2f");
+            ImGui::TreePop();
+        }
         if (c) {
             q.coupling.friction_dynamic = std::min(q.coupling.friction_dynamic, q.coupling.friction_static);
             change(core, st, q);
@@ -163,7 +175,7 @@ void draw_panel(AppCore& core, PanelState& st) {
             r.particles = n;
             change(core, st, r);
         }
-        ImGui::TextDisabled("%d particles, %d vertices; a new N restarts at rest", core.object().model.num_particles(),
+        ImGui::TextDisabled("%d particles, %d vertices; a new N: at rest", core.object().model.num_particles(),
                             core.object().model.num_vertices());
         const int rate = static_cast<int>(std::lround(1.0 / q.solver.dt_s));
         char label[32];
@@ -178,6 +190,9 @@ void draw_panel(AppCore& core, PanelState& st) {
             }
             ImGui::EndCombo();
         }
+        ImGui::SameLine();
+        ImGui::TextDisabled("(restarts)");
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("a new rate restarts the session on the current state");
         if (c) change(core, st, q);
         // what accuracy costs: the step time next to the knobs that buy accuracy
         if (core.measure_timing())
@@ -195,7 +210,7 @@ void draw_panel(AppCore& core, PanelState& st) {
     }
 
     // ---- view ----
-    if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) {
+    if (ImGui::CollapsingHeader("View")) {  // closed at start: room for the plots
         render::ShowFlags& s = st.show;
         ImGui::Checkbox("surface", &s.surface);
         ImGui::SameLine();
@@ -218,36 +233,37 @@ void draw_panel(AppCore& core, PanelState& st) {
         float lo, hi;
         range_of({&pl.force_y_N, &pl.force_N}, lo, hi);
         ImGui::TextUnformatted("force (N)");
-        plot("F_y", pl.force_y_N, lo, hi);
-        plot("|F|", pl.force_N, lo, hi);
+        plot("F_y", pl.force_y_N, lo, hi, 20.0f);
+        plot("|F|", pl.force_N, lo, hi, 20.0f);
         range_of({&pl.device_y_mm, &pl.proxy_y_mm, &pl.particle_y_mm}, lo, hi);
         ImGui::TextUnformatted("height (mm), as in Fig. 7");
-        plot("device", pl.device_y_mm, lo, hi, 36.0f);
-        plot("proxy", pl.proxy_y_mm, lo, hi, 36.0f);
-        plot("particle", pl.particle_y_mm, lo, hi, 36.0f);
+        plot("device", pl.device_y_mm, lo, hi, 20.0f);
+        plot("proxy", pl.proxy_y_mm, lo, hi, 20.0f);
+        plot("particle", pl.particle_y_mm, lo, hi, 20.0f);
         if (core.measure_timing()) {
             range_of({&pl.haptic_us, &pl.deform_us, &pl.blend_us, &pl.total_us}, lo, hi);
             lo = 0.0f;
             ImGui::TextUnformatted("time per step (us), as in Fig. 8");
-            plot("haptic", pl.haptic_us, lo, hi, 30.0f);
-            plot("deform", pl.deform_us, lo, hi, 30.0f);
-            plot("blend", pl.blend_us, lo, hi, 30.0f);
-            plot("total", pl.total_us, lo, hi, 30.0f);
+            plot("haptic", pl.haptic_us, lo, hi, 18.0f);
+            plot("deform", pl.deform_us, lo, hi, 18.0f);
+            plot("blend", pl.blend_us, lo, hi, 18.0f);
+            plot("total", pl.total_us, lo, hi, 18.0f);
         }
         const HapticRate r = core.haptic_rate();
         if (r.measured) {
             ImGui::Text("haptic %.1f Hz, p99 period %.0f us (jitter %.0f us), %lu overruns", r.rate_hz, r.p99_period_us,
                         r.p99_jitter_us, r.overruns);
             range_of({&pl.rate_hz}, lo, hi);
-            plot("rate (Hz)", pl.rate_hz, lo, hi, 30.0f);
+            plot("rate (Hz)", pl.rate_hz, lo, hi, 18.0f);
             range_of({&pl.p99_jitter_us}, lo, hi);
             lo = std::min(lo, 0.0f);
-            plot("p99 jitter (us)", pl.p99_jitter_us, lo, hi, 30.0f);
+            plot("p99 jitter (us)", pl.p99_jitter_us, lo, hi, 18.0f);
         }
         else if (core.runtime() == Runtime::Lockstep)
             ImGui::TextDisabled("haptic: lockstep (1 kHz simulated)");
     }
     if (!st.last_error.empty()) ImGui::TextColored(ImVec4(0.85f, 0.1f, 0.1f, 1.0f), "%s", st.last_error.c_str());
+    ImGui::PopStyleVar(2);
     ImGui::PopItemWidth();
     ImGui::End();
 }
