@@ -460,6 +460,40 @@ TEST(AppLoop, ThreadedTimingPlotsTakeOneSamplePerPhysicsStepAndTheRateIsPlotted)
     EXPECT_EQ(pl.p99_jitter_us.count(), pl.rate_hz.count());
 }
 
+// The live accuracy probe: its reference is always finer than the live settings (2x, and
+// never below 64 x 16), and in the window's runtime it runs on its own worker thread: the
+// estimate arrives while this (UI) thread only polls.
+TEST(AppLoop, LiveProbeReferenceIsFinerThanTheLiveSettingsAndRunsOnAWorker) {
+    SolverSettings s;
+    s.iterations = 10;
+    s.substeps = 1;
+    EXPECT_EQ(app::probe_reference(s).reference_iterations, 64);
+    EXPECT_EQ(app::probe_reference(s).reference_substeps, 16);
+    s.iterations = 64;  // the sliders' top
+    s.substeps = 16;
+    EXPECT_EQ(app::probe_reference(s).reference_iterations, 128);
+    EXPECT_EQ(app::probe_reference(s).reference_substeps, 32);
+
+    AppCore core(Runtime::Threaded);
+    core.load(AppCore::defaults_for("bunny"));
+    AppParams p = core.params();
+    p.solver.iterations = 40;
+    p.solver.substeps = 12;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    using clock = std::chrono::steady_clock;
+    const auto deadline = clock::now() + std::chrono::seconds(20);
+    while (clock::now() < deadline &&
+           !(core.accuracy() && core.accuracy_reference().reference_iterations == 80)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        core.poll();
+    }
+    ASSERT_NE(core.accuracy(), nullptr) << "no estimate from the worker in 20 s";
+    EXPECT_EQ(core.accuracy_reference().reference_iterations, 80);
+    EXPECT_EQ(core.accuracy_reference().reference_substeps, 24);
+    // the reference step does 80 x 24 iterations against the live 40 x 12: it costs more
+    EXPECT_GT(core.accuracy()->reference_step_time_us, core.accuracy()->step_time_us);
+}
+
 TEST(AppLoop, ThreadedSessionRejectsADtChangeAndBadSolverSettings) {
     World world = make_world(find_scene("bunny"), true);
     haptics::TrajectoryDevice device(haptics::make_press_trajectory(haptics::top_of(world.objects[0].model)),

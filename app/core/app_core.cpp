@@ -63,19 +63,9 @@ Vec3 press_point(const Model& m, const AppParams& p) {
     return best;
 }
 
-namespace {
-// the live probe's reference: 8 substeps x 32 iterations (a quarter of the study's default
-// cost, so the UI thread's estimate stays near 10 ms on the bunny)
-study::ProbeSettings live_probe_settings() {
-    study::ProbeSettings s;
-    s.reference_iterations = 32;
-    s.reference_substeps = 8;
-    s.timing_repeats = 3;
-    return s;
+AppCore::AppCore(Runtime runtime) : runtime_(runtime) {
+    if (runtime_ == Runtime::Threaded) probe_worker_ = std::make_unique<ProbeWorker>();
 }
-}  // namespace
-
-AppCore::AppCore(Runtime runtime) : runtime_(runtime), probe_(live_probe_settings()) {}
 
 AppCore::~AppCore() {
     threaded_.reset();  // joins the threads before the device and world go
@@ -150,6 +140,7 @@ void AppCore::build_session(World& world, const AppParams& p) {
     last_view_step_ = -1;
     model_copy_ = o.model;
     accuracy_valid_ = false;
+    ++generation_;  // results of jobs for the old session are dropped
 }
 
 void AppCore::load(const AppParams& p) {
@@ -369,9 +360,20 @@ void AppCore::poll() {
             plots_.p99_jitter_us.push(static_cast<float>(rate_.p99_jitter_us));
         }
     }
-    if (now - last_probe_s_ >= 1.0) {  // the probe takes milliseconds: once a second
-        last_probe_s_ = now;
-        measure_accuracy();
+    if (now - last_probe_s_ >= 1.0 &&  // once a second, on the worker (tens of ms on the bunny)
+        probe_state_.position_m.size() == static_cast<std::size_t>(model_copy_.num_particles())) {
+        probe_job_.generation = generation_;
+        probe_job_.model = model_copy_;
+        probe_job_.state = probe_state_;
+        probe_job_.live = params_.solver;
+        probe_job_.contact.coupling = params_.coupling;
+        probe_job_.contact.contact = probe_contact_;
+        if (probe_worker_->submit(probe_job_)) last_probe_s_ = now;  // busy: try next frame
+    }
+    if (const ProbeResult& r = probe_worker_->latest(); r.job > 0 && r.generation == generation_) {
+        accuracy_ = r.estimate;
+        accuracy_reference_ = r.reference;
+        accuracy_valid_ = true;
     }
     record_tick();
     if (new_step) {  // Fig. 8: one sample per physics step seen (a frame may skip steps, never repeat one)
@@ -383,10 +385,13 @@ void AppCore::poll() {
 
 void AppCore::measure_accuracy() {
     if (probe_state_.position_m.size() != static_cast<std::size_t>(model_copy_.num_particles())) return;
-    study::ProbeContact c;
-    c.coupling = params_.coupling;
-    c.contact = probe_contact_;
-    accuracy_ = probe_.measure(model_copy_, probe_state_, params_.solver, c);
+    probe_job_.generation = generation_;
+    probe_job_.model = model_copy_;
+    probe_job_.state = probe_state_;
+    probe_job_.live = params_.solver;
+    probe_job_.contact.coupling = params_.coupling;
+    probe_job_.contact.contact = probe_contact_;
+    accuracy_ = probe_.measure(probe_job_, accuracy_reference_);
     accuracy_valid_ = true;
 }
 

@@ -17,6 +17,7 @@
 
 #include "app/core/mouse_target.hpp"
 #include "app/core/plots.hpp"
+#include "app/core/probe_worker.hpp"
 #include "engine/world.hpp"
 #include "haptics/device.hpp"
 #include "app/study/accuracy_probe.hpp"
@@ -146,10 +147,14 @@ public:
     double max_surface_displacement_m() const;
 
     /// What accuracy costs (issue 7): the study's probe on a copy of the latest state at the
-    /// live settings against a converged step. Threaded: poll() runs it once a second on
-    /// the UI thread; Lockstep: call measure_accuracy(). nullptr before the first estimate.
+    /// live settings against a finer reference step (probe_reference(): at least 2x the live
+    /// n_s and substeps, never below 64 x 16). Threaded: poll() hands a job to a low-priority
+    /// worker thread once a second and takes its result lock-free; Lockstep: call
+    /// measure_accuracy() (on this thread). nullptr before the first estimate.
     void measure_accuracy();
     const study::AccuracyEstimate* accuracy() const { return accuracy_valid_ ? &accuracy_ : nullptr; }
+    /// The reference the shown estimate was measured against.
+    const study::ProbeSettings& accuracy_reference() const { return accuracy_reference_; }
 
 private:
     struct TickView {
@@ -186,7 +191,11 @@ private:
     Model model_copy_;  ///< the touched object's model as the UI knows it (the probe's input)
     State probe_state_;
     haptics::ContactMessage probe_contact_;
-    study::AccuracyProbe probe_;
+    ProbeRunner probe_;                         ///< lockstep: on this thread
+    std::unique_ptr<ProbeWorker> probe_worker_; ///< threaded: its own thread
+    ProbeJob probe_job_;                        ///< reused: the copy handed to the worker
+    long generation_ = 0;                       ///< loads and session rebuilds so far
+    study::ProbeSettings accuracy_reference_;
     study::AccuracyEstimate accuracy_;
     bool accuracy_valid_ = false;
     double last_probe_s_ = -1.0;

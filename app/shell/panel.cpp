@@ -205,6 +205,13 @@ void draw_panel(AppCore& core, PanelState& st) {
                 ImGui::Text("probe: step %.0f us, reference %.0f us", a->step_time_us, a->reference_step_time_us);
             ImGui::Text("residual %.2g mm, force err %.2g N%s", 1e3 * a->residual_m, a->force_err_N,
                         a->in_contact ? "" : " (free)");
+            ImGui::SameLine();
+            ImGui::TextDisabled("(ref)");
+            if (ImGui::IsItemHovered())
+                ImGui::SetTooltip("errors against one reference step of n_s %d x %d substeps from the same state "
+                                  "(at least 2x the live settings, never below 64 x 16)",
+                                  core.accuracy_reference().reference_iterations,
+                                  core.accuracy_reference().reference_substeps);
             ImGui::Text("vertex err rms %.2g, max %.2g mm", a->vertex_rms_mm, a->vertex_max_mm);
         }
     }
