@@ -180,7 +180,7 @@ void draw_panel(AppCore& core, PanelState& st) {
         const int rate = static_cast<int>(std::lround(1.0 / q.solver.dt_s));
         char label[32];
         std::snprintf(label, sizeof label, "%d Hz", rate);
-        if (ImGui::BeginCombo("physics rate", label)) {
+        if (ImGui::BeginCombo("physics Hz", label)) {
             for (int r : kRates) {
                 std::snprintf(label, sizeof label, "%d Hz (dt %.0f ms)", r, 1e3 / r);
                 if (ImGui::Selectable(label, r == rate)) {
@@ -258,7 +258,7 @@ void draw_panel(AppCore& core, PanelState& st) {
         }
         const HapticRate r = core.haptic_rate();
         if (r.measured) {
-            ImGui::Text("haptic %.1f Hz, p99 period %.0f us (jitter %.0f us), %lu overruns", r.rate_hz, r.p99_period_us,
+            ImGui::Text("haptic %.1f Hz, p99 %.0f us (+%.0f), %lu overruns", r.rate_hz, r.p99_period_us,
                         r.p99_jitter_us, r.overruns);
             range_of({&pl.rate_hz}, lo, hi);
             plot("rate (Hz)", pl.rate_hz, lo, hi, 18.0f);
