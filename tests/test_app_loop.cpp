@@ -3,12 +3,16 @@
 // threaded one (the real haptic and physics threads, the mouse target).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <thread>
 
 #include "app/core/app_core.hpp"
 #include "app/core/image_compare.hpp"
+#include "app/shell/frame.hpp"
 #include "app/shell/snapshot_image.hpp"
 #include "haptics/session.hpp"
 #include "haptics/simulated_hand.hpp"
@@ -187,6 +191,122 @@ TEST(AppLoop, DrawListCarriesTheSimulationState) {
     }
 }
 
+// pixels whose colour differs by more than 8 in a channel
+long differing_pixels(const report::Image& a, const report::Image& b) {
+    long n = 0;
+    for (std::size_t k = 0; k + 2 < a.rgb.size() && k + 2 < b.rgb.size(); k += 3)
+        if (std::abs(a.rgb[k] - b.rgb[k]) > 8 || std::abs(a.rgb[k + 1] - b.rgb[k + 1]) > 8 ||
+            std::abs(a.rgb[k + 2] - b.rgb[k + 2]) > 8)
+            ++n;
+    return n;
+}
+
+TEST(AppLoop, TheProxyToggleChangesPixelsOnTheBunnyFreeAndInContact) {
+    // The bunny's proxy is 1 mm (about a pixel): the renderer gives it a shell of at least
+    // 6 px radius, a disk of about 113 px; in contact at least the cap outside the surface.
+    for (const int steps : {20, 150}) {  // 20: the grip still above the bunny; 150: pressing
+        AppCore core(Runtime::Lockstep);
+        core.set_measure_timing(false);
+        core.load(bunny_press());
+        core.advance(steps);
+        render::DrawList list;
+        core.fill_draw_list(list, render::ShowFlags{});
+        EXPECT_EQ(list.contact, steps == 150);
+        EXPECT_LT(list.proxy_radius_m, 0.0015f);  // the case this is about: a tiny proxy
+        app::SnapshotView with = small_view(), without = small_view();
+        with.pitch_rad = without.pitch_rad = 1.2f;  // from above: the press is on the back
+        with.show.device = without.show.device = false;  // the proxy alone makes the difference
+        without.show.proxy = false;
+        const long n = differing_pixels(app::render_snapshot(core, with), app::render_snapshot(core, without));
+        EXPECT_GT(n, steps == 150 ? 30 : 80) << "steps " << steps;
+        EXPECT_LT(n, 400) << "steps " << steps;  // a marker, not a blob over the bunny
+    }
+}
+
+// The bunny-pressed golden's case (tests/golden/cases.txt): pressed 20 mm at (10, 0) mm with
+// stiffness 0.1, seen from above (pitch 80 deg). Against the rest state in the same view, the
+// pixels within 25 px of the contact change (the dent's shading), not only the silhouette.
+TEST(AppLoop, ThePressedGoldensViewShowsTheDentAroundTheContact) {
+    AppParams p = bunny_press();
+    p.press_depth_m = 0.020;
+    p.solver.stiffness = 0.1;
+    AppCore pressed(Runtime::Lockstep), rest(Runtime::Lockstep);
+    pressed.set_measure_timing(false);
+    rest.set_measure_timing(false);
+    pressed.load(p);
+    rest.load(p);
+    pressed.advance(150);  // the press at full depth
+    rest.advance(10);      // the grip still above the bunny
+    ASSERT_GT(pressed.max_surface_displacement_m(), 0.008);
+    ASSERT_LT(rest.max_surface_displacement_m(), 1e-4);
+    app::SnapshotView v;
+    v.width_px = 480;
+    v.height_px = 360;
+    v.yaw_rad = 0.0f;
+    v.pitch_rad = 80.0f * 3.14159265f / 180.0f;
+    v.show.proxy = v.show.device = v.show.force = false;  // the surface alone
+    const report::Image a = app::render_snapshot(pressed, v), b = app::render_snapshot(rest, v);
+    // the contact's pixel, through the snapshot's camera
+    render::OrbitCamera cam = app::default_camera(pressed);
+    cam.yaw_rad = v.yaw_rad;
+    cam.pitch_rad = v.pitch_rad;
+    cam.aspect = 480.0f / 360.0f;
+    render::DrawList list;
+    pressed.fill_draw_list(list, render::ShowFlags{});
+    ASSERT_TRUE(list.contact);
+    const Eigen::Vector4f c = cam.projection() * cam.view() * Eigen::Vector4f(list.proxy_m[0], list.proxy_m[1], list.proxy_m[2], 1.0f);
+    const float px = (0.5f * c.x() / c.w() + 0.5f) * 480.0f, py = (0.5f - 0.5f * c.y() / c.w()) * 360.0f;  // rows from the top
+    ASSERT_TRUE(px > 25 && px < 455 && py > 25 && py < 335) << px << ", " << py;
+    long near = 0, all = 0;
+    for (int y = 0; y < 360; ++y)
+        for (int x = 0; x < 480; ++x) {
+            const std::size_t k = 3 * (static_cast<std::size_t>(y) * 480 + static_cast<std::size_t>(x));
+            int d = 0;
+            for (int ch = 0; ch < 3; ++ch) d = std::max(d, std::abs(int(a.rgb[k + ch]) - int(b.rgb[k + ch])));
+            if (d <= 8) continue;
+            ++all;
+            if (std::hypot(static_cast<float>(x) - px, static_cast<float>(y) - py) < 25.0f) ++near;
+        }
+    EXPECT_GT(near, 400) << "of " << all << " differing pixels";  // of the disk's 1963
+}
+
+// The panel's particle-count control: apply() rebuilds the object with N particles at rest,
+// keeps the other settings, and a bad N is named and changes nothing.
+TEST(AppLoop, ParticleCountThroughApplyRebuildsTheObjectWithNParticles) {
+    AppCore core(Runtime::Lockstep);
+    core.set_measure_timing(false);
+    core.load(bunny_press());
+    EXPECT_EQ(core.params().particles, 80);  // the scene's own (assets/scenes/bunny.toml)
+    EXPECT_EQ(core.object().model.num_particles(), 80);
+    AppParams p = core.params();
+    p.coupling.k_f_N_per_m = 640.0;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    core.advance(30);
+    p = core.params();
+    p.particles = 40;
+    EXPECT_EQ(core.apply(p), Applied::Rebuilt);
+    EXPECT_EQ(core.object().model.num_particles(), 40);
+    EXPECT_EQ(core.params().particles, 40);
+    EXPECT_DOUBLE_EQ(core.params().coupling.k_f_N_per_m, 640.0);  // kept
+    EXPECT_EQ(core.physics_steps(), 0);                           // restarted at rest
+    render::DrawList list;
+    core.fill_draw_list(list, render::ShowFlags{});
+    EXPECT_EQ(list.particles.size(), 40u);
+    core.advance(150);  // the rebuilt object is pressed like the old one
+    EXPECT_GT(core.max_surface_displacement_m(), 1e-3);
+
+    p = core.params();
+    p.particles = 3;  // fewer than a group
+    try {
+        core.apply(p);
+        ADD_FAILURE() << "3 particles must be rejected";
+    } catch (const ModelError& e) {
+        EXPECT_NE(std::string(e.what()).find("particles = 3"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(core.object().model.num_particles(), 40);
+    EXPECT_EQ(core.params().particles, 40);
+}
+
 TEST(AppLoop, MouseTargetNeverTearsUnderAConcurrentWriter) {
     app::MouseTarget t;
     t.set(Vec3::Zero());
@@ -242,6 +362,136 @@ TEST(AppLoop, ThreadedMouseGripTouchesTheBunnyAndPauseHoldsThePhysics) {
     core.poll();
     EXPECT_EQ(core.physics_steps(), held + 1);
     EXPECT_TRUE(core.haptic_rate().measured);
+}
+
+// The mean of the rendered force (y, N) and the dent (m) over `ms` of frames, as the window sees them.
+struct Seen {
+    double force_y_N = 0.0, dent_m = 0.0;
+};
+Seen watch(AppCore& core, int ms) {
+    Seen s;
+    int n = 0;
+    for (int t = 0; t < ms; t += 10, ++n) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        core.poll();
+        s.force_y_N += core.plots().force_y_N.latest();
+        s.dent_m += core.max_surface_displacement_m();
+    }
+    s.force_y_N /= n;
+    s.dent_m /= n;
+    return s;
+}
+
+// The window's runtime: k_f, stiffness, k_c and the coupling kind changed through apply()
+// while the grip is held in the bunny reach the running 1 kHz and physics threads.
+TEST(AppLoop, ThreadedLiveChangesReachTheRunningThreads) {
+    AppCore core(Runtime::Threaded);
+    core.load(AppCore::defaults_for("bunny"));
+    const Vec3 back = app::press_point(core.object().model, bunny_press());
+    core.mouse_target().set(back + Vec3(0.0, 0.01, 0.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    core.mouse_target().set(back - Vec3(0.0, 0.006, 0.0));
+    watch(core, 800);  // the hand settles in the bunny
+    const Seen base = watch(core, 300);
+    const long steps_before = core.physics_steps();
+
+    AppParams p = core.params();
+    ASSERT_EQ(p.coupling.kind, CouplingDesc::Kind::HapticConstraint);
+    p.coupling.kind = CouplingDesc::Kind::Xpbd;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen xpbd = watch(core, 300);
+
+    p = core.params();
+    p.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen back_to_hc = watch(core, 300);
+
+    p = core.params();
+    p.coupling.k_f_N_per_m *= 0.25;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 400);
+    const Seen soft_coupling = watch(core, 300);
+
+    p = core.params();
+    p.solver.stiffness *= 0.2;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen soft_model = watch(core, 300);
+
+    p = core.params();
+    p.coupling.k_c = 0.0;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    watch(core, 500);
+    const Seen no_constraint = watch(core, 300);
+    // measured (N, mm): base 0.69, 0.86; XPBD 0.16, 6.3; back 0.74, 3.7; k_f / 4 0.24, 3.2;
+    // stiffness / 5 0.13, 9.8; k_c = 0 0.26, 3.7. Each change moves its quantity 2-7x.
+    EXPECT_LT(xpbd.force_y_N, 0.5 * base.force_y_N);  // XPBD: the proxy pulls less
+    EXPECT_GT(xpbd.dent_m, 3.0 * base.dent_m);
+    EXPECT_GT(back_to_hc.force_y_N, 2.0 * xpbd.force_y_N);
+    EXPECT_LT(soft_coupling.force_y_N, 0.6 * back_to_hc.force_y_N);  // F = k_f (l - u): a quarter of k_f
+    EXPECT_GT(soft_model.dent_m, 1.8 * soft_coupling.dent_m);       // a fifth of the stiffness
+    EXPECT_LT(no_constraint.dent_m, 0.7 * soft_model.dent_m);       // k_c = 0: the constraint stops pressing
+    EXPECT_GT(base.force_y_N, 0.2);                                  // it was pressing at all
+    EXPECT_GT(core.physics_steps(), steps_before + 100);  // the session kept running: no restart
+}
+
+// The window's plots: polled every 2 ms (faster than the 100 Hz physics), the Fig. 8 timing
+// gets one sample per new physics step (none repeated per frame), the force one per frame,
+// and the haptic rate and p99 jitter a sample per statistics window (4 per second).
+TEST(AppLoop, ThreadedTimingPlotsTakeOneSamplePerPhysicsStepAndTheRateIsPlotted) {
+    AppCore core(Runtime::Threaded);
+    core.load(AppCore::defaults_for("bunny"));
+    const long first = core.physics_steps();
+    int frames = 0;
+    for (; frames < 500; ++frames) {  // about a second
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        core.poll();
+    }
+    const long steps = core.physics_steps() - first;
+    const app::Plots& pl = core.plots();
+    EXPECT_EQ(pl.force_y_N.count(), std::min(frames, app::Series::kCapacity));
+    EXPECT_GT(pl.total_us.count(), 10);
+    EXPECT_LE(pl.total_us.count(), steps + 1);   // at most one per step (was one per frame)
+    EXPECT_LT(pl.total_us.count(), pl.force_y_N.count() / 2);
+    EXPECT_GE(pl.rate_hz.count(), 2);
+    EXPECT_NEAR(pl.rate_hz.latest(), 1000.0f, 100.0f);  // the paced 1 kHz loop
+    EXPECT_EQ(pl.p99_jitter_us.count(), pl.rate_hz.count());
+}
+
+// The live accuracy probe: its reference is always finer than the live settings (2x, and
+// never below 64 x 16), and in the window's runtime it runs on its own worker thread: the
+// estimate arrives while this (UI) thread only polls.
+TEST(AppLoop, LiveProbeReferenceIsFinerThanTheLiveSettingsAndRunsOnAWorker) {
+    SolverSettings s;
+    s.iterations = 10;
+    s.substeps = 1;
+    EXPECT_EQ(app::probe_reference(s).reference_iterations, 64);
+    EXPECT_EQ(app::probe_reference(s).reference_substeps, 16);
+    s.iterations = 64;  // the sliders' top
+    s.substeps = 16;
+    EXPECT_EQ(app::probe_reference(s).reference_iterations, 128);
+    EXPECT_EQ(app::probe_reference(s).reference_substeps, 32);
+
+    AppCore core(Runtime::Threaded);
+    core.load(AppCore::defaults_for("bunny"));
+    AppParams p = core.params();
+    p.solver.iterations = 40;
+    p.solver.substeps = 12;
+    ASSERT_EQ(core.apply(p), Applied::Live);
+    using clock = std::chrono::steady_clock;
+    const auto deadline = clock::now() + std::chrono::seconds(20);
+    while (clock::now() < deadline &&
+           !(core.accuracy() && core.accuracy_reference().reference_iterations == 80)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        core.poll();
+    }
+    ASSERT_NE(core.accuracy(), nullptr) << "no estimate from the worker in 20 s";
+    EXPECT_EQ(core.accuracy_reference().reference_iterations, 80);
+    EXPECT_EQ(core.accuracy_reference().reference_substeps, 24);
+    // the reference step does 80 x 24 iterations against the live 40 x 12: it costs more
+    EXPECT_GT(core.accuracy()->reference_step_time_us, core.accuracy()->step_time_us);
 }
 
 TEST(AppLoop, ThreadedSessionRejectsADtChangeAndBadSolverSettings) {

@@ -107,6 +107,9 @@ int run_snapshot(int argc, char** argv, int first) {
                      "max-differing-share", "diff"},
                     {"panel"});
     if (!args.has("out")) throw UsageError("--out FILE.png is required");
+    for (const char* o : {"tolerance", "max-differing-share", "diff"})
+        if (args.has(o) && !args.has("compare"))
+            throw UsageError(std::string("--") + o + " applies to a comparison: give --compare GOLDEN.png too");
     const std::string out = args.str("out", "");
     const int steps = static_cast<int>(args.integer("steps", 0, 0, 1000000));
 
@@ -172,7 +175,7 @@ int run_snapshot(int argc, char** argv, int first) {
         const std::size_t dot = out.rfind(".png");
         diff = (dot == std::string::npos ? out : out.substr(0, dot)) + "-diff.png";
     }
-    if (!diff.empty() && r.same_size) report::write_png(r.diff, diff);
+    if (!diff.empty()) report::write_png(r.diff, diff);
     std::printf("compare with %s: %s%s%s\n", golden_path.c_str(), r.summary.c_str(), diff.empty() ? "" : "; diff: ",
                 diff.c_str());
     return r.pass ? 0 : 3;

@@ -63,19 +63,9 @@ Vec3 press_point(const Model& m, const AppParams& p) {
     return best;
 }
 
-namespace {
-// the live probe's reference: 8 substeps x 32 iterations (a quarter of the study's default
-// cost, so the UI thread's estimate stays near 10 ms on the bunny)
-study::ProbeSettings live_probe_settings() {
-    study::ProbeSettings s;
-    s.reference_iterations = 32;
-    s.reference_substeps = 8;
-    s.timing_repeats = 3;
-    return s;
+AppCore::AppCore(Runtime runtime) : runtime_(runtime) {
+    if (runtime_ == Runtime::Threaded) probe_worker_ = std::make_unique<ProbeWorker>();
 }
-}  // namespace
-
-AppCore::AppCore(Runtime runtime) : runtime_(runtime), probe_(live_probe_settings()) {}
 
 AppCore::~AppCore() {
     threaded_.reset();  // joins the threads before the device and world go
@@ -90,6 +80,7 @@ AppParams AppCore::defaults_for(const std::string& scene_name) {
     p.coupling = scene.coupling;
     if (p.coupling.kind == CouplingDesc::Kind::None) p.coupling.kind = CouplingDesc::Kind::HapticConstraint;
     p.solver = scene.objects.front().solver;
+    p.particles = scene.objects.front().placement.particles;
     return p;
 }
 
@@ -149,11 +140,20 @@ void AppCore::build_session(World& world, const AppParams& p) {
     last_view_step_ = -1;
     model_copy_ = o.model;
     accuracy_valid_ = false;
+    ++generation_;  // results of jobs for the old session are dropped
 }
 
 void AppCore::load(const AppParams& p) {
-    const Scene scene = find_scene(p.scene);
+    Scene scene = find_scene(p.scene);
     if (scene.objects.empty()) throw SceneError(scene.source_path + ": the scene has no object to touch");
+    if (p.particles != 0) {
+        const int group = scene.objects.front().placement.group_size;
+        if (p.particles < group || p.particles > kMaxParticles)
+            throw ModelError(scene.objects.front().name + ": particles = " + std::to_string(p.particles) +
+                             ": must be in [" + std::to_string(group) + " (the group size), " +
+                             std::to_string(kMaxParticles) + "]");
+        scene.objects.front().placement.particles = p.particles;
+    }
     auto world = std::make_unique<World>(make_world(scene, true));
     set_solver(world->objects.front(), p.solver);  // validated: ModelError names the field
     const Model& m = world->objects.front().model;
@@ -195,6 +195,11 @@ Applied AppCore::apply(const AppParams& p) {
         d.press_at_xz_m[0] = p.press_at_xz_m[0];
         d.press_at_xz_m[1] = p.press_at_xz_m[1];
         load(d);
+        return Applied::Rebuilt;
+    }
+    if (p.particles != params_.particles) {
+        // a new model: the object rebuilt at rest with N particles, the other settings kept
+        load(p);
         return Applied::Rebuilt;
     }
     const bool coupling_changed = !same(p.coupling, params_.coupling);
@@ -272,12 +277,15 @@ void AppCore::take_tick(const haptics::TickRecord& r) {
     tick_.contact = r.contact;
 }
 
-void AppCore::record(double deform_us, double blend_us, double haptic_us) {
+void AppCore::record_tick() {
     plots_.force_y_N.push(static_cast<float>(tick_.force_N.y()));
     plots_.force_N.push(static_cast<float>(tick_.force_N.norm()));
     plots_.device_y_mm.push(static_cast<float>(1e3 * tick_.device_m.y()));
     plots_.proxy_y_mm.push(static_cast<float>(1e3 * tick_.proxy_m.y()));
     plots_.particle_y_mm.push(static_cast<float>(1e3 * tick_.particle_m.y()));
+}
+
+void AppCore::record_step(double deform_us, double blend_us, double haptic_us) {
     if (!measure_timing_) deform_us = blend_us = haptic_us = 0.0;
     plots_.haptic_us.push(static_cast<float>(haptic_us));
     plots_.deform_us.push(static_cast<float>(deform_us));
@@ -299,7 +307,8 @@ void AppCore::run_lockstep_step() {
     }
     const haptics::PhysicsStepReport rep = lockstep_->physics_step();
     ++steps_;
-    record(rep.deform_us, rep.blend_us + rep.refit_us, haptic_us);
+    record_tick();
+    record_step(rep.deform_us, rep.blend_us + rep.refit_us, haptic_us);
 }
 
 void AppCore::advance(int physics_steps) {
@@ -324,7 +333,8 @@ void AppCore::poll() {
     if (!threaded_) return;
     take_tick(threaded_->latest_tick());
     const haptics::PhysicsView& v = threaded_->latest_view();
-    if (v.step != last_view_step_) {
+    const bool new_step = v.step != last_view_step_;
+    if (new_step) {
         last_view_step_ = v.step;
         probe_state_ = v.state;
         probe_contact_ = v.contact;
@@ -346,23 +356,42 @@ void AppCore::poll() {
             rate_.p99_jitter_us = 1e6 * (st.period_p99_s - st.nominal_period_s);
             rate_.tick_compute_us = 1e6 * st.compute_mean_s;
             rate_.overruns = static_cast<unsigned long>(st.overruns);
+            plots_.rate_hz.push(static_cast<float>(rate_.rate_hz));
+            plots_.p99_jitter_us.push(static_cast<float>(rate_.p99_jitter_us));
         }
     }
-    if (now - last_probe_s_ >= 1.0) {  // the probe takes milliseconds: once a second
-        last_probe_s_ = now;
-        measure_accuracy();
+    if (now - last_probe_s_ >= 1.0 &&  // once a second, on the worker (tens of ms on the bunny)
+        probe_state_.position_m.size() == static_cast<std::size_t>(model_copy_.num_particles())) {
+        probe_job_.generation = generation_;
+        probe_job_.model = model_copy_;
+        probe_job_.state = probe_state_;
+        probe_job_.live = params_.solver;
+        probe_job_.contact.coupling = params_.coupling;
+        probe_job_.contact.contact = probe_contact_;
+        if (probe_worker_->submit(probe_job_)) last_probe_s_ = now;  // busy: try next frame
     }
-    const haptics::PhysicsStepReport& r = v.report;
-    const double per_step_ticks = params_.solver.dt_s * 1000.0;  // the physics thread owns the model's
-    record(r.deform_us, r.blend_us + r.refit_us, rate_.tick_compute_us * per_step_ticks);
+    if (const ProbeResult& r = probe_worker_->latest(); r.job > 0 && r.generation == generation_) {
+        accuracy_ = r.estimate;
+        accuracy_reference_ = r.reference;
+        accuracy_valid_ = true;
+    }
+    record_tick();
+    if (new_step) {  // Fig. 8: one sample per physics step seen (a frame may skip steps, never repeat one)
+        const haptics::PhysicsStepReport& r = v.report;
+        const double per_step_ticks = params_.solver.dt_s * 1000.0;  // the physics thread owns the model's
+        record_step(r.deform_us, r.blend_us + r.refit_us, rate_.tick_compute_us * per_step_ticks);
+    }
 }
 
 void AppCore::measure_accuracy() {
     if (probe_state_.position_m.size() != static_cast<std::size_t>(model_copy_.num_particles())) return;
-    study::ProbeContact c;
-    c.coupling = params_.coupling;
-    c.contact = probe_contact_;
-    accuracy_ = probe_.measure(model_copy_, probe_state_, params_.solver, c);
+    probe_job_.generation = generation_;
+    probe_job_.model = model_copy_;
+    probe_job_.state = probe_state_;
+    probe_job_.live = params_.solver;
+    probe_job_.contact.coupling = params_.coupling;
+    probe_job_.contact.contact = probe_contact_;
+    accuracy_ = probe_.measure(probe_job_, accuracy_reference_);
     accuracy_valid_ = true;
 }
 
