@@ -1,7 +1,9 @@
 // `study`: what accuracy costs in time (issue 7, method.md section 8). Sweeps n_s,
 // substeps, particle counts and couplings on the named scenarios, compares each with a
 // converged reference and writes study.csv, study.md and study.png.
+#include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,6 +40,23 @@ void progress_bar(int done, int total, const std::string& what) {
     std::fflush(stderr);
 }
 
+// --out: created if missing, and proven writable (a probe file made and removed) before
+// the sweep, so a bad directory is a usage error naming --out, not a lost run.
+fs::path writable_dir(const std::string& dir) {
+    if (dir.empty()) throw UsageError("--out '': needs a directory");
+    std::error_code ec;
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw UsageError("--out " + dir + ": not a directory");
+    fs::create_directories(dir, ec);
+    if (ec) throw UsageError("--out " + dir + ": cannot create the directory (" + ec.message() + ")");
+    const fs::path probe = fs::path(dir) / ".study-write-probe";
+    {
+        std::ofstream f(probe);
+        if (!(f << "probe\n")) throw UsageError("--out " + dir + ": cannot write there");
+    }
+    fs::remove(probe, ec);
+    return dir;
+}
+
 }  // namespace
 
 void print_study_help() {
@@ -48,13 +67,16 @@ void print_study_help() {
         "default all three; the scene names paper-box, bunny also work), sweeps n_s = 1..64,\n"
         "substeps 1..16, the couplings force, constraint and xpbd, and for the bunny 40, 80,\n"
         "160 and 320 particles; compares each with a converged reference (many substeps,\n"
-        "Richardson-extrapolated in n_s, double precision); times each physics step as the\n"
+        "Richardson-extrapolated in n_s and in the step, double precision); times each physics step as the\n"
         "median over N interleaved rounds (default 5; --quick: 3).\n"
         "  --quick   n_s 1, 4, 16; substeps 1, 4, 16; bunny at 80 and 40; lighter references\n"
         "Writes DIR/study.csv (scenario, coupling, iterations, substeps, particles, projections,\n"
         "time_us, time_min_us, vertex_rms_mm, vertex_max_mm, force_err_N, residual [m],\n"
-        "reference_residual [m], energy_drift [J]), DIR/study.md (the equal-cost answer, the\n"
-        "references, every row) and DIR/study.png (vertex error against step time, log scales).\n");
+        "reference_residual [m], energy_drift [J], diverged, common_rms_mm, common_max_mm,\n"
+        "common_force_err_N: the particle series against the highest count's reference),\n"
+        "DIR/study.md (the equal-cost answer, the references, every row) and DIR/study.png\n"
+        "(vertex and force error against step time, log scales).\n"
+        "--scene repeats; a scenario named twice runs once. --out is checked before the sweep.\n");
 }
 
 int run_study(int argc, char** argv, int first) {
@@ -68,7 +90,8 @@ int run_study(int argc, char** argv, int first) {
     for (int i = first; i < argc; ++i) {
         if (std::string(argv[i]) == "--scene") {
             if (i + 1 >= argc) throw UsageError("option --scene needs a value");
-            scenes.push_back(scenario_name(argv[++i]));
+            const std::string name = scenario_name(argv[++i]);
+            if (std::find(scenes.begin(), scenes.end(), name) == scenes.end()) scenes.push_back(name);
         } else {
             rest.push_back(argv[i]);
         }
@@ -79,8 +102,7 @@ int run_study(int argc, char** argv, int first) {
     if (!scenes.empty()) spec.scenarios = scenes;
     spec.timing_rounds = static_cast<int>(args.integer("rounds", spec.timing_rounds, 1, 100));
     if (const std::string p = study::spec_problem(spec); !p.empty()) throw UsageError(p);
-    const fs::path out = args.str("out", "");
-    fs::create_directories(out);
+    const fs::path out = writable_dir(args.str("out", ""));
 
     std::string command = "op-haptics-cli study --out " + out.string();
     for (const std::string& s : scenes) command += " --scene " + s;
@@ -88,7 +110,9 @@ int run_study(int argc, char** argv, int first) {
     if (args.has("rounds")) command += " --rounds " + args.str("rounds", "");
 
     const study::StudyResult result = study::run_study(spec, progress_bar);
+    // the table first: a plot that fails to write does not lose the run's numbers
     study::write_csv(result, (out / "study.csv").string());
+    std::printf("wrote %s\n", (out / "study.csv").string().c_str());
     study::write_markdown(result, command, (out / "study.md").string());
     study::write_plot(result, (out / "study.png").string());
     std::printf("%zu configurations, %zu references in %.1f s\n", result.rows.size(), result.references.size(),

@@ -17,7 +17,8 @@ namespace {
 
 const char* kColumns[] = {"scenario",  "coupling",      "iterations",    "substeps",    "particles",
                           "projections", "time_us",     "time_min_us",   "vertex_rms_mm", "vertex_max_mm",
-                          "force_err_N", "residual",    "reference_residual", "energy_drift"};
+                          "force_err_N", "residual",    "reference_residual", "energy_drift",
+                          "diverged", "common_rms_mm", "common_max_mm", "common_force_err_N"};
 constexpr int kNumColumns = static_cast<int>(sizeof kColumns / sizeof kColumns[0]);
 
 std::string g(double v) {
@@ -55,7 +56,9 @@ void write_csv(const StudyResult& r, const std::string& path) {
         f << c.scenario << "," << coupling_name(c.coupling) << "," << c.iterations << "," << c.substeps << ","
           << c.particles << "," << row.projections() << "," << g(row.time_us) << "," << g(row.time_min_us) << ","
           << g(row.vertex_rms_mm) << "," << g(row.vertex_max_mm) << "," << g(row.force_err_N) << ","
-          << g(row.residual_m) << "," << g(row.reference_residual_m) << "," << g(row.energy_drift_J) << "\n";
+          << g(row.residual_m) << "," << g(row.reference_residual_m) << "," << g(row.energy_drift_J) << ","
+          << (row.diverged ? 1 : 0) << "," << g(row.common_rms_mm) << "," << g(row.common_max_mm) << ","
+          << g(row.common_force_err_N) << "\n";
     }
     if (!f) throw std::runtime_error(path + ": write failed");
 }
@@ -107,6 +110,12 @@ std::vector<Row> read_csv(const std::string& path) {
         r.residual_m = num(11);
         r.reference_residual_m = num(12);
         r.energy_drift_J = num(13);
+        const int diverged = whole(14);
+        if (diverged > 1) throw std::runtime_error(where + ": diverged = " + cells[14] + ": expected 0 or 1");
+        r.diverged = diverged == 1;
+        r.common_rms_mm = num(15);
+        r.common_max_mm = num(16);
+        r.common_force_err_N = num(17);
         rows.push_back(r);
     }
     return rows;
@@ -145,6 +154,30 @@ std::vector<Group> groups_of(const StudyResult& r) {
         if (!seen) out.push_back({row.config.scenario, row.config.coupling, row.config.particles});
     }
     return out;
+}
+
+// Groups of the particle series (rows with common errors), by scenario then count.
+std::vector<Group> particle_groups(const StudyResult& r) {
+    std::vector<Group> out;
+    for (const Group& gr : groups_of(r))
+        for (const Row& row : r.rows)
+            if (row.config.scenario == gr.scenario && row.config.coupling == gr.coupling &&
+                row.config.particles == gr.particles && std::isfinite(row.common_rms_mm)) {
+                out.push_back(gr);
+                break;
+            }
+    std::stable_sort(out.begin(), out.end(), [](const Group& a, const Group& b) {
+        return a.scenario != b.scenario ? a.scenario < b.scenario : a.particles < b.particles;
+    });
+    return out;
+}
+
+// The settings the particle table lists for each count: n_s = substeps (1x1, 2x2, ...)
+// and the sweep's largest n_s at 1 substep and at the most substeps.
+bool particle_setting(const StudyResult& r, const Config& c) {
+    const int it_hi = *std::max_element(r.spec.iterations.begin(), r.spec.iterations.end());
+    const int sub_hi = *std::max_element(r.spec.substeps.begin(), r.spec.substeps.end());
+    return c.iterations == c.substeps || (c.iterations == it_hi && (c.substeps == 1 || c.substeps == sub_hi));
 }
 
 }  // namespace
@@ -210,6 +243,13 @@ std::string ratio_text(double a, double b) {
     return t;
 }
 
+std::string diverged_text(const Row& iterations, const Row& substeps) {
+    if (iterations.diverged && substeps.diverged) return " (both diverged)";
+    if (iterations.diverged) return " (P x 1 diverged)";
+    if (substeps.diverged) return " (1 x P diverged)";
+    return "";
+}
+
 }  // namespace
 
 void write_markdown(const StudyResult& r, const std::string& command, const std::string& path) {
@@ -222,9 +262,12 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
     std::snprintf(line, sizeof line, "%.0f s wall", r.wall_s);
     f << line << ").\n\n";
     f << "Errors are against each scenario's converged reference (same coupling and particle count, double\n"
-         "precision, many substeps, Richardson-extrapolated in n_s); time is the physics step (OP step with the\n"
-         "coupling, blend, BVH refit), the median over rounds of each run's median step, rounds in shuffled order.\n"
-         "`n_s x substeps` names a setting. Definitions: docs/notes/study.md.\n\n";
+         "precision, Richardson-extrapolated in n_s (from n and 2n) at S/4, S/2 and S substeps, then in the step\n"
+         "at the order those three levels show; see References). The particle counts are also compared with one\n"
+         "common fine reference, the highest count swept (see Particle counts). Time is the physics step (OP step\n"
+         "with the coupling, blend, BVH refit), the median over rounds of each run's median step, rounds in\n"
+         "shuffled order. `n_s x substeps` names a setting; a run marked diverged ended further from the\n"
+         "reference than the object's own size. Definitions: README.md, \"What accuracy costs in time\".\n\n";
 
     // ---- the answer ----
     f << "## At equal cost: n_s = P with 1 substep, or 1 iteration with P substeps?\n\n";
@@ -236,7 +279,9 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
                       e.scenario.c_str(), coupling_name(e.coupling), e.projections, e.iterations->time_us,
                       e.substeps->time_us, e.iterations->vertex_rms_mm, e.substeps->vertex_rms_mm,
                       e.iterations->force_err_N, e.substeps->force_err_N,
-                      ratio_text(e.iterations->vertex_rms_mm, e.substeps->vertex_rms_mm).c_str());
+                      (ratio_text(e.iterations->vertex_rms_mm, e.substeps->vertex_rms_mm) +
+                       diverged_text(*e.iterations, *e.substeps))
+                          .c_str());
         f << line;
     }
     f << "\n";
@@ -290,30 +335,41 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
     f << "\n";
 
     // ---- references ----
-    f << "## References\n\n| scenario | coupling | particles | n_s (and 2 n_s) | substeps | step (us) | residual (m) "
-         "| extrapolation correction (mm) |\n|---|---|---|---|---|---|---|---|\n";
+    f << "## References\n\nEach: n_s extrapolated from n and 2n at S/4, S/2 and S substeps; the observed order p in\n"
+         "the step h = dt/S is log2(|R(S/2) - R(S/4)| / |R(S) - R(S/2)|) (surface RMS), and the reference is\n"
+         "R(S) + (R(S) - R(S/2)) / (2^p - 1) where p >= 1; where p < 1 the levels do not converge in the step\n"
+         "and R(S) is kept, uncertain by about its last level change |R(S) - R(S/2)| (errors near that size are\n"
+         "not resolved). The corrections are the RMS sizes of the two extrapolations.\n\n"
+         "| scenario | coupling | particles | n_s (and 2 n_s) | substeps S | step at 2n, S (us) | residual (m) "
+         "| n_s correction (mm) | order p in h | last level change (mm) | step correction (mm) |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const ReferenceInfo& ref : r.references) {
-        std::snprintf(line, sizeof line, "| %s | %s | %d | %d, %d | %d | %.4g | %.3g | %.3g |\n",
+        std::snprintf(line, sizeof line,
+                      "| %s | %s | %d%s | %d, %d | %d | %.4g | %.3g | %.3g | %.3g%s | %.3g | %.3g |\n",
                       ref.config.scenario.c_str(), coupling_name(ref.config.coupling), ref.config.particles,
-                      ref.config.iterations, 2 * ref.config.iterations, ref.config.substeps, ref.time_us,
-                      ref.residual_m, ref.correction_mm);
+                      ref.common ? " (common)" : "", ref.config.iterations, 2 * ref.config.iterations,
+                      ref.config.substeps, ref.time_us, ref.residual_m, ref.correction_mm, ref.order_h,
+                      ref.converged_in_step ? "" : " (not converged)", ref.level_change_mm, ref.step_correction_mm);
         f << line;
     }
     f << "\n";
 
     // ---- particles ----
-    f << "## Particle counts (haptic constraint; errors against each count's own reference)\n\n"
-         "| scenario | particles | setting | time (us) | vertex RMS (mm) | force err (N) | residual (m) |\n"
-         "|---|---|---|---|---|---|---|\n";
-    for (const Group& gr : groups_of(r)) {
-        bool several = false;
-        for (const Group& o : groups_of(r))
-            several = several || (o.scenario == gr.scenario && o.coupling == gr.coupling && o.particles != gr.particles);
-        if (!several) continue;
-        for (const Row* row : pareto_rows(r, gr.scenario, gr.coupling, gr.particles)) {
-            std::snprintf(line, sizeof line, "| %s | %d | %s (front) | %.4g | %.3g | %.3g | %.3g |\n",
-                          gr.scenario.c_str(), gr.particles, setting(*row).c_str(), row->time_us,
-                          row->vertex_rms_mm, row->force_err_N, row->residual_m);
+    f << "## Particle counts (against one common fine reference)\n\n"
+         "Every count's surface (all counts share the surface mesh) is compared with the converged reference at\n"
+         "the highest count swept, marked (common) under References: the error includes what the particle count\n"
+         "costs. The highest count's own error is then only its n_s and substeps error. Setting: n_s x substeps.\n\n"
+         "| scenario | coupling | particles | setting | time (us) | vertex RMS (mm) | vertex max (mm) | force err (N) "
+         "| own-count vertex RMS (mm) |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const Group& gr : particle_groups(r)) {
+        for (const Row& row : r.rows) {
+            const Config& c = row.config;
+            if (c.scenario != gr.scenario || c.coupling != gr.coupling || c.particles != gr.particles) continue;
+            if (!std::isfinite(row.common_rms_mm) || !particle_setting(r, c)) continue;
+            std::snprintf(line, sizeof line, "| %s | %s | %d | %s | %.4g | %.3g | %.3g | %.3g | %.3g |\n",
+                          gr.scenario.c_str(), coupling_name(gr.coupling), gr.particles, setting(row).c_str(),
+                          row.time_us, row.common_rms_mm, row.common_max_mm, row.common_force_err_N,
+                          row.vertex_rms_mm);
             f << line;
         }
     }
@@ -321,13 +377,14 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
 
     // ---- everything ----
     f << "## Every configuration\n\n| scenario | coupling | n_s | substeps | particles | time (us) | vertex RMS (mm) "
-         "| vertex max (mm) | force err (N) | residual (m) | energy drift (J) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "| vertex max (mm) | force err (N) | residual (m) | energy drift (J) | diverged |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row& row : r.rows) {
         const Config& c = row.config;
-        std::snprintf(line, sizeof line, "| %s | %s | %d | %d | %d | %.4g | %.3g | %.3g | %.3g | %.3g | %.3g |\n",
+        std::snprintf(line, sizeof line, "| %s | %s | %d | %d | %d | %.4g | %.3g | %.3g | %.3g | %.3g | %.3g | %s |\n",
                       c.scenario.c_str(), coupling_name(c.coupling), c.iterations, c.substeps, c.particles,
                       row.time_us, row.vertex_rms_mm, row.vertex_max_mm, row.force_err_N, row.residual_m,
-                      row.energy_drift_J);
+                      row.energy_drift_J, row.diverged ? "yes" : "");
         f << line;
     }
     if (!f) throw std::runtime_error(path + ": write failed");
@@ -337,11 +394,20 @@ namespace {
 
 // One panel: every setting of a scenario, coupling and particle count (grey), the
 // iterations series (1 substep), the substeps series (n_s 1) and the Pareto front.
-report::Image panel(const StudyResult& r, const Group& gr, const std::vector<Group>& extra_counts) {
+enum class Metric { Vertex, Force };
+
+double metric_of(const Row& row, Metric m) { return m == Metric::Vertex ? row.vertex_rms_mm : row.force_err_N; }
+// The particle series' value: against the common fine reference where the row has one.
+double common_metric_of(const Row& row, Metric m) {
+    const double v = m == Metric::Vertex ? row.common_rms_mm : row.common_force_err_N;
+    return std::isfinite(v) ? v : metric_of(row, m);
+}
+
+report::Image panel(const StudyResult& r, const Group& gr, const std::vector<Group>& extra_counts, Metric m) {
     report::PlotSpec p;
     p.title = gr.scenario + ", " + coupling_name(gr.coupling) + ", " + std::to_string(gr.particles) + " particles";
     p.x_label = "time per step (us)";
-    p.y_label = "vertex RMS error (mm)";
+    p.y_label = m == Metric::Vertex ? "vertex RMS error (mm)" : "device force error (N, RMS)";
     p.log_x = p.log_y = true;
     p.width = 620;
     p.height = 440;
@@ -362,23 +428,32 @@ report::Image panel(const StudyResult& r, const Group& gr, const std::vector<Gro
         const Config& c = row.config;
         if (c.scenario != gr.scenario || c.coupling != gr.coupling || c.particles != gr.particles) continue;
         all.x.push_back(row.time_us);
-        all.y.push_back(row.vertex_rms_mm);
+        all.y.push_back(metric_of(row, m));
         if (c.substeps == 1) {
             its.x.push_back(row.time_us);
-            its.y.push_back(row.vertex_rms_mm);
+            its.y.push_back(metric_of(row, m));
         }
         if (c.iterations == 1) {
             subs.x.push_back(row.time_us);
-            subs.y.push_back(row.vertex_rms_mm);
+            subs.y.push_back(metric_of(row, m));
         }
     }
     report::Series front{"Pareto front", {}, {}, report::Color{0, 0, 0}};
     front.markers = true;
     front.marker_radius = 4.0;
     front.line_width = 1.2;
-    for (const Row* row : pareto_rows(r, gr.scenario, gr.coupling, gr.particles)) {
-        front.x.push_back(row->time_us);
-        front.y.push_back(row->vertex_rms_mm);
+    {
+        std::vector<double> x, y;
+        for (const Row& row : r.rows)
+            if (row.config.scenario == gr.scenario && row.config.coupling == gr.coupling &&
+                row.config.particles == gr.particles) {
+                x.push_back(row.time_us);
+                y.push_back(metric_of(row, m));
+            }
+        for (std::size_t i : report::pareto_front(x, y)) {
+            front.x.push_back(x[i]);
+            front.y.push_back(y[i]);
+        }
     }
     p.series = {all, its, subs};
     // the particle knob: one point per count at the iteration count nearest 8, 1 substep
@@ -395,11 +470,11 @@ report::Image panel(const StudyResult& r, const Group& gr, const std::vector<Gro
             const Row* row = find_row(r, c.scenario, c.coupling, c.particles, it, 1);
             if (!row) continue;
             parts.x.push_back(row->time_us);
-            parts.y.push_back(row->vertex_rms_mm);
+            parts.y.push_back(common_metric_of(*row, m));
             if (parts.label.size() > 10) parts.label += ',';
             parts.label += std::to_string(c.particles);
         }
-        parts.label += " (n_s " + std::to_string(it) + ")";
+        parts.label += " (n_s " + std::to_string(it) + ", vs " + std::to_string(counts.back().particles) + ")";
         p.series.push_back(parts);
     }
     p.series.push_back(front);
@@ -418,13 +493,12 @@ void write_plot(const StudyResult& r, const std::string& path) {
         std::vector<Group> extra;
         for (const Group& o : groups)
             if (o.scenario == gr.scenario && o.coupling == gr.coupling && o.particles != gr.particles) extra.push_back(o);
-        row.push_back(panel(r, gr, extra));
-        if (row.size() == 3) {
-            rows.push_back(report::stack_horizontally(row));
-            row.clear();
-        }
+        // left: vertex error; right: device force error (coupled scenarios only)
+        row.push_back(panel(r, gr, extra, Metric::Vertex));
+        if (find_scenario(gr.scenario).coupled()) row.push_back(panel(r, gr, extra, Metric::Force));
+        rows.push_back(report::stack_horizontally(row));
+        row.clear();
     }
-    if (!row.empty()) rows.push_back(report::stack_horizontally(row));
     if (rows.empty()) throw std::runtime_error(path + ": no rows to plot");
     report::write_png(report::stack_vertically(rows), path);
 }

@@ -24,6 +24,7 @@ SweepSpec quick_spec() {
     SweepSpec s = full_spec();
     s.iterations = {1, 4, 16};
     s.substeps = {1, 4, 16};
+    s.reference_iterations = 32;
     s.reference_substeps_divisor = 4;
     s.timing_rounds = 3;
     s.particle_counts = 2;  // bunny: 80 and 40
@@ -90,26 +91,67 @@ std::vector<Config> configurations(const SweepSpec& s) {
     return out;
 }
 
-Row compare(const Config& c, const Trace& run, const Trace& ref) {
+namespace {
+
+struct Errors {
+    double rms_mm = 0.0, max_mm = 0.0, force_N = 0.0;
+};
+
+// Surface RMS and max over vertices and window steps, RMS force error over window steps.
+Errors errors_of(const Trace& run, const Trace& ref) {
     if (run.surfaces.size() != ref.surfaces.size() || run.forces_N.size() != ref.forces_N.size())
         throw std::invalid_argument("compare: the run has " + std::to_string(run.surfaces.size()) +
                                     " window steps, the reference " + std::to_string(ref.surfaces.size()));
-    Row r;
-    r.config = c;
-    r.config.particles = run.particles;
+    Errors e;
     double sum2 = 0.0, max = 0.0;
     std::size_t count = 0;
     for (std::size_t k = 0; k < run.surfaces.size(); ++k) {
-        const PointError e = point_error(run.surfaces[k], ref.surfaces[k]);
-        sum2 += e.rms_m * e.rms_m * static_cast<double>(run.surfaces[k].size());
+        if (run.surfaces[k].size() != ref.surfaces[k].size())
+            throw std::invalid_argument("compare: the run's surface has " + std::to_string(run.surfaces[k].size()) +
+                                        " vertices, the reference's " + std::to_string(ref.surfaces[k].size()));
+        const PointError p = point_error(run.surfaces[k], ref.surfaces[k]);
+        sum2 += p.rms_m * p.rms_m * static_cast<double>(run.surfaces[k].size());
         count += run.surfaces[k].size();
-        max = std::max(max, e.max_m);
+        max = std::isfinite(p.max_m) ? std::max(max, p.max_m) : p.max_m;
+        if (!std::isfinite(max)) break;
     }
-    r.vertex_rms_mm = count ? 1e3 * std::sqrt(sum2 / static_cast<double>(count)) : 0.0;
-    r.vertex_max_mm = 1e3 * max;
+    e.rms_mm = count ? 1e3 * std::sqrt(sum2 / static_cast<double>(count)) : 0.0;
+    e.max_mm = 1e3 * max;
     double f2 = 0.0;
     for (std::size_t k = 0; k < run.forces_N.size(); ++k) f2 += (run.forces_N[k] - ref.forces_N[k]).squaredNorm();
-    r.force_err_N = run.forces_N.empty() ? 0.0 : std::sqrt(f2 / static_cast<double>(run.forces_N.size()));
+    e.force_N = run.forces_N.empty() ? 0.0 : std::sqrt(f2 / static_cast<double>(run.forces_N.size()));
+    return e;
+}
+
+// Diagonal of the bounding box of the reference's first window surface (mm).
+double size_mm(const Trace& ref) {
+    if (ref.surfaces.empty() || ref.surfaces.front().empty()) return 0.0;
+    Vec3 lo = ref.surfaces.front().front(), hi = lo;
+    for (const Vec3& p : ref.surfaces.front()) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    return 1e3 * (hi - lo).norm();
+}
+
+}  // namespace
+
+void compare_common(Row& r, const Trace& run, const Trace& ref) {
+    const Errors e = errors_of(run, ref);
+    r.common_rms_mm = e.rms_mm;
+    r.common_max_mm = e.max_mm;
+    r.common_force_err_N = e.force_N;
+}
+
+Row compare(const Config& c, const Trace& run, const Trace& ref) {
+    const Errors e = errors_of(run, ref);
+    Row r;
+    r.config = c;
+    r.config.particles = run.particles;
+    r.vertex_rms_mm = e.rms_mm;
+    r.vertex_max_mm = e.max_mm;
+    r.force_err_N = e.force_N;
+    r.diverged = !std::isfinite(e.max_mm) || !std::isfinite(e.force_N) || e.max_mm > size_mm(ref);
     r.residual_m = run.residual_m;
     r.reference_residual_m = ref.residual_m;
     r.energy_drift_J = (run.energy_end_J - run.energy_start_J) - (ref.energy_end_J - ref.energy_start_J);
@@ -137,29 +179,74 @@ std::string describe(const Config& c) {
 
 }  // namespace
 
-Trace reference_trace(const Config& c, int iterations, int substeps, double* correction_mm) {
-    const Scenario& sc = find_scenario(c.scenario);
-    Config lo = c, hi = c;
-    lo.iterations = iterations;
-    hi.iterations = 2 * iterations;
-    lo.substeps = hi.substeps = substeps;
-    const Trace a = run_config(sc, lo);
-    Trace t = run_config(sc, hi);
-    // error ~ C / n: T(∞) ≈ 2 T(2n) - T(n)
+namespace {
+
+// T(2n) + (T(2n) - T(n)) = 2 T(2n) - T(n): error ~ C / n removed (surfaces, forces,
+// energies); T(2n)'s residual and times. Returns the correction's RMS over vertices (mm).
+double extrapolate(Trace& hi, const Trace& lo, double factor) {
     double sum2 = 0.0;
     std::size_t count = 0;
-    for (std::size_t k = 0; k < t.surfaces.size(); ++k)
-        for (std::size_t v = 0; v < t.surfaces[k].size(); ++v) {
-            const Vec3 d = t.surfaces[k][v] - a.surfaces[k][v];
-            t.surfaces[k][v] += d;
+    for (std::size_t k = 0; k < hi.surfaces.size(); ++k)
+        for (std::size_t v = 0; v < hi.surfaces[k].size(); ++v) {
+            const Vec3 d = factor * (hi.surfaces[k][v] - lo.surfaces[k][v]);
+            hi.surfaces[k][v] += d;
             sum2 += d.squaredNorm();
             ++count;
         }
-    for (std::size_t k = 0; k < t.forces_N.size(); ++k) t.forces_N[k] = 2.0 * t.forces_N[k] - a.forces_N[k];
-    t.energy_start_J = 2.0 * t.energy_start_J - a.energy_start_J;
-    t.energy_end_J = 2.0 * t.energy_end_J - a.energy_end_J;
-    if (correction_mm) *correction_mm = count ? 1e3 * std::sqrt(sum2 / static_cast<double>(count)) : 0.0;
-    return t;
+    for (std::size_t k = 0; k < hi.forces_N.size(); ++k) hi.forces_N[k] += factor * (hi.forces_N[k] - lo.forces_N[k]);
+    hi.energy_start_J += factor * (hi.energy_start_J - lo.energy_start_J);
+    hi.energy_end_J += factor * (hi.energy_end_J - lo.energy_end_J);
+    return count ? 1e3 * std::sqrt(sum2 / static_cast<double>(count)) : 0.0;
+}
+
+double surface_rms_mm(const Trace& a, const Trace& b) {
+    double sum2 = 0.0;
+    std::size_t count = 0;
+    for (std::size_t k = 0; k < a.surfaces.size(); ++k)
+        for (std::size_t v = 0; v < a.surfaces[k].size(); ++v) {
+            sum2 += (a.surfaces[k][v] - b.surfaces[k][v]).squaredNorm();
+            ++count;
+        }
+    return count ? 1e3 * std::sqrt(sum2 / static_cast<double>(count)) : 0.0;
+}
+
+// 2 T(2n, s) - T(n, s)
+Trace extrapolated_in_iterations(const Scenario& sc, Config c, int n, int s, double* correction_mm) {
+    c.substeps = s;
+    c.iterations = n;
+    const Trace lo = run_config(sc, c);
+    c.iterations = 2 * n;
+    Trace hi = run_config(sc, c);
+    const double corr = extrapolate(hi, lo, 1.0);
+    if (correction_mm) *correction_mm = corr;
+    return hi;
+}
+
+}  // namespace
+
+Trace reference_trace(const Config& c, int iterations, int substeps, double* correction_mm, ReferenceStats* stats) {
+    if (substeps < 4 || substeps % 4 != 0)
+        throw std::invalid_argument("reference substeps = " + std::to_string(substeps) + ": must be a multiple of 4");
+    if (iterations < 1) throw std::invalid_argument("reference iterations = " + std::to_string(iterations));
+    const Scenario& sc = find_scenario(c.scenario);
+    ReferenceStats st;
+    const Trace r4 = extrapolated_in_iterations(sc, c, iterations, substeps / 4, nullptr);
+    const Trace r2 = extrapolated_in_iterations(sc, c, iterations, substeps / 2, nullptr);
+    Trace r1 = extrapolated_in_iterations(sc, c, iterations, substeps, &st.correction_mm);
+    // error ~ C h^p in the step h = dt / S: observed p from the three levels (surface RMS),
+    // then R(∞) ≈ R(S) + (R(S) - R(S/2)) / (2^p - 1) where the levels converge (p ≥ 1).
+    // Where they do not (the bunny's proxy hands the contact between faces at a skin of
+    // 0.01 mm: its answer moves by about that at every halving), R(S) is kept as it is.
+    const double d_coarse = surface_rms_mm(r2, r4), d_fine = surface_rms_mm(r1, r2);
+    st.level_change_mm = d_fine;
+    double p = (d_fine > 0.0 && d_coarse > 0.0) ? std::log2(d_coarse / d_fine) : 0.0;
+    if (!std::isfinite(p)) p = 0.0;
+    st.order_h = p;
+    st.converged_in_step = p >= 1.0;
+    if (st.converged_in_step) st.step_correction_mm = extrapolate(r1, r2, 1.0 / (std::pow(2.0, std::min(p, 4.0)) - 1.0));
+    if (correction_mm) *correction_mm = st.correction_mm;
+    if (stats) *stats = st;
+    return r1;
 }
 
 namespace {
@@ -175,23 +262,48 @@ StudyResult run_study(const SweepSpec& spec, const Progress& progress) {
     StudyResult result;
     result.spec = spec;
     const std::vector<Config> configs = configurations(spec);
+    // the common fine reference of each scenario whose particle count is swept: the
+    // particle series' coupling at the highest count swept (all counts share the surface)
+    std::map<std::string, Config> common;  // scenario -> its highest-count configuration
+    for (const Config& c : configs) {
+        bool several = false;
+        for (const Config& o : configs)
+            several = several || (o.scenario == c.scenario && o.coupling == c.coupling && o.particles != c.particles);
+        if (!several) continue;
+        auto it = common.find(c.scenario);
+        if (it == common.end() || c.particles > it->second.particles) common[c.scenario] = c;
+    }
+    auto in_particle_series = [&](const Config& c) {
+        const auto it = common.find(c.scenario);
+        return it != common.end() && it->second.coupling == c.coupling;
+    };
     std::map<Key, std::size_t> ref_index;
     std::vector<Trace> refs;
     for (const Config& c : configs) {
         if (ref_index.count(key_of(c))) continue;
         Config rc = c;
         rc.iterations = spec.reference_iterations;
-        rc.substeps = std::max(1, find_scenario(c.scenario).reference_substeps / spec.reference_substeps_divisor);
+        const int s = find_scenario(c.scenario).reference_substeps / spec.reference_substeps_divisor;
+        rc.substeps = std::max(4, s - s % 4);
         ref_index[key_of(c)] = refs.size();
         refs.push_back(Trace{});
-        result.references.push_back(ReferenceInfo{rc, 0.0, 0.0});
+        ReferenceInfo info{rc, 0.0, 0.0};
+        const auto cm = common.find(c.scenario);
+        info.common = cm != common.end() && key_of(cm->second) == key_of(c);
+        result.references.push_back(info);
     }
     const int total = static_cast<int>(refs.size() + configs.size() * static_cast<std::size_t>(spec.timing_rounds));
     int done = 0;
     // references first (each once: their time is reported, not compared)
     for (std::size_t k = 0; k < refs.size(); ++k) {
         ReferenceInfo& info = result.references[k];
-        refs[k] = reference_trace(info.config, info.config.iterations, info.config.substeps, &info.correction_mm);
+        ReferenceStats st;
+        refs[k] = reference_trace(info.config, info.config.iterations, info.config.substeps, nullptr, &st);
+        info.correction_mm = st.correction_mm;
+        info.order_h = st.order_h;
+        info.step_correction_mm = st.step_correction_mm;
+        info.level_change_mm = st.level_change_mm;
+        info.converged_in_step = st.converged_in_step;
         info.time_us = mean(refs[k].step_us);
         info.residual_m = refs[k].residual_m;
         info.config.particles = refs[k].particles;
@@ -209,7 +321,11 @@ StudyResult run_study(const SweepSpec& spec, const Progress& progress) {
         for (std::size_t idx : order) {
             const Config& c = configs[idx];
             const Trace t = run_config(find_scenario(c.scenario), c);
-            if (round == 0) result.rows[idx] = compare(c, t, refs[ref_index.at(key_of(c))]);
+            if (round == 0) {
+                result.rows[idx] = compare(c, t, refs[ref_index.at(key_of(c))]);
+                if (in_particle_series(c))
+                    compare_common(result.rows[idx], t, refs[ref_index.at(key_of(common.at(c.scenario)))]);
+            }
             times[idx].push_back(median(t.step_us));
             if (progress) progress(++done, total, describe(c));
         }
