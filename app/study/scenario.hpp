@@ -29,8 +29,8 @@ struct Scenario {
     double window_start_s = 0.0;  ///< measurement window [start, end] (s)
     double end_s = 0.0;           ///< the run stops here
     std::vector<int> particles;   ///< particle counts swept; the first is the scene's own
-    /// Substeps of the converged reference in the full study. The presses converge in the
-    /// step within 1e-3 mm by 128; the sag's error falls only as h², so it takes 256.
+    /// Substeps S of the converged reference in the full study (reference_trace runs S/4,
+    /// S/2 and S and extrapolates in the step): presses 128, the sag 256.
     int reference_substeps = 128;
     bool coupled() const { return kind == Kind::Press; }
 };

@@ -25,7 +25,7 @@ SweepSpec quick_spec() {
     s.iterations = {1, 4, 16};
     s.substeps = {1, 4, 16};
     s.reference_iterations = 32;
-    s.reference_substeps_divisor = 4;
+    s.reference_substeps_divisor = 2;
     s.timing_rounds = 3;
     s.particle_counts = 2;  // bunny: 80 and 40
     return s;

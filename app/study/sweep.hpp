@@ -38,7 +38,7 @@ struct SweepSpec {
 /// The full study: all three scenarios, every knob value above.
 SweepSpec full_spec();
 /// The quick study: n_s 1, 4, 16; substeps 1, 4, 16; bunny at 80 and 40 particles;
-/// references at a quarter of the full substeps and n_s 32 (and 64); 3 rounds.
+/// references at half the full substeps and n_s 32 (and 64); 3 rounds.
 SweepSpec quick_spec();
 /// "" or what is wrong ("iterations = 0: must be at least 1", unknown scenario, ...).
 std::string spec_problem(const SweepSpec& spec);
