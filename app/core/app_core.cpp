@@ -362,12 +362,7 @@ void AppCore::poll() {
     }
     if (now - last_probe_s_ >= 1.0 &&  // once a second, on the worker (tens of ms on the bunny)
         probe_state_.position_m.size() == static_cast<std::size_t>(model_copy_.num_particles())) {
-        probe_job_.generation = generation_;
-        probe_job_.model = model_copy_;
-        probe_job_.state = probe_state_;
-        probe_job_.live = params_.solver;
-        probe_job_.contact.coupling = params_.coupling;
-        probe_job_.contact.contact = probe_contact_;
+        fill_probe_job();
         if (probe_worker_->submit(probe_job_)) last_probe_s_ = now;  // busy: try next frame
     }
     if (const ProbeResult& r = probe_worker_->latest(); r.job > 0 && r.generation == generation_) {
@@ -383,14 +378,18 @@ void AppCore::poll() {
     }
 }
 
-void AppCore::measure_accuracy() {
-    if (probe_state_.position_m.size() != static_cast<std::size_t>(model_copy_.num_particles())) return;
+void AppCore::fill_probe_job() {
     probe_job_.generation = generation_;
     probe_job_.model = model_copy_;
     probe_job_.state = probe_state_;
     probe_job_.live = params_.solver;
     probe_job_.contact.coupling = params_.coupling;
     probe_job_.contact.contact = probe_contact_;
+}
+
+void AppCore::measure_accuracy() {
+    if (probe_state_.position_m.size() != static_cast<std::size_t>(model_copy_.num_particles())) return;
+    fill_probe_job();
     accuracy_ = probe_.measure(probe_job_, accuracy_reference_);
     accuracy_valid_ = true;
 }

@@ -157,6 +157,8 @@ public:
     const study::ProbeSettings& accuracy_reference() const { return accuracy_reference_; }
 
 private:
+    /// The probe's job from the latest copy of the model, state, solver and contact.
+    void fill_probe_job();
     struct TickView {
         double time_s = 0.0;
         Vec3 device_m = Vec3::Zero(), proxy_m = Vec3::Zero(), particle_m = Vec3::Zero(), force_N = Vec3::Zero();
