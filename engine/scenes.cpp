@@ -323,6 +323,13 @@ void read_device(TableReader& r, DeviceDesc& d, const fs::path& dir) {
                                "' (only the real SPIDAR-G6, kind 'spidar', has a port)");
         d.port = *port;
     }
+    if (const auto v = r.integer("reply_timeout_us")) {
+        if (d.kind != K::Spidar)
+            r.fail("reply_timeout_us", std::string("conflicts with device.kind = '") + to_string(d.kind) +
+                                           "' (only the real SPIDAR-G6, kind 'spidar', has board replies)");
+        if (*v < 0 || *v > 100000) r.fail("reply_timeout_us", "must be in [0, 100000] us (0 = automatic)");
+        d.reply_timeout_us = static_cast<long>(*v);
+    }
     if (d.kind == K::Trajectory && d.trajectory.empty())
         r.fail("trajectory", "is required with device.kind = 'trajectory'");
     if (d.kind != K::Trajectory && d.kind != K::SpidarSim && !d.trajectory.empty())

@@ -33,6 +33,10 @@ struct DeviceDesc {
     /// SPIDAR-G6 frame (spidar-sim, spidar): a name in assets/spidar/ or an absolute .toml path
     std::string frame = "X5";
     std::string port;             ///< spidar: the serial port ("" = probe every port)
+    /// spidar: the longest wait for a tick's board replies (us); 0 = the driver's automatic
+    /// budget (600 us plus each further board's wire time). Raise it for a USB adapter with
+    /// a slow latency timer.
+    long reply_timeout_us = 0;
     double haptic_rate_hz = 1000.0;
 };
 

@@ -29,8 +29,9 @@ std::string kinds_text() {
 
 /// The UART boards on `port`, or on the first serial port where they answer when `port` is
 /// empty. DeviceError naming the port(s) and what each said.
-std::unique_ptr<SpidarUart> open_spidar_boards(const std::string& port) {
+std::unique_ptr<SpidarUart> open_spidar_boards(const std::string& port, long reply_timeout_us) {
     SpidarUartOptions o;
+    o.reply_timeout_us = reply_timeout_us;
     if (!port.empty()) {
         o.port = port;
         try {
@@ -79,6 +80,7 @@ DeviceRequest device_request(const DeviceDesc& d, Trajectory path) {
     q.trajectory = std::move(path);
     q.frame = d.frame;
     q.port = d.port;
+    q.reply_timeout_us = d.reply_timeout_us;
     return q;
 }
 
@@ -143,7 +145,7 @@ std::unique_ptr<Device> make_device(const DeviceRequest& q) {
                         "scene position (m) where the grip is held at calibration (e.g. above the object's top)");
             }
             if (!centre.allFinite()) throw DeviceError("device 'spidar': the frame centre is not finite");
-            std::unique_ptr<SpidarIo> io = open_spidar_boards(q.port);
+            std::unique_ptr<SpidarIo> io = open_spidar_boards(q.port, q.reply_timeout_us);
             SpidarDeviceSettings ds;
             ds.centre_m = centre;
             return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);

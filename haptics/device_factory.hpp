@@ -48,6 +48,8 @@ struct DeviceRequest {
     bool centre_at_start = true;
     /// Serial port of the real SPIDAR-G6 ("spidar"), e.g. "/dev/ttyUSB0"; "" = probe.
     std::string port;
+    /// Real SPIDAR-G6: the longest wait for a tick's board replies (us); 0 = automatic.
+    long reply_timeout_us = 0;
 };
 
 /// The kinds make_device knows, in the order above.

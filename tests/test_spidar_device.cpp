@@ -387,7 +387,9 @@ std::string scene_error(const std::string& device_table) {
     try {
         const Scene s = load_scene_file(p.string());
         fs::remove(p);
-        return "ok frame=" + s.device.frame + " port=" + s.device.port + " kind=" + to_string(s.device.kind);
+        std::string ok = "ok frame=" + s.device.frame + " port=" + s.device.port + " kind=" + to_string(s.device.kind);
+        if (s.device.reply_timeout_us != 0) ok += " reply=" + std::to_string(s.device.reply_timeout_us);
+        return ok;
     } catch (const SceneError& e) {
         fs::remove(p);
         return e.what();
@@ -406,6 +408,14 @@ TEST(SpidarScene, DeviceFrameAndPortKeys) {
     EXPECT_NE(e.find("conflicts with device.kind = 'trajectory'"), std::string::npos) << e;
     e = scene_error("kind = \"spidar-sim\"\nport = \"/dev/ttyUSB0\"\n");
     EXPECT_NE(e.find("device.port"), std::string::npos) << e;
+    // the real device's reply budget: in range, and only for the real device
+    EXPECT_EQ(scene_error("kind = \"spidar\"\nport = \"/dev/ttyUSB0\"\nreply_timeout_us = 2500\n"),
+              "ok frame=X5 port=/dev/ttyUSB0 kind=spidar reply=2500");
+    e = scene_error("kind = \"spidar\"\nreply_timeout_us = 200000\n");
+    EXPECT_NE(e.find("device.reply_timeout_us"), std::string::npos) << e;
+    EXPECT_NE(e.find("[0, 100000]"), std::string::npos) << e;
+    e = scene_error("kind = \"spidar-sim\"\nreply_timeout_us = 2500\n");
+    EXPECT_NE(e.find("conflicts with device.kind = 'spidar-sim'"), std::string::npos) << e;
     e = scene_error("kind = \"spidar-sim\"\nframe = \"no/such.toml\"\n");
     EXPECT_NE(e.find("no such frame file"), std::string::npos) << e;
 }

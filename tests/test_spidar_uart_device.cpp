@@ -176,6 +176,16 @@ TEST(SpidarUartDevice, AMissingPortIsADeviceErrorNamingIt) {
     }
 }
 
+TEST(SpidarUartDevice, TheReplyBudgetReachesTheDriver) {
+    SpidarBoardEmulator emu(SpidarBoardEmulator::Options{});
+    DeviceRequest q = spidar_request(emu.port());
+    q.reply_timeout_us = 2500;  // a slow USB adapter
+    const std::unique_ptr<Device> device = make_device(q);
+    auto* spidar = dynamic_cast<SpidarDevice*>(device.get());
+    ASSERT_NE(spidar, nullptr);
+    EXPECT_NE(spidar->io().describe().find("reply timeout 2500"), std::string::npos) << spidar->io().describe();
+}
+
 TEST(SpidarUartDevice, TwoBoardsAreNotASpidarG6) {
     SpidarBoardEmulator::Options o;
     o.boards = {{1, uart::kB5mModel}, {2, uart::kB5mModel}};
