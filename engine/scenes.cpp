@@ -408,31 +408,36 @@ Scene load_scene_file(const std::string& path) {
     return scene;
 }
 
-std::vector<std::string> shipped_scene_names() {
+std::vector<std::string> asset_toml_names(const std::string& subdir) {
     std::vector<std::string> names;
-    const fs::path dir = fs::path(asset_dir()) / "scenes";
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir, ec))
+    for (const auto& e : fs::directory_iterator(fs::path(asset_dir()) / subdir, ec))
         if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
     std::sort(names.begin(), names.end());
     return names;
 }
 
-Scene find_scene(const std::string& name_or_path) {
+std::string find_asset_toml(const std::string& name_or_path, const std::string& subdir, const std::string& what) {
     const bool is_path = name_or_path.find('/') != std::string::npos ||
                          fs::path(name_or_path).extension() == ".toml";
-    if (is_path) return load_scene_file(name_or_path);
-    const fs::path p = fs::path(asset_dir()) / "scenes" / (name_or_path + ".toml");
-    if (fs::exists(p)) return load_scene_file(p.string());
-    const std::vector<std::string> names = shipped_scene_names();
+    if (is_path) return name_or_path;
+    const fs::path p = fs::path(asset_dir()) / subdir / (name_or_path + ".toml");
+    if (fs::exists(p)) return p.string();
+    const std::vector<std::string> names = asset_toml_names(subdir);
     if (names.empty())
-        throw SceneError("unknown scene '" + name_or_path + "': there are no scenes in " + asset_dir() +
-                         "/scenes (is OPH_ASSET_DIR right?)");
-    std::string msg = "unknown scene '" + name_or_path + "' (shipped scenes:";
+        throw SceneError("unknown " + what + " '" + name_or_path + "': there are no " + what + "s in " + asset_dir() + "/" +
+                         subdir + " (is OPH_ASSET_DIR right?)");
+    std::string msg = "unknown " + what + " '" + name_or_path + "' (shipped:";
     for (const std::string& n : names) msg += " " + n;
     msg += "; or give a path to a .toml file)";
     if (const std::string c = closest(name_or_path, names); !c.empty()) msg += " did you mean '" + c + "'?";
     throw SceneError(msg);
+}
+
+std::vector<std::string> shipped_scene_names() { return asset_toml_names("scenes"); }
+
+Scene find_scene(const std::string& name_or_path) {
+    return load_scene_file(find_asset_toml(name_or_path, "scenes", "scene"));
 }
 
 std::vector<Model> build_models(const Scene& scene) {

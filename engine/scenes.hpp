@@ -86,6 +86,13 @@ void fit_mesh(TriMesh& mesh, double height_m, const Vec3& base_m);
 /// Names of the scenes shipped in assets/scenes/ (file stems), sorted.
 std::vector<std::string> shipped_scene_names();
 
+/// The stems of the .toml files in assets/<subdir>, sorted ("scenes", "spidar").
+std::vector<std::string> asset_toml_names(const std::string& subdir);
+/// `name_or_path` itself when it is a path (has a '/' or ends in .toml), else
+/// assets/<subdir>/<name>.toml when that exists; else SceneError "unknown <what> 'NAME'
+/// (shipped: ...)" with the closest shipped name.
+std::string find_asset_toml(const std::string& name_or_path, const std::string& subdir, const std::string& what);
+
 /// Parses and validates a scene file, loading its meshes. Throws SceneError.
 Scene load_scene_file(const std::string& path);
 

@@ -27,6 +27,15 @@ std::string kinds_text() {
     return s;
 }
 
+/// The frame a SPIDAR request names; DeviceError naming the kind and the frame.
+SpidarFrame frame_of(const DeviceRequest& q) {
+    try {
+        return find_spidar_frame(q.frame);
+    } catch (const SceneError& e) {
+        throw DeviceError("device '" + q.kind + "': frame = '" + q.frame + "': " + e.what());
+    }
+}
+
 /// The UART boards on `port`, or on the first serial port where they answer when `port` is
 /// empty. DeviceError naming the port(s) and what each said.
 std::unique_ptr<SpidarUart> open_spidar_boards(const std::string& port, long reply_timeout_us) {
@@ -100,12 +109,7 @@ std::unique_ptr<Device> make_device(const DeviceRequest& q) {
             return std::make_unique<SimulatedHand>(q.trajectory, q.hand, virtual_capabilities("simulated hand"));
         }
         if (q.kind == "spidar-sim") {
-            SpidarFrame frame;
-            try {
-                frame = find_spidar_frame(q.frame);
-            } catch (const SceneError& e) {
-                throw DeviceError(std::string("device 'spidar-sim': frame = '") + q.frame + "': " + e.what());
-            }
+            SpidarFrame frame = frame_of(q);
             SimulatedHand::Target scene_target;
             if (live) {
                 scene_target = q.target;
@@ -124,12 +128,7 @@ std::unique_ptr<Device> make_device(const DeviceRequest& q) {
             return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);
         }
         if (q.kind == "spidar") {
-            SpidarFrame frame;
-            try {
-                frame = find_spidar_frame(q.frame);
-            } catch (const SceneError& e) {
-                throw DeviceError(std::string("device 'spidar': frame = '") + q.frame + "': " + e.what());
-            }
+            SpidarFrame frame = frame_of(q);
             // The scene position of the frame centre: where the user holds the grip when the
             // device calibrates (at construction).
             Vec3 centre = q.frame_centre_m;

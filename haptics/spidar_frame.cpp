@@ -143,27 +143,10 @@ SpidarFrame load_spidar_frame_file(const std::string& path) {
     return f;
 }
 
-std::vector<std::string> shipped_spidar_frames() {
-    std::vector<std::string> names;
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(fs::path(asset_dir()) / "spidar", ec))
-        if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-    std::sort(names.begin(), names.end());
-    return names;
-}
+std::vector<std::string> shipped_spidar_frames() { return asset_toml_names("spidar"); }
 
 SpidarFrame find_spidar_frame(const std::string& name_or_path) {
-    const bool is_path = name_or_path.find('/') != std::string::npos ||
-                         fs::path(name_or_path).extension() == ".toml";
-    if (is_path) return load_spidar_frame_file(name_or_path);
-    const fs::path p = fs::path(asset_dir()) / "spidar" / (name_or_path + ".toml");
-    if (fs::exists(p)) return load_spidar_frame_file(p.string());
-    const std::vector<std::string> names = shipped_spidar_frames();
-    std::string msg = "unknown SPIDAR frame '" + name_or_path + "' (shipped frames:";
-    for (const std::string& n : names) msg += " " + n;
-    msg += "; or give a path to a .toml file)";
-    if (const std::string c = closest(name_or_path, names); !c.empty()) msg += " did you mean '" + c + "'?";
-    throw SceneError(msg);
+    return load_spidar_frame_file(find_asset_toml(name_or_path, "spidar", "SPIDAR frame"));
 }
 
 }  // namespace oph::haptics
