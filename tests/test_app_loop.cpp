@@ -320,12 +320,15 @@ TEST(AppLoop, MouseTargetNeverTearsUnderAConcurrentWriter) {
         const Vec3 p = t.get();
         ++reads;
         if (p.x() != p.y() || p.y() != p.z()) ++torn;
+        const Vec3 q = t.get_for_loop();  // bounded: a consistent value, maybe the previous one
+        if (q.x() != q.y() || q.y() != q.z()) ++torn;
     }
     writer.join();
     EXPECT_EQ(torn, 0);
     EXPECT_GT(reads, 0);
     EXPECT_EQ(t.get(), Vec3::Constant(199999));
     EXPECT_EQ(t.writes(), 200000u);
+    EXPECT_EQ(t.get_for_loop(), Vec3::Constant(199999));  // no write in progress: the latest
 }
 
 // The window's runtime without the window: the mouse pushes the grip into the bunny through

@@ -127,7 +127,7 @@ TEST(NoAllocation, ThreadedMouseTicksWithLiveCouplingChangesAllocateNothing) {
     haptics::DeviceRequest q;
     q.kind = "spidar-sim";
     app::MouseTarget* m = &mouse;
-    q.target = [m](double) { return m->get(); };
+    q.target = [m](double) { return m->get_for_loop(); };
     auto device = haptics::make_device(q);
     haptics::SessionSettings ss;
     ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;

@@ -110,7 +110,7 @@ void AppCore::build_session(World& world, const AppParams& p) {
         case DeviceKind::HandMouse: {
             q.kind = p.device == DeviceKind::Mouse ? "spidar-sim" : "hand";
             MouseTarget* m = &mouse_;
-            q.target = [m](double) { return m->get(); };  // lock-free: a sequence lock
+            q.target = [m](double) { return m->get_for_loop(); };  // lock-free: a sequence lock
             break;
         }
         case DeviceKind::Spidar: q.kind = "spidar"; break;
