@@ -95,7 +95,9 @@ void HapticSide::set_coupling(const CouplingDesc& coupling) {
 
 TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessage& msg) {
     const auto t0 = std::chrono::steady_clock::now();
-    const double h = 1.0 / settings_.haptic_rate_hz;
+    // the velocities over the time since the last tick (a late tick must not inflate the
+    // damper's term); the nominal period for the first tick or a clock that did not advance
+    const double h = t > previous_time_s_ ? t - previous_time_s_ : 1.0 / settings_.haptic_rate_hz;
     const DeviceSample s = device_.read(t);
     if (s.valid) {
         device_m_ = s.position_m;
@@ -118,6 +120,7 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     device_.set_force(force_N_);
     previous_device_m_ = device_m_;
     previous_proxy_m_ = l;
+    previous_time_s_ = t;
 
     msg.contact = proxy_.in_contact();
     msg.proxy_m = l;
@@ -187,7 +190,9 @@ void PhysicsSide::prepare(const ContactMessage& m) {
     WorldObject& o = object();
     const CouplingDesc& c = settings_.coupling;
     constraint_.active = false;
-    for (Vec3& f : external_force_N_) f.setZero();
+    // only the force-based coupling reads the per-particle forces, and only in contact
+    if (c.kind == CouplingDesc::Kind::ForceBased)
+        for (Vec3& f : external_force_N_) f.setZero();
     if (c.kind == CouplingDesc::Kind::None || !m.contact) return;
     const ContactBinding b = bind_contact(o.model, m.triangle, m.barycentric);
     if (c.kind == CouplingDesc::Kind::ForceBased) {

@@ -103,6 +103,7 @@ private:
     Quat device_orientation_ = Quat::Identity();
     Vec3 previous_proxy_m_ = Vec3::Zero();
     Vec3 previous_device_m_ = Vec3::Zero();
+    double previous_time_s_ = 0.0;    ///< time of the last tick (s): the velocities' interval
 };
 
 class PhysicsSide {
