@@ -38,7 +38,7 @@ PressRun run_press(const Scene& scene, const PressSpec& spec);
 /// (orientations by slerp with the same beta), with `ticks_per_step` haptic ticks between
 /// steps so the proxy settles on each surface. Relaxation changes the path, never the fixed
 /// point, so the force-based coupling, whose dynamics never settle at these gains (the
-/// explicit loop gain k_f dt^2 / m_eff is 20-25 on the paper box), has a well-defined
+/// explicit loop gain k_f dt^2 / m_eff is 8-23 on the paper box, m_eff ~ 1.3 g), has a well-defined
 /// depth that can be compared with the haptic constraint's.
 struct Equilibrium {
     double depth_m = 0.0;          ///< surface depth under the proxy (m), as PressRun's

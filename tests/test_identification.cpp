@@ -64,6 +64,11 @@ TEST(Identification, ForceBasedDepthMatchedByTheConstraintOrReportedSaturated) {
     EXPECT_GT(id.depth_force_m, 0.9 * id.depth_constraint_full_m);
     EXPECT_GE(id.k_c, 0.99);
     EXPECT_LE(id.k_c, 1.0);
+    // at k_f = 300 N/m the force-based depth reaches what the constraint does at k_c = 1:
+    // the saturated branch, reported as such
+    EXPECT_TRUE(id.saturated);
+    EXPECT_GE(id.depth_force_m, id.depth_constraint_full_m - 1e-6);
+    EXPECT_DOUBLE_EQ(id.k_c, 1.0);
     if (!id.saturated) {
         EXPECT_NEAR(id.depth_constraint_m, id.depth_force_m, 0.2e-3);
     }
