@@ -369,10 +369,18 @@ TEST(SpidarFactory, SpidarSimFollowsALiveTarget) {
     q.target = [](double t) { return Vec3(0.5 + 0.01 * t, 1.0, 0.0); };  // 1 cm/s along x
     auto d = make_device(q);
     DeviceSample s;
+    double v_sum = 0.0;
+    int v_n = 0;
     for (int k = 0; k <= 2000; ++k) {
         s = d->read(1e-3 * k);
         d->set_force(Vec3::Zero());
+        if (k > 1000) {
+            v_sum += s.velocity_mps.x();
+            ++v_n;
+        }
     }
+    // over the last second the mean velocity is the target's 1 cm/s (quantisation averages out)
+    EXPECT_NEAR(v_sum / v_n, 0.01, 0.002);
     EXPECT_NEAR(s.position_m.x(), 0.52, 2e-4);
     EXPECT_NEAR(s.position_m.y(), 1.0, 1e-4);
     EXPECT_NEAR(s.velocity_mps.x(), 0.01, 0.05) << "finite-difference velocity, quantised";
