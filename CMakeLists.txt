@@ -27,124 +27,131 @@ find_package(assimp REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(tomlplusplus REQUIRED)
 
-# ---- engine: OP deformation, meshes, particle placement, blending ----------
-file(GLOB OPH_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/engine/*.cpp)
-add_library(oph_engine STATIC ${OPH_ENGINE_SOURCES})
-target_include_directories(oph_engine PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(oph_engine PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE assimp::assimp)
-target_compile_definitions(oph_engine PUBLIC
-  OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets")
-
-# ---- haptics: proxy, couplings, devices, the 1 kHz loop ------------------------
-file(GLOB OPH_HAPTICS_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/haptics/*.cpp)
-add_library(oph_haptics STATIC ${OPH_HAPTICS_SOURCES})
-target_include_directories(oph_haptics PUBLIC ${CMAKE_SOURCE_DIR})
+# ---- modules ---------------------------------------------------------------------------
+# Each module is one folder and one static library. Its include root (build/include/NAME)
+# holds links to that folder's headers only, and it sees other modules' headers only through
+# the modules it links: an #include that points the wrong way fails to compile (the
+# layering.* tests prove it). Only the tests and benchmarks see the whole source tree.
 find_package(Threads REQUIRED)
-target_link_libraries(oph_haptics PUBLIC oph_engine Threads::Threads)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OPH_IMGUI REQUIRED IMPORTED_TARGET imgui)
+pkg_check_modules(OPH_OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(glfw3 REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL GLX)
 
-# ---- headless command line: everything without a window -------------------
-file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
-add_executable(op-haptics-cli ${OPH_CLI_SOURCES})
-target_link_libraries(op-haptics-cli PRIVATE oph_haptics)
+# oph_module(NAME DIR [HEADERS_ONLY] [SOURCES files...] [DEPS ...] [PRIVATE_DEPS ...])
+function(oph_module name dir)
+  cmake_parse_arguments(M "HEADERS_ONLY" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  if(NOT M_SOURCES AND NOT M_HEADERS_ONLY)
+    file(GLOB M_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*.cpp)
+  endif()
+  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*.hpp)
+  set(root ${CMAKE_BINARY_DIR}/include/${name})
+  file(REMOVE_RECURSE ${root})
+  file(MAKE_DIRECTORY ${root}/${dir})
+  foreach(h IN LISTS headers)
+    get_filename_component(leaf ${h} NAME)
+    file(CREATE_LINK ${h} ${root}/${dir}/${leaf} SYMBOLIC)
+  endforeach()
+  if(M_SOURCES)
+    add_library(${name} STATIC ${M_SOURCES})
+    target_include_directories(${name} PUBLIC ${root})
+    target_link_libraries(${name} PUBLIC ${M_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${root})
+    target_link_libraries(${name} INTERFACE ${M_DEPS})
+  endif()
+endfunction()
 
-# ---- report: dependency-free PNG writer and plot renderer -------------------
-file(GLOB OPH_REPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/report/*.cpp)
-add_library(oph_report STATIC ${OPH_REPORT_SOURCES})
-target_include_directories(oph_report PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(op-haptics-cli PRIVATE oph_report)
+# engine: OP deformation, meshes, particle placement, blending, scene files (no devices,
+# no couplings, no GL)
+oph_module(oph_engine engine DEPS Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE_DEPS assimp::assimp)
+target_compile_definitions(oph_engine PRIVATE OPH_SOURCE_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets")
 
-# ---- asset tools (committed, so every asset can be regenerated) -------------
-if(EXISTS ${CMAKE_SOURCE_DIR}/assets/tools/simplify_mesh.cpp)
-  add_executable(oph-simplify-mesh ${CMAKE_SOURCE_DIR}/assets/tools/simplify_mesh.cpp)
-  target_link_libraries(oph-simplify-mesh PRIVATE oph_engine meshoptimizer::meshoptimizer)
-endif()
-if(EXISTS ${CMAKE_SOURCE_DIR}/assets/tools/make_box.cpp)
-  add_executable(oph-make-box ${CMAKE_SOURCE_DIR}/assets/tools/make_box.cpp)
-  target_link_libraries(oph-make-box PRIVATE oph_engine)
-endif()
+# haptics: one module per role (docs/architecture.md)
+oph_module(oph_rt haptics/rt DEPS Threads::Threads)
+oph_module(oph_proxy haptics/proxy DEPS oph_engine)
+oph_module(oph_coupling haptics/coupling DEPS oph_proxy oph_engine)
+oph_module(oph_devices haptics/devices DEPS oph_engine oph_rt)
+oph_module(oph_spidar haptics/devices/spidar DEPS oph_devices oph_rt)
+oph_module(oph_spidar_uart haptics/devices/spidar/uart DEPS oph_spidar)
+oph_module(oph_device_registry haptics/devices/registry DEPS oph_devices oph_coupling PRIVATE_DEPS oph_spidar oph_spidar_uart)
+oph_module(oph_session haptics/session DEPS oph_proxy oph_coupling oph_devices oph_device_registry oph_rt)
+add_library(oph_haptics INTERFACE)  # what a program of the app layer links
+target_link_libraries(oph_haptics INTERFACE oph_session oph_device_registry oph_spidar oph_spidar_uart)
 
-# ---- tests -------------------------------------------------------------------
-if(OPH_BUILD_TESTS)
-  enable_testing()
-  find_package(GTest REQUIRED)
-  file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
-  add_executable(oph_tests ${OPH_TEST_SOURCES})
-  target_link_libraries(oph_tests PRIVATE oph_report)
-  target_link_libraries(oph_tests PRIVATE oph_haptics GTest::gtest GTest::gtest_main)
-  target_compile_definitions(oph_tests PRIVATE
-    OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
-    OPH_CLI_PATH="$<TARGET_FILE:op-haptics-cli>")
-  add_dependencies(oph_tests op-haptics-cli)
-  include(GoogleTest)
-  gtest_discover_tests(oph_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-endif()
-
-# ---- study: what accuracy costs in time (issue 7): sweeps, reference, live probe ----
-file(GLOB OPH_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/study/*.cpp)
-add_library(oph_study STATIC ${OPH_STUDY_SOURCES})
-target_include_directories(oph_study PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(oph_study PUBLIC oph_haptics oph_report)
-target_link_libraries(op-haptics-cli PRIVATE oph_study)
-if(OPH_BUILD_TESTS)
-  target_link_libraries(oph_tests PRIVATE oph_study)
-endif()
-
-# ---- benchmarks --------------------------------------------------------------
-if(OPH_BUILD_BENCHMARKS)
-  find_package(benchmark REQUIRED)
-  # one executable, so ratios between benchmarks are measured in one run
-  file(GLOB OPH_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/bench/*.cpp)
-  add_executable(oph_bench_engine ${OPH_BENCH_SOURCES})
-  target_link_libraries(oph_bench_engine PRIVATE oph_haptics benchmark::benchmark)
-endif()
-
-# ---- render + app core + app shell (issue 6) -----------------------------------
-# app/core: scene load, the parameter-change path, stepping (no GL, no ImGui).
+# app: libraries, then the two programs
+oph_module(oph_report app/report)
+oph_module(oph_experiment app/experiment DEPS oph_haptics)
+oph_module(oph_study app/study DEPS oph_haptics oph_report)
 # render/: the GL 3.3 core renderer, compiled once; its gl* calls are direct prototypes
 # resolved by whichever GL library the executable links: libGL for the window
 # (op-haptics), libOSMesa for snapshots (op-haptics-cli, oph_tests). Never both in one
 # process: they export the same gl* symbols.
-file(GLOB OPH_APP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/core/*.cpp)
-add_library(oph_app_core STATIC ${OPH_APP_CORE_SOURCES})
-target_link_libraries(oph_app_core PUBLIC oph_haptics oph_report oph_study)
-
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(OPH_IMGUI REQUIRED IMPORTED_TARGET imgui)
-pkg_check_modules(OPH_OSMESA REQUIRED IMPORTED_TARGET osmesa)
-set(OPH_IMGUI_BACKENDS /usr/share/doc/libimgui-dev/examples/backends)
-
-add_library(oph_render STATIC ${CMAKE_SOURCE_DIR}/render/camera.cpp ${CMAKE_SOURCE_DIR}/render/renderer.cpp)
-target_include_directories(oph_render PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(oph_render PUBLIC Eigen3::Eigen)
+oph_module(oph_render render SOURCES ${CMAKE_SOURCE_DIR}/render/camera.cpp ${CMAKE_SOURCE_DIR}/render/renderer.cpp
+  DEPS Eigen3::Eigen)
+# app/core: scene load, the parameter-change path, stepping, the draw list (no GL, no ImGui)
+oph_module(oph_app_core app/core DEPS oph_haptics oph_report oph_study oph_render)
 
 # Debian's libimgui.a holds an OpenGL 3 backend whose loader dlopens libGL; this object
 # library compiles the shipped backend source with direct prototypes instead, and is linked
 # (as objects, so it wins over the archive's member) into every executable.
+set(OPH_IMGUI_BACKENDS /usr/share/doc/libimgui-dev/examples/backends)
 add_library(oph_imgui_gl3 OBJECT ${OPH_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp)
 target_compile_definitions(oph_imgui_gl3 PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM)
 target_compile_options(oph_imgui_gl3 PRIVATE -w -include ${CMAKE_SOURCE_DIR}/render/gl.hpp)
 target_link_libraries(oph_imgui_gl3 PUBLIC PkgConfig::OPH_IMGUI)
 target_include_directories(oph_imgui_gl3 SYSTEM PUBLIC /usr/include/imgui/backends)
 
-add_library(oph_shell STATIC ${CMAKE_SOURCE_DIR}/app/shell/panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/frame.cpp)
-target_link_libraries(oph_shell PUBLIC oph_app_core oph_render PkgConfig::OPH_IMGUI)
+oph_module(oph_shell app/shell SOURCES ${CMAKE_SOURCE_DIR}/app/shell/panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/frame.cpp
+  DEPS oph_app_core oph_render PkgConfig::OPH_IMGUI)
 target_include_directories(oph_shell SYSTEM PUBLIC /usr/include/imgui /usr/include/imgui/backends)
-
 add_library(oph_snapshot STATIC ${CMAKE_SOURCE_DIR}/render/offscreen.cpp ${CMAKE_SOURCE_DIR}/app/shell/snapshot_image.cpp)
 target_link_libraries(oph_snapshot PUBLIC oph_shell PkgConfig::OPH_OSMESA)
-target_link_libraries(op-haptics-cli PRIVATE oph_snapshot oph_imgui_gl3)
 
-find_package(glfw3 REQUIRED)
-find_package(OpenGL REQUIRED COMPONENTS OpenGL GLX)
+# op-haptics-cli: everything without a window (links libOSMesa, never libGL)
+oph_module(oph_cli app/cli HEADERS_ONLY)
+file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
+add_executable(op-haptics-cli ${OPH_CLI_SOURCES})
+target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study
+  oph_snapshot oph_imgui_gl3)
+
+# op-haptics: the GLFW + Dear ImGui window (links libGL, never libOSMesa)
 file(GLOB OPH_GUI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/gui/*.cpp)
 add_executable(op-haptics ${OPH_GUI_SOURCES})
 target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX)
 
+# ---- asset tools (committed, so every asset can be regenerated) -------------
+add_executable(oph-simplify-mesh ${CMAKE_SOURCE_DIR}/assets/tools/simplify_mesh.cpp)
+target_link_libraries(oph-simplify-mesh PRIVATE oph_engine meshoptimizer::meshoptimizer)
+add_executable(oph-make-box ${CMAKE_SOURCE_DIR}/assets/tools/make_box.cpp)
+target_link_libraries(oph-make-box PRIVATE oph_engine)
+
+# ---- tests -------------------------------------------------------------------
 if(OPH_BUILD_TESTS)
-  target_link_libraries(oph_tests PRIVATE oph_snapshot oph_imgui_gl3)
-  target_compile_definitions(oph_tests PRIVATE OPH_GUI_PATH="$<TARGET_FILE:op-haptics>"
+  enable_testing()
+  find_package(GTest REQUIRED)
+  # test support (the SPIDAR-G6 board emulator, shared fixtures): never in a shipped program
+  file(GLOB OPH_TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/support/*.cpp)
+  add_library(oph_test_support STATIC ${OPH_TEST_SUPPORT_SOURCES})
+  target_include_directories(oph_test_support PUBLIC ${CMAKE_SOURCE_DIR})
+  target_link_libraries(oph_test_support PUBLIC oph_haptics)
+
+  file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
+  add_executable(oph_tests ${OPH_TEST_SOURCES})
+  target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study
+    oph_snapshot oph_imgui_gl3 GTest::gtest GTest::gtest_main)
+  target_compile_definitions(oph_tests PRIVATE
+    OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
+    OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets"
+    OPH_CLI_PATH="$<TARGET_FILE:op-haptics-cli>"
+    OPH_GUI_PATH="$<TARGET_FILE:op-haptics>"
     OPH_GOLDEN_DIR="${CMAKE_SOURCE_DIR}/tests/golden")
-  add_dependencies(oph_tests op-haptics)
+  add_dependencies(oph_tests op-haptics-cli op-haptics)
+  include(GoogleTest)
+  gtest_discover_tests(oph_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
   # golden-image comparisons: one test per line of tests/golden/cases.txt
   # ("NAME snapshot options..."), the same list tests/golden/regenerate.sh renders
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/golden)
@@ -161,4 +168,47 @@ if(OPH_BUILD_TESTS)
         --diff ${CMAKE_BINARY_DIR}/golden/${name}-diff.png)
     set_tests_properties(golden.${name} PROPERTIES TIMEOUT 120)
   endforeach()
+
+  # layering: each probe is a source that includes one header through one module's include
+  # path. The allowed ones must compile and the wrong-way ones must fail (WILL_FAIL).
+  # tests/layering/probe.cpp includes OPH_PROBE_HEADER.
+  function(oph_layering_probe name module header should_compile)
+    add_library(oph_probe_${name} OBJECT EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/tests/layering/probe.cpp)
+    target_link_libraries(oph_probe_${name} PRIVATE ${module})
+    target_compile_definitions(oph_probe_${name} PRIVATE OPH_PROBE_HEADER="${header}")
+    add_test(NAME layering.${name}
+      COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target oph_probe_${name})
+    if(NOT should_compile)
+      set_tests_properties(layering.${name} PROPERTIES WILL_FAIL TRUE)
+    endif()
+    set_tests_properties(layering.${name} PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+  endfunction()
+  oph_layering_probe(engine_sees_engine oph_engine engine/step.hpp TRUE)
+  oph_layering_probe(engine_sees_no_haptics oph_engine haptics/proxy/proxy.hpp FALSE)
+  oph_layering_probe(proxy_sees_engine oph_proxy engine/model.hpp TRUE)
+  oph_layering_probe(proxy_sees_no_session oph_proxy haptics/session/session.hpp FALSE)
+  oph_layering_probe(coupling_sees_no_devices oph_coupling haptics/devices/device.hpp FALSE)
+  oph_layering_probe(devices_see_no_spidar oph_devices haptics/devices/spidar/spidar_device.hpp FALSE)
+  oph_layering_probe(spidar_sees_devices oph_spidar haptics/devices/device.hpp TRUE)
+  oph_layering_probe(spidar_sees_no_uart oph_spidar haptics/devices/spidar/uart/spidar_uart.hpp FALSE)
+  oph_layering_probe(session_sees_no_app oph_session app/core/app_core.hpp FALSE)
+  oph_layering_probe(haptics_sees_no_test_support oph_haptics tests/support/spidar_board_emulator.hpp FALSE)
+  oph_layering_probe(report_sees_no_engine oph_report engine/math.hpp FALSE)
+  oph_layering_probe(render_sees_no_haptics oph_render haptics/session/session.hpp FALSE)
 endif()
+
+# ---- benchmarks --------------------------------------------------------------
+if(OPH_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  # one executable, so ratios between benchmarks are measured in one run
+  file(GLOB OPH_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/bench/*.cpp)
+  add_executable(oph_bench_engine ${OPH_BENCH_SOURCES})
+  target_include_directories(oph_bench_engine PRIVATE ${CMAKE_SOURCE_DIR})
+  target_link_libraries(oph_bench_engine PRIVATE oph_haptics oph_test_support benchmark::benchmark)
+  target_compile_definitions(oph_bench_engine PRIVATE OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets")
+endif()
+
+# ---- install: both programs and the assets; installed programs find PREFIX/share/op-haptics/assets
+install(TARGETS op-haptics-cli op-haptics RUNTIME DESTINATION bin)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/assets/ DESTINATION share/op-haptics/assets
+  PATTERN "tools" EXCLUDE PATTERN "README.md" EXCLUDE)

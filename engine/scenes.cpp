@@ -13,9 +13,26 @@ namespace oph {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// The directory of the running program ("" when /proc/self/exe cannot be read).
+fs::path program_dir() {
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    return ec ? fs::path() : exe.parent_path();
+}
+
+}  // namespace
+
 std::string asset_dir() {
     if (const char* env = std::getenv("OPH_ASSET_DIR"); env && *env) return env;
-    return OPH_ASSET_DIR;
+    // an installed program: PREFIX/bin/op-haptics-cli finds PREFIX/share/op-haptics/assets
+    if (const fs::path bin = program_dir(); !bin.empty()) {
+        const fs::path installed = bin.parent_path() / "share" / "op-haptics" / "assets";
+        std::error_code ec;
+        if (fs::is_directory(installed / "scenes", ec)) return installed.string();
+    }
+    return OPH_SOURCE_ASSET_DIR;  // the build tree: the source checkout's assets/
 }
 
 TriMesh load_asset_mesh(const std::string& relative) {

@@ -74,7 +74,8 @@ public:
     using std::runtime_error::runtime_error;
 };
 
-/// The directory holding meshes/ and scenes/: $OPH_ASSET_DIR if set, else the source tree's.
+/// The directory holding meshes/, scenes/ and spidar/: $OPH_ASSET_DIR if set; else, for an
+/// installed program (PREFIX/bin), PREFIX/share/op-haptics/assets; else the source tree's.
 std::string asset_dir();
 
 /// Loads assets/<relative> (throws MeshError naming the file).

@@ -14,10 +14,10 @@
 #include "app/core/image_compare.hpp"
 #include "app/shell/frame.hpp"
 #include "app/shell/snapshot_image.hpp"
-#include "haptics/session.hpp"
-#include "haptics/simulated_hand.hpp"
-#include "haptics/threaded_session.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/simulated_hand.hpp"
+#include "haptics/session/threaded_session.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace {
 

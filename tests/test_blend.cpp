@@ -1,7 +1,7 @@
 // Blending the surface (method.md section 2).
 #include <gtest/gtest.h>
 
-#include "tests/test_support.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph {
 namespace {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "engine/mesh.hpp"
-#include "haptics/bvh.hpp"
+#include "haptics/proxy/bvh.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
-#include "tests/cli_runner.hpp"
+#include "tests/support/cli_runner.hpp"
 
 namespace {
 

@@ -6,8 +6,8 @@
 #include <numbers>
 #include <random>
 
-#include "haptics/simulated_hand.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/devices/simulated_hand.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::haptics {
 namespace {

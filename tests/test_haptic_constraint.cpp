@@ -1,8 +1,8 @@
 // The haptic constraint (P1-P19) and its XPBD form against analytic cases.
 #include <gtest/gtest.h>
 
-#include "haptics/haptic_constraint.hpp"
-#include "tests/test_support.hpp"
+#include "haptics/coupling/haptic_constraint.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -1,7 +1,7 @@
 // Hard cases stay finite and bounded (the second of the project's three demands).
 #include <gtest/gtest.h>
 
-#include "tests/test_support.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph {
 namespace {

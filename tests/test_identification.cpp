@@ -5,7 +5,7 @@
 // paper's three (k_f, k_c) pairs are consistent with one linear object.
 #include <gtest/gtest.h>
 
-#include "haptics/paper_experiment.hpp"
+#include "app/experiment/paper_experiment.hpp"
 
 namespace oph::haptics {
 namespace {

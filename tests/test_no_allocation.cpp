@@ -10,15 +10,15 @@
 #include <cstdlib>
 #include <new>
 
-#include "haptics/device_factory.hpp"
-#include "haptics/session.hpp"
-#include "haptics/spidar_device.hpp"
-#include "haptics/spidar_board_emulator.hpp"
-#include "haptics/spidar_uart.hpp"
-#include "haptics/trajectory_device.hpp"
-#include "haptics/threaded_session.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/spidar/spidar_device.hpp"
+#include "tests/support/spidar_board_emulator.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart.hpp"
+#include "haptics/devices/trajectory_device.hpp"
+#include "haptics/session/threaded_session.hpp"
 #include "app/core/mouse_target.hpp"
-#include "tests/test_support.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};

@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-#include "haptics/paced_loop.hpp"
+#include "haptics/rt/paced_loop.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "haptics/paper_experiment.hpp"
-#include "haptics/session.hpp"
+#include "app/experiment/paper_experiment.hpp"
+#include "haptics/session/session.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -4,7 +4,7 @@
 #include <numeric>
 #include <set>
 
-#include "tests/test_support.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph {
 namespace {

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "engine/mesh.hpp"
-#include "haptics/bvh.hpp"
-#include "haptics/proxy.hpp"
+#include "haptics/proxy/bvh.hpp"
+#include "haptics/proxy/proxy.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -1,9 +1,9 @@
 // The haptic session's hard cases: everything stays finite and the force bounded.
 #include <gtest/gtest.h>
 
-#include "haptics/metrics.hpp"
-#include "haptics/session.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/session/metrics.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -15,13 +15,13 @@
 
 #include "engine/scenes.hpp"
 #include "engine/world.hpp"
-#include "haptics/device_factory.hpp"
-#include "haptics/metrics.hpp"
-#include "haptics/session.hpp"
-#include "haptics/spidar_device.hpp"
-#include "haptics/spidar_sim.hpp"
-#include "haptics/trajectory_device.hpp"
-#include "tests/cli_runner.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
+#include "haptics/session/metrics.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/devices/spidar/spidar_sim.hpp"
+#include "haptics/devices/trajectory_device.hpp"
+#include "tests/support/cli_runner.hpp"
 
 namespace oph::haptics {
 namespace {

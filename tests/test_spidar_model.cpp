@@ -12,10 +12,10 @@
 #include <Eigen/SVD>
 
 #include "engine/scenes.hpp"
-#include "haptics/spidar_frame.hpp"
-#include "haptics/spidar_pose.hpp"
-#include "haptics/spidar_sim.hpp"
-#include "haptics/spidar_tension.hpp"
+#include "haptics/devices/spidar/spidar_frame.hpp"
+#include "haptics/devices/spidar/spidar_pose.hpp"
+#include "haptics/devices/spidar/spidar_sim.hpp"
+#include "haptics/devices/spidar/spidar_tension.hpp"
 
 namespace oph::haptics {
 namespace {

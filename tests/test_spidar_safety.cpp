@@ -5,12 +5,12 @@
 #include <cmath>
 
 #include "engine/world.hpp"
-#include "haptics/force_safety.hpp"
-#include "haptics/session.hpp"
-#include "haptics/spidar_device.hpp"
-#include "haptics/spidar_sim.hpp"
-#include "haptics/trajectory_device.hpp"
-#include "haptics/watchdog.hpp"
+#include "haptics/devices/force_safety.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/devices/spidar/spidar_sim.hpp"
+#include "haptics/devices/trajectory_device.hpp"
+#include "haptics/session/watchdog.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -17,8 +17,8 @@
 #include <thread>
 #include <vector>
 
-#include "haptics/spidar_board_emulator.hpp"
-#include "haptics/spidar_uart.hpp"
+#include "tests/support/spidar_board_emulator.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart.hpp"
 
 namespace oph::haptics {
 namespace {

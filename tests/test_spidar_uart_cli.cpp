@@ -13,8 +13,8 @@
 #include <sstream>
 #include <string>
 
-#include "haptics/spidar_board_emulator.hpp"
-#include "tests/cli_runner.hpp"
+#include "tests/support/spidar_board_emulator.hpp"
+#include "tests/support/cli_runner.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -9,10 +9,10 @@
 #include <thread>
 #include <unistd.h>
 
-#include "haptics/device_factory.hpp"
-#include "haptics/spidar_board_emulator.hpp"
-#include "haptics/spidar_device.hpp"
-#include "haptics/spidar_uart.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
+#include "tests/support/spidar_board_emulator.hpp"
+#include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart.hpp"
 
 namespace oph::haptics {
 namespace {

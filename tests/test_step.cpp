@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "tests/test_support.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph {
 namespace {

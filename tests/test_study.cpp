@@ -17,7 +17,7 @@
 #include "app/report/png.hpp"
 #include "app/study/report.hpp"
 #include "app/study/sweep.hpp"
-#include "tests/cli_runner.hpp"
+#include "tests/support/cli_runner.hpp"
 
 namespace oph::study {
 namespace {

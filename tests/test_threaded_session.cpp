@@ -4,8 +4,8 @@
 #include <chrono>
 #include <thread>
 
-#include "haptics/threaded_session.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/session/threaded_session.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <thread>
 
-#include "haptics/device.hpp"
-#include "haptics/triple_buffer.hpp"
+#include "haptics/devices/device.hpp"
+#include "haptics/rt/triple_buffer.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -7,8 +7,8 @@
 
 #include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
-#include "haptics/serial_port.hpp"
-#include "haptics/spidar_uart.hpp"
+#include "haptics/devices/spidar/uart/serial_port.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart.hpp"
 
 namespace oph::cli {
 

@@ -11,7 +11,7 @@
 #include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
 #include "app/report/plot.hpp"
-#include "haptics/paper_experiment.hpp"
+#include "app/experiment/paper_experiment.hpp"
 
 namespace oph::cli {
 namespace {

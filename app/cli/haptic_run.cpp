@@ -1,10 +1,10 @@
 #include "app/cli/haptic_run.hpp"
 
 #include "app/cli/args.hpp"
-#include "haptics/session.hpp"
+#include "haptics/session/session.hpp"
 #include <algorithm>
 
-#include "haptics/device_factory.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
 
 namespace oph::cli {
 

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "engine/world.hpp"
-#include "haptics/device.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/devices/device.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::cli {
 

@@ -11,11 +11,11 @@
 #include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
 #include "app/cli/haptic_run.hpp"
-#include "haptics/device_factory.hpp"
-#include "haptics/metrics.hpp"
-#include "haptics/session.hpp"
-#include "haptics/spidar_device.hpp"
-#include "haptics/threaded_session.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
+#include "haptics/session/metrics.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/session/threaded_session.hpp"
 #include <thread>
 
 namespace oph::cli {

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "haptics/device_factory.hpp"
-#include "haptics/session.hpp"
-#include "haptics/spidar_device.hpp"
-#include "haptics/threaded_session.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/session/threaded_session.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::app {
 

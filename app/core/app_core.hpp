@@ -19,9 +19,9 @@
 #include "app/core/plots.hpp"
 #include "app/core/probe_worker.hpp"
 #include "engine/world.hpp"
-#include "haptics/device.hpp"
+#include "haptics/devices/device.hpp"
 #include "app/study/accuracy_probe.hpp"
-#include "haptics/spidar_frame.hpp"
+#include "haptics/devices/spidar/spidar_frame.hpp"
 #include "render/draw_list.hpp"
 
 namespace oph::haptics {

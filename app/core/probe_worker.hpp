@@ -14,7 +14,7 @@
 #include <thread>
 
 #include "app/study/accuracy_probe.hpp"
-#include "haptics/triple_buffer.hpp"
+#include "haptics/rt/triple_buffer.hpp"
 
 namespace oph::app {
 

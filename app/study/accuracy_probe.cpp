@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "app/study/metrics.hpp"
-#include "haptics/device.hpp"
+#include "haptics/devices/device.hpp"
 
 namespace oph::study {
 

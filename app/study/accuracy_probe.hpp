@@ -25,8 +25,8 @@
 
 #include "engine/blend.hpp"
 #include "engine/world.hpp"
-#include "haptics/haptic_constraint.hpp"
-#include "haptics/session.hpp"
+#include "haptics/coupling/haptic_constraint.hpp"
+#include "haptics/session/session.hpp"
 
 namespace oph::study {
 

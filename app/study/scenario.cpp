@@ -6,7 +6,7 @@
 
 #include "app/study/metrics.hpp"
 #include "engine/world.hpp"
-#include "haptics/session.hpp"
+#include "haptics/session/session.hpp"
 
 namespace oph::study {
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "engine/scenes.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::study {
 

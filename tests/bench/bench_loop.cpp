@@ -17,8 +17,8 @@
 #include <string>
 #include <thread>
 
-#include "haptics/paced_loop.hpp"
-#include "haptics/triple_buffer.hpp"
+#include "haptics/rt/paced_loop.hpp"
+#include "haptics/rt/triple_buffer.hpp"
 
 namespace oph::haptics {
 namespace {

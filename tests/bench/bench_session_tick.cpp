@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "engine/scenes.hpp"
-#include "haptics/session.hpp"
-#include "haptics/trajectory_device.hpp"
+#include "haptics/session/session.hpp"
+#include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -11,8 +11,8 @@
 #include <cmath>
 #include <vector>
 
-#include "haptics/spidar_device.hpp"
-#include "haptics/spidar_sim.hpp"
+#include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/devices/spidar/spidar_sim.hpp"
 
 namespace oph::haptics {
 namespace {

@@ -1,0 +1,155 @@
+#include "app/experiment/paper_experiment.hpp"
+
+#include <cmath>
+
+#include "engine/blend.hpp"
+#include "haptics/session/session.hpp"
+
+namespace oph::haptics {
+
+PressRun run_press(const Scene& scene, const PressSpec& spec) {
+    Scene s = scene;
+    for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
+    World world = make_world(s, true);
+    const Vec3 top = top_of(world.objects.front().model);
+    DeviceCapabilities caps;
+    caps.name = "press";
+    caps.max_force_N = 20.0;
+    TrajectoryDevice device(make_press_trajectory(top, spec.depth_m, spec.timing), caps);
+    SessionSettings ss;
+    ss.coupling = scene.coupling;
+    ss.coupling.kind = spec.coupling;
+    ss.coupling.k_f_N_per_m = spec.k_f_N_per_m;
+    ss.coupling.k_c = spec.k_c;
+    HapticSession session(world, device, ss);
+    PressRun run;
+    run.spec = spec;
+    const PressTiming& t = spec.timing;
+    run.hold_start_s = t.approach_s + t.press_s;
+    run.hold_end_s = run.hold_start_s + t.hold_s;
+    session.run_lockstep(run.hold_end_s + t.release_s + 0.2, &run.records);
+    run.metrics = measure_run(run.records, Vec3::UnitY(), ss.coupling.proxy_radius_m, run.hold_start_s, run.hold_end_s);
+    // the surface under the proxy: its rest height is the top (the proxy rests radius +
+    // skin above it); average over the second half of the hold
+    const double rest_proxy_y = top.y() + ss.coupling.proxy_radius_m;
+    double sum = 0.0;
+    int n = 0;
+    for (const TickRecord& r : run.records)
+        if (r.time_s >= 0.5 * (run.hold_start_s + run.hold_end_s) && r.time_s <= run.hold_end_s) {
+            sum += rest_proxy_y - r.proxy_m.y();
+            ++n;
+        }
+    run.surface_depth_m = n ? sum / n : 0.0;
+    return run;
+}
+
+Equilibrium equilibrium_press(const Scene& scene, const PressSpec& spec, const EquilibriumSettings& es) {
+    Scene s = scene;
+    for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
+    World world = make_world(s, true);
+    const Vec3 top = top_of(world.objects.front().model);
+    // the device comes down from above (so the proxy meets the surface from outside) and
+    // is then held at the press depth
+    Trajectory path;
+    const double descend_s = 0.05;
+    path.time_s = {0.0, descend_s};
+    path.position_m = {top + Vec3(0.0, spec.timing.clearance_m, 0.0), top - Vec3(0.0, spec.depth_m, 0.0)};
+    DeviceCapabilities caps;
+    caps.name = "equilibrium";
+    caps.max_force_N = 20.0;
+    TrajectoryDevice device(path, caps);
+    SessionSettings ss;
+    ss.coupling = scene.coupling;
+    ss.coupling.kind = spec.coupling;
+    ss.coupling.k_f_N_per_m = spec.k_f_N_per_m;
+    ss.coupling.k_c = spec.k_c;
+    PhysicsSide physics(world, ss);
+    SurfaceSnapshot surface = physics.make_snapshot();
+    WorldObject& o = physics.object();
+    HapticSide haptic(o.model, device, ss, surface);
+    const int tps = ticks_per_step(world, ss);
+    const double tick_s = 1.0 / ss.haptic_rate_hz;
+    const double rest_proxy_y = top.y() + ss.coupling.proxy_radius_m;
+    const double beta = es.relaxation;
+    std::vector<Vec3> previous_x = o.state.position_m;
+    std::vector<Quat> previous_q = o.state.orientation;
+    ContactMessage msg;
+    Equilibrium eq;
+    double t = 0.0, last_depth = 0.0;
+    int quiet = 0;
+    for (int it = 0; it < es.max_iterations; ++it) {
+        for (int k = 0; k < tps; ++k, t += tick_s) haptic.tick(t, surface, msg);
+        previous_x = o.state.position_m;
+        previous_q = o.state.orientation;
+        physics.step(msg, surface);
+        for (std::size_t i = 0; i < previous_x.size(); ++i) {
+            o.state.position_m[i] = previous_x[i] + beta * (o.state.position_m[i] - previous_x[i]);
+            o.state.orientation[i] = previous_q[i].slerp(beta, o.state.orientation[i]).normalized();
+            o.state.velocity_mps[i].setZero();
+            o.state.angular_velocity[i].setZero();
+        }
+        blend(o.model, o.state, o.surface);
+        o.surface_stale = false;
+        surface.positions_m = o.surface.positions_m;
+        surface.normals = o.surface.normals;
+        surface.particles_m = o.state.position_m;
+        surface.bvh.refit(surface.positions_m);
+        const double depth = rest_proxy_y - haptic.proxy().position().y();
+        eq.iterations = it + 1;
+        eq.depth_m = depth;
+        eq.force_N = haptic.force_N().norm();
+        if (t > descend_s && std::abs(depth - last_depth) < es.tolerance_m) {
+            if (++quiet >= 50) {
+                eq.converged = true;
+                break;
+            }
+        } else {
+            quiet = 0;
+        }
+        last_depth = depth;
+    }
+    return eq;
+}
+
+Identification identify_k_c(const Scene& scene, double k_f, double paper_k_c, const PressSpec& base) {
+    Identification id;
+    id.k_f_N_per_m = k_f;
+    id.paper_k_c = paper_k_c;
+    PressSpec f = base;
+    f.coupling = CouplingDesc::Kind::ForceBased;
+    f.k_f_N_per_m = k_f;
+    const Equilibrium ef = equilibrium_press(scene, f);
+    id.depth_force_m = ef.depth_m;
+    id.force_force_N = ef.force_N;
+    id.converged = ef.converged;
+    id.dynamic_depth_force_m = run_press(scene, f).surface_depth_m;
+    PressSpec c = base;
+    c.coupling = CouplingDesc::Kind::HapticConstraint;
+    c.k_f_N_per_m = k_f;
+    c.k_c = paper_k_c;
+    id.depth_constraint_paper_m = equilibrium_press(scene, c).depth_m;
+    c.k_c = 1.0;
+    const Equilibrium full = equilibrium_press(scene, c);
+    id.depth_constraint_full_m = full.depth_m;
+    if (id.depth_force_m >= full.depth_m) {
+        // the constraint cannot push deeper than the device: k_c = 1 is the closest match
+        id.saturated = true;
+        id.k_c = 1.0;
+        id.depth_constraint_m = full.depth_m;
+        return id;
+    }
+    // h_c grows with k_c: bisection to 1e-4 in k_c
+    double lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 14; ++it) {
+        c.k_c = 0.5 * (lo + hi);
+        (equilibrium_press(scene, c).depth_m < id.depth_force_m ? lo : hi) = c.k_c;
+    }
+    id.k_c = 0.5 * (lo + hi);
+    c.k_c = id.k_c;
+    const Equilibrium ec = equilibrium_press(scene, c);
+    id.depth_constraint_m = ec.depth_m;
+    id.converged = id.converged && ec.converged;
+    return id;
+}
+
+}  // namespace oph::haptics

@@ -1,0 +1,374 @@
+#include "haptics/devices/spidar/uart/spidar_uart.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+#include <thread>
+
+namespace oph::haptics {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+long micros_since(Clock::time_point t0) {
+    return static_cast<long>(std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - t0).count());
+}
+
+/// Wire time of one byte at 2 Mbit/s, 8N1: 10 bits = 5 us.
+constexpr long kByteTime_us = 10L * 1000000L / SerialPort::kBaud;
+
+/// Zeros before the SET_CMDLEN packets: longer than any command (85 bytes), so a board left
+/// inside a partial packet (a reconnect mid-packet) finishes it before the negotiation.
+constexpr int kNegotiationLeadingZeros = 85;
+
+constexpr int kCurrentCommandLength = uart::kB5mCommandLength[uart::kCurrent];  // 17
+constexpr int kCurrentReplyLength = uart::kB5mReplyLength[uart::kCurrent];      // 41
+constexpr int kCurrentPadding = uart::padding_after(kCurrentCommandLength, kCurrentReplyLength);  // 44
+
+std::runtime_error lost_during(const std::string& port, const char* what) {
+    return std::runtime_error("serial port '" + port + "' went away during " + what);
+}
+
+}  // namespace
+
+std::string SpidarBoardInfo::summary() const {
+    char buf[256];
+    if (known) {
+        char reported[48] = "";
+        if (n_current != known->currents) std::snprintf(reported, sizeof reported, " (board reports %d)", n_current);
+        std::snprintf(buf, sizeof buf, "id %d: %s (model %d), %d motors, %d currents%s, %d forces%s", id, known->name,
+                      model, known->motors, known->currents, reported, known->forces,
+                      supported() ? "" : " [no verified packet lengths: not supported by this driver]");
+    } else {
+        std::snprintf(buf, sizeof buf,
+                      "id %d: model %d (unknown to this driver), reports %d motors, %d currents, %d forces", id, model,
+                      n_motor, n_current, n_force);
+    }
+    return buf;
+}
+
+std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_us) {
+    std::vector<SpidarBoardInfo> found;
+    port.discard_input();
+    for (int id = 0; id < uart::kMaxBoards; ++id) {
+        std::array<std::uint8_t, uart::kProbeLeadingZeros + 1 + uart::kProbeTrailingZeros> probe{};
+        probe[uart::kProbeLeadingZeros] = uart::header(uart::kBoardInfo, id);
+        if (port.write_all(probe, 20000) != static_cast<long>(probe.size()))
+            throw std::runtime_error("cannot write the BOARD_INFO probe for board id " + std::to_string(id) +
+                                     (port.is_open() ? " (output timed out)" : " (port went away)"));
+        // Collect bytes until the echoed header and its six fields are in, or the time is up.
+        std::array<std::uint8_t, 256> in{};
+        std::size_t n = 0;
+        const std::uint8_t want = uart::header(uart::kBoardInfo, id);
+        const auto t0 = Clock::now();
+        const std::uint8_t* reply = nullptr;
+        while (!reply) {
+            const long left = timeout_us - micros_since(t0);
+            if (left <= 0 || n == in.size()) break;
+            const long got = port.read_some(std::span(in).subspan(n), left);
+            if (got < 0) throw std::runtime_error("the serial port went away while probing board id " + std::to_string(id));
+            n += static_cast<std::size_t>(got);
+            for (std::size_t k = 0; k + uart::kBoardInfoReplyLength <= n; ++k)
+                if (in[k] == want) {
+                    reply = in.data() + k;
+                    break;
+                }
+        }
+        if (!reply) continue;
+        SpidarBoardInfo b;
+        b.id = uart::header_board(reply[0]);
+        b.model = reply[1];
+        b.n_target = reply[2];
+        b.n_motor = reply[3];
+        b.n_current = reply[4];
+        b.n_force = reply[5];
+        b.n_touch = reply[6];
+        const int channels = b.n_motor + b.n_current + b.n_force;
+        if (b.model <= 0 || channels <= 0 || channels >= 100) continue;
+        b.known = uart::find_model(b.model);
+        found.push_back(b);
+    }
+    return found;
+}
+
+std::int16_t SpidarUart::volts_to_digits(double volts) {
+    if (!std::isfinite(volts)) return 0;
+    const double d = std::clamp(volts * uart::kDigitsPerVolt, -double(uart::kMaxCurrentDigits),
+                                double(uart::kMaxCurrentDigits));
+    return static_cast<std::int16_t>(std::trunc(d));
+}
+
+SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options)) {
+    auto check = [](const char* field, long long v, long long lo, long long hi) {
+        if (v < lo || v > hi)
+            throw std::invalid_argument(std::string("SpidarUartOptions.") + field + " = " + std::to_string(v) +
+                                        ": expected " + std::to_string(lo) + " to " + std::to_string(hi));
+    };
+    check("reply_timeout_us", options_.reply_timeout_us, 0, 100000);
+    check("write_timeout_us", options_.write_timeout_us, 0, 100000);
+    check("probe_timeout_us", options_.probe_timeout_us, 1, 10000000);
+    check("reconnect_interval_ms", options_.reconnect_interval_ms, 0, 3600000);
+    check("max_count_step", options_.max_count_step, 1, 32768);
+    if (options_.port.empty()) throw std::invalid_argument("SpidarUartOptions.port is empty: name a serial port");
+    board_of_id_.fill(-1);
+    port_ = SerialPort::open(options_.port);
+    boards_ = probe_spidar_boards(port_, options_.probe_timeout_us);
+    if (boards_.empty())
+        throw std::runtime_error("no SPIDAR motor board answered on '" + options_.port +
+                                 "' (probed board ids 0-7 with BOARD_INFO at 2000000 baud 8N1, " +
+                                 std::to_string(options_.probe_timeout_us / 1000) + " ms each)");
+    int counters = 0, currents = 0;
+    for (const SpidarBoardInfo& info : boards_) {
+        if (!info.supported())
+            throw std::runtime_error("board " + info.summary() + " on '" + options_.port +
+                                     "': this driver has verified packet lengths for the B5M (model 7) only");
+        Board& b = board_[static_cast<std::size_t>(board_count_)];
+        b.id = static_cast<std::uint8_t>(info.id);
+        b.motors = info.known->motors;      // host table, not the reply (a B5M reports nCurrent 0)
+        b.currents = info.known->currents;
+        b.first_counter = counters;
+        b.first_current = currents;
+        counters += b.motors;
+        currents += b.currents;
+        board_of_id_[static_cast<std::size_t>(info.id)] = board_count_++;
+    }
+    motor_count_ = std::min(counters, currents);
+    if (options_.reply_timeout_us == 0)  // auto: 600 us, plus the wire time of each further board's packets
+        options_.reply_timeout_us =
+            600 + (board_count_ - 1) * (kCurrentCommandLength + kCurrentPadding) * kByteTime_us;
+
+    negotiate_lengths();
+    if (!port_.is_open()) throw lost_during(options_.port, "length negotiation");
+    if (options_.encoder_mask) write_encoder_mask();
+    if (!port_.is_open()) throw lost_during(options_.port, "SET_PARAM");
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    port_.discard_input();  // nothing answers SET_CMDLEN: whatever came is noise
+
+    // The first exchange at zero current reads the starting counts (the reference's Init).
+    const std::array<double, kMaxChannels> zero{};
+    build_current_packets(std::span(zero).first(static_cast<std::size_t>(motor_count_)));
+    if (port_.write_all(std::span(tx_).first(tx_len_), options_.probe_timeout_us) != static_cast<long>(tx_len_))
+        throw std::runtime_error("cannot write the first CI_CURRENT to '" + options_.port + "'");
+    const auto t0 = Clock::now();
+    while (!all_answered() && port_.is_open()) {
+        const long left = options_.probe_timeout_us - micros_since(t0);
+        if (left <= 0) break;
+        pump(left);
+    }
+    if (!all_answered()) {
+        std::string missing;
+        for (int k = 0; k < board_count_; ++k)
+            if (!board_[static_cast<std::size_t>(k)].answered)
+                missing += (missing.empty() ? "" : ", ") + std::to_string(board_[static_cast<std::size_t>(k)].id);
+        throw std::runtime_error("board id(s) " + missing + " on '" + options_.port +
+                                 "' answered BOARD_INFO but not the first CI_CURRENT within " +
+                                 std::to_string(options_.probe_timeout_us / 1000) + " ms");
+    }
+    stats_ = {};
+    description_ = "SPIDAR UART on '" + options_.port + "' (2000000 baud), " + std::to_string(board_count_) +
+                   (board_count_ == 1 ? " board" : " boards");
+    for (const SpidarBoardInfo& info : boards_) description_ += "; " + info.summary();
+    description_ += "; " + std::to_string(motor_count_) + " motors in all, reply timeout " +
+                    std::to_string(options_.reply_timeout_us) + " us";
+}
+
+void SpidarUart::negotiate_lengths() {
+    // Every board reads every SET_CMDLEN and files the table under the target id.
+    std::size_t n = 0;
+    std::array<std::uint8_t, kNegotiationLeadingZeros + uart::kMaxBoards * 13 + uart::kNegotiationTrailingZeros> pkt{};
+    n += kNegotiationLeadingZeros;
+    for (int k = 0; k < board_count_; ++k) {
+        pkt[n++] = uart::header(uart::kSetCmdLen, board_[static_cast<std::size_t>(k)].id);
+        for (std::uint8_t len : uart::kB5mCommandLength) pkt[n++] = len;
+    }
+    n += uart::kNegotiationTrailingZeros;
+    (void)port_.write_all(std::span(pkt).first(n), options_.write_timeout_us);
+}
+
+void SpidarUart::write_encoder_mask() {
+    constexpr int kLength = uart::kB5mCommandLength[uart::kSetParam];  // 34
+    constexpr int kPadding = 5;  // no reply; the trailing zeros push the last bytes in
+    std::array<std::uint8_t, uart::kMaxBoards * (kLength + kPadding)> pkt{};
+    std::size_t n = 0;
+    for (int k = 0; k < board_count_; ++k) {
+        pkt[n] = uart::header(uart::kSetParam, board_[static_cast<std::size_t>(k)].id);
+        pkt[n + 1] = uart::kParamEncoderFlags;
+        uart::put_u32(&pkt[n + 2], *options_.encoder_mask);
+        n += kLength + kPadding;
+    }
+    (void)port_.write_all(std::span(pkt).first(n), options_.write_timeout_us);
+}
+
+void SpidarUart::build_current_packets(std::span<const double> motor_volts) {
+    std::size_t n = 0;
+    for (int k = 0; k < board_count_; ++k) {
+        const Board& b = board_[static_cast<std::size_t>(k)];
+        tx_[n++] = uart::header(uart::kCurrent, b.id);
+        // The packet holds one slot per motor of the board; slot s drives D/A channel
+        // first_current + s, so the volts are indexed by current channel, not motor index.
+        for (int s = 0; s < uart::kB5mMotors; ++s) {
+            const std::size_t channel = static_cast<std::size_t>(b.first_current + s);
+            const double v = (s < b.currents && channel < motor_volts.size()) ? motor_volts[channel] : 0.0;
+            uart::put_i16(&tx_[n], volts_to_digits(v));
+            n += 2;
+        }
+        for (int z = 0; z < kCurrentPadding; ++z) tx_[n++] = 0;
+    }
+    tx_len_ = n;
+}
+
+bool SpidarUart::all_answered() const {
+    for (int k = 0; k < board_count_; ++k)
+        if (!board_[static_cast<std::size_t>(k)].answered) return false;
+    return true;
+}
+
+void SpidarUart::discard_ring() {
+    ring_head_ = ring_tail_;
+    skipping_ = false;
+}
+
+void SpidarUart::pump(long timeout_us) {
+    if (ring_used() == kRingSize) {  // a full ring is garbage: no reply is that long
+        discard_ring();
+        ++stats_.resyncs;
+    }
+    const std::size_t at = ring_tail_ & (kRingSize - 1);
+    const std::size_t room = std::min(kRingSize - ring_used(), kRingSize - at);
+    const long got = port_.read_some(std::span(ring_).subspan(at, room), timeout_us);
+    if (got < 0) {
+        handle_lost_port();
+        return;
+    }
+    ring_tail_ += static_cast<std::size_t>(got);
+    parse();
+}
+
+void SpidarUart::parse() {
+    std::array<std::uint8_t, kCurrentReplyLength> packet{};
+    while (ring_used() > 0) {
+        const std::uint8_t h = ring_at(0);
+        const int index = board_of_id_[static_cast<std::size_t>(uart::header_board(h))];
+        // A CI_CURRENT reply of a known board. A second one in a tick means the first was the
+        // previous tick's, late: the newer one is taken too.
+        const bool expected = uart::header_command(h) == uart::kCurrent && index >= 0;
+        if (expected) {
+            if (ring_used() < packet.size()) return;  // keep the partial packet for the next read
+            for (std::size_t i = 0; i < packet.size(); ++i) packet[i] = ring_at(i);
+            if (accept_reply(board_[static_cast<std::size_t>(index)], packet.data())) {
+                ring_head_ += packet.size();
+                skipping_ = false;
+                continue;
+            }
+        }
+        // Not a reply we wait for (garbage, a false header): drop one byte.
+        ++ring_head_;
+        if (!skipping_) ++stats_.resyncs;
+        skipping_ = true;
+    }
+}
+
+bool SpidarUart::accept_reply(Board& b, const std::uint8_t* packet) {
+    // Largest plausible change of a 16-bit count since the board's last reply.
+    const std::uint64_t ticks = b.ticks_since_reply + 1;
+    const std::uint64_t limit =
+        b.rebase ? 32768u : std::min<std::uint64_t>(32768u, ticks * static_cast<std::uint64_t>(options_.max_count_step));
+    std::array<std::int16_t, uart::kB5mMotors> diff{};
+    for (int m = 0; m < b.motors; ++m) {
+        const auto p = static_cast<std::uint16_t>(uart::get_i16(packet + uart::kCurrentReplyPosOffset + 2 * m));
+        const auto last = static_cast<std::uint16_t>(count_[static_cast<std::size_t>(b.first_counter + m)]);
+        diff[static_cast<std::size_t>(m)] = static_cast<std::int16_t>(static_cast<std::uint16_t>(p - last));
+        if (static_cast<std::uint64_t>(std::abs(int(diff[static_cast<std::size_t>(m)]))) > limit) return false;
+    }
+    // Unwrap: count += int16(p - int16(count)), in 32 bits.
+    for (int m = 0; m < b.motors; ++m) count_[static_cast<std::size_t>(b.first_counter + m)] += diff[static_cast<std::size_t>(m)];
+    b.answered = true;
+    b.rebase = false;
+    b.ticks_since_reply = 0;
+    return true;
+}
+
+void SpidarUart::handle_lost_port() {
+    port_.close();
+    discard_ring();
+    last_reopen_ = Clock::now();
+}
+
+void SpidarUart::try_reconnect() {
+    const auto now = Clock::now();
+    if (now - last_reopen_ < std::chrono::milliseconds(options_.reconnect_interval_ms)) return;
+    last_reopen_ = now;
+    const int err = port_.try_open(options_.port.c_str());
+    if (err != 0) {
+        last_reopen_error_ = err;
+        return;
+    }
+    last_reopen_error_ = 0;
+    negotiate_lengths();
+    if (port_.is_open() && options_.encoder_mask) write_encoder_mask();
+    if (!port_.is_open()) return;
+    discard_ring();
+    // A board that was power-cycled restarts its counters: take its next reply as it is.
+    for (int k = 0; k < board_count_; ++k) board_[static_cast<std::size_t>(k)].rebase = true;
+    ++stats_.reconnects;
+}
+
+void SpidarUart::drain_previous_tick() {
+    // Late replies of the previous tick; whatever is still incomplete now is broken (a short
+    // reply, garbage): drop it rather than misparse it with this tick's bytes.
+    long got = 1;
+    while (got > 0 && port_.is_open()) {
+        const std::size_t before = ring_tail_;
+        pump(0);
+        got = static_cast<long>(ring_tail_ - before);
+    }
+    if (ring_used() > 0) {
+        if (!skipping_) ++stats_.resyncs;
+        discard_ring();
+    }
+}
+
+bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::int32_t> counts) {
+    ++stats_.exchanges;
+    if (!port_.is_open()) try_reconnect();
+    bool sent = false;
+    // A reply of the previous tick that came after its budget (steady USB latency) is news
+    // too: this tick reports it, so a board ~1 ms late never freezes the pose.
+    std::array<bool, uart::kMaxBoards> late{};
+    for (int k = 0; k < board_count_; ++k) board_[static_cast<std::size_t>(k)].answered = false;
+    if (port_.is_open()) drain_previous_tick();
+    for (int k = 0; k < board_count_; ++k) {
+        late[static_cast<std::size_t>(k)] = board_[static_cast<std::size_t>(k)].answered;
+        board_[static_cast<std::size_t>(k)].answered = false;
+    }
+    if (port_.is_open()) {
+        // One CI_CURRENT per board, back to back with their padding.
+        build_current_packets(motor_volts);
+        const long w = port_.write_all(std::span(tx_).first(tx_len_), options_.write_timeout_us);
+        if (w < 0) handle_lost_port();
+        sent = w == static_cast<long>(tx_len_);
+        // The replies, within the tick's budget.
+        const auto t0 = Clock::now();
+        while (sent && port_.is_open() && !all_answered()) {
+            const long left = options_.reply_timeout_us - micros_since(t0);
+            if (left <= 0) break;
+            pump(left);
+        }
+    }
+    bool ok = sent;
+    for (int k = 0; k < board_count_; ++k) {
+        Board& b = board_[static_cast<std::size_t>(k)];
+        if (!b.answered && !late[static_cast<std::size_t>(k)]) {
+            ++b.ticks_since_reply;
+            ok = false;
+        }
+    }
+    const std::size_t n = std::min(counts.size(), static_cast<std::size_t>(motor_count_));
+    for (std::size_t i = 0; i < n; ++i) counts[i] = count_[i];
+    if (!ok) ++stats_.dropped_replies;
+    return ok;
+}
+
+}  // namespace oph::haptics

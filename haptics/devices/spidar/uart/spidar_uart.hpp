@@ -1,0 +1,143 @@
+// The Linux driver for the SPIDAR-G6's UART motor boards (StuffedV3 "B5M", the X5R's board),
+// after shared/docs/spidar-uart.md. It implements SpidarIo: each 1 kHz tick sends one
+// CI_CURRENT packet per board and reads one reply per board, within a bounded wait.
+//
+// What it does, and what it does differently from the Windows reference driver:
+//   - enumeration probes ids 0..7, checks the echoed header, and builds each board from the
+//     host's model table; an unknown or unsupported model is an error naming it (no NULL);
+//   - command-length negotiation sends every board's table (SET_CMDLEN), no reply expected;
+//   - volts -> SDEC digits: trunc(V x 4096 / 3.3) clamped to +-1024 (100 % duty), not +-4095;
+//   - currents are indexed by global D/A (current) channel, counts by global counter channel,
+//     numbered board by board; SPIDAR motor i uses current channel i and counter channel i;
+//   - encoder counts: the 16-bit pos is unwrapped to int32 (count += int16(p - int16(count)));
+//   - the reply reader keeps partial input in a ring buffer and is driven by ppoll() with a
+//     deadline of reply_timeout_us per exchange: a lost or short reply drops that tick's
+//     update (counted), never stalls the loop, and never leaves a stale read position: bytes
+//     still incomplete at the start of the next tick are discarded (counted as a resync);
+//     a late reply that is complete by then is taken (the newest counts win) and makes that
+//     tick report true, so a steady ~1 ms USB latency does not freeze the pose;
+//   - a reply that would move a string faster than max_count_step counts per tick is taken
+//     for a false header (no checksum on this line) and skipped byte by byte;
+//   - when the port goes away (unplugged), every reconnect_interval_ms it is reopened and the
+//     lengths renegotiated, without leaving the loop; exchange() reports false meanwhile.
+// Nothing in exchange() allocates, locks or logs. One thread owns a SpidarUart.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "haptics/devices/spidar/uart/serial_port.hpp"
+#include "haptics/devices/spidar/spidar_io.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart_protocol.hpp"
+
+namespace oph::haptics {
+
+/// A board that answered the enumeration probe: the fields of its BOARD_INFO reply.
+struct SpidarBoardInfo {
+    int id = 0;  ///< from the echoed header, checked against the probed id
+    int model = 0;
+    int n_target = 0, n_motor = 0, n_current = 0, n_force = 0, n_touch = 0;
+    /// The host's model entry, or nullptr for a model number it does not know.
+    const uart::BoardModel* known = nullptr;
+    bool supported() const { return known && known->lengths_known; }
+    /// "id 1: B5M (model 7), 8 motors, 8 currents, 4 forces" (host table counts).
+    std::string summary() const;
+};
+
+/// Probes board ids 0..7 on an open port (spidar-uart.md section 3), waiting up to
+/// timeout_us per id for the 7-byte BOARD_INFO reply. A board is accepted when the reply
+/// arrived whole, echoes the probed header, has model > 0 and 0 < nMotor+nCurrent+nForce < 100.
+std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_us = 50000);
+
+struct SpidarUartOptions {
+    std::string port;                ///< e.g. /dev/ttyUSB0, or an emulator's pty or symlink
+    /// Longest wait for a tick's replies (us); 0 = auto: 600 us, plus the wire time of each
+    /// further board's packets (305 us at 2 Mbit/s). In [0, 100000].
+    long reply_timeout_us = 0;
+    long write_timeout_us = 100;     ///< longest wait for room in the output buffer, [0, 100000]
+    long probe_timeout_us = 50000;   ///< per board id during enumeration (not in the loop); a
+                                     ///< board answers at once, so only absent ids cost this
+    int reconnect_interval_ms = 100;  ///< between reopen attempts while the port is gone, >= 0
+    int max_count_step = 1024;       ///< plausible counts per tick per motor (23 m/s of string),
+                                     ///< in [1, 32768]
+    /// When set, SET_PARAM writes this encoder mask (bit i: motor i counts a quadrature
+    /// encoder) to every board after the negotiation, as PCController does; the firmware's
+    /// default is 0 (magnetic mode). Unset (the default), nothing is written, as Springhead.
+    std::optional<std::uint32_t> encoder_mask;
+};
+
+class SpidarUart final : public SpidarIo {
+public:
+    /// std::invalid_argument naming the field and value when an option is out of range.
+    /// Opens the port, enumerates, negotiates lengths and makes one exchange at zero current
+    /// to read the starting counts. std::runtime_error naming the port when it cannot be
+    /// opened, no board answers (and what was tried), a board's model is unsupported, or the
+    /// first reply does not come.
+    explicit SpidarUart(SpidarUartOptions options);
+
+    int motor_count() const override { return motor_count_; }
+    bool exchange(std::span<const double> motor_volts, std::span<std::int32_t> counts) override;
+    const SpidarIoStats& stats() const override { return stats_; }
+    std::string describe() const override { return description_; }
+
+    const std::vector<SpidarBoardInfo>& boards() const { return boards_; }
+    /// Whether the port is open now (false between an unplug and a successful reopen).
+    bool connected() const { return port_.is_open(); }
+    /// errno of the last failed reopen (0 when none failed).
+    int last_reopen_error() const { return last_reopen_error_; }
+
+    /// SDEC digits for a motor voltage: trunc(V x 4096/3.3), clamped to +-1024; NaN gives 0.
+    static std::int16_t volts_to_digits(double volts);
+
+private:
+    struct Board {
+        std::uint8_t id = 0;
+        int first_counter = 0;  ///< global counter channel of its pos[0]
+        int first_current = 0;  ///< global D/A channel of its current[0]
+        int motors = 0, currents = 0;
+        bool answered = false;  ///< this tick's reply arrived
+        bool rebase = true;     ///< accept the next reply without the step check
+        std::uint64_t ticks_since_reply = 0;
+    };
+    static constexpr std::size_t kRingSize = 4096;  // power of two
+    static constexpr int kMaxChannels = uart::kMaxBoards * uart::kB5mMotors;
+
+    void negotiate_lengths();
+    void write_encoder_mask();
+    void build_current_packets(std::span<const double> motor_volts);
+    void pump(long timeout_us);          // read what arrives within timeout_us and parse it
+    void parse();                        // consume complete packets from the ring
+    bool accept_reply(Board& b, const std::uint8_t* packet);
+    bool all_answered() const;
+    void drain_previous_tick();
+    void discard_ring();
+    void handle_lost_port();
+    void try_reconnect();
+    std::size_t ring_used() const { return ring_tail_ - ring_head_; }
+    std::uint8_t ring_at(std::size_t i) const { return ring_[(ring_head_ + i) & (kRingSize - 1)]; }
+
+    SpidarUartOptions options_;
+    SerialPort port_;
+    std::vector<SpidarBoardInfo> boards_;
+    std::array<Board, uart::kMaxBoards> board_{};
+    int board_count_ = 0;
+    std::array<int, uart::kMaxBoards> board_of_id_{};  // -1: no board with that id
+    int motor_count_ = 0;
+    std::array<std::int32_t, kMaxChannels> count_{};  // unwrapped, per global counter channel
+    std::array<std::uint8_t, 1024> tx_{};
+    std::size_t tx_len_ = 0;
+    std::array<std::uint8_t, kRingSize> ring_{};
+    std::size_t ring_head_ = 0, ring_tail_ = 0;  // free-running indices
+    bool skipping_ = false;  // inside a run of skipped bytes (one resync per run)
+    SpidarIoStats stats_;
+    std::chrono::steady_clock::time_point last_reopen_{};
+    int last_reopen_error_ = 0;
+    std::string description_;
+};
+
+}  // namespace oph::haptics

@@ -1,0 +1,478 @@
+// AABB tree over a deforming triangle surface, and the triangle primitives the proxy needs.
+// Units: metres. See bvh.hpp.
+#include "haptics/proxy/bvh.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace oph::haptics {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+TriClosest make_closest(const Vec3& p, const Vec3& q, const Vec3& b, TriFeature f) {
+    TriClosest c;
+    c.point = q;
+    c.barycentric = b;
+    c.feature = f;
+    c.distance_sq = (p - q).squaredNorm();
+    return c;
+}
+
+// Closest point on segment a-b; barycentric weight of b in s.
+Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b, double& s) {
+    const Vec3 ab = b - a;
+    const double ee = ab.squaredNorm();
+    s = ee > 0.0 ? std::clamp((p - a).dot(ab) / ee, 0.0, 1.0) : 0.0;
+    return a + s * ab;
+}
+
+// A degenerate (zero-area) triangle: the closest of its three edges.
+TriClosest closest_on_degenerate(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    double s0 = 0, s1 = 0, s2 = 0;
+    const Vec3 q0 = closest_on_segment(p, a, b, s0);
+    const Vec3 q1 = closest_on_segment(p, b, c, s1);
+    const Vec3 q2 = closest_on_segment(p, c, a, s2);
+    TriClosest best = make_closest(p, q0, Vec3(1 - s0, s0, 0), TriFeature::Edge);
+    TriClosest t1 = make_closest(p, q1, Vec3(0, 1 - s1, s1), TriFeature::Edge);
+    TriClosest t2 = make_closest(p, q2, Vec3(s2, 0, 1 - s2), TriFeature::Edge);
+    if (t1.distance_sq < best.distance_sq) best = t1;
+    if (t2.distance_sq < best.distance_sq) best = t2;
+    return best;
+}
+
+// Entry time in [0, t_max] of the segment a + t d into the box [lo - r, hi + r]; kInf if missed.
+double segment_box_entry(const Vec3& a, const Vec3& d, const double* lo, const double* hi, double r,
+                         double t_max) {
+    double t0 = 0.0, t1 = t_max;
+    for (int k = 0; k < 3; ++k) {
+        const double l = lo[k] - r, h = hi[k] + r;
+        if (d[k] == 0.0) {
+            if (a[k] < l || a[k] > h) return kInf;
+            continue;
+        }
+        const double inv = 1.0 / d[k];
+        double ta = (l - a[k]) * inv, tb = (h - a[k]) * inv;
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+        if (t0 > t1) return kInf;
+    }
+    return t0;
+}
+
+double point_box_distance_sq(const Vec3& p, const double* lo, const double* hi) {
+    double s = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        const double e = p[k] < lo[k] ? lo[k] - p[k] : (p[k] > hi[k] ? p[k] - hi[k] : 0.0);
+        s += e * e;
+    }
+    return s;
+}
+
+// Entry time in [0, t_max] of a point m + t d (relative to the centre of a ball of radius r,
+// or relative to an axis with m, d perpendicular to it) into that ball or cylinder, for a
+// point outside at t = 0. Returns false when it does not enter. The discriminant is formed
+// as r^2 |d|^2 - |m x d|^2, which keeps its precision for long motions.
+bool entry_root(const Vec3& m, const Vec3& d, double r, double t_max, double& t) {
+    const double A = d.squaredNorm();
+    const double B = m.dot(d);
+    if (!(A > 0.0) || B >= 0.0) return false;  // not moving, or moving away
+    const double disc = r * r * A - m.cross(d).squaredNorm();
+    if (disc < 0.0) return false;
+    const double C = m.squaredNorm() - r * r;
+    t = C / (-B + std::sqrt(disc));  // = (-B - sqrt(disc)) / A, without cancellation
+    return t >= 0.0 && t <= t_max;
+}
+
+}  // namespace
+
+TriClosest closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    // Voronoi regions of the vertices, edges and face (Ericson 2005, section 5.1.5).
+    const Vec3 ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0.0 && d2 <= 0.0) return make_closest(p, a, Vec3(1, 0, 0), TriFeature::Vertex);
+    const Vec3 bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0.0 && d4 <= d3) return make_closest(p, b, Vec3(0, 1, 0), TriFeature::Vertex);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+        if (d1 - d3 <= 0.0) return closest_on_degenerate(p, a, b, c);
+        const double v = d1 / (d1 - d3);
+        return make_closest(p, a + v * ab, Vec3(1 - v, v, 0), TriFeature::Edge);
+    }
+    const Vec3 cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0.0 && d5 <= d6) return make_closest(p, c, Vec3(0, 0, 1), TriFeature::Vertex);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+        if (d2 - d6 <= 0.0) return closest_on_degenerate(p, a, b, c);
+        const double w = d2 / (d2 - d6);
+        return make_closest(p, a + w * ac, Vec3(1 - w, 0, w), TriFeature::Edge);
+    }
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0) {
+        const double den = (d4 - d3) + (d5 - d6);
+        if (den <= 0.0) return closest_on_degenerate(p, a, b, c);
+        const double w = (d4 - d3) / den;
+        return make_closest(p, b + w * (c - b), Vec3(0, 1 - w, w), TriFeature::Edge);
+    }
+    const double sum = va + vb + vc;
+    if (!(sum > 0.0)) return closest_on_degenerate(p, a, b, c);
+    const double v = vb / sum, w = vc / sum;
+    return make_closest(p, a + v * ab + w * ac, Vec3(1 - v - w, v, w), TriFeature::Face);
+}
+
+bool sweep_sphere_triangle(const Vec3& a, const Vec3& d, double r, const Vec3& v0, const Vec3& v1,
+                           const Vec3& v2, double t_max, SweepHit& hit) {
+    Vec3 n = (v1 - v0).cross(v2 - v0);
+    const double len = n.norm();
+    if (!(len > 0.0)) return false;
+    n /= len;
+    const double s0 = n.dot(a - v0);  // signed distance of the start centre from the plane
+    const double sd = n.dot(d);       // its rate of change
+    if (s0 < 0.0 && sd <= 0.0) return false;  // behind the face and not coming out: one-sided
+
+    // 1. The face: the plane's distance reaches r with the foot inside the triangle. If so,
+    // this is the triangle's first contact (the plane is never farther than the triangle).
+    const auto inside = [&](const Vec3& q, Vec3& bary) {
+        const double b0 = n.dot((v1 - q).cross(v2 - q)) / len;
+        const double b1 = n.dot((v2 - q).cross(v0 - q)) / len;
+        const double b2 = 1.0 - b0 - b1;
+        bary = Vec3(b0, b1, b2);
+        return b0 >= 0.0 && b1 >= 0.0 && b2 >= 0.0;
+    };
+    if (sd < 0.0 && s0 >= 0.0) {
+        const double t = s0 >= r ? (s0 - r) / (-sd) : 0.0;
+        if (t > t_max) return false;
+        const Vec3 c = a + t * d;
+        const Vec3 q = c - n.dot(c - v0) * n;
+        Vec3 bary;
+        if (inside(q, bary)) {
+            hit.hit = true;
+            hit.t = t;
+            hit.feature = TriFeature::Face;
+            hit.point = q;
+            hit.barycentric = bary;
+            hit.normal = n;
+            hit.center = c;
+            return true;
+        }
+    }
+
+    // 2. The edges (capsules without their caps) and 3. the vertices (spheres).
+    bool found = false;
+    double best = t_max;
+    Vec3 best_q = Vec3::Zero(), best_b = Vec3::Zero();
+    TriFeature best_f = TriFeature::Edge;
+    const Vec3* v[3] = {&v0, &v1, &v2};
+    for (int k = 0; k < 3; ++k) {
+        const Vec3& p0 = *v[k];
+        const Vec3& p1 = *v[(k + 1) % 3];
+        const Vec3 e = p1 - p0, m = a - p0;
+        const double ee = e.squaredNorm();
+        if (!(ee > 0.0)) continue;
+        const double md = m.dot(e), dd = d.dot(e);
+        // the motion seen across the edge's line: the cylinder of radius r around it
+        const Vec3 mp = m - (md / ee) * e, dp = d - (dd / ee) * e;
+        double t = 0.0;
+        if (mp.squaredNorm() < r * r) {
+            if (mp.dot(dp) >= 0.0) continue;  // already inside the cylinder, not moving closer
+        } else if (!entry_root(mp, dp, r, best, t)) {
+            continue;
+        }
+        const double s = (md + t * dd) / ee;
+        if (s < 0.0 || s > 1.0 || t > best || (found && t == best)) continue;
+        const Vec3 q = p0 + s * e;
+        if (n.dot(a + t * d - q) < 0.0) continue;  // touching it from behind the face
+        found = true;
+        best = t;
+        best_q = q;
+        best_f = TriFeature::Edge;
+        best_b = Vec3::Zero();
+        best_b[k] = 1.0 - s;
+        best_b[(k + 1) % 3] = s;
+    }
+    for (int k = 0; k < 3; ++k) {
+        const Vec3 m = a - *v[k];
+        double t = 0.0;
+        if (m.squaredNorm() < r * r) {
+            if (m.dot(d) >= 0.0) continue;
+        } else if (!entry_root(m, d, r, best, t)) {
+            continue;
+        }
+        if (t > best || (found && t == best)) continue;
+        if (n.dot(a + t * d - *v[k]) < 0.0) continue;
+        found = true;
+        best = t;
+        best_q = *v[k];
+        best_f = TriFeature::Vertex;
+        best_b = Vec3::Zero();
+        best_b[k] = 1.0;
+    }
+    if (!found) return false;
+    const Vec3 c = a + best * d;
+    const Vec3 off = c - best_q;
+    const double dist = off.norm();
+    hit.hit = true;
+    hit.t = best;
+    hit.feature = best_f;
+    hit.point = best_q;
+    hit.barycentric = best_b;
+    hit.normal = dist > 0.0 ? Vec3(off / dist) : n;
+    hit.center = c;
+    return true;
+}
+
+// ---- the tree ------------------------------------------------------------------------
+
+void Bvh::build(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles) {
+    const int n = static_cast<int>(triangles.size());
+    const int nv = static_cast<int>(positions.size());
+    std::vector<Vec3> centroids(triangles.size());
+    for (int i = 0; i < n; ++i) {
+        for (int k = 0; k < 3; ++k) {
+            const int vi = triangles[i][k];
+            if (vi < 0 || vi >= nv)
+                throw std::invalid_argument("Bvh::build: triangle " + std::to_string(i) + " has vertex index " +
+                                            std::to_string(vi) + ", expected 0.." + std::to_string(nv - 1));
+        }
+        centroids[i] = (positions[triangles[i][0]] + positions[triangles[i][1]] + positions[triangles[i][2]]) / 3.0;
+    }
+    std::vector<int> order(triangles.size());
+    std::iota(order.begin(), order.end(), 0);
+    nodes_.clear();
+    nodes_.reserve(n > 0 ? 2 * static_cast<std::size_t>(n) : 0);
+    depth_ = 0;
+    num_vertices_ = positions.size();
+    tris_.resize(triangles.size());
+    tri_id_.resize(triangles.size());
+    if (n == 0) return;
+    build_node(0, n, 1, order, centroids);
+    for (int s = 0; s < n; ++s) {
+        tris_[s] = triangles[order[s]];
+        tri_id_[s] = order[s];
+    }
+    nodes_.shrink_to_fit();
+    refit(positions);
+}
+
+int Bvh::build_node(int begin, int end, int depth, std::vector<int>& order, const std::vector<Vec3>& centroids) {
+    if (depth > kMaxDepth) throw std::logic_error("Bvh::build: tree deeper than kMaxDepth");
+    depth_ = std::max(depth_, depth);
+    const int index = static_cast<int>(nodes_.size());
+    nodes_.emplace_back();
+    if (end - begin <= kLeafSize) {
+        std::sort(order.begin() + begin, order.begin() + end);
+        nodes_[index].first = begin;
+        nodes_[index].count = end - begin;
+        return index;
+    }
+    // split at the object median along the widest axis of the centroids (ties by id)
+    Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
+    for (int i = begin; i < end; ++i) {
+        lo = lo.cwiseMin(centroids[order[i]]);
+        hi = hi.cwiseMax(centroids[order[i]]);
+    }
+    int axis = 0;
+    const Vec3 ext = hi - lo;
+    if (ext.y() > ext[axis]) axis = 1;
+    if (ext.z() > ext[axis]) axis = 2;
+    const int mid = begin + (end - begin) / 2;
+    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end, [&](int x, int y) {
+        const double cx = centroids[x][axis], cy = centroids[y][axis];
+        return cx < cy || (cx == cy && x < y);
+    });
+    build_node(begin, mid, depth + 1, order, centroids);
+    const int right = build_node(mid, end, depth + 1, order, centroids);
+    nodes_[index].first = right;
+    nodes_[index].count = 0;
+    return index;
+}
+
+void Bvh::fit_leaf(Node& nd, const std::vector<Vec3>& positions) const {
+    double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
+    for (int s = nd.first; s < nd.first + nd.count; ++s)
+        for (int k = 0; k < 3; ++k) {
+            const Vec3& p = positions[tris_[s][k]];
+            for (int c = 0; c < 3; ++c) {
+                lo[c] = std::min(lo[c], p[c]);
+                hi[c] = std::max(hi[c], p[c]);
+            }
+        }
+    for (int c = 0; c < 3; ++c) {
+        nd.lo[c] = lo[c];
+        nd.hi[c] = hi[c];
+    }
+}
+
+void Bvh::refit(const std::vector<Vec3>& positions) {
+    if (positions.size() != num_vertices_) throw std::invalid_argument("Bvh::refit: vertex count differs from build()");
+    // pre-order: every child has a larger index than its parent, so one backward pass
+    for (std::size_t i = nodes_.size(); i-- > 0;) {
+        Node& nd = nodes_[i];
+        if (nd.count > 0) {
+            fit_leaf(nd, positions);
+            continue;
+        }
+        const Node& l = nodes_[i + 1];
+        const Node& r = nodes_[nd.first];
+        for (int c = 0; c < 3; ++c) {
+            nd.lo[c] = std::min(l.lo[c], r.lo[c]);
+            nd.hi[c] = std::max(l.hi[c], r.hi[c]);
+        }
+    }
+}
+
+void Bvh::root_bounds(Vec3& lo, Vec3& hi) const {
+    if (nodes_.empty()) {
+        lo = Vec3::Constant(kInf);
+        hi = Vec3::Constant(-kInf);
+        return;
+    }
+    lo = Vec3(nodes_[0].lo[0], nodes_[0].lo[1], nodes_[0].lo[2]);
+    hi = Vec3(nodes_[0].hi[0], nodes_[0].hi[1], nodes_[0].hi[2]);
+}
+
+SweepHit Bvh::sweep_sphere(const std::vector<Vec3>& positions, const Vec3& a, const Vec3& b, double r) const {
+    SweepHit best;
+    if (nodes_.empty()) return best;
+    const Vec3 d = b - a;
+    struct Entry {
+        int node;
+        double t;
+    };
+    Entry stack[kStackSize];
+    int sp = 0;
+    const double t_root = segment_box_entry(a, d, nodes_[0].lo, nodes_[0].hi, r, 1.0);
+    if (t_root == kInf) return best;
+    stack[sp++] = {0, t_root};
+    double t_best = 1.0;
+    while (sp > 0) {
+        const Entry e = stack[--sp];
+        if (e.t > t_best) continue;
+        const Node& nd = nodes_[e.node];
+        if (nd.count > 0) {
+            for (int s = nd.first; s < nd.first + nd.count; ++s) {
+                SweepHit h;
+                const auto& tri = tris_[s];
+                if (sweep_sphere_triangle(a, d, r, positions[tri[0]], positions[tri[1]], positions[tri[2]], t_best, h) &&
+                    (!best.hit || h.t < t_best)) {
+                    best = h;
+                    best.triangle = tri_id_[s];
+                    t_best = h.t;
+                }
+            }
+            continue;
+        }
+        const int li = e.node + 1, ri = nd.first;
+        const double tl = segment_box_entry(a, d, nodes_[li].lo, nodes_[li].hi, r, t_best);
+        const double tr = segment_box_entry(a, d, nodes_[ri].lo, nodes_[ri].hi, r, t_best);
+        // nearer child on top; depth-first pre-order keeps at most depth + 1 entries
+        if (tl <= tr) {
+            if (tr != kInf) stack[sp++] = {ri, tr};
+            if (tl != kInf) stack[sp++] = {li, tl};
+        } else {
+            if (tl != kInf) stack[sp++] = {li, tl};
+            stack[sp++] = {ri, tr};
+        }
+    }
+    return best;
+}
+
+ClosestHit Bvh::closest_point(const std::vector<Vec3>& positions, const Vec3& p, double max_distance) const {
+    ClosestHit best;
+    if (nodes_.empty() || !(max_distance >= 0.0)) return best;
+    double best_d2 = max_distance * max_distance;
+    Vec3 pseudo = Vec3::Zero();  // angle-weighted pseudo-normal of the closest feature so far
+    int stack[kStackSize];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const int ni = stack[--sp];
+        const Node& nd = nodes_[ni];
+        if (point_box_distance_sq(p, nd.lo, nd.hi) > best_d2) continue;
+        if (nd.count > 0) {
+            for (int s = nd.first; s < nd.first + nd.count; ++s) {
+                const auto& tri = tris_[s];
+                const Vec3& a = positions[tri[0]];
+                const Vec3& b = positions[tri[1]];
+                const Vec3& c = positions[tri[2]];
+                const TriClosest tc = closest_on_triangle(p, a, b, c);
+                const double tol = 1e-9 * std::max(tc.distance_sq, best_d2) + 1e-30;
+                if (tc.distance_sq > best_d2 + tol) continue;
+                const bool tie = best.found && tc.distance_sq >= best_d2 - tol;
+                if (!tie) pseudo.setZero();
+                if (!tie || tc.distance_sq < best_d2) {  // within a tie the nearest wins: order-free
+                    best.found = true;
+                    best.triangle = tri_id_[s];
+                    best.feature = tc.feature;
+                    best.point = tc.point;
+                    best.barycentric = tc.barycentric;
+                    best_d2 = tc.distance_sq;
+                }
+                Vec3 fn = (b - a).cross(c - a);
+                const double fl = fn.norm();
+                if (!(fl > 0.0)) continue;
+                fn /= fl;
+                double w = 1.0;
+                if (tc.feature == TriFeature::Vertex) {  // the triangle's angle at that vertex
+                    const int k = tc.barycentric[0] == 1.0 ? 0 : (tc.barycentric[1] == 1.0 ? 1 : 2);
+                    const Vec3& o = positions[tri[k]];
+                    const Vec3 e1 = (positions[tri[(k + 1) % 3]] - o).normalized();
+                    const Vec3 e2 = (positions[tri[(k + 2) % 3]] - o).normalized();
+                    w = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
+                }
+                pseudo += w * fn;
+            }
+            continue;
+        }
+        const int li = ni + 1, ri = nd.first;
+        const double dl = point_box_distance_sq(p, nodes_[li].lo, nodes_[li].hi);
+        const double dr = point_box_distance_sq(p, nodes_[ri].lo, nodes_[ri].hi);
+        if (dl <= dr) {
+            stack[sp++] = ri;
+            stack[sp++] = li;
+        } else {
+            stack[sp++] = li;
+            stack[sp++] = ri;
+        }
+    }
+    if (best.found) {
+        best.distance = std::sqrt(best_d2);
+        best.signed_distance = (p - best.point).dot(pseudo) < 0.0 ? -best.distance : best.distance;
+    }
+    return best;
+}
+
+std::size_t Bvh::overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,
+                                std::span<int> out) const {
+    std::size_t count = 0;
+    if (nodes_.empty() || !(radius >= 0.0)) return 0;
+    const double r2 = radius * radius;
+    int stack[kStackSize];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const Node& nd = nodes_[stack[--sp]];
+        if (point_box_distance_sq(center, nd.lo, nd.hi) > r2) continue;
+        if (nd.count > 0) {
+            for (int s = nd.first; s < nd.first + nd.count; ++s) {
+                const auto& tri = tris_[s];
+                if (closest_on_triangle(center, positions[tri[0]], positions[tri[1]], positions[tri[2]]).distance_sq > r2)
+                    continue;
+                if (count < out.size()) out[count] = tri_id_[s];
+                ++count;
+            }
+            continue;
+        }
+        stack[sp++] = nd.first;
+        stack[sp++] = static_cast<int>(&nd - nodes_.data()) + 1;
+    }
+    return count;
+}
+
+}  // namespace oph::haptics

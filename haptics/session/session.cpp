@@ -1,0 +1,319 @@
+#include "haptics/session/session.hpp"
+
+#include "haptics/devices/force_safety.hpp"
+
+#include <algorithm>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace oph::haptics {
+
+ProxySettings proxy_settings_of(const CouplingDesc& c) {
+    ProxySettings p;
+    p.radius_m = c.proxy_radius_m;
+    p.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);  // ε: kept outside the surface
+    p.force_shading = c.force_shading;
+    p.friction_static = c.friction_static;
+    p.friction_dynamic = c.friction_dynamic;
+    return p;
+}
+
+std::string session_problem(const SessionSettings& s, const World& world) {
+    std::ostringstream o;
+    if (s.object < 0 || s.object >= static_cast<int>(world.objects.size())) {
+        o << "object = " << s.object << ": the world has " << world.objects.size() << " objects";
+        return o.str();
+    }
+    if (!(s.haptic_rate_hz >= 100.0 && s.haptic_rate_hz <= 20000.0)) {
+        o << "haptic_rate_hz = " << s.haptic_rate_hz << ": must be in [100, 20000]";
+        return o.str();
+    }
+    const double dt = world.objects[static_cast<std::size_t>(s.object)].model.solver.dt_s;
+    if (!(dt > 0.0 && dt <= kMaxHapticPhysicsDt_s * (1.0 + 1e-9))) {
+        o << "object " << s.object << " dt_s = " << dt << ": a haptic session needs dt_s <= "
+          << kMaxHapticPhysicsDt_s << " s (physics >= 50 Hz), so the watchdog zeroes the force within 50 ms";
+        return o.str();
+    }
+    // any physics rate up to the haptic rate (a step may fall between two ticks: the
+    // lockstep session steps at the first tick at or after each step's time)
+    if (dt * s.haptic_rate_hz < 1.0 - 1e-9) {
+        o << "haptic_rate_hz = " << s.haptic_rate_hz << ": must be at least the physics rate " << 1.0 / dt
+          << " Hz (solver.dt_s = " << dt << " s)";
+        return o.str();
+    }
+    const CouplingDesc& c = s.coupling;
+    if (!(c.k_f_N_per_m > 0.0)) return "coupling.k_f_N_per_m must be > 0";
+    if (!(c.k_c >= 0.0 && c.k_c <= 1.0)) return "coupling.k_c must be in [0, 1]";
+    if (!(c.max_force_N > 0.0)) return "coupling.max_force_N must be > 0";
+    if (const std::string e = proxy_settings_problem(proxy_settings_of(c)); !e.empty()) return "proxy: " + e;
+    return "";
+}
+
+int ticks_per_step(const World& world, const SessionSettings& s) {
+    return static_cast<int>(std::lround(world.objects[static_cast<std::size_t>(s.object)].model.solver.dt_s *
+                                        s.haptic_rate_hz));
+}
+
+// ---- the haptic side ------------------------------------------------------------------------
+
+namespace {
+
+// timeout max(20 ms, 1.5 dt) <= 30 ms for the dt session_problem allows, then the 15 ms ramp
+// and at most kMaxSafetyLag_s of the device's rate limit: <= 50 ms (watchdog.hpp)
+WatchdogSettings watchdog_for(const Model& model) {
+    WatchdogSettings w;
+    w.timeout_s = std::max(w.timeout_s, 1.5 * std::min(model.solver.dt_s, kMaxHapticPhysicsDt_s));
+    static_assert(1.5 * kMaxHapticPhysicsDt_s + WatchdogSettings{}.ramp_down_s + kMaxSafetyLag_s <=
+                  kWatchdogZeroBound_s + 1e-12);
+    return w;
+}
+
+}  // namespace
+
+HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings& settings,
+                       const SurfaceSnapshot& first_surface)
+    : model_(model),
+      device_(device),
+      settings_(settings),
+      proxy_(proxy_settings_of(settings.coupling)),
+      watchdog_(watchdog_for(model), 0.0),
+      last_step_(first_surface.step) {
+    const DeviceSample first = device_.read(0.0);
+    device_m_ = previous_device_m_ = first.position_m;
+    proxy_.reset(first.position_m);
+    previous_proxy_m_ = first.position_m;
+}
+
+void HapticSide::set_coupling(const CouplingDesc& coupling) {
+    settings_.coupling = coupling;
+    const Vec3 at = proxy_.position();
+    proxy_ = Proxy(proxy_settings_of(coupling));
+    proxy_.reset(at);
+}
+
+TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessage& msg) {
+    const auto t0 = std::chrono::steady_clock::now();
+    // the velocities over the time since the last tick (a late tick must not inflate the
+    // damper's term); the nominal period for the first tick or a clock that did not advance
+    const double h = t > previous_time_s_ ? t - previous_time_s_ : 1.0 / settings_.haptic_rate_hz;
+    const DeviceSample s = device_.read(t);
+    if (s.valid) {
+        device_m_ = s.position_m;
+        device_orientation_ = s.orientation;
+    }
+    proxy_.update(surf.positions_m, surf.normals, model_.rest_surface.triangles, surf.bvh, device_m_);
+    const Vec3 l = proxy_.position();
+    const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
+    const Vec3 l_dot = (l - previous_proxy_m_) / h;
+    const CouplingDesc& c = settings_.coupling;
+    // F_user = k_f (l - u) - b_f (u̇ - l̇), clamped to the device and the scene, never zeroed;
+    // scaled by the watchdog's gain (1 while the physics side publishes)
+    const Vec3 f = c.k_f_N_per_m * (l - device_m_) - c.b_f_Ns_per_m * (u_dot - l_dot);
+    if (surf.step != last_step_) {
+        last_step_ = surf.step;
+        watchdog_.feed(t);
+    }
+    const double gain = watchdog_.update(t);
+    force_N_ = gain * clamp_force(f, std::min(c.max_force_N, device_.capabilities().max_force_N));
+    device_.set_force(force_N_);
+    previous_device_m_ = device_m_;
+    previous_proxy_m_ = l;
+    previous_time_s_ = t;
+
+    msg.contact = proxy_.in_contact();
+    msg.proxy_m = l;
+    msg.device_m = device_m_;
+    msg.force_N = force_N_;
+    TickRecord r;
+    r.time_s = t;
+    r.device_m = device_m_;
+    r.device_orientation = device_orientation_;
+    r.proxy_m = l;
+    r.force_N = force_N_;
+    r.force_gain = gain;
+    r.contact = msg.contact;
+    r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
+    int particle = -1;
+    if (msg.contact) {
+        const ProxyContact& pc = proxy_.primary_contact();
+        msg.triangle = pc.triangle;
+        msg.barycentric = pc.barycentric;
+        msg.point_m = pc.point;
+        const ContactBinding b = bind_contact(model_, pc.triangle, pc.barycentric);
+        double best = -1.0;
+        for (int k = 0; k < b.count; ++k)
+            if (b.weight[k] > best) {
+                best = b.weight[k];
+                particle = b.particle[k];
+            }
+    }
+    if (particle < 0) {  // nearest particle to the proxy
+        double best_d2 = 1e300;
+        for (int i = 0; i < static_cast<int>(surf.particles_m.size()); ++i) {
+            const double d2 = (surf.particles_m[static_cast<std::size_t>(i)] - l).squaredNorm();
+            if (d2 < best_d2) {
+                best_d2 = d2;
+                particle = i;
+            }
+        }
+    }
+    r.particle_m = surf.particles_m[static_cast<std::size_t>(particle)];
+    r.compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+// ---- the physics side -----------------------------------------------------------------------
+
+PhysicsSide::PhysicsSide(World& world, const SessionSettings& settings) : world_(world), settings_(settings) {
+    if (const std::string p = session_problem(settings, world); !p.empty()) throw ModelError("session: " + p);
+    world_.needs_surface = true;  // the proxy touches the surface
+    external_force_N_.assign(static_cast<std::size_t>(object().model.num_particles()), Vec3::Zero());
+    inputs_.assign(world_.objects.size(), StepInput{});
+}
+
+SurfaceSnapshot PhysicsSide::make_snapshot() {
+    WorldObject& o = object();
+    blend(o.model, o.state, o.surface);
+    o.surface_stale = false;
+    SurfaceSnapshot s;
+    s.positions_m = o.surface.positions_m;
+    s.normals = o.surface.normals;
+    s.particles_m = o.state.position_m;
+    s.bvh.build(s.positions_m, o.model.rest_surface.triangles);
+    s.step = steps_;
+    return s;
+}
+
+void PhysicsSide::prepare(const ContactMessage& m) {
+    WorldObject& o = object();
+    const CouplingDesc& c = settings_.coupling;
+    constraint_.active = false;
+    // only the force-based coupling reads the per-particle forces, and only in contact
+    if (c.kind == CouplingDesc::Kind::ForceBased)
+        for (Vec3& f : external_force_N_) f.setZero();
+    if (c.kind == CouplingDesc::Kind::None || !m.contact) return;
+    const ContactBinding b = bind_contact(o.model, m.triangle, m.barycentric);
+    if (c.kind == CouplingDesc::Kind::ForceBased) {
+        // the conventional coupling: -F_user on the particles near the contact, explicit
+        // (it acts in the next prediction, from the latest tick's proxy)
+        for (int k = 0; k < b.count; ++k)
+            external_force_N_[static_cast<std::size_t>(b.particle[k])] = -b.weight[k] * m.force_N;
+        return;
+    }
+    constraint_.kind = c.kind == CouplingDesc::Kind::Xpbd ? CouplingConstraint::Kind::Xpbd
+                                                           : CouplingConstraint::Kind::HapticConstraint;
+    constraint_.active = true;
+    constraint_.binding = b;
+    constraint_.proxy_offset_m = m.proxy_m - m.point_m;
+    constraint_.device_m = m.device_m;
+    constraint_.k_c = c.k_c;
+    constraint_.k_f_N_per_m = c.k_f_N_per_m;
+    constraint_.dt_s = o.model.solver.dt_s / o.model.solver.substeps;
+    constraint_.lambda = 0.0;
+}
+
+PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapshot& out) {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    prepare(contact);
+    WorldObject& o = object();
+    StepInput in;
+    if (settings_.coupling.kind == CouplingDesc::Kind::ForceBased && contact.contact) in.external_force_N = external_force_N_;
+    if (constraint_.active) in.hook = coupling_hook(constraint_);
+    inputs_[static_cast<std::size_t>(settings_.object)] = in;  // only the touched object
+    PhysicsStepReport report;
+    report.world = step_world(world_, inputs_);
+    ++steps_;
+    const auto t1 = clock::now();
+    auto t2 = t1, t3 = t1;
+    if (o.surface_stale) {
+        blend(o.model, o.state, o.surface);
+        o.surface_stale = false;
+    }
+    t2 = clock::now();
+    // publish the current surface into `out` even when it did not change (a sleeping
+    // object): under the threaded session `out` is whichever triple-buffer slot came back,
+    // which may hold a surface two publishes old. Equal sizes: these copies allocate nothing.
+    out.positions_m = o.surface.positions_m;
+    out.normals = o.surface.normals;
+    out.particles_m = o.state.position_m;
+    out.bvh.refit(out.positions_m);
+    t3 = clock::now();
+    out.step = steps_;  // also when asleep: the haptic side's watchdog sees the physics is alive
+    report.deform_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
+    report.blend_us = std::chrono::duration<double, std::micro>(t2 - t1).count();
+    report.refit_us = std::chrono::duration<double, std::micro>(t3 - t2).count();
+    return report;
+}
+
+// ---- lockstep ---------------------------------------------------------------------------------
+
+HapticSession::HapticSession(World& world, Device& device, const SessionSettings& settings)
+    : settings_(settings),
+      physics_(world, settings),
+      surface_(physics_.make_snapshot()),
+      haptic_(physics_.object().model, device, settings, surface_),
+      ticks_per_step_(haptics::ticks_per_step(world, settings)) {}
+
+void HapticSession::set_coupling(const CouplingDesc& coupling) {
+    SessionSettings s = settings_;
+    s.coupling = coupling;
+    if (const std::string p = proxy_settings_problem(proxy_settings_of(coupling)); !p.empty())
+        throw ModelError("session: proxy: " + p);
+    settings_ = s;
+    haptic_.set_coupling(coupling);
+    physics_.set_coupling(coupling);
+    wake(object());
+}
+
+TickRecord HapticSession::tick(double t) {
+    time_s_ = t;
+    ++ticks_;
+    return haptic_.tick(t, surface_, contact_);
+}
+
+PhysicsStepReport HapticSession::physics_step() {
+    ++steps_;
+    return physics_.step(contact_, surface_);
+}
+
+void HapticSession::run_lockstep(double seconds, std::vector<TickRecord>* out,
+                                 std::vector<PhysicsStepReport>* steps) {
+    const long ticks = std::lround(seconds * settings_.haptic_rate_hz);
+    if (out) out->reserve(out->size() + static_cast<std::size_t>(ticks));
+    if (steps) steps->reserve(steps->size() + static_cast<std::size_t>(ticks / ticks_per_step_ + 1));
+    const double h = tick_period_s();
+    const double dt = physics_.object().model.solver.dt_s;
+    for (long i = 0; i < ticks; ++i) {
+        const long n = ticks_ + 1;
+        const TickRecord r = tick(static_cast<double>(n) * h);
+        if (out) out->push_back(r);
+        // step k is due at time k dt; it runs at the first tick at or after that time (in
+        // tick units, with a tolerance for round-off, so a whole ratio steps every ratio ticks)
+        if (static_cast<double>(steps_ + 1) * dt <= (static_cast<double>(n) + 1e-6) * h) {
+            const PhysicsStepReport p = physics_step();
+            if (steps) steps->push_back(p);
+        }
+    }
+}
+
+Vec3 top_of(const Model& m) {
+    const Aabb b = bounds(m.rest_surface.positions);
+    const double tol = 1e-3 * b.diagonal();
+    Vec3 best = m.rest_surface.positions.front();
+    double best_r = 1e300;
+    for (const Vec3& v : m.rest_surface.positions) {
+        if (v.y() < b.hi.y() - 0.05 * b.size().y()) continue;  // the top 5 %
+        const double r = std::hypot(v.x() - b.center().x(), v.z() - b.center().z());
+        // prefer the highest, then the most central, point
+        if (v.y() > best.y() + tol || (std::abs(v.y() - best.y()) <= tol && r < best_r)) {
+            best = v;
+            best_r = r;
+        }
+    }
+    return best;
+}
+
+}  // namespace oph::haptics

@@ -1,0 +1,179 @@
+// A haptic session: the proxy, the coupling and a device attached to one object of a
+// world, run multi-rate (method.md section 5). It has two halves that share no mutable
+// data and talk through two plain messages:
+//   HapticSide::tick()   - the 1 kHz body: device read, proxy update on the latest
+//                          SurfaceSnapshot, force; it fills a ContactMessage;
+//   PhysicsSide::step()  - the physics body: the coupling the scene asks for, from the
+//                          latest ContactMessage, the OP step, blend and BVH refit into a
+//                          SurfaceSnapshot.
+// HapticSession runs both in lockstep on one thread (deterministic: tests, experiments);
+// ThreadedSession (haptics/session/threaded_session.hpp) runs them on two threads through
+// lock-free triple buffers.
+#pragma once
+
+#include <vector>
+
+#include "engine/world.hpp"
+#include "haptics/proxy/bvh.hpp"
+#include "haptics/devices/device.hpp"
+#include "haptics/coupling/haptic_constraint.hpp"
+#include "haptics/proxy/proxy.hpp"
+#include "haptics/session/watchdog.hpp"
+
+namespace oph::haptics {
+
+/// One haptic tick, as recorded (SI units).
+struct TickRecord {
+    double time_s = 0.0;
+    Vec3 device_m = Vec3::Zero();     ///< u
+    Vec3 proxy_m = Vec3::Zero();      ///< l
+    Vec3 particle_m = Vec3::Zero();   ///< the particle carrying most of the contact (or nearest)
+    Vec3 force_N = Vec3::Zero();      ///< rendered to the user, after the clamp
+    double penetration_m = 0.0;       ///< proxy's signed distance to the surface minus radius
+    bool contact = false;
+    double compute_us = 0.0;          ///< this tick's compute time
+    Quat device_orientation = Quat::Identity();  ///< the grip's pose (6-DOF devices; the app draws strings)
+    double force_gain = 1.0;          ///< the physics watchdog's gain on the force (haptics/session/watchdog.hpp)
+};
+
+/// One physics step, timed by phase (the paper's Fig. 8 breakdown).
+struct PhysicsStepReport {
+    WorldStepReport world;
+    double deform_us = 0.0;  ///< the OP step with the coupling
+    double blend_us = 0.0;   ///< skinning the touched surface
+    double refit_us = 0.0;   ///< refitting its bounding-volume hierarchy
+};
+
+struct SessionSettings {
+    CouplingDesc coupling;
+    double haptic_rate_hz = 1000.0;
+    int object = 0;                   ///< which object of the world is touched
+};
+
+/// Haptic side -> physics side, every tick (plain data).
+struct ContactMessage {
+    bool contact = false;
+    int triangle = -1;
+    Vec3 barycentric = Vec3::Zero();
+    Vec3 point_m = Vec3::Zero();      ///< contact point on the surface
+    Vec3 proxy_m = Vec3::Zero();      ///< l
+    Vec3 device_m = Vec3::Zero();     ///< u
+    Vec3 force_N = Vec3::Zero();      ///< F_user, on the user
+};
+
+/// Physics side -> haptic side, every physics step. Sized once; copying it into a slot of
+/// the same size allocates nothing.
+struct SurfaceSnapshot {
+    std::vector<Vec3> positions_m;    ///< blended surface
+    std::vector<Vec3> normals;
+    std::vector<Vec3> particles_m;    ///< particle positions (for the records)
+    Bvh bvh;                          ///< built on the rest triangles, refitted
+    long step = 0;                    ///< the physics step that published it (every step, asleep or not)
+};
+
+/// "" or the problem ("field = value: expected").
+std::string session_problem(const SessionSettings& s, const World& world);
+
+/// The proxy settings a coupling description implies (skin ε = min(10 µm, r/10)).
+ProxySettings proxy_settings_of(const CouplingDesc& coupling);
+
+class HapticSide {
+public:
+    HapticSide(const Model& model, Device& device, const SessionSettings& settings,
+               const SurfaceSnapshot& first);
+    /// One tick at time t against `surface`. Allocates nothing.
+    TickRecord tick(double time_s, const SurfaceSnapshot& surface, ContactMessage& out);
+    const Proxy& proxy() const { return proxy_; }
+    const Vec3& force_N() const { return force_N_; }
+    void set_coupling(const CouplingDesc& coupling);
+    /// The physics watchdog: fed whenever the snapshot's step changes; when the physics side
+    /// stops publishing, the force ramps to zero (timeout max(20 ms, 1.5 physics steps), then
+    /// 25 ms) and back when it resumes.
+    const Watchdog& watchdog() const { return watchdog_; }
+
+private:
+    const Model& model_;
+    Device& device_;
+    SessionSettings settings_;
+    Proxy proxy_;
+    Watchdog watchdog_;
+    long last_step_ = 0;
+    Vec3 force_N_ = Vec3::Zero();
+    Vec3 device_m_ = Vec3::Zero();
+    Quat device_orientation_ = Quat::Identity();
+    Vec3 previous_proxy_m_ = Vec3::Zero();
+    Vec3 previous_device_m_ = Vec3::Zero();
+    double previous_time_s_ = 0.0;    ///< time of the last tick (s): the velocities' interval
+};
+
+class PhysicsSide {
+public:
+    PhysicsSide(World& world, const SessionSettings& settings);
+    /// One physics step with the coupling of `contact`, then blend and publish into `out`
+    /// (sized by make_snapshot). Allocates nothing.
+    PhysicsStepReport step(const ContactMessage& contact, SurfaceSnapshot& out);
+    /// A snapshot of the current surface, with its BVH built (allocates: call once).
+    SurfaceSnapshot make_snapshot();
+    void set_coupling(const CouplingDesc& coupling) { settings_.coupling = coupling; }
+    WorldObject& object() { return world_.objects[static_cast<std::size_t>(settings_.object)]; }
+
+private:
+    void prepare(const ContactMessage& contact);
+    World& world_;
+    SessionSettings settings_;
+    CouplingConstraint constraint_;
+    std::vector<Vec3> external_force_N_;  ///< force-based coupling: per particle
+    std::vector<StepInput> inputs_;       ///< one per world object, sized once
+    long steps_ = 0;
+};
+
+class HapticSession {
+public:
+    /// The world must outlive the session; its object `settings.object` is touched. The
+    /// physics rate may be any rate up to the haptic rate (10 haptic ticks per 100 Hz step;
+    /// at 300 Hz a step every 3 or 4 ticks).
+    HapticSession(World& world, Device& device, const SessionSettings& settings);
+
+    /// One haptic tick at time t. Allocates nothing.
+    TickRecord tick(double time_s);
+    /// One physics step of the touched object (others are stepped too). Allocates nothing.
+    PhysicsStepReport physics_step();
+
+    /// Runs `seconds` of simulated time: ticks at the haptic rate, and physics step k at the
+    /// first tick at or after time k dt (counting every physics_step() so far). Records every tick (and step) when given (reserved first).
+    void run_lockstep(double seconds, std::vector<TickRecord>* out = nullptr,
+                      std::vector<PhysicsStepReport>* steps = nullptr);
+
+    int ticks_per_step() const { return ticks_per_step_; }
+    double tick_period_s() const { return 1.0 / settings_.haptic_rate_hz; }
+    double time_s() const { return time_s_; }
+    const Proxy& proxy() const { return haptic_.proxy(); }
+    const Vec3& force_N() const { return haptic_.force_N(); }
+    const SessionSettings& settings() const { return settings_; }
+    /// The latest tick's contact message (what the next physics step couples to).
+    const ContactMessage& last_contact() const { return contact_; }
+    /// Changes the coupling live (kind, k_f, k_c, ...): validated, wakes the object.
+    void set_coupling(const CouplingDesc& coupling);
+    WorldObject& object() { return physics_.object(); }
+
+private:
+    SessionSettings settings_;
+    PhysicsSide physics_;
+    SurfaceSnapshot surface_;
+    HapticSide haptic_;
+    ContactMessage contact_;
+    int ticks_per_step_ = 10;
+    long steps_ = 0;                  ///< physics steps run so far
+    double time_s_ = 0.0;
+    long ticks_ = 0;
+};
+
+/// Ticks per physics step for a world object and a haptic rate, rounded to a whole number
+/// (exact when the physics rate divides the haptic rate).
+int ticks_per_step(const World& world, const SessionSettings& settings);
+
+/// The highest surface point of an object's rest surface nearest its vertical axis: where
+/// the built-in "press" motion starts.
+Vec3 top_of(const Model& model);
+
+}  // namespace oph::haptics
