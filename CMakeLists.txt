@@ -76,10 +76,11 @@ oph_module(oph_coupling haptics/coupling DEPS oph_proxy oph_engine)
 oph_module(oph_devices haptics/devices DEPS oph_engine oph_rt)
 oph_module(oph_spidar haptics/devices/spidar DEPS oph_devices oph_rt)
 oph_module(oph_spidar_uart haptics/devices/spidar/uart DEPS oph_spidar)
-oph_module(oph_device_registry haptics/devices/registry DEPS oph_devices oph_coupling PRIVATE_DEPS oph_spidar oph_spidar_uart)
-oph_module(oph_session haptics/session DEPS oph_proxy oph_coupling oph_devices oph_device_registry oph_rt)
+oph_module(oph_device_registry haptics/devices/registry DEPS oph_devices PRIVATE_DEPS oph_spidar oph_spidar_uart)
+oph_module(oph_session haptics/session DEPS oph_proxy oph_coupling oph_devices oph_rt)
+oph_module(oph_haptic_scene haptics/scene DEPS oph_coupling oph_device_registry)
 add_library(oph_haptics INTERFACE)  # what a program of the app layer links
-target_link_libraries(oph_haptics INTERFACE oph_session oph_device_registry oph_spidar oph_spidar_uart)
+target_link_libraries(oph_haptics INTERFACE oph_session oph_haptic_scene oph_device_registry oph_spidar oph_spidar_uart)
 
 # app: libraries, then the two programs
 oph_module(oph_report app/report)

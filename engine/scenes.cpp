@@ -46,27 +46,6 @@ void fit_mesh(TriMesh& mesh, double height_m, const Vec3& base_m) {
     transform_mesh(mesh, s, base_m - s * bottom_centre);
 }
 
-const char* to_string(CouplingDesc::Kind k) {
-    switch (k) {
-        case CouplingDesc::Kind::None: return "none";
-        case CouplingDesc::Kind::ForceBased: return "force";
-        case CouplingDesc::Kind::HapticConstraint: return "constraint";
-        case CouplingDesc::Kind::Xpbd: return "xpbd";
-    }
-    return "?";
-}
-
-const char* to_string(DeviceDesc::Kind k) {
-    switch (k) {
-        case DeviceDesc::Kind::None: return "none";
-        case DeviceDesc::Kind::Trajectory: return "trajectory";
-        case DeviceDesc::Kind::SpidarSim: return "spidar-sim";
-        case DeviceDesc::Kind::Mouse: return "mouse";
-        case DeviceDesc::Kind::Spidar: return "spidar";
-    }
-    return "?";
-}
-
 namespace {
 
 // Shared fields of the whole scene, applied to every object.
@@ -75,22 +54,6 @@ struct SceneWide {
     Effects effects;
     std::vector<FixedBall> anchors;
 };
-
-template <class Kind>
-Kind pick(TableReader& r, const std::string& key, const std::vector<std::pair<std::string, Kind>>& names,
-          Kind fallback) {
-    const auto v = r.string(key);
-    if (!v) return fallback;
-    std::vector<std::string> all;
-    for (const auto& [n, k] : names) {
-        if (n == *v) return k;
-        all.push_back(n);
-    }
-    std::string msg = "expected one of";
-    for (const std::string& n : all) msg += " '" + n + "'";
-    if (const std::string c = closest(*v, all); !c.empty()) msg += " (did you mean '" + c + "'?)";
-    r.fail(key, msg);
-}
 
 void read_solver(TableReader& r, SolverSettings& s) {
     const auto dt = r.number("dt_s");
@@ -248,119 +211,6 @@ ObjectDesc read_object(TableReader& r, const SceneWide& w, const fs::path& dir, 
     return o;
 }
 
-void read_coupling(TableReader& r, CouplingDesc& c) {
-    using K = CouplingDesc::Kind;
-    c.kind = pick<K>(r, "kind", {{"none", K::None}, {"force", K::ForceBased},
-                                 {"constraint", K::HapticConstraint}, {"xpbd", K::Xpbd}}, K::None);
-    const std::pair<const char*, double*> numbers[] = {
-        {"k_f_N_per_m", &c.k_f_N_per_m}, {"b_f_Ns_per_m", &c.b_f_Ns_per_m}, {"k_c", &c.k_c},
-        {"proxy_radius_m", &c.proxy_radius_m}, {"friction_static", &c.friction_static},
-        {"friction_dynamic", &c.friction_dynamic}, {"max_force_N", &c.max_force_N}};
-    std::vector<std::string> given;
-    for (const auto& [key, field] : numbers)
-        if (const auto v = r.number(key)) {
-            *field = *v;
-            given.push_back(key);
-        }
-    c.force_shading = r.boolean("force_shading").value_or(false);
-    r.require_range("k_f_N_per_m", c.k_f_N_per_m, 0.0, 1e6, true);
-    r.require_range("b_f_Ns_per_m", c.b_f_Ns_per_m, 0.0, 1e4);
-    r.require_range("k_c", c.k_c, 0.0, 1.0);
-    r.require_range("proxy_radius_m", c.proxy_radius_m, 0.0, 0.1, true);
-    r.require_range("friction_static", c.friction_static, 0.0, 10.0);
-    r.require_range("friction_dynamic", c.friction_dynamic, 0.0, 10.0);
-    r.require_range("max_force_N", c.max_force_N, 0.0, 1e3, true);
-    if (c.friction_dynamic > c.friction_static)
-        r.fail("friction_dynamic", "conflicts with friction_static = " + std::to_string(c.friction_static) +
-                                       " (the dynamic coefficient cannot exceed the static one)");
-    const bool has_kc = std::find(given.begin(), given.end(), "k_c") != given.end();
-    if (has_kc && c.kind != K::HapticConstraint)
-        r.fail("k_c", std::string("conflicts with coupling.kind = '") + to_string(c.kind) +
-                          "' (k_c is the haptic constraint's stiffness; xpbd and force use k_f_N_per_m)");
-    if (c.kind == K::None && !given.empty())
-        r.fail(given.front(), "conflicts with coupling.kind = 'none' (nothing is coupled)");
-    r.finish();
-}
-
-void read_device(TableReader& r, DeviceDesc& d, const fs::path& dir) {
-    using K = DeviceDesc::Kind;
-    d.kind = pick<K>(r, "kind", {{"none", K::None}, {"trajectory", K::Trajectory},
-                                 {"spidar-sim", K::SpidarSim}, {"mouse", K::Mouse},
-                                 {"spidar", K::Spidar}}, K::None);
-    if (const auto rate = r.number("haptic_rate_hz")) d.haptic_rate_hz = r.require_range("haptic_rate_hz", *rate, 100.0, 20000.0);
-    if (const auto t = r.string("trajectory")) {
-        const auto& names = builtin_trajectory_names();
-        if (std::find(names.begin(), names.end(), *t) != names.end()) {
-            d.trajectory = *t;
-        } else {
-            const fs::path p = (dir / *t).lexically_normal();
-            if (p.extension() != ".csv") {
-                std::string msg = "expected a built-in motion (";
-                for (const std::string& n : names) msg += "'" + n + "'";
-                msg += ") or a .csv file";
-                if (const std::string c = closest(*t, names); !c.empty()) msg += " (did you mean '" + c + "'?)";
-                r.fail("trajectory", msg);
-            }
-            try {
-                load_trajectory_csv(p.string());
-            } catch (const std::runtime_error& e) {
-                r.fail("trajectory", e.what());
-            }
-            d.trajectory = p.string();
-        }
-    }
-    if (const auto f = r.string("frame")) {
-        if (d.kind != K::SpidarSim && d.kind != K::Spidar)
-            r.fail("frame", std::string("conflicts with device.kind = '") + to_string(d.kind) +
-                                "' (a SPIDAR-G6 frame needs kind 'spidar-sim' or 'spidar')");
-        const bool is_path = f->find('/') != std::string::npos || fs::path(*f).extension() == ".toml";
-        if (is_path) {
-            const fs::path p = (dir / *f).lexically_normal();
-            if (!fs::exists(p)) r.fail("frame", "no such frame file: " + p.string());
-            d.frame = p.string();
-        } else {
-            std::vector<std::string> names;
-            std::error_code ec;
-            for (const auto& e : fs::directory_iterator(fs::path(asset_dir()) / "spidar", ec))
-                if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-            std::sort(names.begin(), names.end());
-            if (std::find(names.begin(), names.end(), *f) == names.end()) {
-                std::string msg = "unknown SPIDAR frame (shipped:";
-                for (const std::string& n : names) msg += " " + n;
-                msg += "; or a .toml path)";
-                if (const std::string c = closest(*f, names); !c.empty()) msg += " (did you mean '" + c + "'?)";
-                r.fail("frame", msg);
-            }
-            d.frame = *f;
-        }
-    }
-    if (const auto port = r.string("port")) {
-        if (d.kind != K::Spidar)
-            r.fail("port", std::string("conflicts with device.kind = '") + to_string(d.kind) +
-                               "' (only the real SPIDAR-G6, kind 'spidar', has a port)");
-        d.port = *port;
-    }
-    if (const auto v = r.integer("reply_timeout_us")) {
-        if (d.kind != K::Spidar)
-            r.fail("reply_timeout_us", std::string("conflicts with device.kind = '") + to_string(d.kind) +
-                                           "' (only the real SPIDAR-G6, kind 'spidar', has board replies)");
-        if (*v < 0 || *v > 100000) r.fail("reply_timeout_us", "must be in [0, 100000] us (0 = automatic)");
-        d.reply_timeout_us = static_cast<long>(*v);
-    }
-    if (d.kind == K::Trajectory && d.trajectory.empty())
-        r.fail("trajectory", "is required with device.kind = 'trajectory'");
-    if (d.kind != K::Trajectory && d.kind != K::SpidarSim && !d.trajectory.empty())
-        r.fail("trajectory", std::string("conflicts with device.kind = '") + to_string(d.kind) + "'");
-    r.finish();
-}
-
-void read_record(TableReader& r, RecordDesc& rec) {
-    rec.csv_path = r.string("csv").value_or("");
-    if (const auto v = r.number("rate_hz")) rec.rate_hz = r.require_range("rate_hz", *v, 1.0, 20000.0);
-    rec.surface = r.boolean("surface").value_or(false);
-    r.finish();
-}
-
 void read_sleep(TableReader& r, SleepDesc& s) {
     s.enabled = r.boolean("enabled").value_or(true);
     if (const auto v = r.number("speed_threshold_per_s"))
@@ -393,18 +243,6 @@ Scene load_scene_file(const std::string& path) {
         TableReader r(*t, "effects", path);
         read_effects(r, wide, path);
     }
-    if (const toml::table* t = top.table("coupling")) {
-        TableReader r(*t, "coupling", path);
-        read_coupling(r, scene.coupling);
-    }
-    if (const toml::table* t = top.table("device")) {
-        TableReader r(*t, "device", path);
-        read_device(r, scene.device, dir);
-    }
-    if (const toml::table* t = top.table("record")) {
-        TableReader r(*t, "record", path);
-        read_record(r, scene.record);
-    }
     if (const toml::table* t = top.table("sleep")) {
         TableReader r(*t, "sleep", path);
         read_sleep(r, scene.sleep);
@@ -415,14 +253,22 @@ Scene load_scene_file(const std::string& path) {
         scene.objects.push_back(read_object(r, wide, dir, index));
         ++index;
     }
+    // the tables another layer reads: kept, with their source lines, for that layer
+    for (const auto& [k, node] : root)
+        if (const toml::table* t = node.as_table();
+            t && std::find(engine_scene_tables().begin(), engine_scene_tables().end(), std::string(k.str())) ==
+                     engine_scene_tables().end()) {
+            top.table(std::string(k.str()));  // marks it read
+            scene.foreign_tables.emplace_back(std::string(k.str()), *t);
+        }
     top.finish();
     if (scene.objects.empty()) throw SceneError(path + ": a scene needs at least one [[object]]");
-    const bool coupled = scene.coupling.kind != CouplingDesc::Kind::None;
-    const bool driven = scene.device.kind != DeviceDesc::Kind::None;
-    if (coupled && !driven)
-        throw SceneError(path + ": coupling.kind = '" + to_string(scene.coupling.kind) +
-                         "' conflicts with device.kind = 'none' (a coupling needs a device to follow)");
     return scene;
+}
+
+const std::vector<std::string>& engine_scene_tables() {
+    static const std::vector<std::string> keys{"scene", "solver", "effects", "object", "sleep"};
+    return keys;
 }
 
 std::vector<std::string> asset_toml_names(const std::string& subdir) {

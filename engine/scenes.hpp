@@ -7,45 +7,11 @@
 #include <string>
 #include <vector>
 
+#include <toml++/toml.h>
+
 #include "engine/placement.hpp"
 
 namespace oph {
-
-/// How the user is coupled to the model (method.md section 4).
-struct CouplingDesc {
-    enum class Kind { None, ForceBased, HapticConstraint, Xpbd };
-    Kind kind = Kind::None;
-    double k_f_N_per_m = 300.0;   ///< virtual-coupling spring k_f
-    double b_f_Ns_per_m = 0.0;    ///< virtual-coupling damper b_f
-    double k_c = 0.225;           ///< haptic-constraint stiffness in [0, 1] (P1, P18)
-    double proxy_radius_m = 0.001;
-    bool force_shading = false;   ///< interpolated normals (Morgenbesser & Srinivasan 1996)
-    double friction_static = 0.0; ///< μ_s of the proxy's friction cone
-    double friction_dynamic = 0.0;///< μ_d <= μ_s
-    double max_force_N = 20.0;    ///< clamp on the rendered force (never zeroed)
-};
-
-/// What drives the device end-point.
-struct DeviceDesc {
-    enum class Kind { None, Trajectory, SpidarSim, Mouse, Spidar };
-    Kind kind = Kind::None;
-    std::string trajectory;       ///< a built-in motion name or an absolute CSV path
-    /// SPIDAR-G6 frame (spidar-sim, spidar): a name in assets/spidar/ or an absolute .toml path
-    std::string frame = "X5";
-    std::string port;             ///< spidar: the serial port ("" = probe every port)
-    /// spidar: the longest wait for a tick's board replies (us); 0 = the driver's automatic
-    /// budget (600 us plus each further board's wire time). Raise it for a USB adapter with
-    /// a slow latency timer.
-    long reply_timeout_us = 0;
-    double haptic_rate_hz = 1000.0;
-};
-
-/// What a run writes.
-struct RecordDesc {
-    std::string csv_path;         ///< "" records nothing; absolute after loading
-    double rate_hz = 1000.0;
-    bool surface = false;         ///< the blended surface is wanted every step
-};
 
 /// Sleeping of resting, untouched objects.
 struct SleepDesc {
@@ -61,11 +27,15 @@ struct Scene {
     std::string description;
     std::string source_path;          ///< the file it came from
     std::vector<ObjectDesc> objects;  ///< each with the scene's solver and effects applied
-    CouplingDesc coupling;
-    DeviceDesc device;
-    RecordDesc record;
     SleepDesc sleep;
+    /// The top-level tables the engine does not read ([coupling], [device], [record]: the
+    /// haptic layer's, haptics/scene/haptic_scene.hpp), kept with their source lines for the
+    /// layer that owns them. That layer reports the ones nobody claims.
+    std::vector<std::pair<std::string, toml::table>> foreign_tables;
 };
+
+/// The top-level tables the engine reads: scene, solver, effects, object, sleep.
+const std::vector<std::string>& engine_scene_tables();
 
 /// A scene that cannot be used. what() is "FILE:LINE: KEY = VALUE: what was expected"
 /// (or "FILE: ..." where no line applies).
@@ -107,8 +77,5 @@ inline Scene builtin_scene(const std::string& name) { return find_scene(name); }
 /// Compiles every object of the scene (build_model), prefixing errors with the scene file
 /// and object. Throws SceneError.
 std::vector<Model> build_models(const Scene& scene);
-
-const char* to_string(CouplingDesc::Kind kind);
-const char* to_string(DeviceDesc::Kind kind);
 
 }  // namespace oph

@@ -5,8 +5,7 @@ namespace oph {
 World make_world(const Scene& scene, bool surface_wanted) {
     World w;
     w.sleep = scene.sleep;
-    w.needs_surface = surface_wanted || scene.record.surface ||
-                      scene.device.kind != DeviceDesc::Kind::None;
+    w.needs_surface = surface_wanted;
     for (Model& m : build_models(scene)) {
         WorldObject o;
         o.model = std::move(m);

@@ -29,7 +29,7 @@ using app::Runtime;
 
 AppParams bunny_press() {
     AppParams p = AppCore::defaults_for("bunny");
-    p.device = app::DeviceKind::Trajectory;
+    p.device = "trajectory";
     p.trajectory = "press";
     p.press_depth_m = 0.015;
     p.press_at = true;
@@ -141,7 +141,7 @@ TEST(AppLoop, ApplyRoutesEachChangeAndRejectsBadValuesWithoutChangingAnything) {
     EXPECT_EQ(core.apply(other), Applied::Rebuilt);
     EXPECT_EQ(core.params().scene, "paper-box");
     EXPECT_EQ(core.object().model.num_particles(), 25);
-    EXPECT_EQ(core.params().device, app::DeviceKind::Trajectory);  // kept across scenes
+    EXPECT_EQ(core.params().device, "trajectory");  // kept across scenes
 
     AppParams missing = core.params();
     missing.scene = "no-such-scene";
@@ -529,7 +529,7 @@ using namespace oph;
 TEST(AppLoop, MouseDrivesTheSimulatedSpidarAndItsStringsAreDrawn) {
     app::AppCore core(app::Runtime::Lockstep);
     core.load(app::AppCore::defaults_for("bunny"));
-    ASSERT_EQ(core.params().device, app::DeviceKind::Mouse);
+    ASSERT_EQ(core.params().device, "spidar-sim");
     EXPECT_NE(core.device_capabilities().name.find("SPIDAR"), std::string::npos) << core.device_capabilities().name;
     core.mouse_target().set(core.grip_home_m() + Vec3(0.004, 0.0, 0.0));
     core.advance(50);  // 0.5 s: the hand follows the 4 mm move (8.7 Hz, damped)
@@ -545,7 +545,7 @@ TEST(AppLoop, MouseDrivesTheSimulatedSpidarAndItsStringsAreDrawn) {
         EXPECT_GT((a - grip).norm(), 0.05f);   // from a motor out on the frame
     }
     app::AppParams real = core.params();
-    real.device = app::DeviceKind::Spidar;
+    real.device = "spidar";
     real.spidar_port = "/dev/oph-no-such-port";
     try {
         core.apply(real);
@@ -553,7 +553,7 @@ TEST(AppLoop, MouseDrivesTheSimulatedSpidarAndItsStringsAreDrawn) {
     } catch (const std::exception& e) {
         EXPECT_NE(std::string(e.what()).find("spidar"), std::string::npos) << e.what();
     }
-    EXPECT_EQ(core.params().device, app::DeviceKind::Mouse);  // still the simulated one
+    EXPECT_EQ(core.params().device, "spidar-sim");  // still the simulated one
     core.advance(1);
     core.fill_draw_list(list, render::ShowFlags{});
     EXPECT_EQ(list.strings.size(), 8u);
@@ -569,7 +569,7 @@ TEST(AppLoop, AccuracyProbeShowsMoreErrorForCheaperSettings) {
     for (int k = 0; k < 2; ++k) {
         app::AppCore core(app::Runtime::Lockstep);
         app::AppParams p = app::AppCore::defaults_for("bunny");
-        p.device = app::DeviceKind::Trajectory;
+        p.device = "trajectory";
         p.press_depth_m = 0.015;
         p.press_at = true;
         p.press_at_xz_m[0] = 0.010;

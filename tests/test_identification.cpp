@@ -18,14 +18,14 @@ PressSpec spec(CouplingDesc::Kind kind, double k_f, double k_c) {
     return s;
 }
 
-Equilibrium settle(const Scene& scene, const PressSpec& s, double relaxation) {
+Equilibrium settle(const HapticScene& scene, const PressSpec& s, double relaxation) {
     EquilibriumSettings es;
     es.relaxation = relaxation;
     return equilibrium_press(scene, s, es);
 }
 
 TEST(Identification, EquilibriumDoesNotDependOnRelaxation) {
-    const Scene box = find_scene("paper-box");
+    const HapticScene box = find_haptic_scene("paper-box");
     const PressSpec f = spec(CouplingDesc::Kind::ForceBased, 300.0, 0.0);
     const Equilibrium f1 = settle(box, f, 0.02), f2 = settle(box, f, 0.05);
     ASSERT_TRUE(f1.converged && f2.converged);
@@ -43,7 +43,7 @@ TEST(Identification, EquilibriumDoesNotDependOnRelaxation) {
 
 TEST(Identification, ForceBasedMeetsTheBoxWithPbdStiffnessLinearInMass) {
     // PBD under a constant force F: x = (1 - k) F dt^2 / (m k), so K = F / x scales with m.
-    Scene box = find_scene("paper-box");
+    HapticScene box = find_haptic_scene("paper-box");
     const PressSpec f = spec(CouplingDesc::Kind::ForceBased, 300.0, 0.0);
     const Equilibrium light = settle(box, f, 0.02);
     for (ObjectDesc& o : box.objects) o.mass_kg *= 4.0;
@@ -58,7 +58,7 @@ TEST(Identification, ForceBasedMeetsTheBoxWithPbdStiffnessLinearInMass) {
 }
 
 TEST(Identification, ForceBasedDepthMatchedByTheConstraintOrReportedSaturated) {
-    const Scene box = find_scene("paper-box");
+    const HapticScene box = find_haptic_scene("paper-box");
     const Identification id = identify_k_c(box, 300.0, 0.225, PressSpec{});
     // k_f = 300 N/m against K of a few N/m: the box is pressed to nearly the device's depth
     EXPECT_GT(id.depth_force_m, 0.9 * id.depth_constraint_full_m);
@@ -80,7 +80,7 @@ TEST(Identification, ForceBasedDepthMatchedByTheConstraintOrReportedSaturated) {
 TEST(Identification, PaperPairsImplyOneLinearObject) {
     // h = h_full k_f / (k_f + K) for a linear object: the K each published pair implies must
     // agree (our constraint's depth grows with k_c as the paper's linearised k_c' predicts)
-    const Scene box = find_scene("paper-box");
+    const HapticScene box = find_haptic_scene("paper-box");
     double k_min = 1e300, k_max = 0.0;
     for (const auto& [k_f, k_c] : {std::pair{100.0, 0.075}, std::pair{200.0, 0.15}, std::pair{300.0, 0.225}}) {
         PressSpec c = spec(CouplingDesc::Kind::HapticConstraint, k_f, k_c);

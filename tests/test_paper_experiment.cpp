@@ -16,7 +16,7 @@ PressRun press(CouplingDesc::Kind kind, double k_f, double k_c, double stiffness
     s.k_f_N_per_m = k_f;
     s.k_c = k_c;
     s.stiffness = stiffness;
-    return run_press(find_scene("paper-box"), s);
+    return run_press(find_haptic_scene("paper-box"), s);
 }
 
 TEST(PaperResult, ForceBasedOscillatesFiveTimesMoreAtHighSpringAndSoftModel) {
@@ -48,7 +48,7 @@ TEST(PaperResult, HapticConstraintSettlesWithinAThirdOfASecondOfContact) {
     s.k_f_N_per_m = 300.0;
     s.k_c = 0.225;
     s.timing.press_s = 0.05;
-    const PressRun r = run_press(find_scene("paper-box"), s);
+    const PressRun r = run_press(find_haptic_scene("paper-box"), s);
     double contact_s = -1.0;
     for (const TickRecord& t : r.records)
         if (t.contact) {
@@ -76,7 +76,7 @@ TEST(PaperResult, HapticConstraintSettlesWithinAThirdOfASecondOfContact) {
 }
 
 TEST(PaperResult, LargeBunnyPressNeverFallsThrough) {
-    Scene scene = find_scene("bunny");
+    HapticScene scene = find_haptic_scene("bunny");
     PressSpec s;
     s.coupling = CouplingDesc::Kind::HapticConstraint;
     s.depth_m = 0.03;  // the device 3 cm inside an 8 cm bunny

@@ -7,6 +7,7 @@
 
 #include "engine/scene_reader.hpp"
 #include "engine/scenes.hpp"
+#include "haptics/scene/haptic_scene.hpp"
 
 namespace oph {
 namespace {
@@ -35,11 +36,12 @@ protected:
         return "[solver]\n" + solver + "\n[[object]]\nmesh = \"" + mesh() + "\"\n" + object +
                "\n" + tail;
     }
-    // Loads the file and returns the error text ("" when it loads).
+    // Loads the file as every program does (the engine's tables and the haptic layer's) and
+    // returns the error text ("" when it loads).
     std::string error_of(const std::string& text) {
         const std::string p = write("s.toml", text);
         try {
-            const Scene s = load_scene_file(p);
+            const haptics::HapticScene s = haptics::load_haptic_scene(p);
             build_models(s);
         } catch (const std::exception& e) {
             return e.what();
@@ -53,7 +55,7 @@ TEST(SceneShipped, EveryShippedSceneLoadsAndBuilds) {
     for (const char* expected : {"bunny", "paper-box", "bunny-soft", "box-drop", "bar-sag"})
         EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
     for (const std::string& n : names) {
-        const Scene s = find_scene(n);
+        const haptics::HapticScene s = haptics::find_haptic_scene(n);
         EXPECT_EQ(s.name, n);
         EXPECT_FALSE(s.description.empty()) << n;
         EXPECT_NO_THROW(build_models(s)) << n;
@@ -133,9 +135,9 @@ TEST_F(SceneFileTest, EveryErrorNamesFileLineKeyValueAndExpectation) {
         {"conflict dt/rate", scene("dt_s = 0.01\nphysics_rate_hz = 50", ""), {"solver.physics_rate_hz = 50", "conflicts with dt_s"}},
         {"conflict fit/scale", scene("", "fit_height_m = 0.1\nscale = 2"), {"object[0].fit_height_m = 0.1", "conflicts with scale"}},
         {"coupling kind typo", scene("", "", "[coupling]\nkind = \"contraint\"\n"), {"coupling.kind = 'contraint'", "did you mean 'constraint'"}},
-        {"k_c with xpbd", scene("", "", "[coupling]\nkind = \"xpbd\"\nk_c = 0.2\n[device]\nkind = \"mouse\"\n"),
+        {"k_c with xpbd", scene("", "", "[coupling]\nkind = \"xpbd\"\nk_c = 0.2\n[device]\nkind = \"hand\"\n"),
          {"coupling.k_c = 0.2", "conflicts with coupling.kind = 'xpbd'"}},
-        {"friction order", scene("", "", "[coupling]\nkind = \"constraint\"\nfriction_static = 0.2\nfriction_dynamic = 0.5\n[device]\nkind = \"mouse\"\n"),
+        {"friction order", scene("", "", "[coupling]\nkind = \"constraint\"\nfriction_static = 0.2\nfriction_dynamic = 0.5\n[device]\nkind = \"hand\"\n"),
          {"coupling.friction_dynamic = 0.5", "cannot exceed the static one"}},
         {"coupling without device", scene("", "", "[coupling]\nkind = \"constraint\"\n"), {"conflicts with device.kind = 'none'"}},
         {"missing trajectory", scene("", "", "[device]\nkind = \"trajectory\"\ntrajectory = \"gone.csv\"\n"),

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "engine/scenes.hpp"
+#include "haptics/scene/haptic_scene.hpp"
 #include "engine/world.hpp"
 #include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/session/metrics.hpp"
@@ -351,15 +352,19 @@ TEST(SpidarFactory, BuildsEachKindAndNamesBadRequests) {
 
 TEST(SpidarFactory, ARequestFromASceneCarriesItsFrameAndPort) {
     DeviceDesc d;
-    d.kind = DeviceDesc::Kind::SpidarSim;
+    d.kind = "spidar-sim";
     d.frame = "X4";
     const DeviceRequest q = device_request(d, make_press_trajectory(Vec3::Zero()));
     EXPECT_EQ(q.kind, "spidar-sim");
     EXPECT_EQ(q.frame, "X4");
     EXPECT_EQ(dynamic_cast<SpidarDevice&>(*make_device(q)).frame().name, "X4");
-    EXPECT_EQ(device_kind_of(DeviceDesc::Kind::Spidar), "spidar");
-    EXPECT_EQ(device_kind_of(DeviceDesc::Kind::Mouse), "hand");
-    EXPECT_EQ(device_kind_of(DeviceDesc::Kind::None), "");
+    // a scene's kind is the device table's key: the request names the same row
+    for (const std::string kind : {"spidar", "hand", "trajectory"}) {
+        DeviceDesc k;
+        k.kind = kind;
+        EXPECT_EQ(device_request(k, Trajectory{}).kind, kind);
+    }
+    EXPECT_EQ(device_request(DeviceDesc{}, Trajectory{}).kind, "");  // "none"
 }
 
 TEST(SpidarFactory, SpidarSimFollowsALiveTarget) {
@@ -393,9 +398,9 @@ std::string scene_error(const std::string& device_table) {
     const fs::path p = fs::temp_directory_path() / ("oph_spidar_scene_" + std::to_string(::getpid()) + ".toml");
     std::ofstream(p) << "[[object]]\nmesh = \"" << asset_dir() << "/meshes/box.obj\"\n[device]\n" << device_table;
     try {
-        const Scene s = load_scene_file(p.string());
+        const HapticScene s = load_haptic_scene(p.string());
         fs::remove(p);
-        std::string ok = "ok frame=" + s.device.frame + " port=" + s.device.port + " kind=" + to_string(s.device.kind);
+        std::string ok = "ok frame=" + s.device.frame + " port=" + s.device.port + " kind=" + s.device.kind;
         if (s.device.reply_timeout_us != 0) ok += " reply=" + std::to_string(s.device.reply_timeout_us);
         return ok;
     } catch (const SceneError& e) {

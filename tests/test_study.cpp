@@ -89,7 +89,7 @@ TEST(StudyReference, HalvingItsStepChangesItByUnderOnePercentOfTheSmallestError)
                                      {"paper-box-press", CouplingDesc::Kind::Xpbd, 128},
                                      {"bar-sag", CouplingDesc::Kind::None, 64}};
     for (const RefCase& rc : cases) {
-        SCOPED_TRACE(std::string(rc.scenario) + " " + coupling_name(rc.coupling));
+        SCOPED_TRACE(std::string(rc.scenario) + " " + to_string(rc.coupling));
         const Scenario& sc = find_scenario(rc.scenario);
         const Config c{rc.scenario, rc.coupling, kCheapRefIterations, rc.substeps, sc.particles.front()};
         ReferenceStats st;
@@ -109,7 +109,7 @@ TEST(StudyReference, HalvingItsStepChangesItByUnderOnePercentOfTheSmallestError)
             smallest_force = std::min(smallest_force, r.force_err_N);
         }
         std::printf("%s %s: order %.2f, halving changes rms %.3g max %.3g force %.3g; smallest %.3g %.3g %.3g\n",
-                    rc.scenario, coupling_name(rc.coupling), st.order_h, change.vertex_rms_mm, change.vertex_max_mm,
+                    rc.scenario, to_string(rc.coupling), st.order_h, change.vertex_rms_mm, change.vertex_max_mm,
                     change.force_err_N, smallest_rms, smallest_max, smallest_force);
         // halving does change the reference (one that ignored its substeps would not) ...
         EXPECT_GT(change.vertex_rms_mm, 1e-9);
@@ -253,7 +253,7 @@ TEST(StudySweep, ParticleCountsShareTheHighestCountsReference) {
     for (const Row& row : r.rows) {
         const Config& c = row.config;
         const bool series = c.scenario == "bunny-poke" && c.coupling == CouplingDesc::Kind::HapticConstraint;
-        EXPECT_EQ(std::isfinite(row.common_rms_mm), series) << c.scenario << " " << coupling_name(c.coupling);
+        EXPECT_EQ(std::isfinite(row.common_rms_mm), series) << c.scenario << " " << to_string(c.coupling);
         if (!series) continue;
         if (c.particles == 80) {
             EXPECT_DOUBLE_EQ(row.common_rms_mm, row.vertex_rms_mm);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/world.hpp"
+#include "haptics/scene/haptic_scene.hpp"
 
 namespace oph {
 namespace {
@@ -40,9 +41,9 @@ TEST(WorldWork, BlendingRunsOnlyWhenSomethingNeedsTheSurface) {
     step_world(shown);
     EXPECT_EQ(blend_world(shown), 1);
     EXPECT_EQ(blend_world(shown), 0) << "nothing moved since the last blend";
-    Scene recorded = find_scene("paper-box");
+    haptics::HapticScene recorded = haptics::find_haptic_scene("paper-box");
     recorded.record.surface = true;
-    EXPECT_TRUE(make_world(recorded, false).needs_surface);
+    EXPECT_TRUE(haptics::make_haptic_world(recorded, false).needs_surface);
 }
 
 TEST(WorldSleep, RestingUntouchedObjectSleepsAndWakesOnContactOrChange) {

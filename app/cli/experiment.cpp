@@ -114,7 +114,7 @@ int run_experiment(int argc, char** argv, int first) {
     if (!args.has("out")) throw UsageError("--out DIR is required");
     const fs::path out = args.str("out", "");
     fs::create_directories(out);
-    const Scene scene = find_scene(args.str("scene", "paper-box"));
+    const haptics::HapticScene scene = haptics::find_haptic_scene(args.str("scene", "paper-box"));
 
     const double paper_kf[3] = {100.0, 200.0, 300.0};
     const double paper_kc[3] = {0.075, 0.15, 0.225};

@@ -14,8 +14,8 @@ Trajectory resolve_trajectory(const std::string& name, const Model& model, const
 }
 
 std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Trajectory& path,
-                                             const DeviceDesc& scene_device) {
-    const auto& kinds = haptics::device_kinds();
+                                             const haptics::DeviceDesc& scene_device) {
+    const std::vector<std::string> kinds = haptics::device_kinds();
     if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) {
         std::string msg = "--device = '" + kind + "': expected";
         for (const std::string& k : kinds) msg += " '" + k + "'";
@@ -27,10 +27,10 @@ std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Traj
 }
 
 CouplingDesc::Kind parse_coupling(const std::string& name) {
-    if (name == "force") return CouplingDesc::Kind::ForceBased;
-    if (name == "constraint") return CouplingDesc::Kind::HapticConstraint;
-    if (name == "xpbd") return CouplingDesc::Kind::Xpbd;
-    throw UsageError("--coupling = '" + name + "': expected force, constraint or xpbd");
+    const haptics::CouplingKindInfo* row = haptics::find_coupling(name);
+    if (!row || row->kind == CouplingDesc::Kind::None)  // a haptic run couples: 'none' is no choice here
+        throw UsageError("--coupling = '" + name + "': expected force, constraint or xpbd");
+    return row->kind;
 }
 
 }  // namespace oph::cli

@@ -7,7 +7,9 @@
 
 #include "engine/world.hpp"
 #include "haptics/devices/device.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/devices/trajectory_device.hpp"
+#include "haptics/scene/haptic_scene.hpp"
 
 namespace oph::cli {
 
@@ -23,12 +25,13 @@ Trajectory resolve_trajectory(const std::string& name_or_path, const Model& mode
 /// "spidar") following `path`, with the scene's SPIDAR frame and port. An unknown kind is a
 /// UsageError; a device that cannot be built throws haptics::DeviceError.
 std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Trajectory& path,
-                                             const DeviceDesc& scene_device = {});
+                                             const haptics::DeviceDesc& scene_device = {});
 
 /// The hold phase [start, end] of the built-in press, for the metrics.
 inline double press_hold_start(const PressPlan& p) { return p.timing.approach_s + p.timing.press_s; }
 inline double press_hold_end(const PressPlan& p) { return press_hold_start(p) + p.timing.hold_s; }
 
+/// A coupling by its table key (haptics/coupling/coupling.hpp); UsageError otherwise.
 CouplingDesc::Kind parse_coupling(const std::string& name);
 
 }  // namespace oph::cli

@@ -162,11 +162,11 @@ int run_simulate(int argc, char** argv, int first) {
     const Args args(argc, argv, first,
                     {"scene", "steps", "trajectory", "device", "coupling", "k-f", "k-c", "depth-mm"},
                     {"json", "no-blend", "realtime"});
-    Scene scene = find_scene(args.str("scene", "bunny"));
+    haptics::HapticScene scene = haptics::find_haptic_scene(args.str("scene", "bunny"));
     std::string trajectory = args.str("trajectory", scene.device.trajectory);
-    const bool haptic = !trajectory.empty() || scene.device.kind != DeviceDesc::Kind::None;
+    const bool haptic = !trajectory.empty() || !scene.device.none();
     if (haptic && trajectory.empty())
-        throw UsageError("the scene's device '" + std::string(to_string(scene.device.kind)) +
+        throw UsageError("the scene's device '" + scene.device.kind +
                          "' needs a window or hardware; give --trajectory press|FILE to run it headless");
     CouplingDesc coupling = scene.coupling;
     if (haptic && coupling.kind == CouplingDesc::Kind::None) coupling.kind = CouplingDesc::Kind::HapticConstraint;
@@ -206,10 +206,8 @@ int run_simulate(int argc, char** argv, int first) {
         }
     } else {
         const Trajectory path = resolve_trajectory(trajectory, world.objects.front().model, plan);
-        const bool scene_names_spidar =
-            scene.device.kind == DeviceDesc::Kind::SpidarSim || scene.device.kind == DeviceDesc::Kind::Spidar;
-        device = make_device(args.str("device", scene_names_spidar ? haptics::device_kind_of(scene.device.kind) : "trajectory"),
-                             path, scene.device);
+        device = make_device(args.str("device", scene.device.none() ? "trajectory" : scene.device.kind), path,
+                             scene.device);
         spidar = dynamic_cast<const haptics::SpidarDevice*>(device.get());
         haptics::SessionSettings ss;
         ss.coupling = coupling;

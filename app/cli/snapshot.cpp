@@ -129,7 +129,7 @@ int run_snapshot(int argc, char** argv, int first) {
     // the scene, then every override through the app's parameter-change path
     app::AppParams p = app::AppCore::defaults_for(args.str("scene", "bunny"));
     if (args.has("trajectory")) {
-        p.device = app::DeviceKind::Trajectory;
+        p.device = "trajectory";
         p.trajectory = args.str("trajectory", "press");
     }
     p.press_depth_m = 1e-3 * number(args, "depth-mm", 1e3 * p.press_depth_m, 0.0, 500.0);

@@ -119,7 +119,7 @@ int run_study(int argc, char** argv, int first) {
                 result.wall_s);
     for (const study::EqualCost& e : study::equal_cost_pairs(result))
         std::printf("  %-16s %-10s P %2d: %2dx1 %9.4g mm %9.1f us | 1x%-2d %9.4g mm %9.1f us\n", e.scenario.c_str(),
-                    study::coupling_name(e.coupling), e.projections, e.projections, e.iterations->vertex_rms_mm,
+                    to_string(e.coupling), e.projections, e.projections, e.iterations->vertex_rms_mm,
                     e.iterations->time_us, e.projections, e.substeps->vertex_rms_mm, e.substeps->time_us);
     std::printf("wrote %s/{study.csv, study.md, study.png}\n", out.string().c_str());
     return 0;

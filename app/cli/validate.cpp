@@ -6,6 +6,7 @@
 #include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
 #include "engine/scenes.hpp"
+#include "haptics/scene/haptic_scene.hpp"
 
 namespace oph::cli {
 
@@ -26,7 +27,7 @@ int run_validate(int argc, char** argv, int first) {
     }
     const Args args(argc, argv, first, {"scene"}, {});
     if (!args.has("scene")) throw UsageError("--scene is required");
-    const Scene scene = find_scene(args.str("scene", ""));
+    const haptics::HapticScene scene = haptics::find_haptic_scene(args.str("scene", ""));
     const std::vector<Model> models = build_models(scene);
     std::printf("%s: valid scene '%s'\n", scene.source_path.c_str(), scene.name.c_str());
     for (std::size_t k = 0; k < models.size(); ++k) {
@@ -42,7 +43,7 @@ int run_validate(int argc, char** argv, int first) {
                     e.anchors.size());
     }
     std::printf("  coupling %s, device %s%s%s, sleep %s\n", to_string(scene.coupling.kind),
-                to_string(scene.device.kind), scene.device.trajectory.empty() ? "" : " ",
+                scene.device.kind.c_str(), scene.device.trajectory.empty() ? "" : " ",
                 scene.device.trajectory.c_str(), scene.sleep.enabled ? "on" : "off");
     return 0;
 }

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "haptics/devices/registry/device_registry.hpp"
+#include "haptics/scene/haptic_scene.hpp"
 #include "haptics/session/session.hpp"
 #include "haptics/devices/spidar/spidar_device.hpp"
 #include "haptics/session/threaded_session.hpp"
@@ -31,16 +32,6 @@ render::F3 f3(const Vec3& v) { return {static_cast<float>(v.x()), static_cast<fl
 constexpr double kHomeClearance_m = 0.01;  // the grip starts this far above the object's top
 
 }  // namespace
-
-const char* to_string(DeviceKind kind) {
-    switch (kind) {
-        case DeviceKind::Mouse: return "mouse -> simulated SPIDAR-G6";
-        case DeviceKind::HandMouse: return "mouse -> simulated hand";
-        case DeviceKind::Trajectory: return "scripted trajectory";
-        case DeviceKind::Spidar: return "SPIDAR-G6";
-    }
-    return "?";
-}
 
 Vec3 press_point(const Model& m, const AppParams& p) {
     if (!p.press_at) return haptics::top_of(m);
@@ -73,7 +64,7 @@ AppCore::~AppCore() {
 }
 
 AppParams AppCore::defaults_for(const std::string& scene_name) {
-    const Scene scene = find_scene(scene_name);
+    const haptics::HapticScene scene = haptics::find_haptic_scene(scene_name);
     if (scene.objects.empty()) throw SceneError(scene.source_path + ": the scene has no object to touch");
     AppParams p;
     p.scene = scene_name;
@@ -94,26 +85,22 @@ void AppCore::build_session(World& world, const AppParams& p) {
     haptics::DeviceRequest q;
     q.frame = p.spidar_frame;
     q.port = p.spidar_port;
-    switch (p.device) {
-        case DeviceKind::Trajectory:
-            q.kind = "trajectory";
-            if (p.trajectory == "press") {
-                if (!(p.press_depth_m >= 0.0 && p.press_depth_m <= 0.5))
-                    throw std::invalid_argument("press_depth_m = " + std::to_string(p.press_depth_m) +
-                                                ": must be in [0, 0.5] m");
-                q.trajectory = haptics::make_press_trajectory(press_point(o.model, p), p.press_depth_m);
-            } else {
-                q.trajectory = load_trajectory_csv(p.trajectory);
-            }
-            break;
-        case DeviceKind::Mouse:
-        case DeviceKind::HandMouse: {
-            q.kind = p.device == DeviceKind::Mouse ? "spidar-sim" : "hand";
-            MouseTarget* m = &mouse_;
-            q.target = [m](double) { return m->get_for_loop(); };  // lock-free: a sequence lock
-            break;
+    const haptics::DeviceKindInfo* row = haptics::find_device_kind(p.device);
+    if (!row)
+        throw std::invalid_argument("device = '" + p.device + "': expected one of the device table's kinds");
+    q.kind = row->key;
+    if (row->drive == haptics::DeviceDrive::Path) {
+        if (p.trajectory == "press") {
+            if (!(p.press_depth_m >= 0.0 && p.press_depth_m <= 0.5))
+                throw std::invalid_argument("press_depth_m = " + std::to_string(p.press_depth_m) +
+                                            ": must be in [0, 0.5] m");
+            q.trajectory = haptics::make_press_trajectory(press_point(o.model, p), p.press_depth_m);
+        } else {
+            q.trajectory = load_trajectory_csv(p.trajectory);
         }
-        case DeviceKind::Spidar: q.kind = "spidar"; break;
+    } else if (row->drive == haptics::DeviceDrive::Target) {
+        MouseTarget* m = &mouse_;
+        q.target = [m](double) { return m->get_for_loop(); };  // lock-free: a sequence lock
     }
     std::unique_ptr<haptics::Device> device = haptics::make_device(q);  // DeviceError names the field
     // the strings to draw: the frame is constant, so it is copied here, before the loop runs
@@ -144,7 +131,7 @@ void AppCore::build_session(World& world, const AppParams& p) {
 }
 
 void AppCore::load(const AppParams& p) {
-    Scene scene = find_scene(p.scene);
+    haptics::HapticScene scene = haptics::find_haptic_scene(p.scene);
     if (scene.objects.empty()) throw SceneError(scene.source_path + ": the scene has no object to touch");
     if (p.particles != 0) {
         const int group = scene.objects.front().placement.group_size;

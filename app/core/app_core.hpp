@@ -32,15 +32,6 @@ class ThreadedSession;
 
 namespace oph::app {
 
-/// What drives the device end-point.
-enum class DeviceKind {
-    Mouse,       ///< the simulated SPIDAR-G6 ("spidar-sim") held by a simulated hand that
-                 ///< follows the mouse target: the full device path
-    HandMouse,   ///< the simulated hand alone (haptics::SimulatedHand) following the mouse
-    Trajectory,  ///< a scripted trajectory ("press" or a CSV), played exactly
-    Spidar,      ///< the real SPIDAR-G6 on spidar_port (haptics::make_device "spidar")
-};
-
 /// Everything the panel edits (SI units).
 struct AppParams {
     std::string scene = "bunny";       ///< a shipped scene name or a .toml path
@@ -49,8 +40,11 @@ struct AppParams {
     /// The touched object's particle count N (0: the scene's own). A change rebuilds the
     /// object with N particles, at rest, and a new session (Applied::Rebuilt).
     int particles = 0;
-    DeviceKind device = DeviceKind::Mouse;
-    std::string trajectory = "press";  ///< DeviceKind::Trajectory: "press" or a CSV path
+    /// A key of the device table (haptics/devices/registry): a kind driven by a target
+    /// follows the mouse; a kind that plays a path plays `trajectory`; real hardware is
+    /// held by the user. Default: the simulated SPIDAR-G6 held by a mouse-driven hand.
+    std::string device = "spidar-sim";
+    std::string trajectory = "press";  ///< a path-playing device: "press" or a CSV path
     double press_depth_m = 0.01;       ///< depth of the built-in press below the object's top
     /// Where the built-in press comes down: false = over haptics::top_of (the highest,
     /// most central point); true = over the highest rest vertex near press_at_xz_m, a
@@ -210,6 +204,5 @@ private:
     std::vector<Quat> orientations_;
 };
 
-const char* to_string(DeviceKind kind);
 
 }  // namespace oph::app

@@ -7,8 +7,8 @@
 
 namespace oph::haptics {
 
-PressRun run_press(const Scene& scene, const PressSpec& spec) {
-    Scene s = scene;
+PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec) {
+    haptics::HapticScene s = scene;
     for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
     World world = make_world(s, true);
     const Vec3 top = top_of(world.objects.front().model);
@@ -43,8 +43,8 @@ PressRun run_press(const Scene& scene, const PressSpec& spec) {
     return run;
 }
 
-Equilibrium equilibrium_press(const Scene& scene, const PressSpec& spec, const EquilibriumSettings& es) {
-    Scene s = scene;
+Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec& spec, const EquilibriumSettings& es) {
+    haptics::HapticScene s = scene;
     for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
     World world = make_world(s, true);
     const Vec3 top = top_of(world.objects.front().model);
@@ -111,7 +111,7 @@ Equilibrium equilibrium_press(const Scene& scene, const PressSpec& spec, const E
     return eq;
 }
 
-Identification identify_k_c(const Scene& scene, double k_f, double paper_k_c, const PressSpec& base) {
+Identification identify_k_c(const haptics::HapticScene& scene, double k_f, double paper_k_c, const PressSpec& base) {
     Identification id;
     id.k_f_N_per_m = k_f;
     id.paper_k_c = paper_k_c;

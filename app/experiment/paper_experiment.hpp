@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "haptics/scene/haptic_scene.hpp"
 #include "haptics/session/metrics.hpp"
 #include "haptics/devices/trajectory_device.hpp"
 
@@ -29,7 +30,7 @@ struct PressRun {
 };
 
 /// One press of `scene`'s first object (the paper box) with the device playing the press.
-PressRun run_press(const Scene& scene, const PressSpec& spec);
+PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec);
 
 /// The static equilibrium of a press: the device held at spec.depth_m below the top until
 /// nothing moves. It is the fixed point x* = Step(x*) of a physics step with zero velocity,
@@ -51,7 +52,7 @@ struct EquilibriumSettings {
     int max_iterations = 6000;
     double tolerance_m = 1e-9;
 };
-Equilibrium equilibrium_press(const Scene& scene, const PressSpec& spec, const EquilibriumSettings& settings = {});
+Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec& spec, const EquilibriumSettings& settings = {});
 
 struct Identification {
     double k_f_N_per_m = 0.0;
@@ -80,6 +81,6 @@ struct Identification {
 /// depth h_f, then bisection on k_c in [0, 1] until the haptic constraint's h_c = h_f. The
 /// depths are static equilibria (equilibrium_press), the "same spring effect" the paper
 /// asks for; the dynamic force-based press oscillates about a deeper mean (reported too).
-Identification identify_k_c(const Scene& scene, double k_f_N_per_m, double paper_k_c, const PressSpec& base);
+Identification identify_k_c(const haptics::HapticScene& scene, double k_f_N_per_m, double paper_k_c, const PressSpec& base);
 
 }  // namespace oph::haptics

@@ -6,6 +6,9 @@
 
 #include <imgui.h>
 
+#include "haptics/coupling/coupling.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
+
 namespace oph::app {
 
 namespace {
@@ -49,7 +52,6 @@ void range_of(std::initializer_list<const Series*> series, float& lo, float& hi)
     hi += pad;
 }
 
-const char* kCouplings[] = {"none", "force-based", "haptic constraint", "XPBD"};
 const int kRates[] = {50, 100, 200, 500, 1000};
 
 }  // namespace
@@ -101,20 +103,21 @@ void draw_panel(AppCore& core, PanelState& st) {
 
     // ---- device ----
     if (ImGui::CollapsingHeader("Device", ImGuiTreeNodeFlags_DefaultOpen)) {
-        const DeviceKind kinds[] = {DeviceKind::Mouse, DeviceKind::HandMouse, DeviceKind::Trajectory, DeviceKind::Spidar};
-        const char* names[] = {"mouse: sim. SPIDAR-G6", "mouse: sim. hand", "scripted press", "SPIDAR-G6 (serial)"};
-        int d = 0;
-        for (int k = 0; k < 4; ++k)
-            if (kinds[k] == p.device) d = k;
-        if (ImGui::Combo("device", &d, names, 4)) {
-            AppParams q = p;
-            q.device = kinds[d];
-            change(core, st, q);
+        const std::vector<haptics::DeviceKindInfo>& kinds = haptics::device_table();
+        const haptics::DeviceKindInfo* current = haptics::find_device_kind(p.device);
+        if (ImGui::BeginCombo("device", current ? current->app_label.c_str() : p.device.c_str())) {
+            for (const haptics::DeviceKindInfo& row : kinds)
+                if (ImGui::Selectable(row.app_label.c_str(), &row == current)) {
+                    AppParams q = p;
+                    q.device = row.key;
+                    change(core, st, q);
+                }
+            ImGui::EndCombo();
         }
         ImGui::SameLine();
         ImGui::TextDisabled("(restarts)");
         if (ImGui::IsItemHovered()) ImGui::SetTooltip("a new device restarts the session on the current state");
-        if (p.device == DeviceKind::Trajectory) {
+        if (current && current->drive == haptics::DeviceDrive::Path) {
             double depth_mm = 1e3 * p.press_depth_m;
             // a new depth replays the press (a new session): on enter or a step button
             if (ImGui::InputDouble("press depth (mm)", &depth_mm, 1.0, 5.0, "%.1f",
@@ -136,9 +139,15 @@ void draw_panel(AppCore& core, PanelState& st) {
     // ---- coupling ----
     if (ImGui::CollapsingHeader("Coupling", ImGuiTreeNodeFlags_DefaultOpen)) {
         AppParams q = p;
-        int kind = static_cast<int>(q.coupling.kind);
-        bool c = ImGui::Combo("coupling", &kind, kCouplings, 4);
-        q.coupling.kind = static_cast<CouplingDesc::Kind>(kind);
+        bool c = false;
+        if (ImGui::BeginCombo("coupling", haptics::coupling_info(q.coupling.kind).label)) {
+            for (const haptics::CouplingKindInfo& row : haptics::coupling_table())
+                if (ImGui::Selectable(row.label, row.kind == q.coupling.kind)) {
+                    q.coupling.kind = row.kind;
+                    c = true;
+                }
+            ImGui::EndCombo();
+        }
         c |= slider("k_c (P18)", q.coupling.k_c, 0.0, 1.0, "%.3f");
         c |= slider("k_f (N/m)", q.coupling.k_f_N_per_m, 10.0, 3000.0, "%.0f", true);
         c |= slider("b_f (N s/m)", q.coupling.b_f_Ns_per_m, 0.0, 5.0, "%.2f");

@@ -36,31 +36,14 @@ double AccuracyProbe::step_copy(Copy& c, const Model& model, const State& state,
     c.state = state;
     c.workspace.resize_for(c.model);
     StepInput in;
-    c.constraint.active = false;
     if (coupled(contact)) {
-        const CouplingDesc& k = contact.coupling;
-        const haptics::ContactBinding b = haptics::bind_contact(c.model, contact.contact.triangle, contact.contact.barycentric);
-        if (k.kind == CouplingDesc::Kind::ForceBased) {
-            // method.md §4a: -F_user on the bound particles in the prediction
-            c.external_force_N.assign(static_cast<std::size_t>(c.model.num_particles()), Vec3::Zero());
-            for (int j = 0; j < b.count; ++j)
-                c.external_force_N[static_cast<std::size_t>(b.particle[j])] = -b.weight[j] * contact.contact.force_N;
-            in.external_force_N = c.external_force_N;
-        } else {
-            // method.md §4b/§4c, set up as the session's physics side does
-            haptics::CouplingConstraint& h = c.constraint;
-            h.kind = k.kind == CouplingDesc::Kind::Xpbd ? haptics::CouplingConstraint::Kind::Xpbd
-                                                        : haptics::CouplingConstraint::Kind::HapticConstraint;
-            h.active = true;
-            h.binding = b;
-            h.proxy_offset_m = contact.contact.proxy_m - contact.contact.point_m;
-            h.device_m = contact.contact.device_m;
-            h.k_c = k.k_c;
-            h.k_f_N_per_m = k.k_f_N_per_m;
-            h.dt_s = solver.dt_s / solver.substeps;
-            h.lambda = 0.0;
-            in.hook = haptics::coupling_hook(h);
+        // the session's physics side does the same (haptics/coupling): one coupling of every kind,
+        // made once per particle count
+        if (!c.couplings || c.couplings_particles != c.model.num_particles()) {
+            c.couplings.emplace(c.model);
+            c.couplings_particles = c.model.num_particles();
         }
+        c.couplings->of(contact.coupling.kind).prepare(c.model, contact.coupling, contact.contact, in);
     }
     const auto t0 = std::chrono::steady_clock::now();
     step(c.model, c.state, c.workspace, in);

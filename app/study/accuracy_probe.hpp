@@ -23,6 +23,8 @@
 //               1e3 * e.residual_m, e.force_err_N);
 #pragma once
 
+#include <optional>
+
 #include "engine/blend.hpp"
 #include "engine/world.hpp"
 #include "haptics/coupling/haptic_constraint.hpp"
@@ -83,8 +85,8 @@ private:
         State state;
         Workspace workspace;
         Surface surface;
-        haptics::CouplingConstraint constraint;
-        std::vector<Vec3> external_force_N;
+        std::optional<haptics::CouplingSet> couplings;  ///< every kind, for this copy's model
+        int couplings_particles = -1;
     };
     /// Steps `copy` from `state` at `solver` with the contact's coupling; returns µs.
     double step_copy(Copy& copy, const Model& model, const State& state, const SolverSettings& solver,

@@ -53,7 +53,7 @@ void write_csv(const StudyResult& r, const std::string& path) {
     f << csv_header() << "\n";
     for (const Row& row : r.rows) {
         const Config& c = row.config;
-        f << c.scenario << "," << coupling_name(c.coupling) << "," << c.iterations << "," << c.substeps << ","
+        f << c.scenario << "," << to_string(c.coupling) << "," << c.iterations << "," << c.substeps << ","
           << c.particles << "," << row.projections() << "," << g(row.time_us) << "," << g(row.time_min_us) << ","
           << g(row.vertex_rms_mm) << "," << g(row.vertex_max_mm) << "," << g(row.force_err_N) << ","
           << g(row.residual_m) << "," << g(row.reference_residual_m) << "," << g(row.energy_drift_J) << ","
@@ -93,7 +93,7 @@ std::vector<Row> read_csv(const std::string& path) {
         Row r;
         r.config.scenario = cells[0];
         try {
-            r.config.coupling = parse_coupling(cells[1]);
+            r.config.coupling = haptics::coupling_kind_of(cells[1]);
         } catch (const std::invalid_argument& e) {
             throw std::runtime_error(where + ": " + e.what());
         }
@@ -276,7 +276,7 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
     const std::vector<EqualCost> pairs = equal_cost_pairs(r);
     for (const EqualCost& e : pairs) {
         std::snprintf(line, sizeof line, "| %s | %s | %d | %.4g | %.4g | %.3g | %.3g | %.3g | %.3g | %s |\n",
-                      e.scenario.c_str(), coupling_name(e.coupling), e.projections, e.iterations->time_us,
+                      e.scenario.c_str(), to_string(e.coupling), e.projections, e.iterations->time_us,
                       e.substeps->time_us, e.iterations->vertex_rms_mm, e.substeps->vertex_rms_mm,
                       e.iterations->force_err_N, e.substeps->force_err_N,
                       (ratio_text(e.iterations->vertex_rms_mm, e.substeps->vertex_rms_mm) +
@@ -295,7 +295,7 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
                                         e.substeps->time_us);
         if (!std::isfinite(at)) continue;
         std::snprintf(line, sizeof line, "| %s | %s | 1 x %d | %.4g | %.3g | %.3g |\n", e.scenario.c_str(),
-                      coupling_name(e.coupling), e.projections, e.substeps->time_us, e.substeps->vertex_rms_mm, at);
+                      to_string(e.coupling), e.projections, e.substeps->time_us, e.substeps->vertex_rms_mm, at);
         f << line;
     }
     f << "\n";
@@ -319,7 +319,7 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
             if (!names.empty()) names += ", ";
             names += setting(*row);
         }
-        f << "- **" << gr.scenario << ", " << coupling_name(gr.coupling) << "**: ";
+        f << "- **" << gr.scenario << ", " << to_string(gr.coupling) << "**: ";
         if (last) {
             std::snprintf(line, sizeof line,
                           "substeps give the smaller vertex error in %d of %d equal-cost pairs, iterations in %d; "
@@ -346,7 +346,7 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
     for (const ReferenceInfo& ref : r.references) {
         std::snprintf(line, sizeof line,
                       "| %s | %s | %d%s | %d, %d | %d | %.4g | %.3g | %.3g | %.3g%s | %.3g | %.3g |\n",
-                      ref.config.scenario.c_str(), coupling_name(ref.config.coupling), ref.config.particles,
+                      ref.config.scenario.c_str(), to_string(ref.config.coupling), ref.config.particles,
                       ref.common ? " (common)" : "", ref.config.iterations, 2 * ref.config.iterations,
                       ref.config.substeps, ref.time_us, ref.residual_m, ref.correction_mm, ref.order_h,
                       ref.converged_in_step ? "" : " (not converged)", ref.level_change_mm, ref.step_correction_mm);
@@ -367,7 +367,7 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
             if (c.scenario != gr.scenario || c.coupling != gr.coupling || c.particles != gr.particles) continue;
             if (!std::isfinite(row.common_rms_mm) || !particle_setting(r, c)) continue;
             std::snprintf(line, sizeof line, "| %s | %s | %d | %s | %.4g | %.3g | %.3g | %.3g | %.3g |\n",
-                          gr.scenario.c_str(), coupling_name(gr.coupling), gr.particles, setting(row).c_str(),
+                          gr.scenario.c_str(), to_string(gr.coupling), gr.particles, setting(row).c_str(),
                           row.time_us, row.common_rms_mm, row.common_max_mm, row.common_force_err_N,
                           row.vertex_rms_mm);
             f << line;
@@ -382,7 +382,7 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
     for (const Row& row : r.rows) {
         const Config& c = row.config;
         std::snprintf(line, sizeof line, "| %s | %s | %d | %d | %d | %.4g | %.3g | %.3g | %.3g | %.3g | %.3g | %s |\n",
-                      c.scenario.c_str(), coupling_name(c.coupling), c.iterations, c.substeps, c.particles,
+                      c.scenario.c_str(), to_string(c.coupling), c.iterations, c.substeps, c.particles,
                       row.time_us, row.vertex_rms_mm, row.vertex_max_mm, row.force_err_N, row.residual_m,
                       row.energy_drift_J, row.diverged ? "yes" : "");
         f << line;
@@ -405,7 +405,7 @@ double common_metric_of(const Row& row, Metric m) {
 
 report::Image panel(const StudyResult& r, const Group& gr, const std::vector<Group>& extra_counts, Metric m) {
     report::PlotSpec p;
-    p.title = gr.scenario + ", " + coupling_name(gr.coupling) + ", " + std::to_string(gr.particles) + " particles";
+    p.title = gr.scenario + ", " + to_string(gr.coupling) + ", " + std::to_string(gr.particles) + " particles";
     p.x_label = "time per step (us)";
     p.y_label = m == Metric::Vertex ? "vertex RMS error (mm)" : "device force error (N, RMS)";
     p.log_x = p.log_y = true;

@@ -37,29 +37,12 @@ const Scenario& find_scenario(const std::string& name) {
     throw std::invalid_argument("unknown scenario '" + name + "' (known: " + names + ")");
 }
 
-const char* coupling_name(CouplingDesc::Kind k) {
-    switch (k) {
-        case CouplingDesc::Kind::ForceBased: return "force";
-        case CouplingDesc::Kind::HapticConstraint: return "constraint";
-        case CouplingDesc::Kind::Xpbd: return "xpbd";
-        case CouplingDesc::Kind::None: break;
-    }
-    return "none";
-}
-
-CouplingDesc::Kind parse_coupling(const std::string& name) {
-    for (auto k : {CouplingDesc::Kind::None, CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint,
-                   CouplingDesc::Kind::Xpbd})
-        if (name == coupling_name(k)) return k;
-    throw std::invalid_argument("coupling = '" + name + "': expected none, force, constraint or xpbd");
-}
-
 namespace {
 
 using clock = std::chrono::steady_clock;
 
-Scene configured_scene(const Scenario& sc, const Config& c) {
-    Scene scene = find_scene(sc.scene);
+haptics::HapticScene configured_scene(const Scenario& sc, const Config& c) {
+    haptics::HapticScene scene = haptics::find_haptic_scene(sc.scene);
     if (scene.objects.empty()) throw std::invalid_argument(sc.scene + ": the scene has no object");
     for (ObjectDesc& o : scene.objects) {
         o.solver.iterations = c.iterations;
@@ -110,7 +93,7 @@ Vec3 press_point(const Scenario& sc, const Model& m) {
 }
 
 Trace run_config(const Scenario& sc, const Config& c) {
-    const Scene scene = configured_scene(sc, c);
+    const haptics::HapticScene scene = configured_scene(sc, c);
     World world = make_world(scene, true);
     Trace trace;
     Recorder rec{sc, trace};

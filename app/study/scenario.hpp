@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "engine/scenes.hpp"
+#include "haptics/coupling/coupling.hpp"
+#include "haptics/scene/haptic_scene.hpp"
 #include "haptics/devices/trajectory_device.hpp"
 
 namespace oph::study {
@@ -75,8 +77,5 @@ Trace run_config(const Scenario& scenario, const Config& config);
 /// Where the press of `scenario` starts on `model`'s rest surface (its Target).
 Vec3 press_point(const Scenario& scenario, const Model& model);
 
-const char* coupling_name(CouplingDesc::Kind kind);  ///< "force", "constraint", "xpbd", "none"
-/// Inverse of coupling_name; std::invalid_argument naming the value otherwise.
-CouplingDesc::Kind parse_coupling(const std::string& name);
 
 }  // namespace oph::study

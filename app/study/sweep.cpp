@@ -172,7 +172,7 @@ double median(std::vector<double> v) {
 
 std::string describe(const Config& c) {
     std::ostringstream o;
-    o << c.scenario << " " << coupling_name(c.coupling) << " n_s " << c.iterations << " x " << c.substeps;
+    o << c.scenario << " " << to_string(c.coupling) << " n_s " << c.iterations << " x " << c.substeps;
     if (c.particles) o << " p " << c.particles;
     return o.str();
 }

@@ -103,4 +103,24 @@ ProjectionHook coupling_hook(CouplingConstraint& c) {
     return h;
 }
 
+void ConstraintCoupling::prepare(const Model& model, const CouplingDesc& desc, const ContactMessage& m,
+                                 StepInput& in) {
+    CouplingConstraint& c = constraint_;
+    c.active = false;
+    if (!m.contact) return;
+    c.active = true;
+    c.binding = bind_contact(model, m.triangle, m.barycentric);
+    c.proxy_offset_m = m.proxy_m - m.point_m;  // r_p ν
+    c.device_m = m.device_m;
+    c.k_c = desc.k_c;
+    c.k_f_N_per_m = desc.k_f_N_per_m;
+    c.dt_s = model.solver.dt_s / model.solver.substeps;  // XPBD: the substep (s)
+    c.lambda = 0.0;
+    in.hook = coupling_hook(c);
+}
+
+std::unique_ptr<Coupling> make_haptic_constraint_coupling(const Model&) {
+    return std::make_unique<ConstraintCoupling>(CouplingConstraint::Kind::HapticConstraint);
+}
+
 }  // namespace oph::haptics

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "engine/step.hpp"
+#include "haptics/coupling/coupling.hpp"
 #include "haptics/proxy/contact_binding.hpp"
 
 namespace oph::haptics {
@@ -38,5 +39,18 @@ void project_xpbd_coupling(const Model& model, State& state, CouplingConstraint&
 
 /// A ProjectionHook that projects `c` (a CouplingConstraint*) every iteration.
 ProjectionHook coupling_hook(CouplingConstraint& c);
+
+/// The haptic constraint and XPBD kinds behind the Coupling interface: in contact, the
+/// constraint bound to the contact point, projected every iteration through the hook.
+class ConstraintCoupling final : public Coupling {
+public:
+    explicit ConstraintCoupling(CouplingConstraint::Kind kind) { constraint_.kind = kind; }
+    void prepare(const Model& model, const CouplingDesc& desc, const ContactMessage& contact,
+                 StepInput& in) override;
+    const CouplingConstraint& constraint() const { return constraint_; }
+
+private:
+    CouplingConstraint constraint_;
+};
 
 }  // namespace oph::haptics

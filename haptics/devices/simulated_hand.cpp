@@ -1,4 +1,5 @@
 #include "haptics/devices/simulated_hand.hpp"
+#include "haptics/devices/device_request.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -117,6 +118,17 @@ DeviceSample SimulatedHand::read(double time_s) {
     s.position_m = x_m_;
     s.velocity_mps = v_mps_;
     return s;
+}
+
+}  // namespace oph::haptics
+
+
+namespace oph::haptics {
+
+std::unique_ptr<Device> make_hand_device(const DeviceRequest& q) {
+    require_playable(q);
+    if (q.live()) return std::make_unique<SimulatedHand>(q.target, q.hand, virtual_capabilities("simulated hand"));
+    return std::make_unique<SimulatedHand>(q.trajectory, q.hand, virtual_capabilities("simulated hand"));
 }
 
 }  // namespace oph::haptics

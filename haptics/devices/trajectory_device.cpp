@@ -1,4 +1,5 @@
 #include "haptics/devices/trajectory_device.hpp"
+#include "haptics/devices/device_request.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -98,6 +99,18 @@ Trajectory make_press_trajectory(const Vec3& top_m, double depth_m, const PressT
         phase_start_s += p.duration_s;
     }
     return t;
+}
+
+}  // namespace oph::haptics
+
+
+namespace oph::haptics {
+
+std::unique_ptr<Device> make_trajectory_device(const DeviceRequest& q) {
+    if (q.live())
+        throw DeviceError("device 'trajectory' plays a trajectory; a live target needs 'hand' or 'spidar-sim'");
+    require_playable(q);
+    return std::make_unique<TrajectoryDevice>(q.trajectory, virtual_capabilities("scripted trajectory"));
 }
 
 }  // namespace oph::haptics

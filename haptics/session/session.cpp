@@ -1,6 +1,7 @@
 #include "haptics/session/session.hpp"
 
 #include "haptics/devices/force_safety.hpp"
+#include "haptics/proxy/contact_binding.hpp"
 
 #include <algorithm>
 
@@ -169,7 +170,7 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
 PhysicsSide::PhysicsSide(World& world, const SessionSettings& settings) : world_(world), settings_(settings) {
     if (const std::string p = session_problem(settings, world); !p.empty()) throw ModelError("session: " + p);
     world_.needs_surface = true;  // the proxy touches the surface
-    external_force_N_.assign(static_cast<std::size_t>(object().model.num_particles()), Vec3::Zero());
+    couplings_.emplace(object().model);
     inputs_.assign(world_.objects.size(), StepInput{});
 }
 
@@ -186,42 +187,12 @@ SurfaceSnapshot PhysicsSide::make_snapshot() {
     return s;
 }
 
-void PhysicsSide::prepare(const ContactMessage& m) {
-    WorldObject& o = object();
-    const CouplingDesc& c = settings_.coupling;
-    constraint_.active = false;
-    // only the force-based coupling reads the per-particle forces, and only in contact
-    if (c.kind == CouplingDesc::Kind::ForceBased)
-        for (Vec3& f : external_force_N_) f.setZero();
-    if (c.kind == CouplingDesc::Kind::None || !m.contact) return;
-    const ContactBinding b = bind_contact(o.model, m.triangle, m.barycentric);
-    if (c.kind == CouplingDesc::Kind::ForceBased) {
-        // the conventional coupling: -F_user on the particles near the contact, explicit
-        // (it acts in the next prediction, from the latest tick's proxy)
-        for (int k = 0; k < b.count; ++k)
-            external_force_N_[static_cast<std::size_t>(b.particle[k])] = -b.weight[k] * m.force_N;
-        return;
-    }
-    constraint_.kind = c.kind == CouplingDesc::Kind::Xpbd ? CouplingConstraint::Kind::Xpbd
-                                                           : CouplingConstraint::Kind::HapticConstraint;
-    constraint_.active = true;
-    constraint_.binding = b;
-    constraint_.proxy_offset_m = m.proxy_m - m.point_m;
-    constraint_.device_m = m.device_m;
-    constraint_.k_c = c.k_c;
-    constraint_.k_f_N_per_m = c.k_f_N_per_m;
-    constraint_.dt_s = o.model.solver.dt_s / o.model.solver.substeps;
-    constraint_.lambda = 0.0;
-}
-
 PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapshot& out) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
-    prepare(contact);
     WorldObject& o = object();
     StepInput in;
-    if (settings_.coupling.kind == CouplingDesc::Kind::ForceBased && contact.contact) in.external_force_N = external_force_N_;
-    if (constraint_.active) in.hook = coupling_hook(constraint_);
+    couplings_->of(settings_.coupling.kind).prepare(o.model, settings_.coupling, contact, in);
     inputs_[static_cast<std::size_t>(settings_.object)] = in;  // only the touched object
     PhysicsStepReport report;
     report.world = step_world(world_, inputs_);

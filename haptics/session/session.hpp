@@ -11,12 +11,13 @@
 // lock-free triple buffers.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "engine/world.hpp"
 #include "haptics/proxy/bvh.hpp"
 #include "haptics/devices/device.hpp"
-#include "haptics/coupling/haptic_constraint.hpp"
+#include "haptics/coupling/coupling.hpp"
 #include "haptics/proxy/proxy.hpp"
 #include "haptics/session/watchdog.hpp"
 
@@ -48,17 +49,6 @@ struct SessionSettings {
     CouplingDesc coupling;
     double haptic_rate_hz = 1000.0;
     int object = 0;                   ///< which object of the world is touched
-};
-
-/// Haptic side -> physics side, every tick (plain data).
-struct ContactMessage {
-    bool contact = false;
-    int triangle = -1;
-    Vec3 barycentric = Vec3::Zero();
-    Vec3 point_m = Vec3::Zero();      ///< contact point on the surface
-    Vec3 proxy_m = Vec3::Zero();      ///< l
-    Vec3 device_m = Vec3::Zero();     ///< u
-    Vec3 force_N = Vec3::Zero();      ///< F_user, on the user
 };
 
 /// Physics side -> haptic side, every physics step. Sized once; copying it into a slot of
@@ -118,11 +108,9 @@ public:
     WorldObject& object() { return world_.objects[static_cast<std::size_t>(settings_.object)]; }
 
 private:
-    void prepare(const ContactMessage& contact);
     World& world_;
     SessionSettings settings_;
-    CouplingConstraint constraint_;
-    std::vector<Vec3> external_force_N_;  ///< force-based coupling: per particle
+    std::optional<CouplingSet> couplings_;  ///< one of every kind: a live change allocates nothing
     std::vector<StepInput> inputs_;       ///< one per world object, sized once
     long steps_ = 0;
 };

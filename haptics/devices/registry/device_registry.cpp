@@ -1,91 +1,160 @@
 #include "haptics/devices/registry/device_registry.hpp"
 
+#include <algorithm>
+#include <filesystem>
+
 #include "engine/scenes.hpp"
-#include "haptics/devices/spidar/uart/serial_port.hpp"
-#include "haptics/devices/spidar/spidar_device.hpp"
-#include "haptics/devices/spidar/spidar_sim.hpp"
-#include "haptics/devices/spidar/uart/spidar_uart.hpp"
-#include "haptics/devices/trajectory_device.hpp"
+#include "haptics/devices/spidar/spidar_requests.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart_device.hpp"
 
 namespace oph::haptics {
 
+namespace fs = std::filesystem;
+
 namespace {
 
-DeviceCapabilities virtual_capabilities(const std::string& name) {
-    DeviceCapabilities c;
-    c.name = name;
-    c.workspace_m.lo = Vec3::Constant(-1.0);
-    c.workspace_m.hi = Vec3::Constant(1.0);
-    c.max_force_N = 20.0;
-    c.max_stiffness_N_per_m = 1e5;
-    return c;
+std::vector<DeviceKindInfo>& rows() {
+    static std::vector<DeviceKindInfo> table{
+        {"trajectory", "scripted trajectory", "scripted press", DeviceDrive::Path, {"trajectory"}, make_trajectory_device},
+        {"hand", "simulated hand", "mouse: sim. hand", DeviceDrive::Target, {"trajectory"}, make_hand_device},
+        {"spidar-sim", "simulated SPIDAR-G6", "mouse: sim. SPIDAR-G6", DeviceDrive::Target, {"trajectory", "frame"},
+         make_spidar_sim_device},
+        {"spidar", "SPIDAR-G6 (UART boards)", "SPIDAR-G6 (serial)", DeviceDrive::Hardware,
+         {"frame", "port", "reply_timeout_us"}, make_spidar_device},
+    };
+    return table;
 }
 
-std::string kinds_text() {
+std::string quoted_list(const std::vector<std::string>& names) {
     std::string s;
-    for (const std::string& k : device_kinds()) s += (s.empty() ? "'" : ", '") + k + "'";
+    for (const std::string& n : names) s += (s.empty() ? "'" : ", '") + n + "'";
     return s;
 }
 
-/// The frame a SPIDAR request names; DeviceError naming the kind and the frame.
-SpidarFrame frame_of(const DeviceRequest& q) {
-    try {
-        return find_spidar_frame(q.frame);
-    } catch (const SceneError& e) {
-        throw DeviceError("device '" + q.kind + "': frame = '" + q.frame + "': " + e.what());
-    }
+/// The kinds whose row reads `option`.
+std::vector<std::string> kinds_reading(const std::string& option) {
+    std::vector<std::string> out;
+    for (const DeviceKindInfo& row : device_table())
+        if (std::find(row.options.begin(), row.options.end(), option) != row.options.end()) out.push_back(row.key);
+    return out;
 }
 
-/// The UART boards on `port`, or on the first serial port where they answer when `port` is
-/// empty. DeviceError naming the port(s) and what each said.
-std::unique_ptr<SpidarUart> open_spidar_boards(const std::string& port, long reply_timeout_us) {
-    SpidarUartOptions o;
-    o.reply_timeout_us = reply_timeout_us;
-    if (!port.empty()) {
-        o.port = port;
-        try {
-            return std::make_unique<SpidarUart>(o);
-        } catch (const std::runtime_error& e) {
-            throw DeviceError("device 'spidar': port = '" + port + "': " + e.what());
-        }
+bool reads(const DeviceKindInfo* row, const std::string& option) {
+    return row && std::find(row->options.begin(), row->options.end(), option) != row->options.end();
+}
+
+/// An option the kind does not read: "conflicts with device.kind = 'K' (only 'a', 'b' read it)".
+void refuse_option(TableReader& r, const std::string& key, const DeviceDesc& d) {
+    r.fail(key, "conflicts with device.kind = '" + d.kind + "' (only " + quoted_list(kinds_reading(key)) +
+                    " read device." + key + ")");
+}
+
+void read_trajectory(TableReader& r, DeviceDesc& d, const fs::path& dir) {
+    const auto t = r.string("trajectory");
+    if (!t) return;
+    const auto& names = builtin_trajectory_names();
+    if (std::find(names.begin(), names.end(), *t) != names.end()) {
+        d.trajectory = *t;
+        return;
     }
-    const std::vector<std::string> ports = list_serial_ports("/dev");
-    if (ports.empty())
-        throw DeviceError("device 'spidar': no serial ports in /dev (looked for ttyUSB*, ttyACM*, ttyS*); "
-                          "connect the SPIDAR-G6 or set device.port");
-    std::string tried;
-    for (const std::string& p : ports) {
-        o.port = p;
-        try {
-            return std::make_unique<SpidarUart>(o);
-        } catch (const std::runtime_error& e) {
-            tried += std::string("\n  ") + e.what();
-        }
+    const fs::path p = (dir / *t).lexically_normal();
+    if (p.extension() != ".csv") {
+        std::string msg = "expected a built-in motion (";
+        for (const std::string& n : names) msg += "'" + n + "'";
+        msg += ") or a .csv file";
+        if (const std::string c = closest(*t, names); !c.empty()) msg += " (did you mean '" + c + "'?)";
+        r.fail("trajectory", msg);
     }
-    throw DeviceError("device 'spidar': no SPIDAR-G6 found on any serial port; tried:" + tried);
+    try {
+        load_trajectory_csv(p.string());
+    } catch (const std::runtime_error& e) {
+        r.fail("trajectory", e.what());
+    }
+    d.trajectory = p.string();
+}
+
+void read_frame(TableReader& r, DeviceDesc& d, const fs::path& dir) {
+    const auto f = r.string("frame");
+    if (!f) return;
+    const bool is_path = f->find('/') != std::string::npos || fs::path(*f).extension() == ".toml";
+    if (is_path) {
+        const fs::path p = (dir / *f).lexically_normal();
+        if (!fs::exists(p)) r.fail("frame", "no such frame file: " + p.string());
+        d.frame = p.string();
+        return;
+    }
+    const std::vector<std::string> names = asset_toml_names("spidar");
+    if (std::find(names.begin(), names.end(), *f) == names.end()) {
+        std::string msg = "unknown SPIDAR frame (shipped:";
+        for (const std::string& n : names) msg += " " + n;
+        msg += "; or a .toml path)";
+        if (const std::string c = closest(*f, names); !c.empty()) msg += " (did you mean '" + c + "'?)";
+        r.fail("frame", msg);
+    }
+    d.frame = *f;
 }
 
 }  // namespace
 
-const std::vector<std::string>& device_kinds() {
-    static const std::vector<std::string> kinds{"trajectory", "hand", "spidar-sim", "spidar"};
-    return kinds;
+const std::vector<DeviceKindInfo>& device_table() { return rows(); }
+
+const DeviceKindInfo* find_device_kind(const std::string& key) {
+    for (const DeviceKindInfo& row : device_table())
+        if (row.key == key) return &row;
+    return nullptr;
 }
 
-std::string device_kind_of(DeviceDesc::Kind kind) {
-    switch (kind) {
-        case DeviceDesc::Kind::None: return "";
-        case DeviceDesc::Kind::Trajectory: return "trajectory";
-        case DeviceDesc::Kind::SpidarSim: return "spidar-sim";
-        case DeviceDesc::Kind::Spidar: return "spidar";
-        case DeviceDesc::Kind::Mouse: return "hand";
+void register_device_kind(DeviceKindInfo row) {
+    if (row.key.empty() || row.key == "none") throw std::invalid_argument("register_device_kind: the key must be a name other than 'none'");
+    if (find_device_kind(row.key)) throw std::invalid_argument("register_device_kind: '" + row.key + "' is taken");
+    if (!row.make) throw std::invalid_argument("register_device_kind: '" + row.key + "' has no factory");
+    rows().push_back(std::move(row));
+}
+
+std::vector<std::string> device_kinds() {
+    std::vector<std::string> keys;
+    for (const DeviceKindInfo& row : device_table()) keys.push_back(row.key);
+    return keys;
+}
+
+DeviceDesc read_device_table(TableReader& r, const std::string& scene_dir) {
+    DeviceDesc d;
+    const fs::path dir(scene_dir);
+    if (const auto k = r.string("kind")) {
+        std::vector<std::string> keys = device_kinds();
+        keys.insert(keys.begin(), "none");
+        if (std::find(keys.begin(), keys.end(), *k) == keys.end()) {
+            std::string msg = "expected one of";
+            for (const std::string& n : keys) msg += " '" + n + "'";
+            if (const std::string c = closest(*k, keys); !c.empty()) msg += " (did you mean '" + c + "'?)";
+            r.fail("kind", msg);
+        }
+        d.kind = *k;
     }
-    return "";
+    const DeviceKindInfo* row = find_device_kind(d.kind);
+    if (const auto rate = r.number("haptic_rate_hz")) d.haptic_rate_hz = r.require_range("haptic_rate_hz", *rate, 100.0, 20000.0);
+    read_trajectory(r, d, dir);
+    if (!d.trajectory.empty() && !reads(row, "trajectory")) refuse_option(r, "trajectory", d);
+    read_frame(r, d, dir);
+    if (r.has("frame") && !reads(row, "frame")) refuse_option(r, "frame", d);
+    if (const auto port = r.string("port")) {
+        if (!reads(row, "port")) refuse_option(r, "port", d);
+        d.port = *port;
+    }
+    if (const auto v = r.integer("reply_timeout_us")) {
+        if (!reads(row, "reply_timeout_us")) refuse_option(r, "reply_timeout_us", d);
+        if (*v < 0 || *v > 100000) r.fail("reply_timeout_us", "must be in [0, 100000] us (0 = automatic)");
+        d.reply_timeout_us = static_cast<long>(*v);
+    }
+    if (row && row->drive == DeviceDrive::Path && d.trajectory.empty())
+        r.fail("trajectory", "is required with device.kind = '" + d.kind + "'");
+    r.finish();
+    return d;
 }
 
 DeviceRequest device_request(const DeviceDesc& d, Trajectory path) {
     DeviceRequest q;
-    q.kind = device_kind_of(d.kind);
+    q.kind = d.none() ? "" : d.kind;
     q.trajectory = std::move(path);
     q.frame = d.frame;
     q.port = d.port;
@@ -94,65 +163,13 @@ DeviceRequest device_request(const DeviceDesc& d, Trajectory path) {
 }
 
 std::unique_ptr<Device> make_device(const DeviceRequest& q) {
-    const bool live = static_cast<bool>(q.target);
-    if (!live && (q.kind == "trajectory" || q.kind == "hand" || q.kind == "spidar-sim"))
-        if (const std::string e = validate_trajectory(q.trajectory); !e.empty())
-            throw DeviceError("device '" + q.kind + "': trajectory: " + e);
+    const DeviceKindInfo* row = find_device_kind(q.kind);
+    if (!row) throw DeviceError("device kind = '" + q.kind + "': expected one of " + quoted_list(device_kinds()));
     try {
-        if (q.kind == "trajectory") {
-            if (live)
-                throw DeviceError("device 'trajectory' plays a trajectory; a live target needs 'hand' or 'spidar-sim'");
-            return std::make_unique<TrajectoryDevice>(q.trajectory, virtual_capabilities("scripted trajectory"));
-        }
-        if (q.kind == "hand") {
-            if (live) return std::make_unique<SimulatedHand>(q.target, q.hand, virtual_capabilities("simulated hand"));
-            return std::make_unique<SimulatedHand>(q.trajectory, q.hand, virtual_capabilities("simulated hand"));
-        }
-        if (q.kind == "spidar-sim") {
-            SpidarFrame frame = frame_of(q);
-            SimulatedHand::Target scene_target;
-            if (live) {
-                scene_target = q.target;
-            } else {
-                Trajectory path = q.trajectory;
-                scene_target = [path](double t) { return path.sample(t); };
-            }
-            const Vec3 centre = q.centre_at_start ? Vec3(scene_target(0.0)) : q.frame_centre_m;
-            if (!centre.allFinite()) throw DeviceError("device 'spidar-sim': the frame centre is not finite");
-            SpidarSimParams sim;
-            sim.hand = q.hand;
-            auto io = std::make_unique<SimulatedSpidarHardware>(
-                frame, sim, [scene_target, centre](double t) { return Vec3(scene_target(t) - centre); });
-            SpidarDeviceSettings ds;
-            ds.centre_m = centre;
-            return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);
-        }
-        if (q.kind == "spidar") {
-            SpidarFrame frame = frame_of(q);
-            // The scene position of the frame centre: where the user holds the grip when the
-            // device calibrates (at construction).
-            Vec3 centre = q.frame_centre_m;
-            if (q.centre_at_start) {
-                if (live)
-                    centre = q.target(0.0);
-                else if (validate_trajectory(q.trajectory).empty())
-                    centre = q.trajectory.sample(0.0);
-                else  // never the scene origin by default: it may lie inside the object
-                    throw DeviceError(
-                        "device 'spidar': centre_at_start is set but there is neither a trajectory nor a target "
-                        "to take the frame centre from; set centre_at_start = false and frame_centre_m to the "
-                        "scene position (m) where the grip is held at calibration (e.g. above the object's top)");
-            }
-            if (!centre.allFinite()) throw DeviceError("device 'spidar': the frame centre is not finite");
-            std::unique_ptr<SpidarIo> io = open_spidar_boards(q.port, q.reply_timeout_us);
-            SpidarDeviceSettings ds;
-            ds.centre_m = centre;
-            return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);
-        }
+        return row->make(q);
     } catch (const std::invalid_argument& e) {
         throw DeviceError("device '" + q.kind + "': " + e.what());
     }
-    throw DeviceError("device kind = '" + q.kind + "': expected one of " + kinds_text());
 }
 
 }  // namespace oph::haptics

@@ -1,70 +1,78 @@
-// Building a device from what a user asked for (a scene's [device] section, a command-line
-// option, the app's device menu): the scripted trajectory, the simulated hand, the
-// simulated SPIDAR-G6 and the real SPIDAR-G6 on its UART boards (spidar_uart.hpp). Shared by
-// the CLI and the GUI app.
+// The device table: every kind of device a scene, the CLI, the app or a study can ask for,
+// listed once (key, label, what drives it, the [device] keys it reads, its factory). Adding
+// a device is one file with its factory and one row in device_registry.cpp, or, for a
+// program's own device (a test double, a lab's prototype), register_device_kind() at start-up
+// (docs/architecture.md, "A new device").
 #pragma once
 
 #include <functional>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "engine/scenes.hpp"
+#include "engine/scene_reader.hpp"
 #include "engine/trajectory.hpp"
 #include "haptics/devices/device.hpp"
-#include "haptics/devices/simulated_hand.hpp"
+#include "haptics/devices/device_request.hpp"
 
 namespace oph::haptics {
 
-/// A device that cannot be built: an unknown kind, a bad frame, a port that is not there.
-/// The message names the field and the value.
-struct DeviceError : std::runtime_error {
-    using std::runtime_error::runtime_error;
+/// What moves a kind's end-point.
+enum class DeviceDrive {
+    Path,      ///< plays a trajectory exactly (no live target)
+    Target,    ///< a simulated hand follows a trajectory or a live target (the app's mouse)
+    Hardware,  ///< a person's hand on real hardware (a trajectory or target only places its centre)
 };
 
-/// What to build.
-struct DeviceRequest {
-    /// "trajectory" (the path played exactly), "hand" (a simulated hand holding the grip
-    /// follows the target and yields to the force), "spidar-sim" (the simulated SPIDAR-G6
-    /// held by that simulated hand), "spidar" (the real SPIDAR-G6 on `port`).
-    std::string kind = "trajectory";
-    /// The target path (used when `target` is empty).
-    Trajectory trajectory;
-    /// A live target (m, scene coordinates) at time t (s), e.g. the app's mouse through a
-    /// lock-free buffer. It runs in the haptic loop: it must not allocate, lock or log.
-    std::function<Vec3(double time_s)> target;
-    /// The hand holding the grip ("hand", "spidar-sim").
-    HandParams hand;
-    /// SPIDAR-G6 frame: a name shipped in assets/spidar/ ("X3", "X4", "X5") or a .toml path.
+/// One row of the device table.
+struct DeviceKindInfo {
+    std::string key;        ///< scenes and CLI: "spidar-sim"
+    std::string label;      ///< `device list`, reports: "simulated SPIDAR-G6"
+    std::string app_label;  ///< the app's device menu: "mouse: sim. SPIDAR-G6"
+    DeviceDrive drive = DeviceDrive::Path;
+    /// The [device] keys it reads beyond kind and haptic_rate_hz, among "trajectory",
+    /// "frame", "port" and "reply_timeout_us"; any other given key is an error.
+    std::vector<std::string> options;
+    std::function<std::unique_ptr<Device>(const DeviceRequest&)> make;
+};
+
+/// Every kind: the shipped rows, then any registered ones.
+const std::vector<DeviceKindInfo>& device_table();
+/// The row with this key, or nullptr.
+const DeviceKindInfo* find_device_kind(const std::string& key);
+/// Adds a row (a test double, a lab's own device). Call at start-up, before any device is
+/// built or any table is read on another thread. std::invalid_argument for an empty or taken
+/// key or an empty factory.
+void register_device_kind(DeviceKindInfo row);
+/// The keys, in table order.
+std::vector<std::string> device_kinds();
+
+/// A scene's [device] table (docs/scenes.md).
+struct DeviceDesc {
+    std::string kind = "none";    ///< "none" or a key of the device table
+    std::string trajectory;       ///< a built-in motion name or an absolute CSV path
+    /// SPIDAR-G6 frame: a name in assets/spidar/ or an absolute .toml path
     std::string frame = "X5";
-    /// Scene position (m) of the frame's centre, where calibration puts the grip. When
-    /// `centre_at_start` is true (the default, and what device_request() gives) it is taken
-    /// from the target at t = 0 instead, or from the trajectory's start: for the press that is
-    /// above the touched object's top. A "spidar" request with centre_at_start and neither a
-    /// target nor a trajectory is refused (never the scene origin, which may lie inside the
-    /// object).
-    Vec3 frame_centre_m = Vec3::Zero();
-    bool centre_at_start = true;
-    /// Serial port of the real SPIDAR-G6 ("spidar"), e.g. "/dev/ttyUSB0"; "" = probe.
-    std::string port;
-    /// Real SPIDAR-G6: the longest wait for a tick's board replies (us); 0 = automatic.
+    std::string port;             ///< spidar: the serial port ("" = probe every port)
+    /// spidar: the longest wait for a tick's board replies (us); 0 = the driver's automatic
+    /// budget (600 us plus each further board's wire time). Raise it for a USB adapter with
+    /// a slow latency timer.
     long reply_timeout_us = 0;
+    double haptic_rate_hz = 1000.0;
+
+    bool none() const { return kind == "none"; }
 };
 
-/// The kinds make_device knows, in the order above.
-const std::vector<std::string>& device_kinds();
+/// Reads a scene's [device] table; relative paths are taken from `scene_dir`. Throws
+/// SceneError naming the file, line, key and value.
+DeviceDesc read_device_table(TableReader& table, const std::string& scene_dir);
 
-/// The request kind a scene's [device] kind names: trajectory -> "trajectory", spidar-sim ->
-/// "spidar-sim", spidar -> "spidar", mouse -> "hand" (the mouse moves a simulated hand's
-/// target), none -> "".
-std::string device_kind_of(DeviceDesc::Kind kind);
-
-/// A request from a scene's [device] section (kind, frame, port) and the path to follow.
+/// A request from a scene's [device] table (kind, frame, port) and the path to follow.
 DeviceRequest device_request(const DeviceDesc& scene_device, Trajectory path);
 
-/// Builds the device. Throws DeviceError naming the field and value for an unknown kind,
-/// a bad trajectory, a frame that cannot be loaded, or hardware that is not there.
+/// Builds the device its row's factory makes. Throws DeviceError naming the field and value
+/// for an unknown kind, a bad trajectory, a frame that cannot be loaded, or hardware that is
+/// not there.
 std::unique_ptr<Device> make_device(const DeviceRequest& request);
 
 }  // namespace oph::haptics

@@ -1,0 +1,111 @@
+// How the user is coupled to the model (method.md section 4): the coupling's settings, the
+// message the haptic side sends the physics side every tick, the interface every coupling
+// kind implements, and the one table that lists the kinds. Adding a coupling is one file
+// (a class behind `Coupling` and its factory) and one row in coupling_table.cpp
+// (docs/architecture.md, "A new coupling").
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/step.hpp"
+
+namespace oph {
+
+/// A coupling's settings (SI units), from a scene's [coupling] table, the CLI or the panel.
+struct CouplingDesc {
+    /// One value per row of the coupling table (coupling_table.cpp).
+    enum class Kind { None, ForceBased, HapticConstraint, Xpbd };
+    Kind kind = Kind::None;
+    double k_f_N_per_m = 300.0;   ///< virtual-coupling spring k_f
+    double b_f_Ns_per_m = 0.0;    ///< virtual-coupling damper b_f
+    double k_c = 0.225;           ///< haptic-constraint stiffness in [0, 1] (P1, P18)
+    double proxy_radius_m = 0.001;
+    bool force_shading = false;   ///< interpolated normals (Morgenbesser & Srinivasan 1996)
+    double friction_static = 0.0; ///< μ_s of the proxy's friction cone
+    double friction_dynamic = 0.0;///< μ_d <= μ_s
+    double max_force_N = 20.0;    ///< clamp on the rendered force (never zeroed)
+};
+
+/// The key of a kind in scenes and on the command line ("none", "force", "constraint", "xpbd").
+const char* to_string(CouplingDesc::Kind kind);
+
+}  // namespace oph
+
+namespace oph::haptics {
+
+/// Haptic side -> physics side, every tick (plain data).
+struct ContactMessage {
+    bool contact = false;
+    int triangle = -1;
+    Vec3 barycentric = Vec3::Zero();
+    Vec3 point_m = Vec3::Zero();      ///< contact point on the surface
+    Vec3 proxy_m = Vec3::Zero();      ///< l
+    Vec3 device_m = Vec3::Zero();     ///< u
+    Vec3 force_N = Vec3::Zero();      ///< F_user, on the user
+};
+
+/// One coupling kind on the physics side: what it adds to the touched object's step.
+class Coupling {
+public:
+    virtual ~Coupling() = default;
+    /// Before one physics step of `model` (its solver gives dt and the substeps): fills `in`
+    /// (external forces, a projection hook) from the latest tick's contact. Allocates nothing:
+    /// buffers are sized for the model when the coupling is made.
+    virtual void prepare(const Model& model, const CouplingDesc& desc, const ContactMessage& contact,
+                         StepInput& in) = 0;
+};
+
+/// One row of the coupling table.
+struct CouplingKindInfo {
+    CouplingDesc::Kind kind;
+    const char* key;     ///< scenes, CLI, CSV columns
+    const char* label;   ///< the panel, reports
+    bool uses_k_c;       ///< reads k_c (the others couple through k_f and b_f)
+    std::unique_ptr<Coupling> (*make)(const Model& model);
+};
+
+/// Every coupling kind, in the order of CouplingDesc::Kind.
+const std::vector<CouplingKindInfo>& coupling_table();
+/// The row of a kind.
+const CouplingKindInfo& coupling_info(CouplingDesc::Kind kind);
+/// The row with this key, or nullptr.
+const CouplingKindInfo* find_coupling(std::string_view key);
+/// "'none', 'force', 'constraint', 'xpbd'" (for messages).
+std::string coupling_keys_text();
+/// The kind with this key; std::invalid_argument "coupling = 'KEY': expected one of ..."
+/// otherwise.
+CouplingDesc::Kind coupling_kind_of(std::string_view key);
+
+/// One coupling of every kind, made once for a model, so a live change of kind allocates
+/// nothing.
+class CouplingSet {
+public:
+    explicit CouplingSet(const Model& model);
+    Coupling& of(CouplingDesc::Kind kind) { return *couplings_[static_cast<std::size_t>(kind)]; }
+
+private:
+    std::vector<std::unique_ptr<Coupling>> couplings_;
+};
+
+// The factories of the rows, one file each.
+std::unique_ptr<Coupling> make_no_coupling(const Model& model);
+std::unique_ptr<Coupling> make_force_based_coupling(const Model& model);
+std::unique_ptr<Coupling> make_haptic_constraint_coupling(const Model& model);
+std::unique_ptr<Coupling> make_xpbd_coupling(const Model& model);
+
+}  // namespace oph::haptics
+
+namespace oph {
+class TableReader;
+}
+
+namespace oph::haptics {
+
+/// Reads a scene's [coupling] table (docs/scenes.md). Throws SceneError naming the file,
+/// line, key and value.
+CouplingDesc read_coupling_table(TableReader& table);
+
+}  // namespace oph::haptics

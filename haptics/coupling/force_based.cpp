@@ -1,0 +1,36 @@
+// The conventional force-based coupling (method.md section 4a): the rendered force's
+// reaction -F_user acts on the particles bound to the contact, explicitly, in the next
+// step's prediction (from the latest tick's proxy).
+#include "haptics/coupling/coupling.hpp"
+
+#include "haptics/proxy/contact_binding.hpp"
+
+namespace oph::haptics {
+
+namespace {
+
+class ForceBasedCoupling final : public Coupling {
+public:
+    explicit ForceBasedCoupling(const Model& model)
+        : force_N_(static_cast<std::size_t>(model.num_particles()), Vec3::Zero()) {}
+
+    void prepare(const Model& model, const CouplingDesc&, const ContactMessage& m, StepInput& in) override {
+        for (Vec3& f : force_N_) f.setZero();
+        if (!m.contact) return;
+        const ContactBinding b = bind_contact(model, m.triangle, m.barycentric);
+        for (int k = 0; k < b.count; ++k)
+            force_N_[static_cast<std::size_t>(b.particle[k])] = -b.weight[k] * m.force_N;  // N
+        in.external_force_N = force_N_;
+    }
+
+private:
+    std::vector<Vec3> force_N_;  ///< per particle (N), sized once
+};
+
+}  // namespace
+
+std::unique_ptr<Coupling> make_force_based_coupling(const Model& model) {
+    return std::make_unique<ForceBasedCoupling>(model);
+}
+
+}  // namespace oph::haptics
