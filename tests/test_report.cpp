@@ -1,8 +1,12 @@
-// The report PNG writer/reader and the plot renderer (app/report).
+// The report PNG writer/reader (app/report/png, on stb) and the plot renderer.
 #include <gtest/gtest.h>
 
+#include <stb/stb_image_write.h>  // declarations only: the implementation lives in app/report/png.cpp
+
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -18,27 +22,23 @@ namespace rep = oph::report;
 
 namespace {
 
-// Independent, bit-at-a-time CRC-32 (no table) to check the library's chunks.
-std::uint32_t bitwise_crc32(const std::uint8_t* data, std::size_t size) {
-    std::uint32_t crc = 0xFFFFFFFFu;
-    for (std::size_t i = 0; i < size; ++i) {
-        crc ^= data[i];
-        for (int b = 0; b < 8; ++b) {
-            const std::uint32_t mask = 0u - (crc & 1u);
-            crc = (crc >> 1) ^ (0xEDB88320u & mask);
-        }
-    }
-    return ~crc;
-}
-
 std::uint32_t be32(const std::vector<std::uint8_t>& v, std::size_t at) {
     return (std::uint32_t{v[at]} << 24) | (std::uint32_t{v[at + 1]} << 16) | (std::uint32_t{v[at + 2]} << 8) |
            std::uint32_t{v[at + 3]};
 }
 
+void put_be32(std::vector<std::uint8_t>& v, std::size_t at, std::uint32_t value) {
+    for (std::size_t k = 0; k < 4; ++k) v[at + k] = static_cast<std::uint8_t>(value >> (24 - 8 * k));
+}
+
 std::vector<std::uint8_t> file_bytes(const std::string& path) {
     std::ifstream f(path, std::ios::binary);
     return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+void save_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
 }
 
 std::string temp_path(const std::string& name) { return ::testing::TempDir() + "oph_report_" + name; }
@@ -56,6 +56,26 @@ rep::Image noise_image(int w, int h, unsigned seed) {
     }
     return img;
 }
+
+// A PNG of `components` 8-bit channels per pixel (1 grey, 2 grey+alpha, 3 RGB,
+// 4 RGBA) written by stb_image_write, the encoder's own library.
+std::vector<std::uint8_t> stb_png(int w, int h, int components, const std::vector<std::uint8_t>& pixels) {
+    EXPECT_EQ(pixels.size(), static_cast<std::size_t>(w * h * components));
+    std::vector<std::uint8_t> out;
+    auto append = [](void* context, void* data, int size) {
+        auto* bytes = static_cast<std::vector<std::uint8_t>*>(context);
+        const auto* p = static_cast<const std::uint8_t*>(data);
+        bytes->insert(bytes->end(), p, p + size);
+    };
+    EXPECT_NE(stbi_write_png_to_func(append, &out, w, h, components, pixels.data(), w * components), 0);
+    return out;
+}
+
+// The documented alpha compositing onto white, with the decoder's rounding.
+std::uint8_t over_white(int c, int a) { return static_cast<std::uint8_t>((c * a + 255 * (255 - a) + 127) / 255); }
+
+// Offsets of the IHDR fields in a PNG file (signature, length, "IHDR", data).
+constexpr std::size_t kWidthAt = 16, kHeightAt = 20, kDepthAt = 24, kColourAt = 25, kInterlaceAt = 28;
 
 struct Chunk {
     std::string type;
@@ -78,6 +98,15 @@ std::vector<Chunk> chunks_of(const std::vector<std::uint8_t>& bytes) {
     return out;
 }
 
+std::string error_of(const std::vector<std::uint8_t>& bytes) {
+    try {
+        (void)rep::decode_png(bytes);
+    } catch (const std::runtime_error& e) {
+        return e.what();
+    }
+    return "";
+}
+
 double luminance(const rep::Image& img, int x, int y) {
     const std::uint8_t* p = img.rgb.data() + (static_cast<std::size_t>(y) * static_cast<std::size_t>(img.width) +
                                               static_cast<std::size_t>(x)) * 3u;
@@ -98,103 +127,9 @@ double darkest_near(const rep::Image& img, double x, double y, int r = 1) {
 
 // ------------------------------------------------------------------- PNG
 
-TEST(PngChecksum, KnownValues) {
-    const std::string digits = "123456789";
-    const auto* d = reinterpret_cast<const std::uint8_t*>(digits.data());
-    EXPECT_EQ(rep::crc32(d, digits.size()), 0xCBF43926u);
-    EXPECT_EQ(bitwise_crc32(d, digits.size()), 0xCBF43926u);
-    const std::string wiki = "Wikipedia";
-    EXPECT_EQ(rep::adler32(reinterpret_cast<const std::uint8_t*>(wiki.data()), wiki.size()), 0x11E60398u);
-    EXPECT_EQ(rep::crc32(nullptr, 0), 0u);
-    EXPECT_EQ(rep::adler32(nullptr, 0), 1u);
-}
-
-TEST(PngChecksum, RunningChecksumsMatchOneShot) {
-    std::vector<std::uint8_t> data(100000);
-    std::mt19937 rng(7);
-    for (auto& b : data) b = static_cast<std::uint8_t>(rng());
-    const std::uint32_t crc_once = rep::crc32(data.data(), data.size());
-    const std::uint32_t adler_once = rep::adler32(data.data(), data.size());
-    EXPECT_EQ(crc_once, bitwise_crc32(data.data(), data.size()));
-    std::uint32_t crc = 0, adler = 1;
-    for (std::size_t at = 0; at < data.size(); at += 9973) {
-        const std::size_t n = std::min<std::size_t>(9973, data.size() - at);
-        crc = rep::crc32(data.data() + at, n, crc);
-        adler = rep::adler32(data.data() + at, n, adler);
-    }
-    EXPECT_EQ(crc, crc_once);
-    EXPECT_EQ(adler, adler_once);
-    // all-0xFF bytes stress the Adler-32 overflow handling
-    std::vector<std::uint8_t> ones(1 << 20, 0xFF);
-    std::uint32_t a = 1, b = 0;
-    for (std::uint8_t v : ones) {
-        a = (a + v) % 65521u;
-        b = (b + a) % 65521u;
-    }
-    EXPECT_EQ(rep::adler32(ones.data(), ones.size()), (b << 16) | a);
-}
-
-TEST(PngZlib, RoundTripsStoredAndCompressed) {
-    std::mt19937 rng(3);
-    std::vector<std::vector<std::uint8_t>> inputs;
-    inputs.push_back({});
-    inputs.push_back({42});
-    inputs.push_back(std::vector<std::uint8_t>(70000, 0));         // > one stored block, long runs
-    std::vector<std::uint8_t> random(150000);
-    for (auto& b : random) b = static_cast<std::uint8_t>(rng());
-    inputs.push_back(random);
-    std::string text;
-    for (int i = 0; i < 2000; ++i) text += "force " + std::to_string(i % 37) + " N; ";
-    inputs.emplace_back(text.begin(), text.end());
-    for (const auto& in : inputs) {
-        for (bool compress : {false, true}) {
-            const auto z = rep::zlib_compress(in.data(), in.size(), compress);
-            EXPECT_EQ(rep::zlib_decompress(z.data(), z.size()), in) << "size " << in.size() << " compress " << compress;
-        }
-    }
-    const auto z = rep::zlib_compress(inputs[4].data(), inputs[4].size(), true);
-    EXPECT_LT(z.size(), inputs[4].size() / 4) << "repetitive text should compress";
-}
-
-TEST(PngZlib, DecodesDynamicHuffmanFromReferenceZlib) {
-    // zlib.compress(b"".join(b"%d," % (i * i % 97) for i in range(300)), 9) from CPython's zlib:
-    // a dynamic-Huffman block (BTYPE 10).
-    const std::vector<std::uint8_t> z = {
-        0x78, 0xda, 0xed, 0x90, 0xdb, 0x8d, 0xc5, 0x20, 0x0c, 0x05, 0x1b, 0x9a, 0x8f, 0xd8, 0x06, 0x03,
-        0xfd, 0x37, 0xb6, 0x03, 0x25, 0xec, 0xf7, 0x95, 0x22, 0x94, 0x84, 0xf3, 0xfe, 0x08, 0x06, 0x87,
-        0x68, 0x72, 0x52, 0xcd, 0x38, 0xf4, 0x60, 0x07, 0x45, 0x0e, 0xc6, 0x62, 0x25, 0x49, 0x05, 0x9d,
-        0x1c, 0x11, 0xc5, 0xfa, 0x88, 0x64, 0x16, 0x47, 0xb4, 0x5c, 0x05, 0x7c, 0x1f, 0xcc, 0x8f, 0x4d,
-        0x4f, 0x72, 0xb1, 0x37, 0x73, 0x90, 0xc9, 0x56, 0x4d, 0xa9, 0x49, 0x04, 0xbb, 0x69, 0x19, 0x9b,
-        0x4a, 0x42, 0x24, 0xa7, 0xd8, 0x93, 0x75, 0x58, 0x9e, 0xf5, 0x9e, 0xf7, 0xe9, 0x4f, 0xaf, 0xfa,
-        0x82, 0x84, 0x4a, 0x90, 0x26, 0x39, 0x9e, 0x90, 0x72, 0x8a, 0x2a, 0xad, 0x81, 0x36, 0x9a, 0x69,
-        0xb9, 0xaf, 0xb9, 0x11, 0x6e, 0x90, 0x78, 0xa1, 0xfa, 0x06, 0x34, 0xa6, 0x61, 0x8d, 0x6c, 0xf0,
-        0x7e, 0x25, 0xf2, 0xd6, 0xb1, 0x94, 0xd5, 0xea, 0x96, 0xb4, 0xaa, 0x85, 0xeb, 0x95, 0x77, 0x82,
-        0xe3, 0x16, 0xc1, 0xf7, 0xdb, 0xe4, 0xb7, 0xc9, 0xff, 0x37, 0xf9, 0x03, 0xa4, 0xc6, 0xa4, 0xf5
-    };
-    std::string expected;
-    for (int i = 0; i < 300; ++i) expected += std::to_string(i * i % 97) + ",";
-    ASSERT_GE(z.size(), 3u);
-    EXPECT_EQ((z[2] >> 1) & 3, 2) << "fixture should be a dynamic block";
-    const auto out = rep::zlib_decompress(z.data(), z.size());
-    EXPECT_EQ(std::string(out.begin(), out.end()), expected);
-}
-
-TEST(PngZlib, RejectsCorruptStreams) {
-    std::vector<std::uint8_t> data(1000, 5);
-    auto z = rep::zlib_compress(data.data(), data.size(), true);
-    auto bad_adler = z;
-    bad_adler.back() ^= 1u;
-    EXPECT_THROW(rep::zlib_decompress(bad_adler.data(), bad_adler.size()), std::runtime_error);
-    auto truncated = z;
-    truncated.resize(z.size() / 2);
-    EXPECT_THROW(rep::zlib_decompress(truncated.data(), truncated.size()), std::runtime_error);
-    std::vector<std::uint8_t> bad_header = z;
-    bad_header[1] ^= 1u;
-    EXPECT_THROW(rep::zlib_decompress(bad_header.data(), bad_header.size()), std::runtime_error);
-}
-
 TEST(PngRoundTrip, OddSizesAreIdentical) {
-    const std::vector<std::pair<int, int>> sizes = {{1, 1}, {3, 7}, {7, 3}, {640, 480}};
+    const std::vector<std::pair<int, int>> sizes = {{1, 1}, {3, 7}, {7, 3}, {640, 480}, {rep::kMaxPngSide, 2},
+                                                    {1, rep::kMaxPngSide}};
     unsigned seed = 1;
     for (const auto& [w, h] : sizes) {
         const rep::Image img = noise_image(w, h, seed++);
@@ -210,75 +145,121 @@ TEST(PngRoundTrip, OddSizesAreIdentical) {
     }
 }
 
-TEST(PngFile, SignatureChunksAndCrcs) {
+TEST(PngFile, SignatureAndHeader) {
     const rep::Image img = noise_image(3, 7, 11);
-    for (bool compress : {true, false}) {
-        const std::string path = temp_path(compress ? "chunks_z.png" : "chunks_s.png");
-        rep::write_png(img, path, compress);
-        const std::vector<std::uint8_t> bytes = file_bytes(path);
-        ASSERT_GE(bytes.size(), 8u + 3u * 12u);
-        const std::vector<std::uint8_t> signature = {0x89, 0x50, 0x4E, 0x47, 0x0D, 0x0A, 0x1A, 0x0A};
-        EXPECT_TRUE(std::equal(signature.begin(), signature.end(), bytes.begin()));
-        const std::vector<Chunk> chunks = chunks_of(bytes);
-        ASSERT_GE(chunks.size(), 3u);
-        EXPECT_EQ(chunks.front().type, "IHDR");
-        EXPECT_EQ(chunks.front().length, 13u);
-        EXPECT_EQ(chunks.back().type, "IEND");
-        EXPECT_EQ(chunks.back().length, 0u);
-        bool has_idat = false;
-        for (const Chunk& c : chunks) {
-            has_idat |= c.type == "IDAT";
-            const std::uint32_t stored = be32(bytes, c.offset + 8 + c.length);
-            EXPECT_EQ(stored, bitwise_crc32(bytes.data() + c.offset + 4, c.length + 4u)) << c.type;
-        }
-        EXPECT_TRUE(has_idat);
-        // IHDR: 3 x 7, bit depth 8, colour type 2 (RGB), no interlace
-        EXPECT_EQ(be32(bytes, 16), 3u);
-        EXPECT_EQ(be32(bytes, 20), 7u);
-        EXPECT_EQ(bytes[24], 8);
-        EXPECT_EQ(bytes[25], 2);
-        EXPECT_EQ(bytes[28], 0);
-    }
+    const std::string path = temp_path("header.png");
+    rep::write_png(img, path);
+    const std::vector<std::uint8_t> bytes = file_bytes(path);
+    EXPECT_TRUE(bytes == rep::encode_png(img));
+    ASSERT_GE(bytes.size(), 8u + 3u * 12u);
+    const std::vector<std::uint8_t> signature = {0x89, 0x50, 0x4E, 0x47, 0x0D, 0x0A, 0x1A, 0x0A};
+    EXPECT_TRUE(std::equal(signature.begin(), signature.end(), bytes.begin()));
+    const std::vector<Chunk> chunks = chunks_of(bytes);
+    ASSERT_GE(chunks.size(), 3u);
+    EXPECT_EQ(chunks.front().type, "IHDR");
+    EXPECT_EQ(chunks.front().length, 13u);
+    EXPECT_EQ(chunks.back().type, "IEND");
+    EXPECT_EQ(chunks.back().length, 0u);
+    EXPECT_TRUE(std::any_of(chunks.begin(), chunks.end(), [](const Chunk& c) { return c.type == "IDAT"; }));
+    // IHDR: 3 x 7, bit depth 8, colour type 2 (RGB), no interlace
+    EXPECT_EQ(be32(bytes, kWidthAt), 3u);
+    EXPECT_EQ(be32(bytes, kHeightAt), 7u);
+    EXPECT_EQ(bytes[kDepthAt], 8);
+    EXPECT_EQ(bytes[kColourAt], 2);
+    EXPECT_EQ(bytes[kInterlaceAt], 0);
 }
 
-TEST(PngFile, CompressionShrinksFlatImages) {
+TEST(PngFile, CompressFlagIsIgnoredAndFlatImagesShrink) {
+    // stb always compresses; compress = false is accepted for compatibility.
     const rep::Image img = rep::make_image(640, 480, 250, 250, 250);
-    const auto stored = rep::encode_png(img, false);
+    const auto unflagged = rep::encode_png(img, false);
     const auto packed = rep::encode_png(img, true);
-    EXPECT_GT(stored.size(), 640u * 480u * 3u);
+    EXPECT_TRUE(unflagged == packed);
     EXPECT_LT(packed.size(), 20000u);
     EXPECT_TRUE(rep::decode_png(packed).rgb == img.rgb);
 }
 
 TEST(PngFile, ReadsGreyAndAlphaVariants) {
-    // Build a 2x2 RGBA PNG by hand (filter 1 = Sub on the second row) and a grey one.
-    auto chunk = [](std::vector<std::uint8_t>& out, const std::string& type, const std::vector<std::uint8_t>& data) {
-        const auto n = static_cast<std::uint32_t>(data.size());
-        for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<std::uint8_t>(n >> s));
-        std::vector<std::uint8_t> body(type.begin(), type.end());
-        body.insert(body.end(), data.begin(), data.end());
-        out.insert(out.end(), body.begin(), body.end());
-        const std::uint32_t crc = bitwise_crc32(body.data(), body.size());
-        for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<std::uint8_t>(crc >> s));
-    };
-    auto png = [&](int colour_type, const std::vector<std::uint8_t>& raw) {
-        std::vector<std::uint8_t> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-        chunk(out, "IHDR", {0, 0, 0, 2, 0, 0, 0, 2, 8, static_cast<std::uint8_t>(colour_type), 0, 0, 0});
-        chunk(out, "IDAT", rep::zlib_compress(raw.data(), raw.size(), true));
-        chunk(out, "IEND", {});
-        return out;
-    };
-    // RGBA: opaque red, transparent (-> white), half-alpha black, opaque blue via Sub
-    const std::vector<std::uint8_t> rgba = {0, 255, 0, 0, 255, 0, 0, 0, 0,
-                                            1, 0, 0, 0, 128, 0, 0, 255, 127};
-    const rep::Image a = rep::decode_png(png(6, rgba));
+    // RGBA: opaque red, transparent (-> white), half-alpha black, opaque blue
+    const std::vector<std::uint8_t> rgba = {255, 0, 0, 255, 0, 0, 0, 0, 0, 0, 0, 128, 0, 0, 255, 255};
+    const rep::Image a = rep::decode_png(stb_png(2, 2, 4, rgba));
     ASSERT_EQ(a.width, 2);
+    ASSERT_EQ(a.height, 2);
     const std::vector<std::uint8_t> expect_a = {255, 0, 0, 255, 255, 255, 127, 127, 127, 0, 0, 255};
     EXPECT_TRUE(a.rgb == expect_a);
-    const std::vector<std::uint8_t> grey = {0, 10, 20, 2, 5, 5};  // second row: Up
-    const rep::Image g = rep::decode_png(png(0, grey));
+
+    const std::vector<std::uint8_t> grey = {10, 20, 15, 25};
+    const std::string grey_path = temp_path("grey.png");
+    save_bytes(grey_path, stb_png(2, 2, 1, grey));
+    const rep::Image g = rep::read_png(grey_path);
     const std::vector<std::uint8_t> expect_g = {10, 10, 10, 20, 20, 20, 15, 15, 15, 25, 25, 25};
     EXPECT_TRUE(g.rgb == expect_g);
+
+    // Grey + alpha over every (grey, alpha) pair: the exact rounding of the
+    // compositing onto white, which snapshot goldens depend on.
+    std::vector<std::uint8_t> ga;
+    for (int alpha = 0; alpha < 256; ++alpha)
+        for (int c = 0; c < 256; ++c) {
+            ga.push_back(static_cast<std::uint8_t>(c));
+            ga.push_back(static_cast<std::uint8_t>(alpha));
+        }
+    const rep::Image gai = rep::decode_png(stb_png(256, 256, 2, ga));
+    ASSERT_EQ(gai.rgb.size(), 256u * 256u * 3u);
+    int wrong = 0;
+    for (int alpha = 0; alpha < 256; ++alpha)
+        for (int c = 0; c < 256; ++c) {
+            const std::size_t at = (static_cast<std::size_t>(alpha) * 256u + static_cast<std::size_t>(c)) * 3u;
+            const std::uint8_t want = over_white(c, alpha);
+            wrong += gai.rgb[at] != want || gai.rgb[at + 1] != want || gai.rgb[at + 2] != want;
+        }
+    EXPECT_EQ(wrong, 0);
+    EXPECT_EQ(over_white(0, 128), 127);
+    EXPECT_EQ(over_white(200, 100), 233);
+    EXPECT_EQ(over_white(0, 0), 255);
+    EXPECT_EQ(over_white(17, 255), 17);
+
+    // RGB written by stb reads back as it is, as does RGBA with opaque alpha.
+    const rep::Image noise = noise_image(9, 5, 4);
+    EXPECT_TRUE(rep::decode_png(stb_png(9, 5, 3, noise.rgb)).rgb == noise.rgb);
+    std::vector<std::uint8_t> opaque;
+    for (std::size_t i = 0; i < noise.rgb.size(); i += 3) {
+        opaque.insert(opaque.end(), noise.rgb.begin() + static_cast<std::ptrdiff_t>(i),
+                      noise.rgb.begin() + static_cast<std::ptrdiff_t>(i + 3));
+        opaque.push_back(255);
+    }
+    EXPECT_TRUE(rep::decode_png(stb_png(9, 5, 4, opaque)).rgb == noise.rgb);
+}
+
+TEST(PngFile, Reads16BitAndInterlacedFiles) {
+    // stb_image checks no chunk CRCs, so IHDR can be patched in place: an 8-bit
+    // grey+alpha row has the bytes and filter step (2) of a 16-bit grey row, and
+    // 8-bit RGBA those (4) of 16-bit grey+alpha.  16-bit samples keep their high byte.
+    const std::vector<std::uint8_t> ga = {0, 255, 100, 1, 200, 128, 255, 0, 7, 99, 42, 42};
+    std::vector<std::uint8_t> g16 = stb_png(3, 2, 2, ga);
+    ASSERT_EQ(g16[kColourAt], 4);
+    g16[kDepthAt] = 16;
+    g16[kColourAt] = 0;
+    const rep::Image g = rep::decode_png(g16);
+    ASSERT_EQ(g.width, 3);
+    ASSERT_EQ(g.height, 2);
+    for (std::size_t i = 0; i < 6; ++i)
+        for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(g.rgb[i * 3 + k], ga[i * 2]) << "pixel " << i;
+
+    const std::vector<std::uint8_t> rgba = {200, 9, 100, 3, 50, 0, 255, 255};
+    std::vector<std::uint8_t> ga16 = stb_png(2, 1, 4, rgba);
+    ga16[kDepthAt] = 16;
+    ga16[kColourAt] = 4;
+    const rep::Image a = rep::decode_png(ga16);
+    ASSERT_EQ(a.width, 2);
+    const std::vector<std::uint8_t> expect_a = {over_white(200, 100), over_white(200, 100), over_white(200, 100),
+                                                50, 50, 50};
+    EXPECT_TRUE(a.rgb == expect_a);
+
+    // One pixel: the Adam7 interlaced data is the same bytes as the plain data.
+    const std::vector<std::uint8_t> one = {12, 34, 56};
+    std::vector<std::uint8_t> interlaced = stb_png(1, 1, 3, one);
+    interlaced[kInterlaceAt] = 1;
+    EXPECT_TRUE(rep::decode_png(interlaced).rgb == one);
 }
 
 TEST(PngFile, ErrorsNameThePath) {
@@ -304,10 +285,20 @@ TEST(PngFile, ErrorsNameThePath) {
         EXPECT_NE(std::string(e.what()).find(not_png), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("signature"), std::string::npos) << e.what();
     }
-    // a flipped bit inside IDAT is caught by the chunk CRC
+    // a damaged zlib header: the path and stb's reason
     auto bytes = rep::encode_png(noise_image(5, 5, 2));
-    bytes[8 + 25 + 8 + 3] ^= 0x10u;
-    EXPECT_THROW((void)rep::decode_png(bytes), std::runtime_error);
+    const std::vector<Chunk> chunks = chunks_of(bytes);
+    ASSERT_EQ(chunks[1].type, "IDAT");
+    bytes[chunks[1].offset + 8] ^= 0x0Fu;  // CMF: compression method no longer deflate
+    const std::string bad_zlib = temp_path("bad_zlib.png");
+    save_bytes(bad_zlib, bytes);
+    try {
+        (void)rep::read_png(bad_zlib);
+        FAIL() << "expected an exception";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find(bad_zlib), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("zlib"), std::string::npos) << e.what();
+    }
     // empty or inconsistent images are refused
     EXPECT_THROW(rep::write_png(rep::Image{}, temp_path("empty.png")), std::runtime_error);
     rep::Image wrong = rep::make_image(4, 4);
@@ -315,33 +306,86 @@ TEST(PngFile, ErrorsNameThePath) {
     EXPECT_THROW(rep::write_png(wrong, temp_path("wrong.png")), std::runtime_error);
 }
 
+TEST(PngFile, RefusesAbsurdSizesBeforeAllocating) {
+    const std::vector<std::uint8_t> good = rep::encode_png(noise_image(4, 3, 5));
+    const std::uint32_t over = rep::kMaxPngSide + 1u;
+    const std::vector<std::pair<std::uint32_t, std::uint32_t>> sizes = {
+        {over, 3}, {4, over}, {0x7FFFFFFFu, 0x7FFFFFFFu}, {0xFFFFFFFFu, 1}, {0, 3}, {4, 0}};
+    for (const auto& [w, h] : sizes) {
+        std::vector<std::uint8_t> bytes = good;
+        put_be32(bytes, kWidthAt, w);
+        put_be32(bytes, kHeightAt, h);
+        const std::string why = error_of(bytes);
+        EXPECT_NE(why.find(std::to_string(w) + "x" + std::to_string(h)), std::string::npos) << why;
+        EXPECT_NE(why.find(std::to_string(rep::kMaxPngSide)), std::string::npos) << why;
+    }
+    // a file that does not start with IHDR, or with a short one
+    std::vector<std::uint8_t> bytes = good;
+    bytes[12] = 'X';
+    EXPECT_NE(error_of(bytes).find("IHDR"), std::string::npos);
+    bytes = good;
+    put_be32(bytes, 8, 12);
+    EXPECT_NE(error_of(bytes).find("IHDR"), std::string::npos);
+    // the writer keeps to the same limit, so what it writes reads back
+    EXPECT_THROW((void)rep::encode_png(rep::make_image(rep::kMaxPngSide + 1, 1)), std::runtime_error);
+    EXPECT_THROW((void)rep::encode_png(rep::make_image(1, rep::kMaxPngSide + 1)), std::runtime_error);
+}
+
 TEST(PngFile, CorruptDataThrowsOrDecodesNeverCrashes) {
-    // Flip bits inside IDAT and fix the CRC, so the inflater sees the damage.
+    // stb_image checks neither chunk CRCs nor the zlib Adler-32: damage inside
+    // IDAT either breaks the deflate stream or filters (and throws) or decodes
+    // into wrong pixels of the right size.  Never anything else.
     const std::vector<std::uint8_t> good = rep::encode_png(noise_image(23, 17, 9));
     const std::vector<Chunk> chunks = chunks_of(good);
+    ASSERT_EQ(chunks.size(), 3u);
     ASSERT_EQ(chunks[1].type, "IDAT");
     const std::size_t at = chunks[1].offset, n = chunks[1].length;
     std::mt19937 rng(12);
-    int threw = 0;
+    int threw = 0, decoded = 0;
     for (int trial = 0; trial < 300; ++trial) {
         std::vector<std::uint8_t> bad = good;
         const int flips = 1 + trial % 4;
         for (int f = 0; f < flips; ++f)
             bad[at + 8 + rng() % n] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
-        const std::uint32_t crc = bitwise_crc32(bad.data() + at + 4, n + 4);
-        for (int s = 0; s < 4; ++s) bad[at + 8 + n + static_cast<std::size_t>(s)] = static_cast<std::uint8_t>(crc >> (24 - 8 * s));
         try {
             const rep::Image img = rep::decode_png(bad);
+            EXPECT_EQ(img.width, 23);
+            EXPECT_EQ(img.height, 17);
             EXPECT_EQ(img.rgb.size(), 23u * 17u * 3u);
+            ++decoded;
         } catch (const std::runtime_error&) {
             ++threw;
         }
     }
-    EXPECT_GT(threw, 250) << "Adler-32 and stream checks should catch nearly all damage";
-    // truncations at every length
-    for (std::size_t len = 0; len < good.size(); len += 7) {
+    EXPECT_GT(threw, 0) << "deflate and filter checks should catch some of the damage";
+    std::printf("IDAT bit flips: %d of 300 threw, %d decoded\n", threw, decoded);
+    // bytes overwritten anywhere, header and chunk framing included
+    for (int trial = 0; trial < 2000; ++trial) {
+        std::vector<std::uint8_t> bad = good;
+        const int hits = 1 + trial % 8;
+        for (int f = 0; f < hits; ++f) bad[rng() % bad.size()] = static_cast<std::uint8_t>(rng());
+        try {
+            const rep::Image img = rep::decode_png(bad);
+            EXPECT_GT(img.width, 0);
+            EXPECT_GT(img.height, 0);
+            EXPECT_EQ(img.rgb.size(),
+                      static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) * 3u);
+        } catch (const std::runtime_error&) {
+        }
+    }
+    // truncations at every length; stb stops at the IEND type and never reads
+    // IEND's CRC, so only cuts inside those last four bytes may still decode
+    const rep::Image whole = rep::decode_png(good);
+    for (std::size_t len = 0; len < good.size(); ++len) {
         const std::vector<std::uint8_t> cut(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(len));
-        EXPECT_THROW((void)rep::decode_png(cut), std::runtime_error) << len;
+        if (len < good.size() - 4) {
+            EXPECT_THROW((void)rep::decode_png(cut), std::runtime_error) << len;
+        } else {
+            try {
+                EXPECT_TRUE(rep::decode_png(cut).rgb == whole.rgb) << len;
+            } catch (const std::runtime_error&) {
+            }
+        }
     }
 }
 
