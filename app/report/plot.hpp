@@ -2,6 +2,9 @@
 // force and position curves, error-vs-time scatter with log axes and a
 // Pareto front.  Self-contained: a built-in 5x7 bitmap font, anti-aliased
 // lines, "nice" ticks (decades on log axes), grid, legend, title, labels.
+// This is the public header; the implementation is split by role into
+// plot.cpp (figures, stacking, Pareto front), axes.cpp (ticks, mapping,
+// layout, legend), draw.cpp (lines, markers, fills) and font.cpp (text).
 #pragma once
 
 #include <cstddef>
