@@ -13,6 +13,7 @@ packages=(
   libimgui-dev           # the app's tuning panel (backends ship as sources)
   libosmesa6-dev         # offscreen GL 4.5 core through llvmpipe, for snapshots
   xvfb xauth             # a virtual X display: the app's window test (and xvfb-run)
+  libstb-dev             # PNG reading and writing (stb_image, stb_image_write)
   libgtest-dev           # GoogleTest
   libbenchmark-dev       # Google Benchmark
 )
