@@ -8,10 +8,12 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <thread>
 #include <vector>
 
 #include "haptics/rt/paced_loop.hpp"
+#include "haptics/rt/stats.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -54,6 +56,41 @@ TEST(PacedLoop, PercentilesInterpolateBetweenRanks) {
     EXPECT_NEAR(percentile_sorted(v, 0.99), 9.91, 1e-12);  // position 8.91
     EXPECT_DOUBLE_EQ(percentile_sorted(std::vector<double>{4.0}, 0.99), 4.0);
     EXPECT_EQ(percentile_sorted(std::vector<double>{}, 0.5), 0.0);
+}
+
+// The one percentile definition (haptics/rt/stats.hpp): linear between the closest ranks at
+// position p (n - 1), numpy's default. Hand-computed values.
+TEST(Stats, PercentileInterpolatesBetweenClosestRanks) {
+    const std::vector<double> v = {1, 2, 3, 4};
+    EXPECT_DOUBLE_EQ(percentile_sorted(v, 0.5), 2.5);    // position 1.5
+    EXPECT_DOUBLE_EQ(percentile_sorted(v, 0.0), 1.0);
+    EXPECT_DOUBLE_EQ(percentile_sorted(v, 1.0), 4.0);
+    EXPECT_DOUBLE_EQ(percentile_sorted(v, 0.25), 1.75);  // position 0.75
+    EXPECT_NEAR(percentile_sorted(v, 0.99), 3.97, 1e-12);  // position 2.97
+    EXPECT_DOUBLE_EQ(percentile_sorted(v, 2.0), 4.0);    // clamped to [0, 1]
+    EXPECT_DOUBLE_EQ(percentile_sorted(v, -1.0), 1.0);
+    EXPECT_TRUE(std::isnan(percentile_sorted(v, std::nan(""))));
+    // one value is every quantile of itself; no values give 0
+    for (double p : {0.0, 0.5, 0.99, 1.0}) {
+        EXPECT_EQ(percentile_sorted(std::vector<double>{7.0}, p), 7.0);
+        EXPECT_EQ(percentile(std::vector<double>{7.0}, p), 7.0);
+        EXPECT_EQ(percentile_sorted(std::vector<double>{}, p), 0.0);
+        EXPECT_EQ(percentile(std::vector<double>{}, p), 0.0);
+    }
+    // any order: sorted here; NaN values left out; an infinite extreme stays where it is
+    EXPECT_DOUBLE_EQ(percentile(std::vector<double>{4, 1, 3, 2}, 0.5), 2.5);
+    EXPECT_DOUBLE_EQ(percentile(std::vector<double>{4, std::nan(""), 1, 3, 2}, 0.5), 2.5);
+    const double inf = std::numeric_limits<double>::infinity();
+    EXPECT_DOUBLE_EQ(percentile(std::vector<double>{inf, 1, 2, 3}, 0.0), 1.0);
+    EXPECT_EQ(percentile(std::vector<double>{inf, 1, 2, 3}, 1.0), inf);
+    // an even count's median is the mean of the middle two (not the upper or lower one)
+    EXPECT_DOUBLE_EQ(percentile(std::vector<double>{10, 20, 30, 40, 50, 60}, 0.5), 35.0);
+    // and the paced loop's statistics use it
+    const std::vector<double> periods = {0.001, 0.002, 0.003, 0.004};
+    const TimingStats s = compute_timing_stats(periods, periods, 0.001);
+    EXPECT_DOUBLE_EQ(s.period_p50_s, percentile_sorted(periods, 0.5));
+    EXPECT_DOUBLE_EQ(s.period_p99_s, percentile_sorted(periods, 0.99));
+    EXPECT_DOUBLE_EQ(s.compute_p99_s, percentile(periods, 0.99));
 }
 
 TEST(PacedLoop, StatsOfAHandMadeSetOfPeriods) {

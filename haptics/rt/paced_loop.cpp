@@ -67,16 +67,6 @@ std::string validate(const PacedLoopConfig& c) {
     return {};
 }
 
-double percentile_sorted(std::span<const double> sorted, double p) {
-    if (sorted.empty()) return 0.0;
-    p = std::clamp(p, 0.0, 1.0);
-    const double pos = p * static_cast<double>(sorted.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
-    const double a = pos - static_cast<double>(lo);
-    return (1.0 - a) * sorted[lo] + a * sorted[hi];
-}
-
 TimingStats compute_timing_stats(std::span<const double> periods_s, std::span<const double> compute_s,
                                  double nominal_period_s, double overrun_factor) {
     TimingStats s;

@@ -20,6 +20,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "haptics/rt/stats.hpp"  // percentile_sorted: the percentiles below
+
 namespace oph::haptics {
 
 /// How a PacedLoop runs. validate() says what is wrong with it.
@@ -64,12 +66,8 @@ struct TimingStats {
     double compute_max_s = 0.0;
 };
 
-/// The p-quantile (p in [0, 1]) of ascending `sorted` values, linearly interpolated between
-/// the closest ranks: position p (n - 1) (numpy's default, Excel's PERCENTILE.INC). 0 when
-/// empty.
-double percentile_sorted(std::span<const double> sorted, double p);
-
-/// Statistics of the given periods and compute times (any order; copied and sorted here).
+/// Statistics of the given periods and compute times (any order; copied and sorted here); the
+/// percentiles are haptics::percentile_sorted's (haptics/rt/stats.hpp).
 /// `overruns` counts the periods > overrun_factor x nominal among these; ticks = samples =
 /// periods.size().
 TimingStats compute_timing_stats(std::span<const double> periods_s, std::span<const double> compute_s,
