@@ -111,16 +111,19 @@ add_library(oph_snapshot STATIC ${CMAKE_SOURCE_DIR}/render/offscreen.cpp ${CMAKE
 target_link_libraries(oph_snapshot PUBLIC oph_shell PkgConfig::OPH_OSMESA)
 
 # op-haptics-cli: everything without a window (links libOSMesa, never libGL)
+# both programs parse their command line with CLI11; the commands' JSON is nlohmann-json's
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 oph_module(oph_cli app/cli HEADERS_ONLY)
 file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
 add_executable(op-haptics-cli ${OPH_CLI_SOURCES})
 target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study
-  oph_snapshot oph_imgui_gl3)
+  oph_snapshot oph_imgui_gl3 CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # op-haptics: the GLFW + Dear ImGui window (links libGL, never libOSMesa)
 file(GLOB OPH_GUI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/gui/*.cpp)
 add_executable(op-haptics ${OPH_GUI_SOURCES})
-target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX)
+target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX CLI11::CLI11)
 
 # ---- asset tools (committed, so every asset can be regenerated) -------------
 add_executable(oph-simplify-mesh ${CMAKE_SOURCE_DIR}/assets/tools/simplify_mesh.cpp)
@@ -141,7 +144,7 @@ if(OPH_BUILD_TESTS)
   file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
   add_executable(oph_tests ${OPH_TEST_SOURCES})
   target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study
-    oph_snapshot oph_imgui_gl3 GTest::gtest GTest::gtest_main)
+    oph_snapshot oph_imgui_gl3 GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(oph_tests PRIVATE
     OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
     OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets"

@@ -15,6 +15,8 @@ packages=(
   xvfb xauth             # a virtual X display: the app's window test (and xvfb-run)
   libgtest-dev           # GoogleTest
   libbenchmark-dev       # Google Benchmark
+  libcli11-dev           # CLI11: both programs' command lines (subcommands, checked options, --help)
+  nlohmann-json3-dev     # nlohmann-json: the commands' JSON output, and the tests that parse it
 )
 
 missing=()
