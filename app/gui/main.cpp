@@ -11,6 +11,7 @@
 #include <exception>
 #include <string>
 
+#include <CLI/CLI.hpp>
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 #include <imgui_impl_glfw.h>
@@ -30,18 +31,61 @@ struct Options {
     std::string scene = "bunny";
     long frames = -1;        ///< exit after this many frames (-1: until closed)
     std::string screenshot;  ///< write the last frame here (PNG)
-    int width = 1280, height = 800;
+    std::string size = "1280x800";
+    int width = 1280, height = 800;  ///< from size
 };
 
-void print_help() {
-    std::printf(
-        "usage: op-haptics [--scene NAME|FILE] [--size WxH] [--frames N] [--screenshot FILE.png]\n"
-        "\n"
-        "The interactive app: the scene (default: bunny) with the live tuning panel. Mouse in the\n"
-        "view: left drag moves the grip in the view plane, the wheel moves it in depth, right drag\n"
-        "orbits, ctrl+wheel zooms. --frames N exits after N frames, --screenshot writes the last.\n"
-        "Needs a display: with none, run it under Xvfb (xvfb-run -a -s '-screen 0 1280x800x24'\n"
-        "op-haptics) or render offscreen with 'op-haptics-cli snapshot --scene bunny --out f.png'.\n");
+const char* kAbout =
+    "op-haptics: the interactive app: the scene (default: bunny) with the live tuning panel.\n"
+    "Mouse in the view: left drag moves the grip in the view plane, the wheel moves it in\n"
+    "depth, right drag orbits, ctrl+wheel zooms.";
+
+const char* kFooter =
+    "Needs a display: with none, run it under Xvfb (xvfb-run -a -s '-screen 0 1280x800x24'\n"
+    "op-haptics) or render offscreen with 'op-haptics-cli snapshot --scene bunny --out f.png'.";
+
+// "WxH", at least 320x240 and at most 8192 a side
+bool read_size(const std::string& v, int& w, int& h) {
+    char tail = 0;
+    return std::sscanf(v.c_str(), "%dx%d%c", &w, &h, &tail) == 2 && w >= 320 && h >= 240 && w <= 8192 && h <= 8192;
+}
+
+void add_options(CLI::App& app, Options& o) {
+    app.add_option("--scene", o.scene, "a shipped scene's name or a scene file (.toml)")
+        ->type_name("NAME|FILE")
+        ->capture_default_str();
+    app.add_option("--size", o.size, "window size in pixels")
+        ->type_name("WxH")
+        ->check(CLI::Validator(
+            [](std::string& v) {
+                int w = 0, h = 0;
+                return read_size(v, w, h) ? std::string{} : "'" + v + "': expected WxH, at least 320x240";
+            },
+            ""))
+        ->capture_default_str();
+    app.add_option("--frames", o.frames, "exit after N frames (default: when the window closes)")
+        ->type_name("N")
+        ->check(CLI::Validator(
+            [](std::string& v) {
+                char* end = nullptr;
+                const long n = std::strtol(v.c_str(), &end, 10);
+                return !v.empty() && v[0] != '0' && *end == '\0' && n >= 1 ? std::string{} : "'" + v + "': expected a count >= 1";
+            },
+            ""));
+    app.add_option("--screenshot", o.screenshot, "write the last frame here (with --frames)")->type_name("FILE.png");
+}
+
+// This program's wording of a CLI11 parse error: CLI11 words a refused value "--NAME:
+// 'VALUE': why", ours read "--NAME = 'VALUE': why"; an unknown option is named.
+std::string usage_message(const CLI::App& app, const CLI::Error& e) {
+    std::string m = e.what();
+    if (dynamic_cast<const CLI::ExtrasError*>(&e) && !app.remaining().empty()) {
+        const std::string x = app.remaining().front();
+        return (x.rfind('-', 0) == 0 ? "unknown option '" : "unexpected argument '") + x + "' (see --help)";
+    }
+    const std::size_t colon = m.find(": '");
+    if (dynamic_cast<const CLI::ValidationError*>(&e) && colon != std::string::npos) m.replace(colon, 1, " =");
+    return m;
 }
 
 const char* kNoDisplay =
@@ -51,37 +95,6 @@ const char* kNoDisplay =
 
 std::string glfw_error;
 void on_glfw_error(int code, const char* what) { glfw_error = std::to_string(code) + ": " + what; }
-
-bool parse(int argc, char** argv, Options& o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const auto value = [&]() -> std::string {
-            if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-            return argv[++i];
-        };
-        if (a == "--help" || a == "-h") {
-            print_help();
-            return false;
-        } else if (a == "--scene") {
-            o.scene = value();
-        } else if (a == "--frames") {
-            const std::string v = value();
-            char* end = nullptr;
-            o.frames = std::strtol(v.c_str(), &end, 10);
-            if (*end != '\0' || o.frames < 1) throw std::invalid_argument("--frames = '" + v + "': expected a count >= 1");
-        } else if (a == "--screenshot") {
-            o.screenshot = value();
-        } else if (a == "--size") {
-            const std::string v = value();
-            if (std::sscanf(v.c_str(), "%dx%d", &o.width, &o.height) != 2 || o.width < 320 || o.height < 240 ||
-                o.width > 8192 || o.height > 8192)
-                throw std::invalid_argument("--size = '" + v + "': expected WxH, at least 320x240");
-        } else {
-            throw std::invalid_argument("unknown option '" + a + "' (see --help)");
-        }
-    }
-    return true;
-}
 
 void write_screenshot(const std::string& path, int w, int h) {
     oph::report::Image img = oph::report::make_image(w, h);
@@ -221,12 +234,17 @@ int run(const Options& opt) {
 
 int main(int argc, char** argv) {
     Options opt;
+    CLI::App app(kAbout, "op-haptics");
+    app.footer(kFooter);
+    add_options(app, opt);
     try {
-        if (!parse(argc, argv, opt)) return 0;
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "op-haptics: %s\n", e.what());
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help
+        std::fprintf(stderr, "op-haptics: %s\n", usage_message(app, e).c_str());
         return 2;
     }
+    read_size(opt.size, opt.width, opt.height);
     const char* x11 = std::getenv("DISPLAY");
     const char* wayland = std::getenv("WAYLAND_DISPLAY");
     if ((!x11 || !*x11) && (!wayland || !*wayland)) {
