@@ -1,27 +1,31 @@
+// op-haptics-cli's commands. Each add_* puts its command on the program's CLI11 app: its
+// typed options, its help, and a callback that runs it once the whole line has parsed and
+// stores its exit status in `status` (0 done; 1 failed; 3 snapshot differs). A usage error
+// found while running is a UsageError (status 2).
 #pragma once
+
+namespace CLI {
+class App;
+}
 
 namespace oph::cli {
 
-/// `op-haptics-cli simulate ...`; returns the process exit code.
-int run_simulate(int argc, char** argv, int first);
-void print_simulate_help();
+/// `simulate`: step a scene headless and report timing and state (--json: one object).
+void add_simulate(CLI::App& app, int& status);
 
-/// `op-haptics-cli experiment paper ...`.
-int run_experiment(int argc, char** argv, int first);
-void print_experiment_help();
+/// `validate --scene S`: check a scene file without running it.
+void add_validate(CLI::App& app, int& status);
 
-/// `op-haptics-cli validate ...`.
-int run_validate(int argc, char** argv, int first);
-void print_validate_help();
+/// `experiment paper --out DIR`: the paper's evaluation.
+void add_experiment(CLI::App& app, int& status);
 
-/// `op-haptics-cli snapshot ...`: offscreen render (OSMesa) and golden comparison.
-int run_snapshot(int argc, char** argv, int first);
-void print_snapshot_help();
-/// `op-haptics-cli study --out DIR ...`: what accuracy costs in time.
-int run_study(int argc, char** argv, int first);
-void print_study_help();
-/// `op-haptics-cli device list ...`: SPIDAR-G6 motor boards on serial ports.
-int run_device(int argc, char** argv, int first);
-void print_device_help();
+/// `snapshot --out FILE.png`: offscreen render (OSMesa) and golden comparison.
+void add_snapshot(CLI::App& app, int& status);
+
+/// `study --out DIR`: what accuracy costs in time.
+void add_study(CLI::App& app, int& status);
+
+/// `device list`: SPIDAR-G6 motor boards on serial ports.
+void add_device(CLI::App& app, int& status);
 
 }  // namespace oph::cli

@@ -1,43 +1,33 @@
 // `device list`: probes serial ports for SPIDAR-G6 motor boards (shared/docs/spidar-uart.md
 // section 3) and lists what answers.
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/options.hpp"
 #include "haptics/devices/spidar/uart/serial_port.hpp"
 #include "haptics/devices/spidar/uart/spidar_uart.hpp"
 
 namespace oph::cli {
 
-void print_device_help() {
-    std::printf(
-        "usage: op-haptics-cli device list [--port PATH] [--dev-dir DIR] [--timeout-ms N]\n"
-        "\n"
-        "Probes serial ports for SPIDAR-G6 motor boards (the StuffedV3 UART protocol at\n"
-        "2000000 baud 8N1): each board id 0-7 gets a BOARD_INFO request, and every board that\n"
-        "answers is listed with its model and channels.\n"
-        "  --port PATH      probe this port only (a device, or a board emulator's pty)\n"
-        "  --dev-dir DIR    where to look for ttyUSB*, ttyACM*, ttyS* (default /dev)\n"
-        "  --timeout-ms N   wait per board id, 1-1000 ms (default 50; only absent ids wait)\n"
-        "Exit status: 0 at least one board found, 1 none found, 2 usage error.\n");
-}
+namespace {
 
-int run_device(int argc, char** argv, int first) {
-    if (wants_help(argc, argv, first)) {
-        print_device_help();
-        return 0;
-    }
-    if (first >= argc || std::string(argv[first]) != "list")
-        throw UsageError("expected 'device list' (see 'op-haptics-cli device --help')");
-    const Args args(argc, argv, first + 1, {"port", "dev-dir", "timeout-ms"}, {});
-    const long timeout_us = static_cast<long>(args.integer("timeout-ms", 50, 1, 1000)) * 1000;
-    const std::string dev_dir = args.str("dev-dir", "/dev");
+struct DeviceListOptions {
+    std::optional<std::string> port;  ///< default: every serial port in dev_dir
+    std::string dev_dir = "/dev";
+    long long timeout_ms = 50;
+};
+
+int run_device_list(const DeviceListOptions& o) {
+    const long timeout_us = static_cast<long>(o.timeout_ms) * 1000;
+    const std::string& dev_dir = o.dev_dir;
     std::vector<std::string> ports;
-    if (args.has("port")) {
-        ports.push_back(args.str("port", ""));
+    if (o.port) {
+        ports.push_back(*o.port);
     } else {
         ports = haptics::list_serial_ports(dev_dir);
         if (ports.empty()) {
@@ -75,6 +65,33 @@ int run_device(int argc, char** argv, int first) {
                 ports.size() == 1 ? "" : "s", timeout_us / 1000);
     for (const std::string& t : tried) std::printf("  %s\n", t.c_str());
     return 1;
+}
+
+}  // namespace
+
+void add_device(CLI::App& app, int& status) {
+    CLI::App* device = app.add_subcommand("device", "SPIDAR-G6 motor boards on serial ports: 'device list'");
+    device->require_subcommand(0, 1);
+    device->callback([device] {
+        if (device->get_subcommands().empty())
+            throw UsageError("expected 'device list' (see 'op-haptics-cli device --help')");
+    });
+    auto o = std::make_shared<DeviceListOptions>();
+    CLI::App* list = device->add_subcommand("list", "probe serial ports for SPIDAR-G6 motor boards and list them");
+    list->add_option("--port", o->port, "probe this port only (a device, or a board emulator's pty)")->type_name("PATH");
+    list->add_option("--dev-dir", o->dev_dir, "where to look for ttyUSB*, ttyACM*, ttyS*")
+        ->type_name("DIR")
+        ->capture_default_str();
+    list->add_option("--timeout-ms", o->timeout_ms, "wait per board id (ms; only absent ids wait)")
+        ->type_name("N")
+        ->check(integer_in(1, 1000))
+        ->capture_default_str();
+    list->footer(
+        "Probes serial ports for SPIDAR-G6 motor boards (the StuffedV3 UART protocol at\n"
+        "2000000 baud 8N1): each board id 0-7 gets a BOARD_INFO request, and every board that\n"
+        "answers is listed with its model and channels.\n"
+        "Exit status: 0 at least one board found, 1 none found, 2 usage error.");
+    list->callback([o, &status] { status = run_device_list(*o); });
 }
 
 }  // namespace oph::cli

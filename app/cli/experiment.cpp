@@ -4,12 +4,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <stdexcept>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/json_output.hpp"
+#include "app/cli/options.hpp"
 #include "app/report/plot.hpp"
 #include "app/experiment/paper_experiment.hpp"
 
@@ -85,36 +88,64 @@ void write_figure(const std::vector<const PressRun*>& runs, const std::vector<st
     report::write_png(report::stack_vertically({report::render_plot(force), report::render_plot(pos)}), path);
 }
 
-}  // namespace
 
-void print_experiment_help() {
-    std::printf(
-        "usage: op-haptics-cli experiment paper --out DIR [--scene NAME|FILE]\n"
-        "\n"
-        "Runs the paper's evaluation on the paper-box scene (method.md section 6):\n"
-        "  identification: for k_f = 100, 200, 300 N/m, the k_c whose static equilibrium\n"
-        "                  depth equals the force-based one (the paper: 0.075, 0.15, 0.225)\n"
-        "  test 1:         press, hold, release with each published (k_f, k_c) pair, both\n"
-        "                  couplings\n"
-        "  test 2:         k_f = 300 N/m with stiffness 0.5, 0.4, 0.3, both couplings\n"
-        "Writes DIR/<run>.csv (time_s, device_y_m, proxy_y_m, particle_y_m, force_y_N at the\n"
-        "haptic rate), DIR/fig2.png .. fig5.png (the paper's figures 2-5), DIR/summary.md and\n"
-        "DIR/summary.json (identification: k_f, k_c, paper_k_c; runs: test, coupling, k_f,\n"
-        "k_c, stiffness, p2p_force_N, zeta, passivity_J, max_penetration_m, pop_through).\n");
+const char* kExperimentAbout =
+    "Runs the paper's evaluation on the paper-box scene (method.md section 6):\n"
+    "  identification: for k_f = 100, 200, 300 N/m, the k_c whose static equilibrium\n"
+    "                  depth equals the force-based one (the paper: 0.075, 0.15, 0.225)\n"
+    "  test 1:         press, hold, release with each published (k_f, k_c) pair, both\n"
+    "                  couplings\n"
+    "  test 2:         k_f = 300 N/m with stiffness 0.5, 0.4, 0.3, both couplings\n"
+    "Writes DIR/<run>.csv (time_s, device_y_m, proxy_y_m, particle_y_m, force_y_N at the\n"
+    "haptic rate), DIR/fig2.png .. fig5.png (the paper's figures 2-5), DIR/summary.md and\n"
+    "DIR/summary.json (one object; identification: k_f, k_c, paper_k_c, h_f_m, h_c_m,\n"
+    "force_static_N, h_f_dynamic_m, object_stiffness_N_per_m,\n"
+    "paper_implied_stiffness_N_per_m, saturated, converged; runs: test, coupling, k_f, k_c,\n"
+    "stiffness, p2p_force_N, zeta, passivity_J, max_penetration_m, pop_through; a number\n"
+    "that is not finite is null).";
+
+Json identification_json(const haptics::Identification& id) {
+    Json j;
+    j["k_f"] = json_number(id.k_f_N_per_m);
+    j["k_c"] = json_number(id.k_c);
+    j["paper_k_c"] = json_number(id.paper_k_c);
+    j["h_f_m"] = json_number(id.depth_force_m);
+    j["h_c_m"] = json_number(id.depth_constraint_m);
+    j["force_static_N"] = json_number(id.force_force_N);
+    j["h_f_dynamic_m"] = json_number(id.dynamic_depth_force_m);
+    j["object_stiffness_N_per_m"] = json_number(id.object_stiffness_N_per_m());
+    j["paper_implied_stiffness_N_per_m"] = json_number(id.paper_implied_stiffness_N_per_m());
+    j["saturated"] = id.saturated;
+    j["converged"] = id.converged;
+    return j;
 }
 
-int run_experiment(int argc, char** argv, int first) {
-    if (wants_help(argc, argv, first)) {
-        print_experiment_help();
-        return 0;
-    }
-    if (first >= argc || std::string(argv[first]) != "paper")
-        throw UsageError("expected 'experiment paper --out DIR' (the only experiment so far)");
-    const Args args(argc, argv, first + 1, {"out", "scene"}, {});
-    if (!args.has("out")) throw UsageError("--out DIR is required");
-    const fs::path out = args.str("out", "");
+Json run_json(const std::string& test, const PressRun& r) {
+    const haptics::RunMetrics& m = r.metrics;
+    Json j;
+    j["test"] = test;
+    j["coupling"] = to_string(r.spec.coupling);
+    j["k_f"] = json_number(r.spec.k_f_N_per_m);
+    j["k_c"] = json_number(r.spec.k_c);
+    j["stiffness"] = json_number(r.spec.stiffness);
+    j["p2p_force_N"] = json_number(m.p2p_force_N);
+    j["zeta"] = json_number(m.zeta);
+    j["passivity_J"] = json_number(m.passivity_J);
+    j["max_penetration_m"] = json_number(m.max_penetration_m);
+    j["pop_through"] = m.pop_through;
+    return j;
+}
+
+struct ExperimentOptions {
+    std::string out;
+    std::string scene = "paper-box";
+};
+
+int run_paper(const ExperimentOptions& o) {
+    if (o.out.empty()) throw UsageError("--out DIR is required");
+    const fs::path out = o.out;
     fs::create_directories(out);
-    const Scene scene = find_scene(args.str("scene", "paper-box"));
+    const Scene scene = find_scene(o.scene);
 
     const double paper_kf[3] = {100.0, 200.0, 300.0};
     const double paper_kc[3] = {0.075, 0.15, 0.225};
@@ -162,21 +193,13 @@ int run_experiment(int argc, char** argv, int first) {
         }
 
     std::ofstream md(out / "summary.md");
-    std::ofstream js(out / "summary.json");
     md << "## Identification\n\n" << id_table << "\n## Runs\n\n";
     md << "| test | coupling | k_f (N/m) | k_c | stiffness | p2p force (N) | zeta | passivity (J) | max penetration (m) | pop-through |\n";
     md << "|---|---|---|---|---|---|---|---|---|---|\n";
-    js << "{\n  \"identification\": [";
-    for (std::size_t k = 0; k < ids.size(); ++k)
-        js << (k ? ", " : "") << "{\"k_f\": " << ids[k].k_f_N_per_m << ", \"k_c\": " << ids[k].k_c
-           << ", \"paper_k_c\": " << ids[k].paper_k_c << ", \"h_f_m\": " << ids[k].depth_force_m
-           << ", \"h_c_m\": " << ids[k].depth_constraint_m << ", \"force_static_N\": " << ids[k].force_force_N
-           << ", \"h_f_dynamic_m\": " << ids[k].dynamic_depth_force_m
-           << ", \"object_stiffness_N_per_m\": " << ids[k].object_stiffness_N_per_m()
-           << ", \"paper_implied_stiffness_N_per_m\": " << ids[k].paper_implied_stiffness_N_per_m()
-           << ", \"saturated\": " << (ids[k].saturated ? "true" : "false")
-           << ", \"converged\": " << (ids[k].converged ? "true" : "false") << "}";
-    js << "],\n  \"runs\": [\n";
+    Json summary;
+    summary["identification"] = Json::array();
+    for (const haptics::Identification& id : ids) summary["identification"].push_back(identification_json(id));
+    summary["runs"] = Json::array();
     std::printf("runs:\n");
     for (std::size_t k = 0; k < runs.size(); ++k) {
         const PressRun& r = runs[k];
@@ -189,13 +212,11 @@ int run_experiment(int argc, char** argv, int first) {
                       m.p2p_force_N, m.zeta, m.passivity_J, m.max_penetration_m, m.pop_through);
         md << line;
         std::printf("  %s", line);
-        js << "    {\"test\": \"" << tests[k] << "\", \"coupling\": \"" << to_string(r.spec.coupling)
-           << "\", \"k_f\": " << r.spec.k_f_N_per_m << ", \"k_c\": " << r.spec.k_c << ", \"stiffness\": "
-           << r.spec.stiffness << ", \"p2p_force_N\": " << m.p2p_force_N << ", \"zeta\": " << m.zeta
-           << ", \"passivity_J\": " << m.passivity_J << ", \"max_penetration_m\": " << m.max_penetration_m
-           << ", \"pop_through\": " << m.pop_through << "}" << (k + 1 < runs.size() ? "," : "") << "\n";
+        summary["runs"].push_back(run_json(tests[k], r));
     }
-    js << "  ]\n}\n";
+    std::ofstream js(out / "summary.json");
+    js << json_text(summary, 2) << "\n";
+    if (!js) throw std::runtime_error((out / "summary.json").string() + ": cannot write");
 
     auto pick = [&](const std::string& test, CouplingDesc::Kind kind) {
         std::vector<const PressRun*> v;
@@ -220,6 +241,25 @@ int run_experiment(int argc, char** argv, int first) {
     write_figure(f5.first, f5.second, "Fig. 5: haptic constraint, k_f 300 N/m, decreasing stiffness", (out / "fig5.png").string());
     std::printf("wrote %s/{*.csv, fig2..fig5.png, summary.md, summary.json}\n", out.string().c_str());
     return 0;
+}
+
+}  // namespace
+
+void add_experiment(CLI::App& app, int& status) {
+    CLI::App* experiment = app.add_subcommand("experiment", "the paper's evaluation: 'experiment paper --out DIR'");
+    experiment->require_subcommand(0, 1);
+    experiment->callback([experiment] {
+        if (experiment->get_subcommands().empty())
+            throw UsageError("expected 'experiment paper --out DIR' (the only experiment so far)");
+    });
+    auto o = std::make_shared<ExperimentOptions>();
+    CLI::App* paper = experiment->add_subcommand("paper", "the k_c identification, test 1 and test 2 of the paper");
+    paper->add_option("--out", o->out, "the directory for the CSVs, figures and summaries (required)")->type_name("DIR");
+    paper->add_option("--scene", o->scene, "a shipped scene's name or a scene file (.toml)")
+        ->type_name("NAME|FILE")
+        ->capture_default_str();
+    paper->footer(kExperimentAbout);
+    paper->callback([o, &status] { status = run_paper(*o); });
 }
 
 }  // namespace oph::cli

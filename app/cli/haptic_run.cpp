@@ -1,6 +1,6 @@
 #include "app/cli/haptic_run.hpp"
 
-#include "app/cli/args.hpp"
+#include "app/cli/usage_error.hpp"
 #include "haptics/session/session.hpp"
 #include <algorithm>
 

@@ -1,52 +1,68 @@
-// op-haptics-cli: everything that runs without a window.
+// op-haptics-cli: everything that runs without a window. The command line is CLI11's
+// (app/cli/options.hpp): one subcommand per command, typed and checked options, --help for
+// the program and for each command.
 #include <cstdio>
 #include <exception>
+#include <iostream>
 #include <string>
+#include <vector>
 
-#include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/options.hpp"
 
 namespace {
 
-void print_help() {
-    std::printf(
-        "op-haptics-cli: headless oriented-particle haptics (Ding, Mitake & Hasegawa 2015)\n"
-        "\n"
-        "usage: op-haptics-cli <command> [options]\n"
-        "\n"
-        "commands:\n"
-        "  simulate   step a scene with no device and report timing and state\n"
-        "  validate   check a scene file without running it\n"
-        "  experiment the paper's evaluation: 'experiment paper --out DIR'\n"
-        "  snapshot   render a scene offscreen to PNG (OSMesa), optionally compare with a golden\n"
-        "  study      what accuracy costs in time: 'study --out DIR [--scene S ...] [--quick]'\n"
-        "  device     SPIDAR-G6 motor boards on serial ports: 'device list'\n"
-        "  help       this text; 'op-haptics-cli <command> --help' for a command's options\n");
+const char* kAbout =
+    "op-haptics-cli: headless oriented-particle haptics (Ding, Mitake & Hasegawa 2015).\n"
+    "With no command it simulates the default scene (bunny). 'op-haptics-cli COMMAND --help'\n"
+    "gives a command's options.";
+
+void add_help(CLI::App& app) {
+    CLI::App* help = app.add_subcommand("help", "this text; 'op-haptics-cli COMMAND --help' for a command's options");
+    // the program's own help (App::help() would describe the selected command: this one)
+    help->callback([&app] { std::cout << app.get_formatter()->make_help(&app, app.get_name(), CLI::AppFormatMode::Normal); });
+}
+
+// "op-haptics-cli simulate: " before a message about that command
+std::string prefix(const CLI::App& app) {
+    const std::string cmd = oph::cli::selected_command(app);
+    return "op-haptics-cli" + (cmd.empty() ? std::string() : " " + cmd) + ": ";
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    const std::string cmd = argc > 1 ? argv[1] : "simulate";
+    CLI::App app(kAbout, "op-haptics-cli");
+    app.get_formatter()->column_width(28);
+    app.require_subcommand(0, 1);
+    int status = 0;
+    oph::cli::add_simulate(app, status);
+    oph::cli::add_validate(app, status);
+    oph::cli::add_experiment(app, status);
+    oph::cli::add_snapshot(app, status);
+    oph::cli::add_study(app, status);
+    oph::cli::add_device(app, status);
+    add_help(app);
     try {
-        if (cmd == "help" || cmd == "--help" || cmd == "-h") {
-            print_help();
-            return 0;
+        if (argc > 1) {
+            app.parse(argc, argv);
+        } else {
+            std::vector<std::string> simulate_the_default{"simulate"};
+            app.parse(simulate_the_default);
         }
-        if (cmd == "simulate") return oph::cli::run_simulate(argc, argv, argc > 1 ? 2 : 1);
-        if (cmd == "validate") return oph::cli::run_validate(argc, argv, 2);
-        if (cmd == "experiment") return oph::cli::run_experiment(argc, argv, 2);
-        if (cmd == "snapshot") return oph::cli::run_snapshot(argc, argv, 2);
-        if (cmd == "study") return oph::cli::run_study(argc, argv, 2);
-        if (cmd == "device") return oph::cli::run_device(argc, argv, 2);
-        std::fprintf(stderr, "op-haptics-cli: unknown command '%s'\n\n", cmd.c_str());
-        print_help();
+        return status;
+    } catch (const CLI::CallForHelp&) {
+        std::cout << oph::cli::help_text(app);
+        return 0;
+    } catch (const CLI::ParseError& e) {
+        if (e.get_exit_code() == 0) return app.exit(e);
+        std::fprintf(stderr, "%s%s\n", prefix(app).c_str(), oph::cli::usage_message(app, e).c_str());
         return 2;
     } catch (const oph::cli::UsageError& e) {
-        std::fprintf(stderr, "op-haptics-cli %s: %s\n", cmd.c_str(), e.what());
+        std::fprintf(stderr, "%s%s\n", prefix(app).c_str(), e.what());
         return 2;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "op-haptics-cli %s: error: %s\n", cmd.c_str(), e.what());
+        std::fprintf(stderr, "%serror: %s\n", prefix(app).c_str(), e.what());
         return 1;
     }
 }

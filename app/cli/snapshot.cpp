@@ -1,15 +1,16 @@
 // `snapshot`: renders a scene offscreen (OSMesa, no display) after N lockstep physics steps,
 // the same frame the app shows, and optionally compares it with a golden image.
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
+#include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
-#include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/options.hpp"
 #include "app/cli/haptic_run.hpp"
 #include "app/core/app_core.hpp"
 #include "app/core/image_compare.hpp"
@@ -17,139 +18,183 @@
 
 namespace oph::cli {
 
-void print_snapshot_help() {
-    std::printf(
-        "usage: op-haptics-cli snapshot --out FILE.png [--scene NAME|FILE] [--steps N]\n"
-        "         [--trajectory press|FILE.csv] [--depth-mm D] [--size WxH] [--panel]\n"
-        "         [--show LIST] [--hide LIST] [--yaw-deg A] [--pitch-deg A]\n"
-        "         [--coupling force|constraint|xpbd] [--k-c K] [--k-f N_PER_M] [--stiffness K]\n"
-        "         [--iterations N] [--substeps N]\n"
-        "         [--compare GOLDEN.png [--tolerance T] [--max-differing-share S] [--diff DIFF.png]]\n"
-        "\n"
-        "Runs the scene in lockstep (1 kHz haptic ticks, the scene's physics rate) for N physics\n"
-        "steps (default 0), then renders the app's view offscreen through OSMesa (no display\n"
-        "needed) and writes a PNG. The same inputs give the same image, byte for byte.\n"
-        "  --trajectory   the device plays this path (press: down over the object's top by\n"
-        "                 --depth-mm, default 10); without it the grip rests 1 cm above the top\n"
-        "  --press-at     the press comes down over the highest point near (X, Z) mm from the\n"
-        "                 centre of the object's bounds (default: its top, haptics::top_of)\n"
-        "  --size         image size in pixels (default 640x480)\n"
-        "  --panel        draw the tuning panel too (timings are not shown: deterministic)\n"
-        "  --show/--hide  comma lists of surface,particles,groups,proxy,device,force,strings\n"
-        "                 (shown by default: surface,proxy,device,force,strings)\n"
-        "  --compare      compare with a golden image: a pixel differs when a channel differs\n"
-        "                 by more than --tolerance (default 8 of 255); fail when more than\n"
-        "                 --max-differing-share of the pixels differ (default 0.001); the\n"
-        "                 diff image (differing pixels red) goes to --diff (default\n"
-        "                 OUT-diff.png when the comparison fails)\n"
-        "Exit status: 0 written (and matching), 3 differs beyond the tolerance, 1 error, 2 usage.\n");
-}
-
 namespace {
 
-double number(const Args& a, const std::string& name, double fallback, double lo, double hi) {
-    if (!a.has(name)) return fallback;
-    const std::string s = a.str(name, "");
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(s.c_str(), &end);
-    if (s.empty() || *end != '\0' || errno != 0 || !std::isfinite(v))
-        throw UsageError("--" + name + " = '" + s + "': expected a number");
-    if (v < lo || v > hi) {
-        std::ostringstream o;
-        o << "--" << name << " = " << s << ": must be in [" << lo << ", " << hi << "]";
-        throw UsageError(o.str());
-    }
-    return v;
+const char* kSnapshotAbout =
+    "Runs the scene in lockstep (1 kHz haptic ticks, the scene's physics rate) for N physics\n"
+    "steps (default 0), then renders the app's view offscreen through OSMesa (no display\n"
+    "needed) and writes a PNG. The same inputs give the same image, byte for byte.\n"
+    "--compare: a pixel differs when a channel differs by more than --tolerance; the\n"
+    "command fails when more than --max-differing-share of the pixels differ, and writes\n"
+    "the diff image (differing pixels red) to --diff (default OUT-diff.png when it fails).\n"
+    "Exit status: 0 written (and matching), 3 differs beyond the tolerance, 1 error, 2 usage.";
+
+const std::vector<std::string> kShowItems = {"surface", "particles", "groups", "proxy", "device", "force", "strings"};
+
+struct SnapshotOptions {
+    std::string out;
+    std::string scene = "bunny";
+    long long steps = 0;
+    std::optional<std::string> trajectory;
+    std::optional<double> depth_mm;                ///< default the scene's (10 mm)
+    std::optional<std::string> press_at;           ///< "X,Z" in mm
+    std::string size = "640x480";
+    bool panel = false;
+    std::vector<std::string> show, hide;
+    std::optional<double> yaw_deg, pitch_deg;
+    std::optional<std::string> coupling;
+    std::optional<double> k_c, k_f, stiffness;
+    std::optional<long long> iterations, substeps;
+    std::optional<std::string> compare, diff;
+    std::optional<long long> tolerance;
+    std::optional<double> max_differing_share;
+};
+
+// "WxH" with each side in [16, 8192] pixels
+bool read_size(const std::string& s, int& w, int& h) {
+    const std::size_t x = s.find('x');
+    if (x == std::string::npos) return false;
+    char* e1 = nullptr;
+    char* e2 = nullptr;
+    const std::string a = s.substr(0, x), b = s.substr(x + 1);
+    const long wa = std::strtol(a.c_str(), &e1, 10), hb = std::strtol(b.c_str(), &e2, 10);
+    if (a.empty() || b.empty() || *e1 != '\0' || *e2 != '\0' || wa < 16 || hb < 16 || wa > 8192 || hb > 8192) return false;
+    w = static_cast<int>(wa);
+    h = static_cast<int>(hb);
+    return true;
 }
 
-void set_flags(render::ShowFlags& f, const std::string& list, bool on, const char* option) {
-    std::stringstream ss(list);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
+// "X,Z" in mm, each within 10 m
+bool read_press_at(const std::string& s, double& x, double& z) {
+    char tail = 0;
+    return std::sscanf(s.c_str(), "%lf,%lf%c", &x, &z, &tail) == 2 && std::isfinite(x) && std::isfinite(z) &&
+           std::abs(x) <= 1e4 && std::abs(z) <= 1e4;
+}
+
+void set_flags(render::ShowFlags& f, const std::vector<std::string>& items, bool on) {
+    for (const std::string& item : items) {
         bool* b = item == "surface"     ? &f.surface
                   : item == "particles" ? &f.particles
                   : item == "groups"    ? &f.groups
                   : item == "proxy"     ? &f.proxy
                   : item == "device"    ? &f.device
                   : item == "force"     ? &f.force
-                  : item == "strings"   ? &f.strings
-                                        : nullptr;
-        if (!b)
-            throw UsageError(std::string("--") + option + ": unknown item '" + item +
-                             "': expected surface, particles, groups, proxy, device, force or strings");
+                                        : &f.strings;  // one_of(kShowItems) let nothing else through
         *b = on;
     }
 }
 
-void parse_size(const std::string& s, int& w, int& h) {
-    const std::size_t x = s.find('x');
-    char* e1 = nullptr;
-    char* e2 = nullptr;
-    const long a = x == std::string::npos ? 0 : std::strtol(s.substr(0, x).c_str(), &e1, 10);
-    const long b = x == std::string::npos ? 0 : std::strtol(s.substr(x + 1).c_str(), &e2, 10);
-    if (x == std::string::npos || *e1 != '\0' || *e2 != '\0' || a < 16 || b < 16 || a > 8192 || b > 8192)
-        throw UsageError("--size = '" + s + "': expected WxH with each side in [16, 8192] pixels");
-    w = static_cast<int>(a);
-    h = static_cast<int>(b);
+void add_options(CLI::App& s, SnapshotOptions& o) {
+    s.add_option("--out", o.out, "the PNG to write (required)")->type_name("FILE.png");
+    s.add_option("--scene", o.scene, "a shipped scene's name or a scene file (.toml)")
+        ->type_name("NAME|FILE")
+        ->capture_default_str();
+    s.add_option("--steps", o.steps, "physics steps before the frame")
+        ->type_name("N")
+        ->check(integer_in(0, 1000000))
+        ->capture_default_str();
+    s.add_option("--trajectory", o.trajectory,
+                 "the device plays this path (press: down over the object's top by\n"
+                 "--depth-mm); without it the grip rests 1 cm above the top")
+        ->type_name("press|FILE.csv");
+    s.add_option("--depth-mm", o.depth_mm, "press depth below the top (mm, default 10)")
+        ->type_name("D")
+        ->check(number_in(0.0, 500.0));
+    s.add_option("--press-at", o.press_at,
+                 "the press comes down over the highest point near (X, Z) mm from the\n"
+                 "centre of the object's bounds (default: its top, haptics::top_of)")
+        ->type_name("X,Z")
+        ->check(CLI::Validator(
+            [](std::string& v) {
+                double x = 0.0, z = 0.0;
+                return read_press_at(v, x, z) ? std::string{} : "'" + v + "': expected X,Z in mm (each within 10 m)";
+            },
+            ""));
+    s.add_option("--size", o.size, "image size in pixels")
+        ->type_name("WxH")
+        ->check(CLI::Validator(
+            [](std::string& v) {
+                int w = 0, h = 0;
+                return read_size(v, w, h) ? std::string{}
+                                          : "'" + v + "': expected WxH with each side in [16, 8192] pixels";
+            },
+            ""))
+        ->capture_default_str();
+    s.add_flag("--panel", o.panel, "draw the tuning panel too (timings are not shown: deterministic)");
+    s.add_option("--show", o.show,
+                 "comma list of surface,particles,groups,proxy,device,force,strings\n"
+                 "(shown by default: surface,proxy,device,force,strings)")
+        ->type_name("LIST")
+        ->delimiter(',')
+        ->check(one_of(kShowItems));
+    s.add_option("--hide", o.hide, "comma list of the same, hidden")->type_name("LIST")->delimiter(',')->check(one_of(kShowItems));
+    s.add_option("--yaw-deg", o.yaw_deg, "camera yaw (degrees)")->type_name("A")->check(number_in(-360.0, 360.0));
+    s.add_option("--pitch-deg", o.pitch_deg, "camera pitch (degrees)")->type_name("A")->check(number_in(-85.0, 85.0));
+    s.add_option("--coupling", o.coupling, "force, constraint or xpbd")
+        ->type_name("force|constraint|xpbd")
+        ->check(accepted_by([](const std::string& v) { parse_coupling(v); }, ""));
+    s.add_option("--k-c", o.k_c, "haptic-constraint stiffness k_c")->type_name("K")->check(number_in(0.0, 1.0));
+    s.add_option("--k-f", o.k_f, "virtual-coupling spring k_f (N/m)")->type_name("N_PER_M")->check(number_in(1e-6, 1e7));
+    s.add_option("--stiffness", o.stiffness, "model stiffness k")->type_name("K")->check(number_in(0.0, 1.0));
+    s.add_option("--iterations", o.iterations, "n_s, constraint projections per step")->type_name("N")->check(integer_in(1, 10000));
+    s.add_option("--substeps", o.substeps, "substeps per step")->type_name("N")->check(integer_in(1, 10000));
+    CLI::Option* compare = s.add_option("--compare", o.compare, "compare with this golden image")->type_name("GOLDEN.png");
+    s.add_option("--tolerance", o.tolerance, "per-channel difference allowed (of 255, default 8)")
+        ->type_name("T")
+        ->check(integer_in(0, 255))
+        ->needs(compare);
+    s.add_option("--max-differing-share", o.max_differing_share, "share of pixels allowed to differ (default 0.001)")
+        ->type_name("S")
+        ->check(number_in(0.0, 1.0))
+        ->needs(compare);
+    s.add_option("--diff", o.diff, "where the diff image goes")->type_name("DIFF.png")->needs(compare);
 }
 
-}  // namespace
-
-int run_snapshot(int argc, char** argv, int first) {
-    if (wants_help(argc, argv, first)) {
-        print_snapshot_help();
-        return 0;
-    }
-    const Args args(argc, argv, first,
-                    {"scene", "steps", "trajectory", "depth-mm", "press-at", "size", "show", "hide", "yaw-deg", "pitch-deg",
-                     "coupling", "k-c", "k-f", "stiffness", "iterations", "substeps", "out", "compare", "tolerance",
-                     "max-differing-share", "diff"},
-                    {"panel"});
-    if (!args.has("out")) throw UsageError("--out FILE.png is required");
-    for (const char* o : {"tolerance", "max-differing-share", "diff"})
-        if (args.has(o) && !args.has("compare"))
-            throw UsageError(std::string("--") + o + " applies to a comparison: give --compare GOLDEN.png too");
-    const std::string out = args.str("out", "");
-    const int steps = static_cast<int>(args.integer("steps", 0, 0, 1000000));
-
-    app::SnapshotView view;
-    parse_size(args.str("size", "640x480"), view.width_px, view.height_px);
-    view.panel = args.flag("panel");
-    if (args.has("show")) set_flags(view.show, args.str("show", ""), true, "show");
-    if (args.has("hide")) set_flags(view.show, args.str("hide", ""), false, "hide");
-    const double deg = 3.14159265358979323846 / 180.0;
-    view.yaw_rad = static_cast<float>(deg * number(args, "yaw-deg", view.yaw_rad / deg, -360.0, 360.0));
-    view.pitch_rad = static_cast<float>(deg * number(args, "pitch-deg", view.pitch_rad / deg, -85.0, 85.0));
-
-    app::CompareOptions cmp;
-    cmp.tolerance = static_cast<int>(args.integer("tolerance", cmp.tolerance, 0, 255));
-    cmp.max_differing_share = number(args, "max-differing-share", cmp.max_differing_share, 0.0, 1.0);
-
-    // the scene, then every override through the app's parameter-change path
-    app::AppParams p = app::AppCore::defaults_for(args.str("scene", "bunny"));
-    if (args.has("trajectory")) {
+// The scene, then every override through the app's parameter-change path.
+app::AppParams params_of(const SnapshotOptions& o) {
+    app::AppParams p = app::AppCore::defaults_for(o.scene);
+    if (o.trajectory) {
         p.device = app::DeviceKind::Trajectory;
-        p.trajectory = args.str("trajectory", "press");
+        p.trajectory = *o.trajectory;
     }
-    p.press_depth_m = 1e-3 * number(args, "depth-mm", 1e3 * p.press_depth_m, 0.0, 500.0);
-    if (args.has("press-at")) {
-        const std::string v = args.str("press-at", "");
+    if (o.depth_mm) p.press_depth_m = 1e-3 * *o.depth_mm;
+    if (o.press_at) {
         double x = 0.0, z = 0.0;
-        char tail = 0;
-        if (std::sscanf(v.c_str(), "%lf,%lf%c", &x, &z, &tail) != 2 || !std::isfinite(x) || !std::isfinite(z) ||
-            std::abs(x) > 1e4 || std::abs(z) > 1e4)
-            throw UsageError("--press-at = '" + v + "': expected X,Z in mm (each within 10 m)");
+        read_press_at(*o.press_at, x, z);
         p.press_at = true;
         p.press_at_xz_m[0] = 1e-3 * x;
         p.press_at_xz_m[1] = 1e-3 * z;
     }
-    if (args.has("coupling")) p.coupling.kind = parse_coupling(args.str("coupling", ""));
-    p.coupling.k_c = number(args, "k-c", p.coupling.k_c, 0.0, 1.0);
-    p.coupling.k_f_N_per_m = number(args, "k-f", p.coupling.k_f_N_per_m, 1e-6, 1e7);
-    p.solver.stiffness = number(args, "stiffness", p.solver.stiffness, 0.0, 1.0);
-    p.solver.iterations = static_cast<int>(args.integer("iterations", p.solver.iterations, 1, 10000));
-    p.solver.substeps = static_cast<int>(args.integer("substeps", p.solver.substeps, 1, 10000));
+    if (o.coupling) p.coupling.kind = parse_coupling(*o.coupling);
+    if (o.k_c) p.coupling.k_c = *o.k_c;
+    if (o.k_f) p.coupling.k_f_N_per_m = *o.k_f;
+    if (o.stiffness) p.solver.stiffness = *o.stiffness;
+    if (o.iterations) p.solver.iterations = static_cast<int>(*o.iterations);
+    if (o.substeps) p.solver.substeps = static_cast<int>(*o.substeps);
+    return p;
+}
+
+app::SnapshotView view_of(const SnapshotOptions& o) {
+    app::SnapshotView view;
+    read_size(o.size, view.width_px, view.height_px);
+    view.panel = o.panel;
+    set_flags(view.show, o.show, true);
+    set_flags(view.show, o.hide, false);
+    const double deg = 3.14159265358979323846 / 180.0;
+    if (o.yaw_deg) view.yaw_rad = static_cast<float>(deg * *o.yaw_deg);
+    if (o.pitch_deg) view.pitch_rad = static_cast<float>(deg * *o.pitch_deg);
+    return view;
+}
+
+int run_snapshot(const SnapshotOptions& o) {
+    if (o.out.empty()) throw UsageError("--out FILE.png is required");
+    const std::string& out = o.out;
+    const int steps = static_cast<int>(o.steps);
+    const app::SnapshotView view = view_of(o);
+    app::CompareOptions cmp;
+    if (o.tolerance) cmp.tolerance = static_cast<int>(*o.tolerance);
+    if (o.max_differing_share) cmp.max_differing_share = *o.max_differing_share;
+    const app::AppParams p = params_of(o);
 
     app::AppCore core(app::Runtime::Lockstep);
     core.set_measure_timing(false);  // the panel shows no timing: the image is deterministic
@@ -166,11 +211,11 @@ int run_snapshot(int argc, char** argv, int first) {
                 std::chrono::duration<double, std::milli>(t1 - t0).count(),
                 std::chrono::duration<double, std::milli>(t2 - t1).count(), 1e3 * core.max_surface_displacement_m());
 
-    if (!args.has("compare")) return 0;
-    const std::string golden_path = args.str("compare", "");
+    if (!o.compare) return 0;
+    const std::string& golden_path = *o.compare;
     const report::Image golden = report::read_png(golden_path);
     const app::CompareResult r = app::compare_images(img, golden, cmp);
-    std::string diff = args.str("diff", "");
+    std::string diff = o.diff.value_or("");
     if (diff.empty() && !r.pass) {
         const std::size_t dot = out.rfind(".png");
         diff = (dot == std::string::npos ? out : out.substr(0, dot)) + "-diff.png";
@@ -179,6 +224,16 @@ int run_snapshot(int argc, char** argv, int first) {
     std::printf("compare with %s: %s%s%s\n", golden_path.c_str(), r.summary.c_str(), diff.empty() ? "" : "; diff: ",
                 diff.c_str());
     return r.pass ? 0 : 3;
+}
+
+}  // namespace
+
+void add_snapshot(CLI::App& app, int& status) {
+    auto o = std::make_shared<SnapshotOptions>();
+    CLI::App* s = app.add_subcommand("snapshot", "render a scene offscreen to PNG (OSMesa), optionally compare with a golden");
+    add_options(*s, *o);
+    s->footer(kSnapshotAbout);
+    s->callback([o, &status] { status = run_snapshot(*o); });
 }
 
 }  // namespace oph::cli

@@ -5,11 +5,13 @@
 #include <cstdio>
 #include <fstream>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/options.hpp"
 #include "app/study/report.hpp"
 
 namespace oph::cli {
@@ -57,57 +59,44 @@ fs::path writable_dir(const std::string& dir) {
     return dir;
 }
 
-}  // namespace
 
-void print_study_help() {
-    std::printf(
-        "usage: op-haptics-cli study --out DIR [--scene S ...] [--quick] [--rounds N]\n"
-        "\n"
-        "What accuracy costs in time. On each scenario (paper-box-press, bunny-poke, bar-sag;\n"
-        "default all three; the scene names paper-box, bunny also work), sweeps n_s = 1..64,\n"
-        "substeps 1..16, the couplings force, constraint and xpbd, and for the bunny 40, 80,\n"
-        "160 and 320 particles; compares each with a converged reference (many substeps,\n"
-        "Richardson-extrapolated in n_s and in the step, double precision); times each physics step as the\n"
-        "median over N interleaved rounds (default 5; --quick: 3).\n"
-        "  --quick   n_s 1, 4, 16; substeps 1, 4, 16; bunny at 80 and 40; lighter references\n"
-        "Writes DIR/study.csv (scenario, coupling, iterations, substeps, particles, projections,\n"
-        "time_us, time_min_us, vertex_rms_mm, vertex_max_mm, force_err_N, residual [m],\n"
-        "reference_residual [m], energy_drift [J], diverged, common_rms_mm, common_max_mm,\n"
-        "common_force_err_N: the particle series against the highest count's reference),\n"
-        "DIR/study.md (the equal-cost answer, the references, every row) and DIR/study.png\n"
-        "(vertex and force error against step time, log scales).\n"
-        "--scene repeats; a scenario named twice runs once. --out is checked before the sweep.\n");
-}
+const char* kStudyAbout =
+    "What accuracy costs in time. On each scenario (paper-box-press, bunny-poke, bar-sag;\n"
+    "default all three; the scene names paper-box, bunny also work), sweeps n_s = 1..64,\n"
+    "substeps 1..16, the couplings force, constraint and xpbd, and for the bunny 40, 80,\n"
+    "160 and 320 particles; compares each with a converged reference (many substeps,\n"
+    "Richardson-extrapolated in n_s and in the step, double precision); times each physics step as the\n"
+    "median over N interleaved rounds (default 5; --quick: 3).\n"
+    "Writes DIR/study.csv (scenario, coupling, iterations, substeps, particles, projections,\n"
+    "time_us, time_min_us, vertex_rms_mm, vertex_max_mm, force_err_N, residual [m],\n"
+    "reference_residual [m], energy_drift [J], diverged, common_rms_mm, common_max_mm,\n"
+    "common_force_err_N: the particle series against the highest count's reference),\n"
+    "DIR/study.md (the equal-cost answer, the references, every row) and DIR/study.png\n"
+    "(vertex and force error against step time, log scales).\n"
+    "--scene repeats; a scenario named twice runs once. --out is checked before the sweep.";
 
-int run_study(int argc, char** argv, int first) {
-    if (wants_help(argc, argv, first)) {
-        print_study_help();
-        return 0;
-    }
-    // --scene may repeat: collect its values, hand the rest to the strict parser
-    std::vector<std::string> scenes;
-    std::vector<char*> rest{argv[0]};
-    for (int i = first; i < argc; ++i) {
-        if (std::string(argv[i]) == "--scene") {
-            if (i + 1 >= argc) throw UsageError("option --scene needs a value");
-            const std::string name = scenario_name(argv[++i]);
-            if (std::find(scenes.begin(), scenes.end(), name) == scenes.end()) scenes.push_back(name);
-        } else {
-            rest.push_back(argv[i]);
-        }
-    }
-    const Args args(static_cast<int>(rest.size()), rest.data(), 1, {"out", "rounds"}, {"quick"});
-    if (!args.has("out")) throw UsageError("--out DIR is required");
-    study::SweepSpec spec = args.flag("quick") ? study::quick_spec() : study::full_spec();
+struct StudyOptions {
+    std::optional<std::string> out;
+    std::vector<std::string> scenes;  ///< scenario names (a scene's name is rewritten to its scenario's)
+    bool quick = false;
+    std::optional<long long> rounds;  ///< default the spec's: 5, or 3 with --quick
+};
+
+int run_study_command(const StudyOptions& o) {
+    if (!o.out) throw UsageError("--out DIR is required");
+    std::vector<std::string> scenes;  // each once, in the order first named
+    for (const std::string& s : o.scenes)
+        if (std::find(scenes.begin(), scenes.end(), s) == scenes.end()) scenes.push_back(s);
+    study::SweepSpec spec = o.quick ? study::quick_spec() : study::full_spec();
     if (!scenes.empty()) spec.scenarios = scenes;
-    spec.timing_rounds = static_cast<int>(args.integer("rounds", spec.timing_rounds, 1, 100));
+    if (o.rounds) spec.timing_rounds = static_cast<int>(*o.rounds);
     if (const std::string p = study::spec_problem(spec); !p.empty()) throw UsageError(p);
-    const fs::path out = writable_dir(args.str("out", ""));
+    const fs::path out = writable_dir(*o.out);
 
     std::string command = "op-haptics-cli study --out " + out.string();
     for (const std::string& s : scenes) command += " --scene " + s;
-    if (args.flag("quick")) command += " --quick";
-    if (args.has("rounds")) command += " --rounds " + args.str("rounds", "");
+    if (o.quick) command += " --quick";
+    if (o.rounds) command += " --rounds " + std::to_string(*o.rounds);
 
     const study::StudyResult result = study::run_study(spec, progress_bar);
     // the table first: a plot that fails to write does not lose the run's numbers
@@ -123,6 +112,23 @@ int run_study(int argc, char** argv, int first) {
                     e.iterations->time_us, e.projections, e.substeps->vertex_rms_mm, e.substeps->time_us);
     std::printf("wrote %s/{study.csv, study.md, study.png}\n", out.string().c_str());
     return 0;
+}
+
+}  // namespace
+
+void add_study(CLI::App& app, int& status) {
+    auto o = std::make_shared<StudyOptions>();
+    CLI::App* s = app.add_subcommand("study", "what accuracy costs in time: 'study --out DIR [--scene S ...] [--quick]'");
+    s->add_option("--out", o->out, "the directory for study.csv, study.md and study.png (required)")->type_name("DIR");
+    s->add_option("--scene", o->scenes, "a scenario, or its scene's name; repeats (default: all three)")
+        ->type_name("S")
+        ->transform(rewritten_by(scenario_name, ""));
+    s->add_flag("--quick", o->quick, "n_s 1, 4, 16; substeps 1, 4, 16; bunny at 80 and 40; lighter references");
+    s->add_option("--rounds", o->rounds, "interleaved timing rounds per configuration (default 5; --quick: 3)")
+        ->type_name("N")
+        ->check(integer_in(1, 100));
+    s->footer(kStudyAbout);
+    s->callback([o, &status] { status = run_study_command(*o); });
 }
 
 }  // namespace oph::cli

@@ -1,32 +1,19 @@
 // `validate`: checks a scene file (syntax, keys, types, ranges, meshes, conflicts) and
 // compiles it without running it.
 #include <cstdio>
+#include <memory>
 #include <string>
 
-#include "app/cli/args.hpp"
 #include "app/cli/commands.hpp"
+#include "app/cli/options.hpp"
 #include "engine/scenes.hpp"
 
 namespace oph::cli {
 
-void print_validate_help() {
-    std::printf(
-        "usage: op-haptics-cli validate --scene NAME|FILE\n"
-        "\n"
-        "Parses and checks a scene (every key, type and range; meshes and trajectory files;\n"
-        "conflicting parameters), builds each object's model, and prints what it holds.\n"
-        "Errors name the file, the line, the key, the value and what was expected.\n"
-        "Exit status: 0 valid, 1 invalid, 2 usage error.\n");
-}
+namespace {
 
-int run_validate(int argc, char** argv, int first) {
-    if (wants_help(argc, argv, first)) {
-        print_validate_help();
-        return 0;
-    }
-    const Args args(argc, argv, first, {"scene"}, {});
-    if (!args.has("scene")) throw UsageError("--scene is required");
-    const Scene scene = find_scene(args.str("scene", ""));
+int run_validate(const std::string& name) {
+    const Scene scene = find_scene(name);
     const std::vector<Model> models = build_models(scene);
     std::printf("%s: valid scene '%s'\n", scene.source_path.c_str(), scene.name.c_str());
     for (std::size_t k = 0; k < models.size(); ++k) {
@@ -45,6 +32,20 @@ int run_validate(int argc, char** argv, int first) {
                 to_string(scene.device.kind), scene.device.trajectory.empty() ? "" : " ",
                 scene.device.trajectory.c_str(), scene.sleep.enabled ? "on" : "off");
     return 0;
+}
+
+}  // namespace
+
+void add_validate(CLI::App& app, int& status) {
+    auto scene = std::make_shared<std::string>();
+    CLI::App* v = app.add_subcommand("validate", "check a scene file without running it");
+    v->add_option("--scene", *scene, "a shipped scene's name or a scene file (.toml)")->type_name("NAME|FILE")->required();
+    v->footer(
+        "Parses and checks a scene (every key, type and range; meshes and trajectory files;\n"
+        "conflicting parameters), builds each object's model, and prints what it holds.\n"
+        "Errors name the file, the line, the key, the value and what was expected.\n"
+        "Exit status: 0 valid, 1 invalid, 2 usage error.");
+    v->callback([scene, &status] { status = run_validate(*scene); });
 }
 
 }  // namespace oph::cli
