@@ -1,51 +1,125 @@
-// The op-haptics-cli executable, run as a user runs it.
+// The op-haptics-cli executable, run as a user runs it. JSON output is read with
+// nlohmann-json: stdout alone must parse as exactly one object.
 #include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "app/cli/json_output.hpp"
 #include "tests/support/cli_runner.hpp"
 
 namespace {
 
+namespace fs = std::filesystem;
+using nlohmann::json;
 using Result = oph::test::CliResult;
 
 Result run(const std::string& args) { return oph::test::run_cli(args); }
 
-std::string last_line(const std::string& s) {
-    std::size_t end = s.find_last_not_of('\n');
-    std::size_t begin = s.rfind('\n', end);
-    return s.substr(begin == std::string::npos ? 0 : begin + 1, end - (begin == std::string::npos ? 0 : begin + 1) + 1);
+// A run with stdout and stderr apart: `out` is stdout alone, `err` stderr.
+struct Split {
+    int status = -1;
+    std::string out, err;
+};
+
+Split run_split(const std::string& args) {
+    const fs::path err = fs::temp_directory_path() / ("oph_test_cli_err_" + std::to_string(::getpid()) + ".txt");
+    Split r;
+    FILE* p = popen((std::string(OPH_CLI_PATH) + " " + args + " 2>" + err.string()).c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf;
+    while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+    const int s = pclose(p);
+    r.status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+    std::ifstream in(err);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    r.err = ss.str();
+    fs::remove(err);
+    return r;
 }
 
-double json_number(const std::string& json, const std::string& key) {
-    const std::size_t k = json.find("\"" + key + "\":");
-    EXPECT_NE(k, std::string::npos) << key << " missing in " << json;
-    if (k == std::string::npos) return std::nan("");
-    return std::stod(json.substr(k + key.size() + 3));
+// stdout parsed by a strict parser: one JSON value and nothing else (json::parse refuses
+// anything after it but whitespace), and that value an object
+json stdout_object(const Split& r) {
+    json j;
+    try {
+        j = json::parse(r.out);
+    } catch (const json::parse_error& e) {
+        ADD_FAILURE() << "stdout is not one JSON value (" << e.what() << "):\n" << r.out;
+        return json::object();
+    }
+    EXPECT_TRUE(j.is_object()) << r.out;
+    return j;
+}
+
+// A shipped scene's file at `path` with its mesh path made absolute (so the copy can live
+// anywhere), `extra_lines` appended and, when given, `new_name` (TOML) as its name.
+std::string scene_copy(const std::string& name, const std::string& path, const std::string& extra_lines = "",
+                       const std::string& new_name = "") {
+    std::ifstream in(std::string(OPH_ASSET_DIR) + "/scenes/" + name + ".toml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string scene = text.str();
+    const std::string rel = "\"../meshes/box.obj\"";
+    if (scene.find(rel) != std::string::npos)
+        scene.replace(scene.find(rel), rel.size(), "\"" + std::string(OPH_ASSET_DIR) + "/meshes/box.obj\"");
+    if (!new_name.empty()) {
+        const std::string key = "name = \"" + name + "\"";
+        EXPECT_NE(scene.find(key), std::string::npos) << scene;
+        if (scene.find(key) != std::string::npos) scene.replace(scene.find(key), key.size(), "name = " + new_name);
+    }
+    std::ofstream(path) << scene << extra_lines;
+    return path;
 }
 
 TEST(Cli, SimulatePaperBoxPrintsJson) {
-    const Result r = run("simulate --scene paper-box --steps 200 --json");
-    ASSERT_EQ(r.status, 0) << r.out;
-    const std::string j = last_line(r.out);
-    EXPECT_EQ(json_number(j, "particles"), 25);
-    EXPECT_EQ(json_number(j, "vertices"), 98);
-    EXPECT_EQ(json_number(j, "steps"), 200);
-    EXPECT_GT(json_number(j, "deform_us"), 0.0);
-    EXPECT_GT(json_number(j, "blend_us"), 0.0);
+    const Split r = run_split("simulate --scene paper-box --steps 200 --json");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    EXPECT_EQ(j.at("scene"), "paper-box");
+    EXPECT_EQ(j.at("particles"), 25);
+    EXPECT_EQ(j.at("vertices"), 98);
+    EXPECT_EQ(j.at("steps"), 200);
+    EXPECT_DOUBLE_EQ(j.at("dt_s").get<double>(), 0.01);
+    EXPECT_GT(j.at("deform_us").get<double>(), 0.0);
+    EXPECT_GT(j.at("blend_us").get<double>(), 0.0);
     // no gravity and no device: the held box stays at rest
-    EXPECT_LT(json_number(j, "max_displacement_m"), 1e-9);
-    EXPECT_NE(j.find("\"finite\":true"), std::string::npos);
-    EXPECT_NE(r.out.find("Deform"), std::string::npos);
+    EXPECT_LT(j.at("max_displacement_m").get<double>(), 1e-9);
+    EXPECT_EQ(j.at("finite"), true);
+    EXPECT_TRUE(j.at("asleep_steps").is_number_integer());
+    EXPECT_FALSE(j.contains("coupling")) << "no device: no haptic fields";
+    // the text for people went to stderr
+    EXPECT_NE(r.err.find("Deform"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("particles 25, vertices 98"), std::string::npos) << r.err;
+}
+
+TEST(Cli, WithoutJsonTheTextIsOnStdout) {
+    const Split r = run_split("simulate --scene paper-box --steps 5");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("median per step: Deform"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find('{'), std::string::npos) << r.out;
+    EXPECT_EQ(r.err, "");
 }
 
 TEST(Cli, DefaultSceneIsTheBunny) {
-    const Result r = run("simulate --steps 20 --json");
-    ASSERT_EQ(r.status, 0) << r.out;
-    EXPECT_NE(last_line(r.out).find("\"scene\":\"bunny\""), std::string::npos);
-    EXPECT_EQ(json_number(last_line(r.out), "particles"), 80);
+    const Split r = run_split("simulate --steps 20 --json");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    EXPECT_EQ(j.at("scene"), "bunny");
+    EXPECT_EQ(j.at("particles"), 80);
+    EXPECT_EQ(j.at("steps"), 20);
 }
 
 TEST(Cli, BadInputIsNamed) {
@@ -56,28 +130,194 @@ TEST(Cli, BadInputIsNamed) {
     r = run("simulate --steps 0");
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.out.find("--steps = '0'"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("expected an integer in [1, 10000000]"), std::string::npos) << r.out;
+    r = run("simulate --steps 1.5");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("--steps = '1.5'"), std::string::npos) << r.out;
     r = run("simulate --stepz 3");
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.out.find("unknown option '--stepz'"), std::string::npos) << r.out;
+    r = run("simulate --k-c 2");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("--k-c = '2': expected a number in [0, 1]"), std::string::npos) << r.out;
+    r = run("simulate --k-c nan");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("--k-c = 'nan'"), std::string::npos) << r.out;
+    r = run("simulate --device joystick --trajectory press");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("--device = 'joystick'"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("'spidar-sim'"), std::string::npos) << r.out;
+    r = run("simulate --steps");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("--steps"), std::string::npos) << r.out;
+    r = run("teapot");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("unknown command 'teapot'"), std::string::npos) << r.out;
     r = run("simulate --help");
     EXPECT_EQ(r.status, 0);
     EXPECT_NE(r.out.find("max_displacement_m"), std::string::npos);
 }
 
+TEST(Cli, EveryCommandHasGeneratedHelp) {
+    for (const char* args : {"--help", "-h", "help"}) {
+        const Result r = run(args);
+        EXPECT_EQ(r.status, 0) << args << ": " << r.out;
+        for (const char* cmd : {"simulate", "validate", "experiment", "snapshot", "study", "device"})
+            EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd << " in " << args << ": " << r.out;
+    }
+    const std::pair<const char*, const char*> cases[] = {
+        {"simulate --help", "--trajectory"},        {"validate --help", "--scene"},
+        {"experiment --help", "--out"},             {"experiment paper --help", "summary.json"},
+        {"snapshot --help", "--max-differing-share"}, {"study --help", "--rounds"},
+        {"device list --help", "--timeout-ms"}};
+    for (const auto& [args, option] : cases) {
+        const Result r = run(args);
+        EXPECT_EQ(r.status, 0) << args << ": " << r.out;
+        EXPECT_NE(r.out.find(option), std::string::npos) << args << ": " << r.out;
+    }
+}
+
 TEST(Cli, SimulateWithAPressRunsTheHapticLoop) {
-    const Result r = run("simulate --scene paper-box --trajectory press --coupling constraint --json");
-    ASSERT_EQ(r.status, 0) << r.out;
-    const std::string j = last_line(r.out);
+    const Split r = run_split("simulate --scene paper-box --trajectory press --coupling constraint --json");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
     for (const char* key : {"haptic_tick_p50_us", "haptic_tick_p99_us", "max_force_N", "max_penetration_m", "pop_through"})
-        EXPECT_NE(j.find(std::string("\"") + key + "\":"), std::string::npos) << key << " in " << j;
-    EXPECT_EQ(json_number(j, "pop_through"), 0);
+        EXPECT_TRUE(j.contains(key)) << key << " in " << j.dump();
+    EXPECT_EQ(j.at("pop_through"), 0);
     // 5 mm into a 2 cm box with k_f = 300 N/m: a real, bounded force
-    EXPECT_GT(json_number(j, "max_force_N"), 0.1);
-    EXPECT_LT(json_number(j, "max_force_N"), 1.5);
-    EXPECT_NE(j.find("\"coupling\":\"constraint\""), std::string::npos);
+    EXPECT_GT(j.at("max_force_N").get<double>(), 0.1);
+    EXPECT_LT(j.at("max_force_N").get<double>(), 1.5);
+    EXPECT_EQ(j.at("coupling"), "constraint");
+    EXPECT_LE(j.at("haptic_tick_p50_us").get<double>(), j.at("haptic_tick_p99_us").get<double>());
+    EXPECT_EQ(j.at("finite"), true);
     const Result bad = run("simulate --scene paper-box --trajectory press --coupling springy");
     EXPECT_EQ(bad.status, 2);
     EXPECT_NE(bad.out.find("--coupling = 'springy'"), std::string::npos) << bad.out;
+    EXPECT_NE(bad.out.find("expected force, constraint or xpbd"), std::string::npos) << bad.out;
+}
+
+// The real-time run prints its loops' figures too: with --json they go to stderr, and stdout
+// holds the one object.
+TEST(Cli, SimulateRealtimeJsonIsOneObject) {
+    const Split r = run_split("simulate --scene paper-box --trajectory press --realtime --json");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    EXPECT_EQ(j.at("scene"), "paper-box");
+    EXPECT_GT(j.at("haptic_ticks").get<long>(), 1000);
+    EXPECT_GT(j.at("physics_steps").get<long>(), 10);
+    EXPECT_TRUE(j.at("realtime_granted").is_boolean());
+    for (const char* key : {"haptic_period_mean_us", "haptic_period_p50_us", "haptic_period_p99_us",
+                            "haptic_period_max_us", "haptic_tick_p50_us", "haptic_tick_p99_us", "max_force_N"})
+        EXPECT_TRUE(j.at(key).is_number()) << key << " in " << j.dump();
+    EXPECT_LE(j.at("haptic_period_p50_us").get<double>(), j.at("haptic_period_max_us").get<double>());
+    EXPECT_TRUE(j.at("overruns").is_number_unsigned());
+    EXPECT_EQ(j.at("coupling"), "constraint");
+    EXPECT_NE(r.err.find("real time: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("haptic loop: "), std::string::npos) << r.err;
+}
+
+// The simulated SPIDAR-G6 adds its line for people (stderr) and its fields (the object).
+TEST(Cli, SimulateSpidarSimJsonIsOneObject) {
+    const Split r = run_split("simulate --scene paper-box --device spidar-sim --trajectory press --steps 20 --json");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    EXPECT_EQ(j.at("spidar_frame"), "X5");
+    EXPECT_EQ(j.at("spidar_needs_calibration"), false);
+    EXPECT_TRUE(j.at("spidar_infeasible_ticks").is_number_unsigned());
+    EXPECT_NE(r.err.find("SPIDAR-G6 X5"), std::string::npos) << r.err;
+}
+
+// A scene name with a quote and a backslash: the library escapes them, the output parses and
+// gives the name back.
+TEST(Cli, SceneNamesAreEscaped) {
+    const std::string file =
+        scene_copy("paper-box", (fs::temp_directory_path() / ("oph_test_quoted_" + std::to_string(::getpid()) + ".toml")).string(),
+                   "", "\"a\\\"b\\\\c\"");
+    const Split r = run_split("simulate --scene " + file + " --steps 3 --json");
+    fs::remove(file);
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    EXPECT_EQ(j.at("scene"), "a\"b\\c");
+    EXPECT_NE(r.out.find(R"("scene":"a\"b\\c")"), std::string::npos) << r.out;
+}
+
+// A figure that is not finite is null, and the object still parses: gravity of 1e308 m/s^2
+// moves the box so far in one step that its largest displacement from rest overflows.
+TEST(Cli, ANonFiniteFigureIsNull) {
+    const std::string file = scene_copy(
+        "paper-box", (fs::temp_directory_path() / ("oph_test_overflow_" + std::to_string(::getpid()) + ".toml")).string(),
+        "\n[effects.gravity]\nacceleration_mps2 = [0.0, -1e308, 0.0]\n");
+    const Split r = run_split("simulate --scene " + file + " --steps 1 --json");
+    fs::remove(file);
+    const json j = stdout_object(r);
+    ASSERT_TRUE(j.contains("max_displacement_m")) << r.out << r.err;
+    EXPECT_TRUE(j.at("max_displacement_m").is_null()) << r.out;
+    EXPECT_NE(r.out.find("\"max_displacement_m\":null"), std::string::npos) << r.out;
+    EXPECT_TRUE(j.at("deform_us").is_number()) << r.out;
+    EXPECT_EQ(r.status, j.at("finite").get<bool>() ? 0 : 1) << r.err;
+    EXPECT_NE(r.err.find("max displacement from rest inf m"), std::string::npos) << r.err;
+}
+
+TEST(CliJson, NonFiniteNumbersAreNull) {
+    using oph::cli::json_number;
+    EXPECT_TRUE(json_number(std::numeric_limits<double>::quiet_NaN()).is_null());
+    EXPECT_TRUE(json_number(std::numeric_limits<double>::infinity()).is_null());
+    EXPECT_TRUE(json_number(-std::numeric_limits<double>::infinity()).is_null());
+    EXPECT_EQ(json_number(1.5), 1.5);
+    EXPECT_EQ(json_number(-0.0).get<double>(), 0.0);
+    EXPECT_EQ(json_number(1e-300).get<double>(), 1e-300);
+    oph::cli::Json j;
+    j["nan"] = json_number(std::nan(""));
+    j["x"] = json_number(0.25);
+    j["name"] = "a\"b\\c\n";
+    const std::string text = oph::cli::json_text(j);
+    EXPECT_EQ(text, R"({"nan":null,"x":0.25,"name":"a\"b\\c\n"})");
+    EXPECT_EQ(json::parse(text).at("name"), "a\"b\\c\n");
+    // bytes that are not UTF-8 do not make the output fail: they become U+FFFD
+    oph::cli::Json bad;
+    bad["scene"] = std::string("caf\xe9");
+    EXPECT_NO_THROW(json::parse(oph::cli::json_text(bad)));
+}
+
+// The paper's evaluation writes summary.json as one object a strict parser reads: three
+// identification rows for the published k_f, and both couplings of tests 1 and 2.
+TEST(Cli, ExperimentPaperWritesOneJsonObject) {
+    const fs::path dir = fs::temp_directory_path() / ("oph_test_experiment_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Result r = run("experiment paper --out " + dir.string());
+    ASSERT_EQ(r.status, 0) << r.out;
+    std::ifstream in(dir / "summary.json");
+    json j;
+    ASSERT_NO_THROW(j = json::parse(in)) << "summary.json does not parse";
+    fs::remove_all(dir);
+    ASSERT_TRUE(j.is_object());
+    ASSERT_EQ(j.at("identification").size(), 3u);
+    const double kf[3] = {100.0, 200.0, 300.0}, kc[3] = {0.075, 0.15, 0.225};
+    for (int k = 0; k < 3; ++k) {
+        const json& id = j.at("identification")[static_cast<std::size_t>(k)];
+        EXPECT_EQ(id.at("k_f"), kf[k]);
+        EXPECT_EQ(id.at("paper_k_c"), kc[k]);
+        EXPECT_TRUE(id.at("converged").is_boolean());
+        EXPECT_TRUE(id.at("saturated").is_boolean());
+        for (const char* key : {"k_c", "h_f_m", "h_c_m", "force_static_N", "h_f_dynamic_m", "object_stiffness_N_per_m",
+                                "paper_implied_stiffness_N_per_m"})
+            EXPECT_TRUE(id.at(key).is_number() || id.at(key).is_null()) << key << ": " << id.dump();
+    }
+    const json& runs = j.at("runs");
+    ASSERT_EQ(runs.size(), 12u);
+    int test1 = 0, force = 0;
+    for (const json& run : runs) {
+        test1 += run.at("test") == "test1";
+        force += run.at("coupling") == "force";
+        EXPECT_TRUE(run.at("coupling") == "force" || run.at("coupling") == "constraint") << run.dump();
+        EXPECT_TRUE(run.at("pop_through").is_number_integer()) << run.dump();
+        for (const char* key : {"k_f", "k_c", "stiffness", "p2p_force_N", "zeta", "passivity_J", "max_penetration_m"})
+            EXPECT_TRUE(run.at(key).is_number() || run.at(key).is_null()) << key << ": " << run.dump();
+    }
+    EXPECT_EQ(test1, 6);
+    EXPECT_EQ(force, 6);
+    EXPECT_EQ(runs.back().at("test"), "test2");
+    EXPECT_EQ(runs.back().at("k_f"), 300.0);
 }
 
 TEST(Cli, ValidateNamesTheProblem) {
@@ -87,6 +327,9 @@ TEST(Cli, ValidateNamesTheProblem) {
     r = run("validate --scene /nonexistent/x.toml");
     EXPECT_EQ(r.status, 1);
     EXPECT_NE(r.out.find("/nonexistent/x.toml: scene file not found"), std::string::npos) << r.out;
+    r = run("validate");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.out.find("--scene is required"), std::string::npos) << r.out;
 }
 
 TEST(Cli, MissingAssetDirectoryIsReported) {

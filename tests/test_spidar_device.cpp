@@ -9,9 +9,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include <nlohmann/json.hpp>
 
 #include "engine/scenes.hpp"
 #include "engine/world.hpp"
@@ -477,33 +480,39 @@ std::string run_cli(const std::string& args, int& status) {
     return r.out;
 }
 
-double json_value(const std::string& out, const std::string& key) {
-    const std::size_t k = out.rfind("\"" + key + "\":");
-    if (k == std::string::npos) return std::nan("");
-    return std::stod(out.substr(k + key.size() + 3));
+// The JSON object of a --json run, from its stdout and stderr together: the one line that
+// starts with '{' (stdout holds only that line; the text for people goes to stderr).
+nlohmann::json json_line(const std::string& out) {
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);)
+        if (line.rfind('{', 0) == 0) return nlohmann::json::parse(line);
+    ADD_FAILURE() << "no JSON line in " << out;
+    return nlohmann::json::object();
 }
 
 TEST(SpidarCli, SimulateRunsTheWholeChainAndReportsIt) {
     int status = -1;
     const std::string out = run_cli("simulate --scene paper-box --device spidar-sim --trajectory press --json", status);
     ASSERT_EQ(status, 0) << out;
-    EXPECT_NE(out.find("\"spidar_frame\":\"X5\""), std::string::npos) << out;
-    const double pose = json_value(out, "spidar_pose_error_m"), wrench = json_value(out, "spidar_wrench_error_N");
-    const double p99 = json_value(out, "spidar_tick_p99_us");
+    const nlohmann::json j = json_line(out);
+    EXPECT_EQ(j.value("spidar_frame", ""), "X5") << out;
+    const double pose = j.value("spidar_pose_error_m", -1.0), wrench = j.value("spidar_wrench_error_N", -1.0);
+    const double p99 = j.value("spidar_tick_p99_us", -1.0);
     EXPECT_GT(pose, 0.0) << out;  // quantisation shows
     EXPECT_LT(pose, 1e-4) << out;
+    EXPECT_GE(wrench, 0.0) << out;
     EXPECT_LT(wrench, 1e-6) << out;
     EXPECT_GT(p99, 0.0) << out;
-    EXPECT_EQ(json_value(out, "spidar_infeasible_ticks"), 0.0) << out;
-    EXPECT_EQ(json_value(out, "pop_through"), 0.0) << out;
+    EXPECT_EQ(j.value("spidar_infeasible_ticks", -1), 0) << out;
+    EXPECT_EQ(j.value("pop_through", -1), 0) << out;
     // the exchange (the simulated frame's step) on its own, and the safety counters
-    EXPECT_GT(json_value(out, "spidar_exchange_p99_us"), 0.0) << out;
+    EXPECT_GT(j.value("spidar_exchange_p99_us", -1.0), 0.0) << out;
     // (a 0.65 N press changes slower than 2000 N/s and stays below the clamp: no event)
     for (const char* key : {"spidar_pose_non_finite", "spidar_nan_guard_events", "spidar_force_clamped_ticks",
                             "spidar_rate_limited_ticks", "spidar_slack_events", "spidar_dropped_replies",
                             "spidar_resyncs", "spidar_reconnects"})
-        EXPECT_EQ(json_value(out, key), 0.0) << key << ": " << out;
-    EXPECT_NE(out.find("\"spidar_needs_calibration\":false"), std::string::npos) << out;
+        EXPECT_EQ(j.value(key, -1), 0) << key << ": " << out;
+    EXPECT_EQ(j.value("spidar_needs_calibration", true), false) << out;
     const std::string bad = run_cli("simulate --scene paper-box --device spidar --trajectory press", status);
     EXPECT_EQ(status, 1);  // no board on this machine: a clear error, not a crash
     EXPECT_NE(bad.find("device 'spidar'"), std::string::npos) << bad;
