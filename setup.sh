@@ -16,6 +16,8 @@ packages=(
   libstb-dev             # PNG reading and writing (stb_image, stb_image_write)
   libgtest-dev           # GoogleTest
   libbenchmark-dev       # Google Benchmark
+  libcli11-dev           # CLI11: both programs' command lines (subcommands, checked options, --help)
+  nlohmann-json3-dev     # nlohmann-json: the commands' JSON output, and the tests that parse it
 )
 
 missing=()

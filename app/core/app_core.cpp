@@ -141,7 +141,7 @@ void AppCore::load(const AppParams& p) {
                              std::to_string(kMaxParticles) + "]");
         scene.objects.front().placement.particles = p.particles;
     }
-    auto world = std::make_unique<World>(make_world(scene, true));
+    auto world = std::make_unique<World>(haptics::make_haptic_world(scene, true));
     set_solver(world->objects.front(), p.solver);  // validated: ModelError names the field
     const Model& m = world->objects.front().model;
     const Vec3 home = haptics::top_of(m) + Vec3(0.0, kHomeClearance_m, 0.0);

@@ -10,7 +10,7 @@ namespace oph::haptics {
 PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec) {
     haptics::HapticScene s = scene;
     for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
-    World world = make_world(s, true);
+    World world = make_haptic_world(s, true);
     const Vec3 top = top_of(world.objects.front().model);
     DeviceCapabilities caps;
     caps.name = "press";
@@ -46,7 +46,7 @@ PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec) {
 Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec& spec, const EquilibriumSettings& es) {
     haptics::HapticScene s = scene;
     for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
-    World world = make_world(s, true);
+    World world = make_haptic_world(s, true);
     const Vec3 top = top_of(world.objects.front().model);
     // the device comes down from above (so the proxy meets the surface from outside) and
     // is then held at the press depth

@@ -94,7 +94,7 @@ Vec3 press_point(const Scenario& sc, const Model& m) {
 
 Trace run_config(const Scenario& sc, const Config& c) {
     const haptics::HapticScene scene = configured_scene(sc, c);
-    World world = make_world(scene, true);
+    World world = haptics::make_haptic_world(scene, true);
     Trace trace;
     Recorder rec{sc, trace};
     WorldObject& o = world.objects.front();
