@@ -173,6 +173,12 @@ if(OPH_BUILD_TESTS)
     set_tests_properties(golden.${name} PROPERTIES TIMEOUT 120)
   endforeach()
 
+  # install: the installed programs find the installed assets from anywhere
+  add_test(NAME install.RunsFromAnotherDirectory
+    COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DPREFIX=${CMAKE_BINARY_DIR}/install-check
+      -P ${CMAKE_SOURCE_DIR}/tests/install_check.cmake)
+  set_tests_properties(install.RunsFromAnotherDirectory PROPERTIES TIMEOUT 120)
+
   # layering: each probe is a source that includes one header through one module's include
   # path. The allowed ones must compile and the wrong-way ones must fail (WILL_FAIL).
   # tests/layering/probe.cpp includes OPH_PROBE_HEADER.

@@ -54,22 +54,9 @@ void range_of(std::initializer_list<const Series*> series, float& lo, float& hi)
 
 const int kRates[] = {50, 100, 200, 500, 1000};
 
-}  // namespace
-
-void draw_panel(AppCore& core, PanelState& st) {
-    const ImGuiViewport* vp = ImGui::GetMainViewport();
-    ImGui::SetNextWindowPos(vp->Pos);
-    ImGui::SetNextWindowSize(ImVec2(st.width_px, vp->Size.y));
-    ImGui::Begin("op-haptics", nullptr,
-                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-                     ImGuiWindowFlags_NoSavedSettings);
-    ImGui::PushItemWidth(-150.0f);
-    // a tight layout so everything down to the haptic-rate plot fits 800 px (1280x800)
-    ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(6.0f, 2.0f));
-    ImGui::PushStyleVar(ImGuiStyleVar_FramePadding, ImVec2(4.0f, 1.0f));
-    AppParams p = core.params();
-
-    // ---- scene ----
+// the "Scene" header
+void scene_section(AppCore& core, PanelState& st) {
+    const AppParams p = core.params();
     if (ImGui::CollapsingHeader("Scene", ImGuiTreeNodeFlags_DefaultOpen)) {
         int current = -1;
         for (std::size_t i = 0; i < st.scenes.size(); ++i)
@@ -99,9 +86,11 @@ void draw_panel(AppCore& core, PanelState& st) {
         ImGui::EndDisabled();
         ImGui::Text("t = %.2f s, %ld physics steps", core.time_s(), core.physics_steps());
     }
-    p = core.params();
+}
 
-    // ---- device ----
+// the "Device" header
+void device_section(AppCore& core, PanelState& st) {
+    const AppParams p = core.params();
     if (ImGui::CollapsingHeader("Device", ImGuiTreeNodeFlags_DefaultOpen)) {
         const std::vector<haptics::DeviceKindInfo>& kinds = haptics::device_table();
         const haptics::DeviceKindInfo* current = haptics::find_device_kind(p.device);
@@ -134,9 +123,11 @@ void draw_panel(AppCore& core, PanelState& st) {
         }
         ImGui::Text("%s", core.device_capabilities().name.c_str());
     }
-    p = core.params();
+}
 
-    // ---- coupling ----
+// the "Coupling" header
+void coupling_section(AppCore& core, PanelState& st) {
+    const AppParams p = core.params();
     if (ImGui::CollapsingHeader("Coupling", ImGuiTreeNodeFlags_DefaultOpen)) {
         AppParams q = p;
         bool c = false;
@@ -168,9 +159,11 @@ void draw_panel(AppCore& core, PanelState& st) {
             change(core, st, q);
         }
     }
-    p = core.params();
+}
 
-    // ---- model ----
+// the "Model" header
+void model_section(AppCore& core, PanelState& st) {
+    const AppParams p = core.params();
     if (ImGui::CollapsingHeader("Model", ImGuiTreeNodeFlags_DefaultOpen)) {
         AppParams q = p;
         bool c = slider("stiffness k", q.solver.stiffness, 0.0, 1.0, "%.3f");
@@ -224,8 +217,10 @@ void draw_panel(AppCore& core, PanelState& st) {
             ImGui::Text("vertex err rms %.2g, max %.2g mm", a->vertex_rms_mm, a->vertex_max_mm);
         }
     }
+}
 
-    // ---- view ----
+// the "View" header
+void view_section(PanelState& st) {
     if (ImGui::CollapsingHeader("View")) {  // closed at start: room for the plots
         render::ShowFlags& s = st.show;
         ImGui::Checkbox("surface", &s.surface);
@@ -242,8 +237,10 @@ void draw_panel(AppCore& core, PanelState& st) {
         ImGui::Checkbox("strings", &s.strings);
         if (st.frame_ms > 0.0) ImGui::Text("frame %.1f ms (scene %.2f ms)", st.frame_ms, st.render_ms);
     }
+}
 
-    // ---- plots ----
+// the "Plots" header
+void plots_section(AppCore& core) {
     if (ImGui::CollapsingHeader("Plots", ImGuiTreeNodeFlags_DefaultOpen)) {
         const Plots& pl = core.plots();
         float lo, hi;
@@ -278,6 +275,27 @@ void draw_panel(AppCore& core, PanelState& st) {
         else if (core.runtime() == Runtime::Lockstep)
             ImGui::TextDisabled("haptic: lockstep (1 kHz simulated)");
     }
+}
+
+}  // namespace
+
+void draw_panel(AppCore& core, PanelState& st) {
+    const ImGuiViewport* vp = ImGui::GetMainViewport();
+    ImGui::SetNextWindowPos(vp->Pos);
+    ImGui::SetNextWindowSize(ImVec2(st.width_px, vp->Size.y));
+    ImGui::Begin("op-haptics", nullptr,
+                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                     ImGuiWindowFlags_NoSavedSettings);
+    ImGui::PushItemWidth(-150.0f);
+    // a tight layout so everything down to the haptic-rate plot fits 800 px (1280x800)
+    ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(6.0f, 2.0f));
+    ImGui::PushStyleVar(ImGuiStyleVar_FramePadding, ImVec2(4.0f, 1.0f));
+    scene_section(core, st);
+    device_section(core, st);
+    coupling_section(core, st);
+    model_section(core, st);
+    view_section(st);
+    plots_section(core);
     if (!st.last_error.empty()) ImGui::TextColored(ImVec4(0.85f, 0.1f, 0.1f, 1.0f), "%s", st.last_error.c_str());
     ImGui::PopStyleVar(2);
     ImGui::PopItemWidth();

@@ -1,5 +1,7 @@
 #include "app/study/accuracy_probe.hpp"
 
+#include "haptics/rt/stats.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
@@ -80,8 +82,7 @@ AccuracyEstimate AccuracyProbe::measure(const Model& model, const State& state, 
     e.in_contact = coupled(contact);
     std::vector<double> times;
     for (int r = 0; r < settings_.timing_repeats; ++r) times.push_back(step_copy(live_, model, state, live, contact));
-    std::nth_element(times.begin(), times.begin() + static_cast<long>(times.size() / 2), times.end());
-    e.step_time_us = times[times.size() / 2];
+    e.step_time_us = haptics::percentile(times, 0.5);  // the project's one definition (haptics/rt/stats.hpp)
 
     SolverSettings ref = live;
     ref.iterations = settings_.reference_iterations;

@@ -1,5 +1,7 @@
 #include "app/study/sweep.hpp"
 
+#include "haptics/rt/stats.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -164,11 +166,7 @@ double mean(const std::vector<double>& v) {
     return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
 }
 
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const std::size_t n = v.size();
-    return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+double median(const std::vector<double>& v) { return haptics::percentile(v, 0.5); }  // haptics/rt/stats.hpp
 
 std::string describe(const Config& c) {
     std::ostringstream o;

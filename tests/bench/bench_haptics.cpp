@@ -14,6 +14,7 @@
 #include "engine/mesh.hpp"
 #include "haptics/proxy/bvh.hpp"
 #include "haptics/proxy/proxy.hpp"
+#include "haptics/rt/stats.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -75,10 +76,10 @@ void run_tick(benchmark::State& st, const char* file) {
         iterations += b.proxy.last_iterations();
     }
     std::sort(us.begin(), us.end());
-    st.counters["p50_us"] = us[n / 2];
-    st.counters["p99_us"] = us[n * 99 / 100];
+    st.counters["p50_us"] = haptics::percentile_sorted(us, 0.50);
+    st.counters["p99_us"] = haptics::percentile_sorted(us, 0.99);
     st.counters["max_us"] = us[n - 1];
-    st.counters["p90_us"] = us[n * 9 / 10];
+    st.counters["p90_us"] = haptics::percentile_sorted(us, 0.90);
     st.counters["contact"] = static_cast<double>(in_contact) / n;
     st.counters["iterations"] = static_cast<double>(iterations) / n;
     st.counters["triangles"] = static_cast<double>(b.mesh.triangles.size());

@@ -12,6 +12,7 @@
 #include "engine/scenes.hpp"
 #include "haptics/session/session.hpp"
 #include "haptics/devices/trajectory_device.hpp"
+#include "haptics/rt/stats.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -46,8 +47,8 @@ void BM_HapticSessionTickBunny(benchmark::State& st) {
     }
     std::sort(us.begin(), us.end());
     const std::size_t n = us.size();
-    st.counters["p50_us"] = n ? us[n / 2] : 0.0;
-    st.counters["p99_us"] = n ? us[n * 99 / 100] : 0.0;
+    st.counters["p50_us"] = n ? haptics::percentile_sorted(us, 0.50) : 0.0;
+    st.counters["p99_us"] = n ? haptics::percentile_sorted(us, 0.99) : 0.0;
     st.counters["max_us"] = n ? us[n - 1] : 0.0;
     st.counters["contact"] = n ? static_cast<double>(in_contact) / static_cast<double>(st.iterations()) : 0.0;
 }

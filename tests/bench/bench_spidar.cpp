@@ -13,6 +13,7 @@
 
 #include "haptics/devices/spidar/spidar_device.hpp"
 #include "haptics/devices/spidar/spidar_sim.hpp"
+#include "haptics/rt/stats.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -68,8 +69,8 @@ void tail(benchmark::State& st, Tick&& tick) {
         us[static_cast<std::size_t>(i)] = std::chrono::duration<double, std::micro>(t1 - t0).count();
     }
     std::sort(us.begin(), us.end());
-    st.counters["p50_us"] = us[n / 2];
-    st.counters["p99_us"] = us[n * 99 / 100];
+    st.counters["p50_us"] = haptics::percentile_sorted(us, 0.50);
+    st.counters["p99_us"] = haptics::percentile_sorted(us, 0.99);
     st.counters["max_us"] = us[n - 1];
 }
 

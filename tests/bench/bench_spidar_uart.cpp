@@ -13,6 +13,7 @@
 
 #include "tests/support/spidar_board_emulator.hpp"
 #include "haptics/devices/spidar/uart/spidar_uart.hpp"
+#include "haptics/rt/stats.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -36,8 +37,8 @@ void BM_SpidarUartExchangeOnPty(benchmark::State& state) {
     }
     std::sort(us.begin(), us.end());
     if (!us.empty()) {
-        state.counters["median_us"] = us[us.size() / 2];
-        state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+        state.counters["median_us"] = haptics::percentile_sorted(us, 0.50);
+        state.counters["p99_us"] = haptics::percentile_sorted(us, 0.99);
     }
     state.counters["dropped"] = static_cast<double>(d.stats().dropped_replies);
     state.counters["resyncs"] = static_cast<double>(d.stats().resyncs);
