@@ -222,7 +222,8 @@ void read_sleep(TableReader& r, SleepDesc& s) {
 }  // namespace
 
 Scene load_scene_file(const std::string& path) {
-    const toml::table root = parse_toml_file(path, "scene");
+    const auto document = std::make_shared<const toml::table>(parse_toml_file(path, "scene"));
+    const toml::table& root = *document;
     const fs::path dir = fs::path(path).parent_path();
     TableReader top(root, "", path);
     Scene scene;
@@ -259,10 +260,11 @@ Scene load_scene_file(const std::string& path) {
             t && std::find(engine_scene_tables().begin(), engine_scene_tables().end(), std::string(k.str())) ==
                      engine_scene_tables().end()) {
             top.table(std::string(k.str()));  // marks it read
-            scene.foreign_tables.emplace_back(std::string(k.str()), *t);
+            scene.foreign_tables.emplace_back(std::string(k.str()), t);
         }
     top.finish();
     if (scene.objects.empty()) throw SceneError(path + ": a scene needs at least one [[object]]");
+    scene.document = document;
     return scene;
 }
 

@@ -3,6 +3,7 @@
 // files (docs/scenes.md lists every key); the shipped ones live in assets/scenes/.
 #pragma once
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,8 +31,10 @@ struct Scene {
     SleepDesc sleep;
     /// The top-level tables the engine does not read ([coupling], [device], [record]: the
     /// haptic layer's, haptics/scene/haptic_scene.hpp), kept with their source lines for the
-    /// layer that owns them. That layer reports the ones nobody claims.
-    std::vector<std::pair<std::string, toml::table>> foreign_tables;
+    /// layer that owns them. That layer reports the ones nobody claims. The tables point into
+    /// `document`, the parsed file, which every copy of the scene shares.
+    std::vector<std::pair<std::string, const toml::table*>> foreign_tables;
+    std::shared_ptr<const toml::table> document;
 };
 
 /// The top-level tables the engine reads: scene, solver, effects, object, sleep.

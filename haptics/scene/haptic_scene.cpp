@@ -43,7 +43,7 @@ HapticScene load_haptic_scene(const std::string& path) {
     static_cast<Scene&>(s) = load_scene_file(path);
     const std::string dir = std::filesystem::path(path).parent_path().string();
     for (const auto& [key, table] : s.foreign_tables) {
-        TableReader r(table, key, path);
+        TableReader r(*table, key, path);
         if (key == "coupling")
             s.coupling = read_coupling_table(r);
         else if (key == "device")
@@ -51,7 +51,7 @@ HapticScene load_haptic_scene(const std::string& path) {
         else if (key == "record")
             s.record = read_record_table(r);
         else
-            refuse_table(path, key, table);
+            refuse_table(path, key, *table);
     }
     if (s.coupling.kind != CouplingDesc::Kind::None && s.device.none())
         throw SceneError(path + ": coupling.kind = '" + to_string(s.coupling.kind) +

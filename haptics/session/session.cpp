@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace oph::haptics {
 
@@ -45,6 +46,10 @@ std::string session_problem(const SessionSettings& s, const World& world) {
         return o.str();
     }
     const CouplingDesc& c = s.coupling;
+    if (!(s.max_device_speed_mps > 0.0 && s.max_device_speed_mps <= 1e3)) {
+        o << "max_device_speed_mps = " << s.max_device_speed_mps << ": must be in (0, 1000] m/s";
+        return o.str();
+    }
     if (!(c.k_f_N_per_m > 0.0)) return "coupling.k_f_N_per_m must be > 0";
     if (!(c.k_c >= 0.0 && c.k_c <= 1.0)) return "coupling.k_c must be in [0, 1]";
     if (!(c.max_force_N > 0.0)) return "coupling.max_force_N must be > 0";
@@ -82,6 +87,9 @@ HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings
       watchdog_(watchdog_for(model), 0.0),
       last_step_(first_surface.step) {
     const DeviceSample first = device_.read(0.0);
+    if (!first.position_m.allFinite())  // nothing to hold yet: refuse to start rather than spread a NaN
+        throw std::invalid_argument("session: the first reading of device '" + device_.capabilities().name +
+                                    "' is not finite");
     device_m_ = previous_device_m_ = first.position_m;
     proxy_.reset(first.position_m);
     previous_proxy_m_ = first.position_m;
@@ -94,15 +102,24 @@ void HapticSide::set_coupling(const CouplingDesc& coupling) {
     proxy_.reset(at);
 }
 
+bool HapticSide::plausible(const Vec3& p, double t) const {
+    if (!p.allFinite()) return false;
+    const double reach_m = settings_.max_device_speed_mps * std::max(t - accepted_time_s_, 0.0) + 1e-4;  // + 0.1 mm
+    return (p - device_m_).squaredNorm() <= reach_m * reach_m;
+}
+
 TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessage& msg) {
     const auto t0 = std::chrono::steady_clock::now();
     // the velocities over the time since the last tick (a late tick must not inflate the
     // damper's term); the nominal period for the first tick or a clock that did not advance
     const double h = t > previous_time_s_ ? t - previous_time_s_ : 1.0 / settings_.haptic_rate_hz;
     const DeviceSample s = device_.read(t);
-    if (s.valid) {
+    const bool rejected = s.valid && !plausible(s.position_m, t);
+    if (rejected) ++rejected_readings_;
+    if (s.valid && !rejected) {
         device_m_ = s.position_m;
-        device_orientation_ = s.orientation;
+        device_orientation_ = s.orientation.coeffs().allFinite() ? s.orientation : device_orientation_;
+        accepted_time_s_ = t;
     }
     proxy_.update(surf.positions_m, surf.normals, model_.rest_surface.triangles, surf.bvh, device_m_);
     const Vec3 l = proxy_.position();
@@ -134,6 +151,7 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     r.proxy_m = l;
     r.force_N = force_N_;
     r.force_gain = gain;
+    r.reading_rejected = rejected;
     r.contact = msg.contact;
     r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
     int particle = -1;

@@ -35,6 +35,9 @@ struct TickRecord {
     double compute_us = 0.0;          ///< this tick's compute time
     Quat device_orientation = Quat::Identity();  ///< the grip's pose (6-DOF devices; the app draws strings)
     double force_gain = 1.0;          ///< the physics watchdog's gain on the force (haptics/session/watchdog.hpp)
+    /// This tick's device reading was refused (not finite, or farther from the last accepted
+    /// one than a hand can move in the time between): the last accepted reading was held.
+    bool reading_rejected = false;
 };
 
 /// One physics step, timed by phase (the paper's Fig. 8 breakdown).
@@ -49,6 +52,11 @@ struct SessionSettings {
     CouplingDesc coupling;
     double haptic_rate_hz = 1000.0;
     int object = 0;                   ///< which object of the world is touched
+    /// The fastest a hand moves the grip (m/s): a reading farther from the last accepted one
+    /// than this speed times the time since is refused and the last accepted one held, so a
+    /// glitch of one or a few ticks never reaches the coupling; a real move is accepted as
+    /// soon as that time has passed (a 5 cm jump after 5 ms). Human hands stay below ~3 m/s.
+    double max_device_speed_mps = 10.0;
 };
 
 /// Physics side -> haptic side, every physics step. Sized once; copying it into a slot of
@@ -80,8 +88,12 @@ public:
     /// stops publishing, the force ramps to zero (timeout max(20 ms, 1.5 physics steps), then
     /// 25 ms) and back when it resumes.
     const Watchdog& watchdog() const { return watchdog_; }
+    /// Device readings refused so far (not finite, or an impossible jump).
+    long rejected_readings() const { return rejected_readings_; }
 
 private:
+    /// Whether `p` (m) can be the grip `t` (s) after the last accepted reading.
+    bool plausible(const Vec3& p, double t) const;
     const Model& model_;
     Device& device_;
     SessionSettings settings_;
@@ -94,6 +106,8 @@ private:
     Vec3 previous_proxy_m_ = Vec3::Zero();
     Vec3 previous_device_m_ = Vec3::Zero();
     double previous_time_s_ = 0.0;    ///< time of the last tick (s): the velocities' interval
+    double accepted_time_s_ = 0.0;    ///< time of the last accepted device reading (s)
+    long rejected_readings_ = 0;
 };
 
 class PhysicsSide {
