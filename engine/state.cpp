@@ -12,14 +12,14 @@ State make_rest_state(const Model& model) {
     s.velocity_mps.assign(n, Vec3::Zero());
     s.orientation = model.rest_orientation;
     s.angular_velocity.assign(n, Vec3::Zero());
-    s.predicted_m = s.position_m;
-    s.predicted_orientation = s.orientation;
     s.group_rotation.assign(static_cast<std::size_t>(model.num_groups()), Quat::Identity());
     return s;
 }
 
 void Workspace::resize_for(const Model& model) {
     const auto n = static_cast<std::size_t>(model.num_particles());
+    predicted.position_m = model.rest_position_m;
+    predicted.orientation = model.rest_orientation;
     goal_sum_m.assign(n, Vec3::Zero());
     moment.assign(n, Mat3::Zero());
 }

@@ -1,5 +1,6 @@
-// Everything that changes while stepping. Copying a State gives a snapshot; two equal
-// States step to bit-identical results (there is no hidden state elsewhere).
+// Everything that persists from step to step. Copying a State gives a snapshot; two equal
+// States step to bit-identical results (there is no hidden state elsewhere: what a step
+// needs only while it runs, the predicted configuration among it, is its Workspace).
 #pragma once
 
 #include <cstdint>
@@ -14,8 +15,6 @@ struct State {
     std::vector<Vec3> velocity_mps;      ///< v_i
     std::vector<Quat> orientation;       ///< q_i
     std::vector<Vec3> angular_velocity;  ///< ω_i (rad/s, world frame)
-    std::vector<Vec3> predicted_m;       ///< p_i, valid inside a step
-    std::vector<Quat> predicted_orientation;  ///< q_i*, valid inside a step
     std::vector<Quat> group_rotation;    ///< R_G per group: warm start of the extraction
     double time_s = 0.0;
     std::uint64_t steps = 0;
@@ -24,8 +23,18 @@ struct State {
 /// The rest configuration at rest.
 State make_rest_state(const Model& model);
 
+/// The predicted configuration of a step (method.md section 1): p_i = x_i + h v_i and
+/// q_i* = exp(h ω_i) ⊗ q_i, moved by every projection, then integrated into the State.
+/// Valid only inside a step; every step overwrites it before reading it.
+struct Predicted {
+    std::vector<Vec3> position_m;   ///< p_i
+    std::vector<Quat> orientation;  ///< q_i*
+};
+
 /// Scratch memory of the step, sized once for a model (no allocation while stepping).
+/// Its contents never carry from one step to the next.
 struct Workspace {
+    Predicted predicted;           ///< p_i and q_i* (at rest after resize_for)
     std::vector<Vec3> goal_sum_m;  ///< Σ over groups of each particle's goal
     std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration
     void resize_for(const Model& model);

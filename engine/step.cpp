@@ -17,7 +17,7 @@ double linearised_stiffness(double k, int iterations) {
 namespace {
 
 // ---- 1. prediction ---------------------------------------------------------------------
-void predict(const Model& m, State& s, double h, const StepInput& in, StepStats& stats) {
+void predict(const Model& m, State& s, Predicted& p, double h, const StepInput& in, StepStats& stats) {
     const int n = m.num_particles();
     for (const UniformAcceleration& a : m.effects.accelerations) {
         const Vec3 dv = h * a.acceleration_mps2;  // v += h g
@@ -38,10 +38,9 @@ void predict(const Model& m, State& s, double h, const StepInput& in, StepStats&
         stats.damping_visits += n;
     }
     for (int i = 0; i < n; ++i) {
-        s.predicted_m[i] = s.position_m[i] + h * s.velocity_mps[i];  // p = x + h v
+        p.position_m[i] = s.position_m[i] + h * s.velocity_mps[i];  // p = x + h v
         // q* = exp(h ω) ⊗ q
-        s.predicted_orientation[i] =
-            (quat_exp(h * s.angular_velocity[i]) * s.orientation[i]).normalized();
+        p.orientation[i] = (quat_exp(h * s.angular_velocity[i]) * s.orientation[i]).normalized();
     }
 }
 
@@ -131,7 +130,7 @@ void accumulate_group(const Model& m, const State& s, const Workspace& w, int g,
     const int end = m.group_offsets[g + 1];
     const int* member = m.group_members.data();
     const double* weight = m.member_weight_kg.data();
-    const Vec3* p = s.predicted_m.data();
+    const Vec3* p = w.predicted.position_m.data();
     // c = Σ w_i p_i / M (m)
     D2 cxy = splat2(0.0);
     double cz = 0.0;
@@ -212,7 +211,7 @@ void apply_group(const Model& m, State& s, Workspace& w, int g, int l, const Gro
 /// Each lane is bit-identical to the scalar `toward` of one group after another: the
 /// quaternion product, the dot product and the normalisation sum in Eigen's SSE2 order, and a
 /// lane whose turn is too large for the normalised lerp takes the scalar slerp.
-void turn_centres(const Model& m, State& s, double k_lin, int g0, int lanes, const GroupBatch& b) {
+void turn_centres(const Model& m, Predicted& p, double k_lin, int g0, int lanes, const GroupBatch& b) {
     using simd::F4;
     using simd::M4;
     int ci[kLanes];
@@ -225,7 +224,7 @@ void turn_centres(const Model& m, State& s, double k_lin, int g0, int lanes, con
         for (int l = 0; l < lanes; ++l) {
             const Quat qg(b.q[3][l], b.q[0][l], b.q[1][l], b.q[2][l]);
             const Quat goal = qg * m.rest_orientation[ci[l]];
-            Quat& qc = s.predicted_orientation[ci[l]];
+            Quat& qc = p.orientation[ci[l]];
             qc = k_lin >= 1.0 ? goal : toward(qc, goal, k_lin);
         }
         return;
@@ -234,7 +233,7 @@ void turn_centres(const Model& m, State& s, double k_lin, int g0, int lanes, con
     double rest[4][kLanes], cur[4][kLanes];
     for (int l = 0; l < kLanes; ++l) {
         const double* r = m.rest_orientation[ci[l]].coeffs().data();
-        const double* c = s.predicted_orientation[ci[l]].coeffs().data();
+        const double* c = p.orientation[ci[l]].coeffs().data();
         for (int j = 0; j < 4; ++j) {
             rest[j][l] = r[j];
             cur[j][l] = c[j];
@@ -268,7 +267,7 @@ void turn_centres(const Model& m, State& s, double k_lin, int g0, int lanes, con
     simd::select(scaled, rz / n, rz).store(out[2]);
     simd::select(scaled, rw / n, rw).store(out[3]);
     for (int l = 0; l < lanes; ++l) {
-        Quat& qc = s.predicted_orientation[ci[l]];
+        Quat& qc = p.orientation[ci[l]];
         if (simd::lane(near, l)) {
             qc = Quat(out[3][l], out[0][l], out[1][l], out[2][l]);
         } else {  // more than 1.6 degrees apart: the slerp
@@ -283,7 +282,7 @@ void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin
     const int n = m.num_particles();
     // A_i = (w_i/5) R_i diag(a², b², c²) R̄_iᵀ = R_i * moment_rest_i, column by column
     for (int i = 0; i < n; ++i) {
-        const RotationRegs R = rotation_regs(s.predicted_orientation[i]);
+        const RotationRegs R = rotation_regs(w.predicted.orientation[i]);
         const double* rest = m.moment_rest[i].data();  // column-major
         double* Ai = w.moment[i].data();
         for (int j = 0; j < 3; ++j) {
@@ -308,7 +307,7 @@ void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin
                 const char* Ai = reinterpret_cast<const char*>(w.moment[i].data());
                 __builtin_prefetch(Ai);
                 __builtin_prefetch(Ai + sizeof(Mat3) - 1);
-                __builtin_prefetch(s.predicted_m[i].data());
+                __builtin_prefetch(w.predicted.position_m[i].data());
                 __builtin_prefetch(w.goal_sum_m[i].data(), 1);
             }
         }
@@ -323,73 +322,74 @@ void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin
             stats.rotation_iterations += b.iterations[l];
             apply_group(m, s, w, g0 + l, l, b);
         }
-        turn_centres(m, s, k_lin, g0, lanes, b);
+        turn_centres(m, w.predicted, k_lin, g0, lanes, b);
     }
+    std::vector<Vec3>& p = w.predicted.position_m;
     for (int i = 0; i < n; ++i)  // p_i += k' (ḡ_i - p_i)
-        s.predicted_m[i] += k_lin * (m.inv_group_count[i] * w.goal_sum_m[i] - s.predicted_m[i]);
+        p[i] += k_lin * (m.inv_group_count[i] * w.goal_sum_m[i] - p[i]);
 }
 
 // Support distance of particle i's ellipsoid along the unit direction n: sqrt(nᵀ R D² Rᵀ n).
-double support(const Model& m, const State& s, int i, const Vec3& n) {
-    return (s.predicted_orientation[i].conjugate() * n).cwiseProduct(m.radii_m[i]).norm();
+double support(const Model& m, const Predicted& p, int i, const Vec3& n) {
+    return (p.orientation[i].conjugate() * n).cwiseProduct(m.radii_m[i]).norm();
 }
 
 // Pushes particle i out along n by `depth` (> 0), with positional Coulomb friction that
 // cancels its tangential travel of this step up to mu * depth.
-void resolve_contact(State& s, int i, const Vec3& n, double depth, double mu) {
-    s.predicted_m[i] += depth * n;
+void resolve_contact(const State& s, Predicted& p, int i, const Vec3& n, double depth, double mu) {
+    p.position_m[i] += depth * n;
     if (mu <= 0.0) return;
-    Vec3 travel = s.predicted_m[i] - s.position_m[i];
+    Vec3 travel = p.position_m[i] - s.position_m[i];
     travel -= travel.dot(n) * n;
     const double t = travel.norm();
     const double limit = mu * depth;
-    s.predicted_m[i] -= (t <= limit ? 1.0 : limit / t) * travel;
+    p.position_m[i] -= (t <= limit ? 1.0 : limit / t) * travel;
 }
 
 // ---- 2b. planes: the ellipsoid stays on the outer side of n·x = offset --------------------
-void project_planes(const Model& m, State& s, StepStats& stats) {
+void project_planes(const Model& m, const State& s, Predicted& p, StepStats& stats) {
     const int n = m.num_particles();
     for (const PlaneCollider& pl : m.effects.planes) {
         for (int i = 0; i < n; ++i) {
-            const double gap = pl.normal.dot(s.predicted_m[i]) - pl.offset_m - support(m, s, i, pl.normal);
-            if (gap < 0.0) resolve_contact(s, i, pl.normal, -gap, pl.friction);
+            const double gap = pl.normal.dot(p.position_m[i]) - pl.offset_m - support(m, p, i, pl.normal);
+            if (gap < 0.0) resolve_contact(s, p, i, pl.normal, -gap, pl.friction);
         }
         stats.plane_visits += n;
     }
 }
 
 // ---- 2c. spheres: the ellipsoid stays outside |x - c| = R ----------------------------------
-void project_spheres(const Model& m, State& s, StepStats& stats) {
+void project_spheres(const Model& m, const State& s, Predicted& p, StepStats& stats) {
     const int n = m.num_particles();
     for (const SphereCollider& sp : m.effects.spheres) {
         for (int i = 0; i < n; ++i) {
-            const Vec3 d = s.predicted_m[i] - sp.center_m;
+            const Vec3 d = p.position_m[i] - sp.center_m;
             const double dist = d.norm();
             // a centre exactly at the sphere's centre is pushed up (any direction is right)
             const Vec3 dir = dist > 1e-12 * sp.radius_m ? Vec3(d / dist) : Vec3::UnitY();
-            const double gap = dist - sp.radius_m - support(m, s, i, dir);
-            if (gap < 0.0) resolve_contact(s, i, dir, -gap, sp.friction);
+            const double gap = dist - sp.radius_m - support(m, p, i, dir);
+            if (gap < 0.0) resolve_contact(s, p, i, dir, -gap, sp.friction);
         }
         stats.sphere_visits += n;
     }
 }
 
-void project_anchors(const Model& m, State& s, StepStats& stats) {
-    for (const Anchor& a : m.effects.anchors) s.predicted_m[a.particle] = a.position_m;
+void project_anchors(const Model& m, Predicted& p, StepStats& stats) {
+    for (const Anchor& a : m.effects.anchors) p.position_m[a.particle] = a.position_m;
     stats.anchor_visits += static_cast<long>(m.effects.anchors.size());
 }
 
 // ---- 3. integration ------------------------------------------------------------------------
-void integrate(const Model& m, State& s, double h) {
+void integrate(const Model& m, State& s, const Predicted& p, double h) {
     const int n = m.num_particles();
     const double inv_h = 1.0 / h;
     for (int i = 0; i < n; ++i) {
-        s.velocity_mps[i] = (s.predicted_m[i] - s.position_m[i]) * inv_h;  // v = (p - x)/h
-        s.position_m[i] = s.predicted_m[i];
+        s.velocity_mps[i] = (p.position_m[i] - s.position_m[i]) * inv_h;  // v = (p - x)/h
+        s.position_m[i] = p.position_m[i];
         // r = q* q⁻¹ taken on the short arc; ω = axis(r) angle(r) / h
-        const Quat r = s.predicted_orientation[i] * s.orientation[i].conjugate();
+        const Quat r = p.orientation[i] * s.orientation[i].conjugate();
         s.angular_velocity[i] = quat_log_short(r) * inv_h;
-        s.orientation[i] = s.predicted_orientation[i];
+        s.orientation[i] = p.orientation[i];
     }
 }
 
@@ -402,20 +402,21 @@ StepStats step(const Model& m, State& s, Workspace& w, const StepInput& in) {
     const double h = m.solver.dt_s / substeps;
     const double k_lin = linearised_stiffness(m.solver.stiffness, iterations);
     for (int sub = 0; sub < substeps; ++sub) {
-        predict(m, s, h, in, stats);
+        Predicted& p = w.predicted;
+        predict(m, s, p, h, in, stats);
         for (int it = 0; it < iterations; ++it) {
             // one loop per present effect kind, in a fixed order; an absent kind is skipped
             project_shape_matching(m, s, w, k_lin, stats);
-            if (!m.effects.planes.empty()) project_planes(m, s, stats);
-            if (!m.effects.spheres.empty()) project_spheres(m, s, stats);
-            if (!m.effects.anchors.empty()) project_anchors(m, s, stats);
+            if (!m.effects.planes.empty()) project_planes(m, s, p, stats);
+            if (!m.effects.spheres.empty()) project_spheres(m, s, p, stats);
+            if (!m.effects.anchors.empty()) project_anchors(m, p, stats);
             if (in.hook.project) {
-                in.hook.project(in.hook.user, m, s, it, iterations);
+                in.hook.project(in.hook.user, m, s, p, it, iterations);
                 ++stats.hook_calls;
             }
             ++stats.projections;
         }
-        integrate(m, s, h);
+        integrate(m, s, p, h);
         s.time_s += h;
     }
     ++s.steps;

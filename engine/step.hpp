@@ -13,9 +13,12 @@ namespace oph {
 /// iteration, after shape matching and the scene's own constraints, with the linearised
 /// iteration count so it can form k' itself. One indirect call per iteration, never per
 /// particle.
+///
+/// It projects `predicted` (p_i, q_i*: the step's Workspace). `state` is read-only: x_i
+/// and q_i at the start of the substep (v_i and ω_i already carry its prediction).
 struct ProjectionHook {
-    void (*project)(void* user, const Model& model, State& state, int iteration,
-                    int iterations) = nullptr;
+    void (*project)(void* user, const Model& model, const State& state, Predicted& predicted,
+                    int iteration, int iterations) = nullptr;
     void* user = nullptr;
 };
 

@@ -36,14 +36,14 @@ TEST(HapticConstraint, SingleVertexReproducesP1) {
     ASSERT_EQ(c.binding.count, 1);
     EXPECT_NEAR(c.binding.offset_body_m[0].norm(), 0.0, 1e-15);
     c.proxy_offset_m = Vec3(0, 0.001, 0);             // proxy 1 mm above the contact
-    const Vec3 p0 = sim.state.predicted_m[0];
+    const Vec3 p0 = sim.workspace.predicted.position_m[0];
     const Vec3 l = p0 + c.proxy_offset_m;
     c.device_m = l + Vec3(0.0003, -0.004, 0.0);        // u, inside
     c.k_c = 0.3;
-    project_haptic_constraint(sim.model, sim.state, c, 1);  // n_s = 1: k' = k_c
+    project_haptic_constraint(sim.model, sim.workspace.predicted, c, 1);  // n_s = 1: k' = k_c
     const Vec3 expected = p0 + 0.3 * (c.device_m - l);      // P1: g = p + k_c (u - l)
-    EXPECT_LT((sim.state.predicted_m[0] - expected).norm(), 1e-16);
-    EXPECT_LT(sim.state.predicted_orientation[0].angularDistance(sim.state.orientation[0]), 1e-15);
+    EXPECT_LT((sim.workspace.predicted.position_m[0] - expected).norm(), 1e-16);
+    EXPECT_LT(sim.workspace.predicted.orientation[0].angularDistance(sim.state.orientation[0]), 1e-15);
 }
 
 TEST(HapticConstraint, EachBoundParticlesContactPointMovesByItsShareAlongN) {
@@ -61,7 +61,7 @@ TEST(HapticConstraint, EachBoundParticlesContactPointMovesByItsShareAlongN) {
     const auto& t = sim.model.rest_surface.triangles[tri];
     Vec3 rest = Vec3::Zero();
     for (int i = 0; i < 3; ++i) rest += bary[i] * sim.model.rest_surface.positions[t[i]];
-    EXPECT_LT((bound_point(c.binding, sim.state, true) - rest).norm(), 1e-15);
+    EXPECT_LT((bound_point(c.binding, sim.workspace.predicted) - rest).norm(), 1e-15);
 
     const Vec3 normal = (sim.model.rest_surface.positions[t[1]] - sim.model.rest_surface.positions[t[0]])
                             .cross(sim.model.rest_surface.positions[t[2]] - sim.model.rest_surface.positions[t[0]])
@@ -74,20 +74,20 @@ TEST(HapticConstraint, EachBoundParticlesContactPointMovesByItsShareAlongN) {
     const Vec3 l = rest + c.proxy_offset_m;
     const double d = (c.device_m - l).norm();
     const Vec3 n = (c.device_m - l) / d;
-    const State before = sim.state;
-    project_haptic_constraint(sim.model, sim.state, c, n_s);
+    const Predicted before = sim.workspace.predicted;
+    project_haptic_constraint(sim.model, sim.workspace.predicted, c, n_s);
     for (int j = 0; j < c.binding.count; ++j) {
         const int p = c.binding.particle[j];
-        const Vec3 r = before.predicted_orientation[p] * c.binding.offset_body_m[j];  // lever arm
-        const Vec3 dx = sim.state.predicted_m[p] - before.predicted_m[p];
-        const Quat dq = sim.state.predicted_orientation[p] * before.predicted_orientation[p].conjugate();
+        const Vec3 r = before.orientation[p] * c.binding.offset_body_m[j];  // lever arm
+        const Vec3 dx = sim.workspace.predicted.position_m[p] - before.position_m[p];
+        const Quat dq = sim.workspace.predicted.orientation[p] * before.orientation[p].conjugate();
         const Vec3 a = quat_log_short(dq);
         // small-motion contact displacement t + a × r equals k w_p d along n ...
         const Vec3 moved = dx + a.cross(r);
         EXPECT_NEAR(moved.dot(n), k * c.binding.weight[j] * d, 1e-9 * d) << "particle " << p;
         // ... and the split follows P16/P17 with the ellipsoid's inertia
         const double m = sim.model.mass_kg[p];
-        const Mat3 R = before.predicted_orientation[p].toRotationMatrix();
+        const Mat3 R = before.orientation[p].toRotationMatrix();
         const Mat3 I = R * sim.model.body_inertia_kgm2[p].asDiagonal() * R.transpose();
         const Vec3 rxn = r.cross(n);
         const double m_eff = 1.0 / (1.0 / m + rxn.dot(I.inverse() * rxn));
@@ -104,14 +104,14 @@ TEST(HapticConstraint, NoPushWhenTheDeviceIsOutside) {
     c.active = true;
     c.binding = bind_contact(sim.model, tri, bary);
     c.proxy_offset_m = Vec3(0, 0.001, 0);
-    c.device_m = sim.state.predicted_m[0] + Vec3(0, 0.01, 0);  // above the proxy
-    const Vec3 p0 = sim.state.predicted_m[0];
-    project_haptic_constraint(sim.model, sim.state, c, 1);
-    EXPECT_EQ(sim.state.predicted_m[0], p0);
-    c.device_m = sim.state.predicted_m[0] + c.proxy_offset_m;  // exactly at the proxy: d = 0
-    project_haptic_constraint(sim.model, sim.state, c, 1);
-    EXPECT_TRUE(sim.state.predicted_m[0].allFinite());
-    EXPECT_EQ(sim.state.predicted_m[0], p0);
+    c.device_m = sim.workspace.predicted.position_m[0] + Vec3(0, 0.01, 0);  // above the proxy
+    const Vec3 p0 = sim.workspace.predicted.position_m[0];
+    project_haptic_constraint(sim.model, sim.workspace.predicted, c, 1);
+    EXPECT_EQ(sim.workspace.predicted.position_m[0], p0);
+    c.device_m = sim.workspace.predicted.position_m[0] + c.proxy_offset_m;  // exactly at the proxy: d = 0
+    project_haptic_constraint(sim.model, sim.workspace.predicted, c, 1);
+    EXPECT_TRUE(sim.workspace.predicted.position_m[0].allFinite());
+    EXPECT_EQ(sim.workspace.predicted.position_m[0], p0);
 }
 
 TEST(HapticConstraint, XpbdConvergesToTheSpringWithComplianceOneOverKf) {
@@ -130,16 +130,17 @@ TEST(HapticConstraint, XpbdConvergesToTheSpringWithComplianceOneOverKf) {
             c.active = true;
             c.binding = bind_contact(sim.model, tri, bary);
             c.proxy_offset_m = Vec3(0, 0.001, 0);
-            c.device_m = sim.state.predicted_m[0] + c.proxy_offset_m - Vec3(0, 0.002, 0);  // 2 mm in
+            c.device_m = sim.workspace.predicted.position_m[0] + c.proxy_offset_m - Vec3(0, 0.002, 0);  // 2 mm in
             c.k_f_N_per_m = k_f;
             c.dt_s = h;
             const double m = sim.model.mass_kg[0];
-            for (int it = 0; it < 400; ++it) project_xpbd_coupling(sim.model, sim.state, c);
+            for (int it = 0; it < 400; ++it) project_xpbd_coupling(sim.model, sim.workspace.predicted, c);
             // equilibrium of m Δx / h² = k_f (D - Δx): Δx = D k_f h² / (m + k_f h²)
             const double D = 0.002, kh2 = k_f * h * h;
             const double expected = D * kh2 / (m + kh2);
             SCOPED_TRACE(testing::Message() << "h " << h << " s, k_f " << k_f << " N/m");
-            EXPECT_NEAR(-(sim.state.predicted_m[0].y() - sim.state.position_m[0].y()), expected, 1e-9 + 1e-6 * expected);
+            EXPECT_NEAR(-(sim.workspace.predicted.position_m[0].y() - sim.state.position_m[0].y()), expected,
+                        1e-9 + 1e-6 * expected);
         }
 }
 

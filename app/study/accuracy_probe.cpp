@@ -72,7 +72,7 @@ Vec3 AccuracyProbe::force_after(const Copy& c, const ProbeContact& contact) cons
     if (!coupled(contact)) return Vec3::Zero();
     const haptics::ContactBinding b = haptics::bind_contact(c.model, contact.contact.triangle, contact.contact.barycentric);
     // the proxy settles on the stepped surface: l = carried contact point + proxy offset
-    const Vec3 l = haptics::bound_point(b, c.state, false) + (contact.contact.proxy_m - contact.contact.point_m);
+    const Vec3 l = haptics::bound_point(b, c.state) + (contact.contact.proxy_m - contact.contact.point_m);
     const Vec3 f = contact.coupling.k_f_N_per_m * (l - contact.contact.device_m);  // F = k_f (l - u)
     return haptics::clamp_force(f, contact.coupling.max_force_N);
 }
@@ -82,8 +82,7 @@ AccuracyEstimate AccuracyProbe::measure(const Model& model, const State& state, 
     if (const std::string p = solver_problem(live); !p.empty()) throw ModelError("accuracy probe: solver." + p);
     const std::size_t n = static_cast<std::size_t>(model.num_particles());
     if (state.position_m.size() != n || state.velocity_mps.size() != n || state.orientation.size() != n ||
-        state.angular_velocity.size() != n || state.predicted_m.size() != n ||
-        state.predicted_orientation.size() != n ||
+        state.angular_velocity.size() != n ||
         state.group_rotation.size() != static_cast<std::size_t>(model.num_groups()))
         throw std::invalid_argument("accuracy probe: the state has " + std::to_string(state.position_m.size()) +
                                     " particles, the model " + std::to_string(n));

@@ -6,8 +6,8 @@ namespace oph::haptics {
 namespace {
 
 // World inverse inertia of particle p applied to v: R I0⁻¹ Rᵀ v (predicted orientation).
-Vec3 inverse_inertia_times(const Model& m, const State& s, int p, const Vec3& v) {
-    const Quat& q = s.predicted_orientation[p];
+Vec3 inverse_inertia_times(const Model& m, const Predicted& pred, int p, const Vec3& v) {
+    const Quat& q = pred.orientation[p];
     const Vec3 vb = q.conjugate() * v;
     return q * vb.cwiseQuotient(m.body_inertia_kgm2[p]);
 }
@@ -18,8 +18,8 @@ struct Push {
     double d = 0.0;
 };
 
-bool current_push(const State& s, CouplingConstraint& c, Push& out) {
-    out.l = bound_point(c.binding, s, true) + c.proxy_offset_m;
+bool current_push(const Predicted& pred, CouplingConstraint& c, Push& out) {
+    out.l = bound_point(c.binding, pred) + c.proxy_offset_m;
     const Vec3 diff = c.device_m - out.l;                       // u - l
     out.d = diff.norm();                                        // P3
     c.last_depth_m = out.d;
@@ -31,74 +31,75 @@ bool current_push(const State& s, CouplingConstraint& c, Push& out) {
 
 // Moves particle p's contact point by `dist` along n, split between translation and
 // rotation by their inverse masses (P16, P17), scaled by k.
-void push_particle(const Model& m, State& s, int p, const Vec3& r, const Vec3& n, double dist,
+void push_particle(const Model& m, Predicted& pred, int p, const Vec3& r, const Vec3& n, double dist,
                    double k) {
     const double inv_m = 1.0 / m.mass_kg[p];
     const Vec3 rxn = r.cross(n);
-    const Vec3 Iinv_rxn = inverse_inertia_times(m, s, p, rxn);
+    const Vec3 Iinv_rxn = inverse_inertia_times(m, pred, p, rxn);
     const double m_eff = 1.0 / (inv_m + rxn.dot(Iinv_rxn));    // 1/m_eff = 1/m + (r×n)ᵀI⁻¹(r×n)
     const Vec3 t = (dist * m_eff * inv_m) * n;                  // P16
     const Vec3 a = (dist * m_eff) * Iinv_rxn;                   // P17
-    s.predicted_m[p] += k * t;                                  // P18
-    Quat& q = s.predicted_orientation[p];
+    pred.position_m[p] += k * t;                                // P18
+    Quat& q = pred.orientation[p];
     q = (quat_exp(k * a) * q).normalized();                     // P19
 }
 
-double effective_inverse_mass(const Model& m, const State& s, int p, const Vec3& r, const Vec3& n) {
+double effective_inverse_mass(const Model& m, const Predicted& pred, int p, const Vec3& r, const Vec3& n) {
     const Vec3 rxn = r.cross(n);
-    return 1.0 / m.mass_kg[p] + rxn.dot(inverse_inertia_times(m, s, p, rxn));
+    return 1.0 / m.mass_kg[p] + rxn.dot(inverse_inertia_times(m, pred, p, rxn));
 }
 
-Vec3 lever_arm(const ContactBinding& b, const State& s, int k) {
-    return s.predicted_orientation[b.particle[k]] * b.offset_body_m[k];  // contact - centre
+Vec3 lever_arm(const ContactBinding& b, const Predicted& pred, int k) {
+    return pred.orientation[b.particle[k]] * b.offset_body_m[k];  // contact - centre
 }
 
 }  // namespace
 
-void project_haptic_constraint(const Model& m, State& s, CouplingConstraint& c, int iterations) {
+void project_haptic_constraint(const Model& m, Predicted& pred, CouplingConstraint& c, int iterations) {
     if (!c.active) return;
     Push push;
-    if (!current_push(s, c, push)) return;
+    if (!current_push(pred, c, push)) return;
     const double k = linearised_stiffness(c.k_c, iterations);   // k_c' = 1 - (1 - k_c)^(1/n_s)
     for (int j = 0; j < c.binding.count; ++j) {
-        const Vec3 r = lever_arm(c.binding, s, j);
-        push_particle(m, s, c.binding.particle[j], r, push.n, c.binding.weight[j] * push.d, k);
+        const Vec3 r = lever_arm(c.binding, pred, j);
+        push_particle(m, pred, c.binding.particle[j], r, push.n, c.binding.weight[j] * push.d, k);
     }
 }
 
-void project_xpbd_coupling(const Model& m, State& s, CouplingConstraint& c) {
+void project_xpbd_coupling(const Model& m, Predicted& pred, CouplingConstraint& c) {
     if (!c.active) return;
     Push push;
-    if (!current_push(s, c, push)) return;
+    if (!current_push(pred, c, push)) return;
     const double alpha_tilde = 1.0 / (c.k_f_N_per_m * c.dt_s * c.dt_s);  // α̃ = α / Δt²
     double w_sum = 0.0;
     for (int j = 0; j < c.binding.count; ++j) {
         const double w = c.binding.weight[j];
-        w_sum += w * w * effective_inverse_mass(m, s, c.binding.particle[j], lever_arm(c.binding, s, j), push.n);
+        w_sum += w * w * effective_inverse_mass(m, pred, c.binding.particle[j], lever_arm(c.binding, pred, j),
+                                                push.n);
     }
     const double C = -push.d;                                    // C = n·(l - u)
     const double dlambda = (-C - alpha_tilde * c.lambda) / (w_sum + alpha_tilde);
     c.lambda += dlambda;
     for (int j = 0; j < c.binding.count; ++j) {
         const int p = c.binding.particle[j];
-        const Vec3 r = lever_arm(c.binding, s, j);
+        const Vec3 r = lever_arm(c.binding, pred, j);
         const double w = c.binding.weight[j];
         // contact point of p moves by w Δλ / m_eff,p: push_particle moves it by `dist`
-        const double dist = w * dlambda * effective_inverse_mass(m, s, p, r, push.n);
-        push_particle(m, s, p, r, push.n, dist, 1.0);
+        const double dist = w * dlambda * effective_inverse_mass(m, pred, p, r, push.n);
+        push_particle(m, pred, p, r, push.n, dist, 1.0);
     }
 }
 
 ProjectionHook coupling_hook(CouplingConstraint& c) {
     ProjectionHook h;
     h.user = &c;
-    h.project = [](void* user, const Model& m, State& s, int iteration, int iterations) {
+    h.project = [](void* user, const Model& m, const State&, Predicted& pred, int iteration, int iterations) {
         auto& cc = *static_cast<CouplingConstraint*>(user);
         if (iteration == 0) cc.lambda = 0.0;  // XPBD: λ starts at zero each (sub)step
         if (cc.kind == CouplingConstraint::Kind::HapticConstraint)
-            project_haptic_constraint(m, s, cc, iterations);
+            project_haptic_constraint(m, pred, cc, iterations);
         else
-            project_xpbd_coupling(m, s, cc);
+            project_xpbd_coupling(m, pred, cc);
     };
     return h;
 }

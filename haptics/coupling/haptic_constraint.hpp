@@ -22,19 +22,20 @@ struct CouplingConstraint {
     double last_depth_m = 0.0;    ///< d = |u - l| at the last iteration (diagnostics)
 };
 
-/// One haptic-constraint projection (P2-P19) on the predicted state: with
+/// One haptic-constraint projection (P2-P19) on the predicted configuration: with
 /// l = the bound contact point + proxy offset, d = |u - l|, n = (u - l)/d, each bound
 /// particle p gets, with r its lever arm to the contact point,
 ///   1/m_eff = 1/m + (r×n)ᵀ I⁻¹ (r×n)
 ///   t_p = w_p d n m_eff / m          (P16)     a_p = w_p d m_eff I⁻¹ (r×n)   (P17)
 ///   p_p += k' t_p                    (P18)     q_p <- exp(k' a_p) ⊗ q_p      (P19)
 /// so its contact point moves by k' w_p d along n. k' = 1 - (1 - k_c)^(1/n_s).
-void project_haptic_constraint(const Model& model, State& state, CouplingConstraint& c, int iterations);
+void project_haptic_constraint(const Model& model, Predicted& predicted, CouplingConstraint& c,
+                               int iterations);
 
 /// One XPBD projection of C = n·(l - u) = -d with compliance α = 1/k_f (Macklin et al. 2016):
 /// Δλ = (-C - α̃ λ) / (Σ_p w_p² / m_eff,p + α̃), α̃ = α / Δt²; each particle's contact point
 /// moves by w_p Δλ / m_eff,p along n.
-void project_xpbd_coupling(const Model& model, State& state, CouplingConstraint& c);
+void project_xpbd_coupling(const Model& model, Predicted& predicted, CouplingConstraint& c);
 
 /// A ProjectionHook that projects `c` (a CouplingConstraint*) every iteration.
 ProjectionHook coupling_hook(CouplingConstraint& c);

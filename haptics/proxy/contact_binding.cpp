@@ -32,15 +32,25 @@ ContactBinding bind_contact(const Model& m, int triangle, const Vec3& bary) {
     return b;
 }
 
-Vec3 bound_point(const ContactBinding& b, const State& s, bool predicted) {
+namespace {
+
+Vec3 carried_point(const ContactBinding& b, const std::vector<Vec3>& x, const std::vector<Quat>& q) {
     Vec3 point = Vec3::Zero();
     for (int k = 0; k < b.count; ++k) {
         const int p = b.particle[k];
-        const Vec3& x = predicted ? s.predicted_m[p] : s.position_m[p];
-        const Quat& q = predicted ? s.predicted_orientation[p] : s.orientation[p];
-        point += b.weight[k] * (x + q * b.offset_body_m[k]);
+        point += b.weight[k] * (x[p] + q[p] * b.offset_body_m[k]);
     }
     return point;
+}
+
+}  // namespace
+
+Vec3 bound_point(const ContactBinding& b, const State& s) {
+    return carried_point(b, s.position_m, s.orientation);
+}
+
+Vec3 bound_point(const ContactBinding& b, const Predicted& p) {
+    return carried_point(b, p.position_m, p.orientation);
 }
 
 }  // namespace oph::haptics

@@ -25,8 +25,11 @@ struct ContactBinding {
 /// w_p = Σ_v bary_v · skin_weight(v, p). No allocation.
 ContactBinding bind_contact(const Model& model, int triangle, const Vec3& bary);
 
-/// The bound point carried by the particles: Σ_p w_p (x_p + R_p ō_p), from the predicted
-/// positions and orientations when `predicted` (inside a step), else the current ones.
-Vec3 bound_point(const ContactBinding& b, const State& state, bool predicted);
+/// The bound point carried by the particles: Σ_p w_p (x_p + R_p ō_p), from the current
+/// positions and orientations.
+Vec3 bound_point(const ContactBinding& b, const State& state);
+
+/// The same from the predicted positions and orientations (inside a step).
+Vec3 bound_point(const ContactBinding& b, const Predicted& predicted);
 
 }  // namespace oph::haptics
