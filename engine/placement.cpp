@@ -144,54 +144,68 @@ std::vector<int> farthest_point_sample(const std::vector<Vec3>& points, int n, s
     return chosen;
 }
 
-Model build_model(const ObjectDesc& d) {
-    const std::string where = d.name + ": ";
-    auto fail = [&](const std::string& problem) { throw ModelError(where + problem); };
+namespace {
 
-    if (const std::string p = mesh_problem(d.surface); !p.empty()) fail("surface mesh: " + p);
+// ---- build_model, step by step ----------------------------------------------------------
+
+[[noreturn]] void fail(const ObjectDesc& d, const std::string& problem) {
+    throw ModelError(d.name + ": " + problem);
+}
+
+// The object's own fields: its surface, mass, solver and placement settings.
+void check_settings(const ObjectDesc& d) {
+    if (const std::string p = mesh_problem(d.surface); !p.empty()) fail(d, "surface mesh: " + p);
     if (!(std::isfinite(d.mass_kg) && d.mass_kg > 0.0))
-        fail(field_problem("mass_kg", d.mass_kg, "must be a finite mass > 0 kg"));
-    if (const std::string p = solver_problem(d.solver); !p.empty()) fail(p);
+        fail(d, field_problem("mass_kg", d.mass_kg, "must be a finite mass > 0 kg"));
+    if (const std::string p = solver_problem(d.solver); !p.empty()) fail(d, p);
     const PlacementSettings& ps = d.placement;
     if (ps.group_size < 1)
-        fail(field_problem("placement.group_size", ps.group_size, "must be at least 1"));
+        fail(d, field_problem("placement.group_size", ps.group_size, "must be at least 1"));
     if (ps.skin_influences < 1 || ps.skin_influences > 16)
-        fail(field_problem("placement.skin_influences", ps.skin_influences, "must be in [1, 16]"));
+        fail(d, field_problem("placement.skin_influences", ps.skin_influences, "must be in [1, 16]"));
     if (ps.interior_cells < 0 || ps.interior_cells > 200)
-        fail(field_problem("placement.interior_cells", ps.interior_cells, "must be in [0, 200]"));
+        fail(d, field_problem("placement.interior_cells", ps.interior_cells, "must be in [0, 200]"));
+}
 
-    const std::vector<Vec3> candidates = placement_candidates(d.surface, ps.interior_cells);
-    const int C = static_cast<int>(candidates.size());
-    if (ps.particles < 1 || ps.particles > std::min(C, kMaxParticles)) {
-        std::ostringstream o;
-        o << "must be in [1, " << std::min(C, kMaxParticles) << "] (the mesh offers " << C
-          << " candidate points: " << d.surface.positions.size() << " vertices";
-        if (ps.interior_cells > 0) o << " + " << C - static_cast<int>(d.surface.positions.size())
-                                     << " interior lattice points";
-        o << ")";
-        fail(field_problem("placement.particles", ps.particles, o.str()));
-    }
+// N in [1, min(C, kMaxParticles)] for C candidate points.
+void check_particle_count(const ObjectDesc& d, int C) {
+    const PlacementSettings& ps = d.placement;
+    if (ps.particles >= 1 && ps.particles <= std::min(C, kMaxParticles)) return;
+    std::ostringstream o;
+    o << "must be in [1, " << std::min(C, kMaxParticles) << "] (the mesh offers " << C
+      << " candidate points: " << d.surface.positions.size() << " vertices";
+    if (ps.interior_cells > 0) o << " + " << C - static_cast<int>(d.surface.positions.size())
+                                 << " interior lattice points";
+    o << ")";
+    fail(d, field_problem("placement.particles", ps.particles, o.str()));
+}
+
+// The effects' parameters (anchors are checked once the particles are placed).
+void check_effects(const ObjectDesc& d) {
     for (const VelocityDamping& v : d.effects.dampings)
         if (!(std::isfinite(v.rate_per_s) && v.rate_per_s >= 0.0))
-            fail(field_problem("damping.rate_per_s", v.rate_per_s, "must be finite and >= 0 1/s"));
+            fail(d, field_problem("damping.rate_per_s", v.rate_per_s, "must be finite and >= 0 1/s"));
     for (const UniformAcceleration& a : d.effects.accelerations)
-        if (!a.acceleration_mps2.allFinite()) fail("gravity: acceleration must be finite");
+        if (!a.acceleration_mps2.allFinite()) fail(d, "gravity: acceleration must be finite");
     for (const PlaneCollider& p : d.effects.planes) {
         if (!(p.normal.allFinite() && std::abs(p.normal.norm() - 1.0) < 1e-9))
-            fail("plane: normal must be a finite unit vector");
-        if (!std::isfinite(p.offset_m)) fail(field_problem("plane.offset_m", p.offset_m, "must be finite"));
+            fail(d, "plane: normal must be a finite unit vector");
+        if (!std::isfinite(p.offset_m)) fail(d, field_problem("plane.offset_m", p.offset_m, "must be finite"));
         if (!(std::isfinite(p.friction) && p.friction >= 0.0))
-            fail(field_problem("plane.friction", p.friction, "must be finite and >= 0"));
+            fail(d, field_problem("plane.friction", p.friction, "must be finite and >= 0"));
     }
-
     for (const SphereCollider& sp : d.effects.spheres) {
-        if (!sp.center_m.allFinite()) fail("sphere: center_m must be finite");
+        if (!sp.center_m.allFinite()) fail(d, "sphere: center_m must be finite");
         if (!(std::isfinite(sp.radius_m) && sp.radius_m > 0.0))
-            fail(field_problem("sphere.radius_m", sp.radius_m, "must be finite and > 0 m"));
+            fail(d, field_problem("sphere.radius_m", sp.radius_m, "must be finite and > 0 m"));
         if (!(std::isfinite(sp.friction) && sp.friction >= 0.0))
-            fail(field_problem("sphere.friction", sp.friction, "must be finite and >= 0"));
+            fail(d, field_problem("sphere.friction", sp.friction, "must be finite and >= 0"));
     }
+}
 
+// What the model takes from the description as it is: the surface (with normals), the
+// solver, the effects, the mass and the object's size.
+Model model_of(const ObjectDesc& d) {
     Model m;
     m.rest_surface = d.surface;
     if (m.rest_surface.normals.size() != m.rest_surface.positions.size())
@@ -200,29 +214,46 @@ Model build_model(const ObjectDesc& d) {
     m.effects = d.effects;
     m.total_mass_kg = d.mass_kg;
     m.characteristic_length_m = bounds(d.surface.positions).diagonal();
+    return m;
+}
 
-    // ---- particles: farthest-point sampling of the candidates ----
+// The particles' rest positions: farthest-point sampling of the candidates.
+void sample_particles(Model& m, const std::vector<Vec3>& candidates, const PlacementSettings& ps) {
     const int N = ps.particles;
     const std::vector<int> picked = farthest_point_sample(candidates, N, ps.seed);
     m.rest_position_m.resize(N);
     for (int i = 0; i < N; ++i) m.rest_position_m[i] = candidates[picked[i]];
-    const std::vector<Vec3>& X = m.rest_position_m;
+}
 
-    // ---- groups: each particle and its nearest neighbours ----
-    const int k = std::min(ps.group_size, N);
-    std::vector<std::vector<int>> members(N);
-    std::vector<double> nearest_d(N, 0.0);
-    const DistanceKey key = key_for(candidates);
+struct Groups {
+    std::vector<std::vector<int>> members;  ///< group g: particle g, then its neighbours
+    std::vector<double> nearest_d;          ///< distance of each particle to its nearest (m)
+};
+
+// Each particle's group: itself and its group_size - 1 nearest neighbours.
+Groups nearest_groups(const std::vector<Vec3>& X, int group_size, DistanceKey key) {
+    const int N = static_cast<int>(X.size());
+    const int k = std::min(group_size, N);
+    Groups groups;
+    groups.members.resize(N);
+    groups.nearest_d.assign(N, 0.0);
     std::vector<std::pair<std::int64_t, int>> scratch;
     std::vector<int> near;
     for (int i = 0; i < N; ++i) {
         nearest(X, X[i], std::max(k - 1, 1), i, key, scratch, near);
-        nearest_d[i] = near.empty() ? 0.0 : (X[near[0]] - X[i]).norm();
-        members[i].push_back(i);
-        members[i].insert(members[i].end(), near.begin(), near.begin() + std::min<int>(k - 1, static_cast<int>(near.size())));
+        groups.nearest_d[i] = near.empty() ? 0.0 : (X[near[0]] - X[i]).norm();
+        std::vector<int>& members = groups.members[i];
+        members.push_back(i);
+        const int neighbours = std::min<int>(k - 1, static_cast<int>(near.size()));
+        members.insert(members.end(), near.begin(), near.begin() + neighbours);
     }
-    // connect the groups' overlap graph: join the component of particle 0 to its nearest
-    // other component until one remains (an unconnected cluster would drift away)
+    return groups;
+}
+
+// Connects the groups' overlap graph: joins the component of particle 0 to its nearest
+// other component until one remains (an unconnected cluster would drift away).
+void connect_groups(const std::vector<Vec3>& X, DistanceKey key, std::vector<std::vector<int>>& members) {
+    const int N = static_cast<int>(X.size());
     UnionFind uf(N);
     for (int i = 0; i < N; ++i)
         for (int j : members[i]) uf.unite(i, j);
@@ -243,33 +274,54 @@ Model build_model(const ObjectDesc& d) {
         members[bj].push_back(bi);
         uf.unite(bi, bj);
     }
+}
 
-    // ---- ownership of the candidates, masses, radii and rest orientations ----
-    std::vector<int> owner(C, 0);
-    std::vector<int> owned(N, 0);
+struct Ownership {
+    std::vector<int> owner;  ///< per candidate: the particle nearest to it
+    std::vector<int> owned;  ///< per particle: how many candidates it owns
+};
+
+// Every candidate belongs to its nearest particle (ties: the lowest index).
+Ownership assign_candidates(const std::vector<Vec3>& candidates, const std::vector<Vec3>& X, DistanceKey key) {
+    const int C = static_cast<int>(candidates.size());
+    const int N = static_cast<int>(X.size());
+    Ownership own;
+    own.owner.assign(C, 0);
+    own.owned.assign(N, 0);
     for (int c = 0; c < C; ++c) {
         std::int64_t best = std::numeric_limits<std::int64_t>::max();
         for (int i = 0; i < N; ++i) {
             const std::int64_t d2 = key((candidates[c] - X[i]).squaredNorm());
-            if (d2 < best) { best = d2; owner[c] = i; }
+            if (d2 < best) { best = d2; own.owner[c] = i; }
         }
-        ++owned[owner[c]];
+        ++own.owned[own.owner[c]];
     }
+    return own;
+}
+
+// Each particle's mass (its share of the candidates), its ellipsoid (axes from the
+// covariance of the candidates it owns, radii clamped to [r/2, r] with r half the distance
+// to the nearest particle), its rest orientation and its body inertia.
+void fit_ellipsoids(Model& m, const std::vector<Vec3>& candidates, const Ownership& own,
+                    const std::vector<double>& nearest_d) {
+    const int C = static_cast<int>(candidates.size());
+    const std::vector<Vec3>& X = m.rest_position_m;
+    const int N = static_cast<int>(X.size());  // num_particles() counts masses, set here
     std::vector<Mat3> covariance(N, Mat3::Zero());
     for (int c = 0; c < C; ++c) {
-        const Vec3 y = candidates[c] - X[owner[c]];
-        covariance[owner[c]] += y * y.transpose();
+        const Vec3 y = candidates[c] - X[own.owner[c]];
+        covariance[own.owner[c]] += y * y.transpose();
     }
     m.mass_kg.resize(N);
     m.radii_m.resize(N);
     m.rest_orientation.resize(N);
     m.body_inertia_kgm2.resize(N);
     for (int i = 0; i < N; ++i) {
-        m.mass_kg[i] = d.mass_kg * owned[i] / C;
+        m.mass_kg[i] = m.total_mass_kg * own.owned[i] / C;
         // characteristic radius: half the distance to the nearest particle (a quarter of
         // the object's size for a lone particle)
         const double r = N > 1 ? 0.5 * nearest_d[i] : 0.25 * m.characteristic_length_m;
-        Eigen::SelfAdjointEigenSolver<Mat3> eig(covariance[i] / std::max(owned[i], 1));
+        Eigen::SelfAdjointEigenSolver<Mat3> eig(covariance[i] / std::max(own.owned[i], 1));
         Mat3 axes = eig.eigenvectors();
         if (axes.determinant() < 0.0) axes.col(0) = -axes.col(0);
         for (int a = 0; a < 3; ++a) {
@@ -281,8 +333,12 @@ Model build_model(const ObjectDesc& d) {
         m.body_inertia_kgm2[i] =
             (m.mass_kg[i] / 5.0) * Vec3(r2.y() + r2.z(), r2.x() + r2.z(), r2.x() + r2.y());
     }
+}
 
-    // ---- compile the groups into CSR with the split weights w_i = m_i / n_i ----
+// The split weights w_i = m_i / n_i (n_i: the groups particle i is in) and each particle's
+// rest moment (w_i/5) diag(a², b², c²) R̄_iᵀ.
+void split_weights(Model& m, const std::vector<std::vector<int>>& members) {
+    const int N = m.num_particles();
     std::vector<int> group_count(N, 0);
     for (int g = 0; g < N; ++g)
         for (int i : members[g]) ++group_count[i];
@@ -294,6 +350,13 @@ Model build_model(const ObjectDesc& d) {
         m.moment_rest[i] = (w / 5.0) * m.radii_m[i].cwiseAbs2().asDiagonal() *
                            m.rest_orientation[i].toRotationMatrix().transpose();
     }
+}
+
+// The groups in CSR: members, their weights and rest offsets from the group's centre of
+// mass, each group's mass and centre particle.
+void compile_groups(Model& m, const std::vector<std::vector<int>>& members) {
+    const int N = m.num_particles();
+    const std::vector<Vec3>& X = m.rest_position_m;
     m.group_offsets.push_back(0);
     for (int g = 0; g < N; ++g) {
         double M = 0.0;
@@ -313,11 +376,17 @@ Model build_model(const ObjectDesc& d) {
         m.group_center.push_back(g);
         m.group_mass_kg.push_back(M);
     }
+}
 
-    // ---- skin weights: k nearest particles, kernel (1 - d²/h²)³ with h the distance to
-    //      the first particle left out, so weights fade to zero where the binding changes
+// Skin weights: each surface vertex bound to its k nearest particles with the kernel
+// (1 - d²/h²)³, h the distance to the first particle left out, so weights fade to zero
+// where the binding changes.
+void skin_surface(Model& m, int skin_influences, DistanceKey key) {
+    const std::vector<Vec3>& X = m.rest_position_m;
     const int V = m.num_vertices();
-    const int influences = std::min(ps.skin_influences, N);
+    const int influences = std::min(skin_influences, m.num_particles());
+    std::vector<std::pair<std::int64_t, int>> scratch;
+    std::vector<int> near;
     m.skin_offsets.push_back(0);
     for (int v = 0; v < V; ++v) {
         const Vec3& pv = m.rest_surface.positions[v];
@@ -347,8 +416,12 @@ Model build_model(const ObjectDesc& d) {
         }
         m.skin_offsets.push_back(static_cast<int>(m.skin_particle.size()));
     }
+}
 
-    // ---- fixed regions become anchors ----
+// Fixed regions and balls become anchors; every anchor must name a particle.
+void anchor_fixed(Model& m, const ObjectDesc& d) {
+    const int N = m.num_particles();
+    const std::vector<Vec3>& X = m.rest_position_m;
     for (const FixedRegion& f : d.fixed_regions)
         for (int i = 0; i < N; ++i)
             if (f.normal.dot(X[i]) < f.offset_m) m.effects.anchors.push_back({i, X[i]});
@@ -363,12 +436,32 @@ Model build_model(const ObjectDesc& d) {
             std::ostringstream o;
             o << "anchor at (" << b.center_m.x() << ", " << b.center_m.y() << ", " << b.center_m.z()
               << ") m with radius_m = " << b.radius_m << " holds no particle";
-            fail(o.str());
+            fail(d, o.str());
         }
     }
     for (const Anchor& a : m.effects.anchors)
         if (a.particle < 0 || a.particle >= N)
-            fail(field_problem("anchor.particle", a.particle, "must be a particle index"));
+            fail(d, field_problem("anchor.particle", a.particle, "must be a particle index"));
+}
+
+}  // namespace
+
+Model build_model(const ObjectDesc& d) {
+    check_settings(d);
+    const std::vector<Vec3> candidates = placement_candidates(d.surface, d.placement.interior_cells);
+    check_particle_count(d, static_cast<int>(candidates.size()));
+    check_effects(d);
+
+    Model m = model_of(d);
+    sample_particles(m, candidates, d.placement);
+    const DistanceKey key = key_for(candidates);
+    Groups groups = nearest_groups(m.rest_position_m, d.placement.group_size, key);
+    connect_groups(m.rest_position_m, key, groups.members);
+    fit_ellipsoids(m, candidates, assign_candidates(candidates, m.rest_position_m, key), groups.nearest_d);
+    split_weights(m, groups.members);
+    compile_groups(m, groups.members);
+    skin_surface(m, d.placement.skin_influences, key);
+    anchor_fixed(m, d);
     return m;
 }
 
