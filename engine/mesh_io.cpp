@@ -80,21 +80,17 @@ std::string plural(std::size_t n, const char* one, const char* many) {
     return std::to_string(n) + " " + (n == 1 ? one : many);
 }
 
-}  // namespace
+// ---- load_mesh, step by step --------------------------------------------------------------
 
-TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
-    MeshLoadStats stats;
-    return load_mesh(path, options, stats);
-}
-
-TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshLoadStats& stats) {
-    stats = MeshLoadStats{};
+void check_options(const std::string& path, const MeshLoadOptions& options) {
     if (!(options.weld_tolerance >= 0.0) || !std::isfinite(options.weld_tolerance)) {
         fail(path, "weld_tolerance must be a finite number >= 0 (got " +
                        std::to_string(options.weld_tolerance) + ")");
     }
+}
 
-    // ---- the file itself ----------------------------------------------------------------
+// The file itself: there, a file, readable and not empty.
+void check_file(const std::string& path) {
     namespace fs = std::filesystem;
     std::error_code ec;
     const fs::file_status status = fs::status(path, ec);
@@ -106,8 +102,10 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
     }
     const auto size = fs::file_size(path, ec);
     if (!ec && size == 0) fail(path, "file is empty (contains no geometry)");
+}
 
-    Assimp::Importer importer;
+// The file as assimp parses it, triangulated; owned by `importer`. At least one mesh.
+const aiScene& read_scene(const std::string& path, Assimp::Importer& importer) {
     // No JoinIdenticalVertices: STL stores three vertices per face and some formats split
     // vertices by attribute, so welding is done below, on positions only, with a relative
     // tolerance. No FindDegenerates either: it would turn zero-area triangles into lines.
@@ -121,11 +119,14 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
         fail(path, "contains no geometry (assimp found no mesh: nothing in the file was "
                    "recognised as vertices and faces)");
     }
+    return *scene;
+}
 
-    // ---- primitive types ---------------------------------------------------------------
+// Points, lines or polygons left after triangulation: refused, counted by kind.
+void check_triangles_only(const std::string& path, const aiScene& scene) {
     std::size_t points = 0, lines = 0, polygons = 0, triangle_faces = 0;
-    for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-        const aiMesh* mesh = scene->mMeshes[m];
+    for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+        const aiMesh* mesh = scene.mMeshes[m];
         if (mesh == nullptr) continue;
         for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
             const unsigned k = mesh->mFaces[f].mNumIndices;
@@ -135,58 +136,62 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
             else ++polygons;
         }
     }
-    if (points + lines + polygons > 0) {
-        std::string what;
-        auto add = [&](std::size_t count, const char* one, const char* many) {
-            if (count == 0) return;
-            if (!what.empty()) what += ", ";
-            what += plural(count, one, many);
-        };
-        add(points, "point", "points");
-        add(lines, "line", "lines");
-        add(polygons, "untriangulated polygon", "untriangulated polygons");
-        what += triangle_faces == 0 ? std::string(" and no triangles")
-                                    : " besides " + plural(triangle_faces, "triangle", "triangles");
-        fail(path, "contains non-triangle primitives (" + what +
-                       "); only triangle surfaces are supported");
-    }
-
-    // ---- merge every mesh instance, in world coordinates -------------------------------
-    TriMesh out;
-    std::vector<bool> referenced(scene->mNumMeshes, false);
-    auto append = [&](const aiMesh* mesh, const Affine& xf) {
-        if (mesh == nullptr || mesh->mVertices == nullptr) return;
-        const std::size_t base = out.positions.size();
-        for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
-            const aiVector3D& q = mesh->mVertices[v];
-            Vec3 p(widen(q.x), widen(q.y), widen(q.z));
-            if (!xf.identity) p = xf.linear * p + xf.offset;
-            out.positions.push_back(p);
-        }
-        const bool mirror = !xf.identity && xf.linear.determinant() < 0.0;
-        for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-            const aiFace& face = mesh->mFaces[f];
-            std::array<int, 3> tri{};
-            for (int c = 0; c < 3; ++c) {
-                const unsigned idx = face.mIndices[c];
-                if (idx >= mesh->mNumVertices) {
-                    fail(path, "a face of mesh \"" + std::string(mesh->mName.C_Str()) +
-                                   "\" references vertex " + std::to_string(idx) + " of " +
-                                   std::to_string(mesh->mNumVertices));
-                }
-                tri[static_cast<std::size_t>(c)] = static_cast<int>(base + idx);
-            }
-            if (mirror) std::swap(tri[1], tri[2]);
-            out.triangles.push_back(tri);
-        }
-        ++stats.source_meshes;
+    if (points + lines + polygons == 0) return;
+    std::string what;
+    auto add = [&](std::size_t count, const char* one, const char* many) {
+        if (count == 0) return;
+        if (!what.empty()) what += ", ";
+        what += plural(count, one, many);
     };
-    if (scene->mRootNode != nullptr) {
+    add(points, "point", "points");
+    add(lines, "line", "lines");
+    add(polygons, "untriangulated polygon", "untriangulated polygons");
+    what += triangle_faces == 0 ? std::string(" and no triangles")
+                                : " besides " + plural(triangle_faces, "triangle", "triangles");
+    fail(path, "contains non-triangle primitives (" + what + "); only triangle surfaces are supported");
+}
+
+// One mesh instance appended to `out` in world coordinates (a mirroring transform flips
+// the winding back).
+void append_instance(const std::string& path, const aiMesh* mesh, const Affine& xf, TriMesh& out,
+                     MeshLoadStats& stats) {
+    if (mesh == nullptr || mesh->mVertices == nullptr) return;
+    const std::size_t base = out.positions.size();
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+        const aiVector3D& q = mesh->mVertices[v];
+        Vec3 p(widen(q.x), widen(q.y), widen(q.z));
+        if (!xf.identity) p = xf.linear * p + xf.offset;
+        out.positions.push_back(p);
+    }
+    const bool mirror = !xf.identity && xf.linear.determinant() < 0.0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+        const aiFace& face = mesh->mFaces[f];
+        std::array<int, 3> tri{};
+        for (int c = 0; c < 3; ++c) {
+            const unsigned idx = face.mIndices[c];
+            if (idx >= mesh->mNumVertices) {
+                fail(path, "a face of mesh \"" + std::string(mesh->mName.C_Str()) +
+                               "\" references vertex " + std::to_string(idx) + " of " +
+                               std::to_string(mesh->mNumVertices));
+            }
+            tri[static_cast<std::size_t>(c)] = static_cast<int>(base + idx);
+        }
+        if (mirror) std::swap(tri[1], tri[2]);
+        out.triangles.push_back(tri);
+    }
+    ++stats.source_meshes;
+}
+
+// Every mesh instance of the node tree, in file order, then the meshes no node uses.
+TriMesh merge_instances(const std::string& path, const aiScene& scene, MeshLoadStats& stats) {
+    TriMesh out;
+    std::vector<bool> referenced(scene.mNumMeshes, false);
+    if (scene.mRootNode != nullptr) {
         struct Item {
             const aiNode* node;
             Affine parent;
         };
-        std::vector<Item> stack{{scene->mRootNode, Affine{}}};
+        std::vector<Item> stack{{scene.mRootNode, Affine{}}};
         std::size_t visited = 0;
         while (!stack.empty()) {
             const Item item = stack.back();
@@ -195,9 +200,9 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
             const Affine xf = compose(item.parent, to_affine(item.node->mTransformation));
             for (unsigned i = 0; i < item.node->mNumMeshes; ++i) {
                 const unsigned m = item.node->mMeshes[i];
-                if (m >= scene->mNumMeshes) continue;
+                if (m >= scene.mNumMeshes) continue;
                 referenced[m] = true;
-                append(scene->mMeshes[m], xf);
+                append_instance(path, scene.mMeshes[m], xf, out, stats);
             }
             // Children pushed in reverse so they are merged in file order.
             for (unsigned c = item.node->mNumChildren; c-- > 0;) {
@@ -205,8 +210,8 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
             }
         }
     }
-    for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-        if (!referenced[m]) append(scene->mMeshes[m], Affine{});  // geometry outside the node tree
+    for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+        if (!referenced[m]) append_instance(path, scene.mMeshes[m], Affine{}, out, stats);  // outside the tree
     }
     stats.raw_vertices = static_cast<int>(out.positions.size());
     stats.raw_triangles = static_cast<int>(out.triangles.size());
@@ -214,55 +219,79 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
         fail(path, "contains no geometry (" + plural(out.positions.size(), "vertex", "vertices") +
                        ", " + plural(out.triangles.size(), "triangle", "triangles") + ")");
     }
+    return out;
+}
 
-    // ---- values ------------------------------------------------------------------------
-    for (std::size_t i = 0; i < out.positions.size(); ++i) {
-        const Vec3& p = out.positions[i];
+// Finite coordinates, a nonzero extent, no zero-area triangle (tested before welding,
+// which could hide it as "all collapsed").
+void check_values(const std::string& path, const TriMesh& mesh) {
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+        const Vec3& p = mesh.positions[i];
         if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
             fail(path, "vertex " + std::to_string(i) + " has a non-finite coordinate " + format_coord(p));
         }
     }
-    const double diag = bounds(out.positions).diagonal();
+    const double diag = bounds(mesh.positions).diagonal();
     if (!(diag > 0.0)) {
         fail(path, "degenerate: zero bounding-box extent (all " +
-                       plural(out.positions.size(), "vertex coincides", "vertices coincide") + ")");
+                       plural(mesh.positions.size(), "vertex coincides", "vertices coincide") + ")");
     }
-    {
-        // mesh_problem's area test, before welding (which could hide it as "all collapsed").
-        TriMesh probe;
-        probe.positions = out.positions;
-        probe.triangles = out.triangles;
-        const std::string problem = mesh_problem(probe);
-        if (problem.rfind("degenerate", 0) == 0) fail(path, problem);
-    }
+    TriMesh probe;  // mesh_problem's area test, on positions and triangles only
+    probe.positions = mesh.positions;
+    probe.triangles = mesh.triangles;
+    const std::string problem = mesh_problem(probe);
+    if (problem.rfind("degenerate", 0) == 0) fail(path, problem);
+}
 
-    // ---- weld, drop what collapsed, drop unused vertices -------------------------------
-    const std::size_t before = out.triangles.size();
-    stats.collapsed_triangles = weld_vertices(out, options.weld_tolerance);
-    if (out.triangles.empty()) {
+// Welds vertices closer than the tolerance and drops the triangles that collapse.
+void weld(const std::string& path, const MeshLoadOptions& options, TriMesh& mesh, MeshLoadStats& stats) {
+    const std::size_t before = mesh.triangles.size();
+    stats.collapsed_triangles = weld_vertices(mesh, options.weld_tolerance);
+    if (mesh.triangles.empty()) {
         fail(path, "degenerate: every one of its " + plural(before, "triangle", "triangles") +
                        " collapsed when welding vertices closer than " +
                        std::to_string(options.weld_tolerance) + " x the bounding-box diagonal");
     }
-    {
-        std::vector<int> remap(out.positions.size(), -1);
-        for (const auto& tri : out.triangles)
-            for (int k : tri) remap[static_cast<std::size_t>(k)] = 0;
-        int next = 0;
-        for (std::size_t i = 0; i < remap.size(); ++i) {
-            if (remap[i] == 0) {
-                remap[i] = next;
-                out.positions[static_cast<std::size_t>(next)] = out.positions[i];
-                ++next;
-            }
-        }
-        stats.unreferenced_vertices = static_cast<int>(out.positions.size()) - next;
-        out.positions.resize(static_cast<std::size_t>(next));
-        for (auto& tri : out.triangles)
-            for (int& k : tri) k = remap[static_cast<std::size_t>(k)];
-    }
-    stats.welded_vertices = static_cast<int>(out.positions.size());
+}
 
+// Drops the vertices no triangle uses, keeping the others' order.
+void drop_unreferenced_vertices(TriMesh& mesh, MeshLoadStats& stats) {
+    std::vector<int> remap(mesh.positions.size(), -1);
+    for (const auto& tri : mesh.triangles)
+        for (int k : tri) remap[static_cast<std::size_t>(k)] = 0;
+    int next = 0;
+    for (std::size_t i = 0; i < remap.size(); ++i) {
+        if (remap[i] == 0) {
+            remap[i] = next;
+            mesh.positions[static_cast<std::size_t>(next)] = mesh.positions[i];
+            ++next;
+        }
+    }
+    stats.unreferenced_vertices = static_cast<int>(mesh.positions.size()) - next;
+    mesh.positions.resize(static_cast<std::size_t>(next));
+    for (auto& tri : mesh.triangles)
+        for (int& k : tri) k = remap[static_cast<std::size_t>(k)];
+}
+
+}  // namespace
+
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+    MeshLoadStats stats;
+    return load_mesh(path, options, stats);
+}
+
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshLoadStats& stats) {
+    stats = MeshLoadStats{};
+    check_options(path, options);
+    check_file(path);
+    Assimp::Importer importer;
+    const aiScene& scene = read_scene(path, importer);
+    check_triangles_only(path, scene);
+    TriMesh out = merge_instances(path, scene, stats);
+    check_values(path, out);
+    weld(path, options, out, stats);
+    drop_unreferenced_vertices(out, stats);
+    stats.welded_vertices = static_cast<int>(out.positions.size());
     compute_vertex_normals(out);
     const std::string problem = mesh_problem(out);
     if (!problem.empty()) fail(path, problem);
