@@ -311,24 +311,30 @@ TEST(AppLoop, MouseTargetNeverTearsUnderAConcurrentWriter) {
     app::MouseTarget t;
     t.set(Vec3::Zero());
     std::atomic<bool> stop{false};
+    std::atomic<long> reads{0};
+    long last = 0;
+    // the writer goes on until the reader has read 20,000 times while it wrote (on a loaded
+    // machine the reader may start late: the overlap, not the count of writes, is the test)
     std::thread writer([&] {
-        for (int k = 1; k < 200000; ++k) t.set(Vec3::Constant(k));
+        long k = 1;
+        for (; k < 200000 || reads.load(std::memory_order_relaxed) < 20000; ++k) t.set(Vec3::Constant(static_cast<double>(k)));
+        last = k - 1;
         stop = true;
     });
-    long torn = 0, reads = 0;
+    long torn = 0;
     while (!stop) {
         const Vec3 p = t.get();
-        ++reads;
         if (p.x() != p.y() || p.y() != p.z()) ++torn;
         const Vec3 q = t.get_for_loop();  // bounded: a consistent value, maybe the previous one
         if (q.x() != q.y() || q.y() != q.z()) ++torn;
+        reads.fetch_add(1, std::memory_order_relaxed);
     }
     writer.join();
     EXPECT_EQ(torn, 0);
-    EXPECT_GT(reads, 0);
-    EXPECT_EQ(t.get(), Vec3::Constant(199999));
-    EXPECT_EQ(t.writes(), 200000u);
-    EXPECT_EQ(t.get_for_loop(), Vec3::Constant(199999));  // no write in progress: the latest
+    EXPECT_GE(reads.load(), 20000);
+    EXPECT_EQ(t.get(), Vec3::Constant(static_cast<double>(last)));
+    EXPECT_EQ(t.writes(), static_cast<unsigned long>(last) + 1u);
+    EXPECT_EQ(t.get_for_loop(), Vec3::Constant(static_cast<double>(last)));  // no write in progress: the latest
 }
 
 // The window's runtime without the window: the mouse pushes the grip into the bunny through

@@ -190,8 +190,12 @@ TEST(SpidarUartDevice, TwoBoardsAreNotASpidarG6) {
     SpidarBoardEmulator::Options o;
     o.boards = {{1, uart::kB5mModel}, {2, uart::kB5mModel}};
     SpidarBoardEmulator emu(o);
+    DeviceRequest q = spidar_request(emu.port());
+    // a board whose BOARD_INFO reply is starved past the probe budget on a loaded machine
+    // would leave one board of 8 motors, a valid device: give the probe time to see both
+    q.probe_timeout_us = 400000;
     try {
-        make_device(spidar_request(emu.port()));
+        make_device(q);
         ADD_FAILURE() << "no error";
     } catch (const DeviceError& e) {
         EXPECT_NE(std::string(e.what()).find("device 'spidar'"), std::string::npos) << e.what();

@@ -47,6 +47,9 @@ struct DeviceRequest {
     std::string port;
     /// Real SPIDAR-G6: the longest wait for a tick's board replies (us); 0 = automatic.
     long reply_timeout_us = 0;
+    /// Real SPIDAR-G6: the wait for each board id's BOARD_INFO reply while enumerating (us),
+    /// before the loop runs; 0 = the driver's default (50 ms).
+    long probe_timeout_us = 0;
 
     bool live() const { return static_cast<bool>(target); }
 };

@@ -11,9 +11,11 @@ namespace {
 
 /// The UART boards on `port`, or on the first serial port where they answer when `port` is
 /// empty. DeviceError naming the port(s) and what each said.
-std::unique_ptr<SpidarUart> open_spidar_boards(const std::string& port, long reply_timeout_us) {
+std::unique_ptr<SpidarUart> open_spidar_boards(const std::string& port, long reply_timeout_us,
+                                               long probe_timeout_us) {
     SpidarUartOptions o;
     o.reply_timeout_us = reply_timeout_us;
+    if (probe_timeout_us > 0) o.probe_timeout_us = probe_timeout_us;
     if (!port.empty()) {
         o.port = port;
         try {
@@ -45,7 +47,7 @@ std::unique_ptr<Device> make_spidar_device(const DeviceRequest& q) {
     // the scene position of the frame centre: where the user holds the grip when the device
     // calibrates (at construction)
     const Vec3 centre = spidar_centre_of(q);
-    std::unique_ptr<SpidarIo> io = open_spidar_boards(q.port, q.reply_timeout_us);
+    std::unique_ptr<SpidarIo> io = open_spidar_boards(q.port, q.reply_timeout_us, q.probe_timeout_us);
     SpidarDeviceSettings ds;
     ds.centre_m = centre;
     return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);
