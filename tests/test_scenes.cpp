@@ -121,7 +121,7 @@ TEST_F(SceneFileTest, EveryErrorNamesFileLineKeyValueAndExpectation) {
     const std::vector<BadCase> cases = {
         {"syntax", "[solver\ndt_s = 0.01\n", {f + ":1:", "TOML syntax error"}},
         {"unknown key", scene("iteratons = 5", ""), {f + ":2:", "unknown key 'solver.iteratons'", "did you mean 'solver.iterations'"}},
-        {"unknown top-level", scene("", "", "[efects.gravity]\n"), {"unknown key 'efects'", "did you mean 'effects'"}},
+        {"unknown top-level", scene("", "", "[efects.gravity]\n"), {f + ":6:", "unknown key 'efects'", "did you mean 'effects'"}},
         {"wrong type", scene("iterations = \"ten\"", ""), {f + ":2:", "solver.iterations = 'ten'", "expected an integer, found a string"}},
         {"negative mass", scene("", "mass_kg = -1"), {f + ":5:", "object[0].mass_kg = -1", "must be in (0,"}},
         {"zero mass", scene("", "mass_kg = 0"), {"object[0].mass_kg = 0"}},
@@ -136,7 +136,7 @@ TEST_F(SceneFileTest, EveryErrorNamesFileLineKeyValueAndExpectation) {
         {"conflict fit/scale", scene("", "fit_height_m = 0.1\nscale = 2"), {"object[0].fit_height_m = 0.1", "conflicts with scale"}},
         {"coupling kind typo", scene("", "", "[coupling]\nkind = \"contraint\"\n"), {"coupling.kind = 'contraint'", "did you mean 'constraint'"}},
         {"k_c with xpbd", scene("", "", "[coupling]\nkind = \"xpbd\"\nk_c = 0.2\n[device]\nkind = \"hand\"\n"),
-         {"coupling.k_c = 0.2", "conflicts with coupling.kind = 'xpbd'"}},
+         {f + ":8:", "coupling.k_c = 0.2", "conflicts with coupling.kind = 'xpbd'"}},
         {"friction order", scene("", "", "[coupling]\nkind = \"constraint\"\nfriction_static = 0.2\nfriction_dynamic = 0.5\n[device]\nkind = \"hand\"\n"),
          {"coupling.friction_dynamic = 0.5", "cannot exceed the static one"}},
         {"coupling without device", scene("", "", "[coupling]\nkind = \"constraint\"\n"), {"conflicts with device.kind = 'none'"}},
