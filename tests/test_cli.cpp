@@ -2,6 +2,8 @@
 // nlohmann-json: stdout alone must parse as exactly one object.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -194,6 +196,31 @@ TEST(Cli, SimulateWithAPressRunsTheHapticLoop) {
     EXPECT_EQ(bad.status, 2);
     EXPECT_NE(bad.out.find("--coupling = 'springy'"), std::string::npos) << bad.out;
     EXPECT_NE(bad.out.find("expected force, constraint or xpbd"), std::string::npos) << bad.out;
+}
+
+// A trajectory file whose reading jumps 5 cm into the paper box for 10 ms mid-press: the
+// tick refuses each jump until a hand at 10 m/s could have made it (about 6 ms each way), so
+// exactly 10 readings are held, and the run stays finite.
+TEST(Cli, ImpossibleDeviceJumpsAreRefusedAndCounted) {
+    const std::string csv = testing::TempDir() + "oph_jump_" + std::to_string(::getpid()) + ".csv";
+    {
+        std::ofstream f(csv);
+        f << "time_s,x_m,y_m,z_m\n";
+        for (int k = 0; k <= 2000; ++k) {
+            const double t = 1e-3 * k;
+            double y = 0.03 - 0.008 * std::min(t, 1.0);  // from 1 cm above to 2 mm into the 2 cm top
+            if (k >= 1500 && k < 1510) y = 0.02 - 0.05;
+            f << t << ",0," << y << ",0\n";
+        }
+    }
+    const Split r = run_split("simulate --scene paper-box --trajectory " + csv + " --coupling constraint --json");
+    std::remove(csv.c_str());
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    EXPECT_EQ(j.at("rejected_readings"), 10);
+    EXPECT_EQ(j.at("finite"), true);
+    const Split plain = run_split("simulate --scene paper-box --trajectory press --coupling constraint --json");
+    EXPECT_EQ(stdout_object(plain).at("rejected_readings"), 0);
 }
 
 // The real-time run prints its loops' figures too: with --json they go to stderr, and stdout

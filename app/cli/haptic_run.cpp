@@ -29,8 +29,18 @@ std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Traj
 CouplingDesc::Kind parse_coupling(const std::string& name) {
     const haptics::CouplingKindInfo* row = haptics::find_coupling(name);
     if (!row || row->kind == CouplingDesc::Kind::None)  // a haptic run couples: 'none' is no choice here
-        throw UsageError("--coupling = '" + name + "': expected force, constraint or xpbd");
+        throw UsageError("--coupling = '" + name + "': expected " + coupling_choices(", "));
     return row->kind;
+}
+
+std::string coupling_choices(const std::string& sep) {
+    std::vector<std::string> keys;
+    for (const haptics::CouplingKindInfo& row : haptics::coupling_table())
+        if (row.kind != CouplingDesc::Kind::None) keys.emplace_back(row.key);
+    std::string s;
+    for (std::size_t i = 0; i < keys.size(); ++i)
+        s += (i == 0 ? "" : (sep == ", " && i + 1 == keys.size()) ? " or " : sep) + keys[i];
+    return s;
 }
 
 }  // namespace oph::cli

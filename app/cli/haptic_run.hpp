@@ -31,7 +31,11 @@ std::unique_ptr<haptics::Device> make_device(const std::string& kind, const Traj
 inline double press_hold_start(const PressPlan& p) { return p.timing.approach_s + p.timing.press_s; }
 inline double press_hold_end(const PressPlan& p) { return press_hold_start(p) + p.timing.hold_s; }
 
-/// A coupling by its table key (haptics/coupling/coupling.hpp); UsageError otherwise.
+/// A coupling by its table key (haptics/coupling/coupling.hpp), 'none' excluded: a haptic run
+/// couples. UsageError otherwise.
 CouplingDesc::Kind parse_coupling(const std::string& name);
+/// The keys parse_coupling takes, from the coupling table: "force|constraint|xpbd" with `sep` "|",
+/// "force, constraint or xpbd" with ", " (and " or " before the last).
+std::string coupling_choices(const std::string& sep);
 
 }  // namespace oph::cli

@@ -58,7 +58,8 @@ const char* kSimulateAbout =
     "--json: stdout holds one JSON object and nothing else (the text above goes to stderr):\n"
     "  scene, steps, dt_s, particles, vertices, deform_us, blend_us (medians per step, us),\n"
     "  max_displacement_m, finite, asleep_steps; with a device also coupling,\n"
-    "  haptic_tick_p50_us, haptic_tick_p99_us, max_force_N, max_penetration_m, pop_through;\n"
+    "  haptic_tick_p50_us, haptic_tick_p99_us, max_force_N, max_penetration_m, pop_through,\n"
+    "  rejected_readings;\n"
     "  with --realtime instead scene, haptic_ticks, physics_steps, haptic_period_mean_us,\n"
     "  haptic_period_p50_us, haptic_period_p99_us, haptic_period_max_us, overruns,\n"
     "  realtime_granted and the haptic fields; with spidar-sim or spidar also spidar_frame,\n"
@@ -100,7 +101,7 @@ void add_options(CLI::App& s, SimulateOptions& o) {
     s.add_option("--coupling", o.coupling,
                  "force (the paper's baseline), constraint (the paper's haptic\n"
                  "constraint, the default) or xpbd")
-        ->type_name("force|constraint|xpbd")
+        ->type_name(coupling_choices("|"))
         ->check(accepted_by([](const std::string& v) { parse_coupling(v); }, ""));
     s.add_option("--k-f", o.k_f, "virtual-coupling spring k_f (N/m, default the scene's or 300)")
         ->type_name("N_PER_M")
@@ -333,6 +334,7 @@ void add_haptic_json(Json& j, const CouplingDesc& c, const std::vector<double>& 
     j["max_force_N"] = json_number(m.max_force_N);
     j["max_penetration_m"] = json_number(m.max_penetration_m);
     j["pop_through"] = m.pop_through;
+    j["rejected_readings"] = m.rejected_readings;  // device readings refused in the tick (held)
 }
 
 void print_report(std::FILE* out, const SimulatePlan& p, const World& world, const RunFigures& f) {

@@ -130,8 +130,8 @@ void add_options(CLI::App& s, SnapshotOptions& o) {
     s.add_option("--hide", o.hide, "comma list of the same, hidden")->type_name("LIST")->delimiter(',')->check(one_of(kShowItems));
     s.add_option("--yaw-deg", o.yaw_deg, "camera yaw (degrees)")->type_name("A")->check(number_in(-360.0, 360.0));
     s.add_option("--pitch-deg", o.pitch_deg, "camera pitch (degrees)")->type_name("A")->check(number_in(-85.0, 85.0));
-    s.add_option("--coupling", o.coupling, "force, constraint or xpbd")
-        ->type_name("force|constraint|xpbd")
+    s.add_option("--coupling", o.coupling, coupling_choices(", "))
+        ->type_name(coupling_choices("|"))
         ->check(accepted_by([](const std::string& v) { parse_coupling(v); }, ""));
     s.add_option("--k-c", o.k_c, "haptic-constraint stiffness k_c")->type_name("K")->check(number_in(0.0, 1.0));
     s.add_option("--k-f", o.k_f, "virtual-coupling spring k_f (N/m)")->type_name("N_PER_M")->check(number_in(1e-6, 1e7));

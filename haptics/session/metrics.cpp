@@ -43,6 +43,7 @@ RunMetrics measure_run(const std::vector<TickRecord>& r, const Vec3& axis, doubl
         m.max_penetration_m = std::max(m.max_penetration_m, -r[k].penetration_m);
         const bool now_inside = r[k].penetration_m + radius < 0.0;  // the centre is below the surface
         if (now_inside && !inside) ++m.pop_through;
+        if (r[k].reading_rejected) ++m.rejected_readings;
         inside = now_inside;
         if (r[k].contact && m.first_contact_s < 0.0) m.first_contact_s = r[k].time_s;
         if (k + 1 < r.size()) {

@@ -16,6 +16,7 @@ struct RunMetrics {
     int pop_through = 0;               ///< times the proxy centre went from outside to inside
     double settle_time_s = 0.0;        ///< from the hold's start until F stays within 5 % of its final value
     double first_contact_s = -1.0;
+    long rejected_readings = 0;        ///< ticks whose device reading was refused and held
 };
 
 /// Metrics of `records` along `axis` (e.g. +y). [hold_start_s, hold_end_s] is the hold of
