@@ -485,21 +485,11 @@ std::string run_cli(const std::string& args, int& status) {
     return r.out;
 }
 
-// The JSON object of a --json run, from its stdout and stderr together: the one line that
-// starts with '{' (stdout holds only that line; the text for people goes to stderr).
-nlohmann::json json_line(const std::string& out) {
-    std::istringstream lines(out);
-    for (std::string line; std::getline(lines, line);)
-        if (line.rfind('{', 0) == 0) return nlohmann::json::parse(line);
-    ADD_FAILURE() << "no JSON line in " << out;
-    return nlohmann::json::object();
-}
-
 TEST(SpidarCli, SimulateRunsTheWholeChainAndReportsIt) {
     int status = -1;
     const std::string out = run_cli("simulate --scene paper-box --device spidar-sim --trajectory press --json", status);
     ASSERT_EQ(status, 0) << out;
-    const nlohmann::json j = json_line(out);
+    const nlohmann::json j = test::json_line(out);
     EXPECT_EQ(j.value("spidar_frame", ""), "X5") << out;
     const double pose = j.value("spidar_pose_error_m", -1.0), wrench = j.value("spidar_wrench_error_N", -1.0);
     const double p99 = j.value("spidar_tick_p99_us", -1.0);

@@ -24,16 +24,6 @@ namespace {
 using Result = test::CliResult;
 using test::run_cli;
 
-// The JSON object of a --json run, from its stdout and stderr together: the one line that
-// starts with '{' (stdout holds only that line; the text for people goes to stderr).
-nlohmann::json json_line(const std::string& out) {
-    std::istringstream lines(out);
-    for (std::string line; std::getline(lines, line);)
-        if (line.rfind('{', 0) == 0) return nlohmann::json::parse(line);
-    ADD_FAILURE() << "no JSON line in " << out;
-    return nlohmann::json::object();
-}
-
 struct TempDir {
     std::string path;
     TempDir() {
@@ -133,7 +123,7 @@ TEST(SpidarUartSimulate, ASceneRunsTheRealSpidarPathOnTheEmulator) {
     std::ofstream(file) << scene;
     const Result r = run_cli("simulate --scene " + file + " --trajectory press --steps 30 --json");
     EXPECT_EQ(r.status, 0) << r.out;
-    const nlohmann::json j = json_line(r.out);
+    const nlohmann::json j = test::json_line(r.out);
     EXPECT_EQ(j.value("spidar_frame", "").rfind("X5", 0), 0u) << r.out;
     EXPECT_EQ(j.value("finite", false), true) << r.out;
     EXPECT_EQ(j.value("steps", 0), 30) << r.out;

@@ -6,7 +6,11 @@
 
 #include <array>
 #include <cstdio>
+#include <sstream>
 #include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace oph::test {
 
@@ -25,6 +29,16 @@ inline CliResult run_cli(const std::string& args) {
     const int s = pclose(p);
     r.status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
     return r;
+}
+
+/// The JSON object of a --json run, from its stdout and stderr together: the one line that
+/// starts with '{' (stdout holds only that line; the text for people goes to stderr).
+inline nlohmann::json json_line(const std::string& out) {
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);)
+        if (line.rfind('{', 0) == 0) return nlohmann::json::parse(line);
+    ADD_FAILURE() << "no JSON line in " << out;
+    return nlohmann::json::object();
 }
 
 }  // namespace oph::test
