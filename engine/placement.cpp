@@ -335,6 +335,21 @@ void fit_ellipsoids(Model& m, const std::vector<Vec3>& candidates, const Ownersh
     }
 }
 
+// Every particle has a mass and an extent: a particle that owns no candidate point (more
+// particles asked for than distinct points: two placed on one spot) would have mass 0 and
+// radius 0, and the force path would divide by them.
+void check_particles(const ObjectDesc& d, const Model& m) {
+    int empty = 0;
+    for (int i = 0; i < m.num_particles(); ++i)
+        if (!(m.mass_kg[i] > 0.0) || !(m.radii_m[i].minCoeff() > 0.0)) ++empty;
+    if (empty == 0) return;
+    std::ostringstream o;
+    o << "gives " << empty << " particle(s) of zero mass or radius: the mesh has only "
+      << m.num_particles() - empty << " distinct candidate points for " << m.num_particles()
+      << " particles (ask for fewer, or raise placement.interior_cells)";
+    fail(d, field_problem("placement.particles", d.placement.particles, o.str()));
+}
+
 // The split weights w_i = m_i / n_i (n_i: the groups particle i is in) and each particle's
 // rest moment (w_i/5) diag(a², b², c²) R̄_iᵀ.
 void split_weights(Model& m, const std::vector<std::vector<int>>& members) {
@@ -458,6 +473,7 @@ Model build_model(const ObjectDesc& d) {
     Groups groups = nearest_groups(m.rest_position_m, d.placement.group_size, key);
     connect_groups(m.rest_position_m, key, groups.members);
     fit_ellipsoids(m, candidates, assign_candidates(candidates, m.rest_position_m, key), groups.nearest_d);
+    check_particles(d, m);
     split_weights(m, groups.members);
     compile_groups(m, groups.members);
     skin_surface(m, d.placement.skin_influences, key);

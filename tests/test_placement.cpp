@@ -105,6 +105,34 @@ TEST(Placement, BadFieldsAreNamedWithTheirValues) {
     }
 }
 
+// A mesh whose every vertex stands twice (two coincident copies of the box): asking for
+// more particles than distinct points would place two on one spot, one of them owning no
+// point, of mass 0 and radius 0. It is refused, naming the field.
+TEST(Placement, MoreParticlesThanDistinctPointsIsAnError) {
+    ObjectDesc d = builtin_scene("paper-box").objects.at(0);
+    const int n = static_cast<int>(d.surface.positions.size());
+    const std::vector<Vec3> copy = d.surface.positions;
+    const auto triangles = d.surface.triangles;
+    for (const Vec3& p : copy) d.surface.positions.push_back(p);
+    for (auto t : triangles) {
+        for (int k = 0; k < 3; ++k) t[k] += n;
+        d.surface.triangles.push_back(t);
+    }
+    compute_vertex_normals(d.surface);
+    d.placement.particles = 150;  // 125 distinct points (98 surface + 27 interior)
+    try {
+        build_model(d);
+        FAIL() << "built a model with more particles than distinct points";
+    } catch (const ModelError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("placement.particles = 150"), std::string::npos) << m;
+        EXPECT_NE(m.find("zero mass or radius"), std::string::npos) << m;
+    }
+    d.placement.particles = 100;  // fewer than the distinct points: fine, every mass > 0
+    const Model m = build_model(d);
+    for (int i = 0; i < m.num_particles(); ++i) EXPECT_GT(m.mass_kg[i], 0.0) << i;
+}
+
 TEST(Placement, FixedRegionAnchorsTheBottomLayer) {
     const Model m = build_model(builtin_scene("paper-box").objects.at(0));
     ASSERT_FALSE(m.effects.anchors.empty());
