@@ -110,29 +110,5 @@ TEST(DeviceFaults, ANonFiniteFirstReadingRefusesTheSession) {
     EXPECT_THROW(HapticSession(again, plain, ss), ModelError);
 }
 
-// The physics guard: a step that leaves the touched object non-finite (here a NaN planted in
-// one particle) is undone, counted, and the run goes on finite; good steps are untouched.
-TEST(PhysicsGuard, ANonFiniteStepIsUndoneAndCounted) {
-    World world = make_world(find_scene("paper-box"), true);
-    TrajectoryDevice device(make_press_trajectory(top_of(world.objects.front().model)), virtual_capabilities("press"));
-    SessionSettings ss;
-    ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
-    HapticSession session(world, device, ss);
-    for (int k = 0; k < 20; ++k) EXPECT_FALSE(session.physics_step().restored);
-    const State before = session.object().state;
-    session.object().state.position_m[3].x() = std::numeric_limits<double>::quiet_NaN();
-    const PhysicsStepReport bad = session.physics_step();
-    EXPECT_TRUE(bad.restored);
-    EXPECT_EQ(session.guard_restores(), 1);
-    EXPECT_TRUE(all_finite(session.object().state));
-    EXPECT_EQ(state_hash(session.object().state), state_hash(before)) << "restored to the last good state";
-    // and a particle thrown 100 object sizes away is undone too
-    session.object().state.position_m[0].y() += 2.0 * kGuardReach_sizes * session.object().model.characteristic_length_m;
-    EXPECT_TRUE(session.physics_step().restored);
-    EXPECT_EQ(session.guard_restores(), 2);
-    for (int k = 0; k < 20; ++k) EXPECT_FALSE(session.physics_step().restored);
-    EXPECT_TRUE(all_finite(session.object().state));
-}
-
 }  // namespace
 }  // namespace oph::haptics

@@ -57,7 +57,7 @@ const char* kSimulateAbout =
     "\n"
     "--json: stdout holds one JSON object and nothing else (the text above goes to stderr):\n"
     "  scene, steps, dt_s, particles, vertices, deform_us, blend_us (medians per step, us),\n"
-    "  max_displacement_m, finite, asleep_steps, guard_restores; with a device also coupling,\n"
+    "  max_displacement_m, finite, asleep_steps; with a device also coupling,\n"
     "  haptic_tick_p50_us, haptic_tick_p99_us, max_force_N, max_penetration_m, pop_through,\n"
     "  rejected_readings;\n"
     "  with --realtime instead scene, haptic_ticks, physics_steps, haptic_period_mean_us,\n"
@@ -179,7 +179,6 @@ haptics::RunMetrics measure(const std::vector<haptics::TickRecord>& ticks, const
 struct RunFigures {
     long long steps = 0;
     long long asleep = 0;             ///< object-steps skipped asleep
-    long long guard_restores = 0;     ///< physics steps the session's guard undid (diverged)
     std::vector<double> deform_us, blend_us, tick_us;
     haptics::RunMetrics metrics;
 };
@@ -218,7 +217,6 @@ RunFigures run_lockstep(World& world, haptics::Device& device, const SimulatePla
         f.deform_us.push_back(r.deform_us);
         f.blend_us.push_back(r.blend_us + r.refit_us);
         f.asleep += r.world.asleep;
-        f.guard_restores += r.restored ? 1 : 0;
     }
     for (const auto& t : ticks) f.tick_us.push_back(t.compute_us);
     f.metrics = measure(ticks, p);
@@ -376,7 +374,6 @@ Json report_json(const SimulatePlan& p, const World& world, const RunFigures& f,
     j["max_displacement_m"] = json_number(t.max_disp);
     j["finite"] = t.finite;
     j["asleep_steps"] = f.asleep;
-    j["guard_restores"] = f.guard_restores;
     if (p.haptic) add_haptic_json(j, p.coupling, f.tick_us, f.metrics);
     return j;
 }

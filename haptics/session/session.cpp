@@ -189,7 +189,6 @@ PhysicsSide::PhysicsSide(World& world, const SessionSettings& settings) : world_
     if (const std::string p = session_problem(settings, world); !p.empty()) throw ModelError("session: " + p);
     world_.needs_surface = true;  // the proxy touches the surface
     couplings_.emplace(object().model);
-    last_good_ = object().state;
     inputs_.assign(world_.objects.size(), StepInput{});
 }
 
@@ -206,23 +205,6 @@ SurfaceSnapshot PhysicsSide::make_snapshot() {
     return s;
 }
 
-bool PhysicsSide::guard() {
-    WorldObject& o = object();
-    const double reach_m = kGuardReach_sizes * o.model.characteristic_length_m;
-    bool good = all_finite(o.state);
-    for (int i = 0; good && i < o.model.num_particles(); ++i)
-        good = (o.state.position_m[static_cast<std::size_t>(i)] - o.model.rest_position_m[static_cast<std::size_t>(i)])
-                   .squaredNorm() <= reach_m * reach_m;
-    if (good) {
-        last_good_ = o.state;  // equal sizes: no allocation
-        return false;
-    }
-    o.state = last_good_;
-    o.surface_stale = true;
-    ++guard_restores_;
-    return true;
-}
-
 PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapshot& out) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
@@ -232,7 +214,6 @@ PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapsh
     inputs_[static_cast<std::size_t>(settings_.object)] = in;  // only the touched object
     PhysicsStepReport report;
     report.world = step_world(world_, inputs_);
-    report.restored = guard();
     ++steps_;
     const auto t1 = clock::now();
     auto t2 = t1, t3 = t1;

@@ -46,14 +46,7 @@ struct PhysicsStepReport {
     double deform_us = 0.0;  ///< the OP step with the coupling
     double blend_us = 0.0;   ///< skinning the touched surface
     double refit_us = 0.0;   ///< refitting its bounding-volume hierarchy
-    /// The step left the touched object non-finite or beyond kGuardReach_sizes object sizes
-    /// from rest: the state before it was restored (and the step counted in guard_restores).
-    bool restored = false;
 };
-
-/// The physics guard's bound: a particle farther than this many object sizes
-/// (Model::characteristic_length_m) from its rest position means the step diverged.
-inline constexpr double kGuardReach_sizes = 100.0;
 
 struct SessionSettings {
     CouplingDesc coupling;
@@ -127,19 +120,11 @@ public:
     SurfaceSnapshot make_snapshot();
     void set_coupling(const CouplingDesc& coupling) { settings_.coupling = coupling; }
     WorldObject& object() { return world_.objects[static_cast<std::size_t>(settings_.object)]; }
-    /// Steps whose result the guard refused (non-finite or diverged) and undid.
-    long guard_restores() const { return guard_restores_; }
 
 private:
-    /// After a step: keeps the state as the last good one, or restores that one. True when
-    /// it restored.
-    bool guard();
     World& world_;
     SessionSettings settings_;
     std::optional<CouplingSet> couplings_;  ///< one of every kind: a live change allocates nothing
-    /// The touched object's state after the last good step (sized once: copies allocate nothing).
-    State last_good_;
-    long guard_restores_ = 0;
     std::vector<StepInput> inputs_;       ///< one per world object, sized once
     long steps_ = 0;
 };
@@ -172,8 +157,6 @@ public:
     /// Changes the coupling live (kind, k_f, k_c, ...): validated, wakes the object.
     void set_coupling(const CouplingDesc& coupling);
     WorldObject& object() { return physics_.object(); }
-    /// Physics steps the guard undid (PhysicsSide::guard_restores).
-    long guard_restores() const { return physics_.guard_restores(); }
 
 private:
     SessionSettings settings_;
