@@ -204,7 +204,7 @@ void model_section(AppCore& core, PanelState& st) {
         // the study's probe: one step at these settings against a converged one
         if (const study::AccuracyEstimate* a = core.accuracy()) {
             if (core.measure_timing())
-                ImGui::Text("probe: step %.0f us, reference %.0f us", a->step_time_us, a->reference_step_time_us);
+                ImGui::Text("probe CPU: step %.0f us, ref. %.0f us", a->step_time_us, a->reference_step_time_us);
             ImGui::Text("residual %.2g mm, force err %.2g N%s", 1e3 * a->residual_m, a->force_err_N,
                         a->in_contact ? "" : " (free)");
             ImGui::SameLine();

@@ -3,7 +3,7 @@
 #include "haptics/rt/stats.hpp"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -27,6 +27,14 @@ AccuracyProbe::AccuracyProbe(ProbeSettings s) : settings_(s) {
 
 namespace {
 
+// This thread's CPU time (µs): the probe's step times are the work done, not the wall time a
+// preempted (nice 19) worker waited, so a reference step of 4x the work reads about 4x.
+double thread_cpu_us() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
+}
+
 bool coupled(const ProbeContact& c) { return c.coupling.kind != CouplingDesc::Kind::None && c.contact.contact; }
 
 }  // namespace
@@ -47,10 +55,9 @@ double AccuracyProbe::step_copy(Copy& c, const Model& model, const State& state,
         }
         c.couplings->of(contact.coupling.kind).prepare(c.model, contact.coupling, contact.contact, in);
     }
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = thread_cpu_us();
     step(c.model, c.state, c.workspace, in);
-    const auto t1 = std::chrono::steady_clock::now();
-    return std::chrono::duration<double, std::micro>(t1 - t0).count();
+    return thread_cpu_us() - t0;
 }
 
 Vec3 AccuracyProbe::force_after(const Copy& c, const ProbeContact& contact) const {

@@ -46,8 +46,8 @@ struct ProbeContact {
 };
 
 struct AccuracyEstimate {
-    double step_time_us = 0.0;            ///< median live step (µs)
-    double reference_step_time_us = 0.0;  ///< one reference step (µs)
+    double step_time_us = 0.0;            ///< median live step (µs of the probing thread's CPU time)
+    double reference_step_time_us = 0.0;  ///< one reference step (µs of CPU time)
     double residual_m = 0.0;              ///< after the live step (m)
     double reference_residual_m = 0.0;    ///< after the reference step (m)
     double vertex_rms_mm = 0.0;           ///< live vs reference surface (mm)
