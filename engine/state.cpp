@@ -1,7 +1,10 @@
 #include "engine/state.hpp"
 
+#include "engine/rotation.hpp"
+
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace oph {
 
@@ -87,6 +90,28 @@ double max_displacement(const Model& m, const State& s) {
     double d = 0.0;
     for (int i = 0; i < m.num_particles(); ++i)
         d = std::max(d, (s.position_m[i] - m.rest_position_m[i]).norm());
+    return d;
+}
+
+double max_deformation(const Model& m, const State& s) {
+    Vec3 c = Vec3::Zero(), c0 = Vec3::Zero();
+    double mass = 0.0;
+    for (int i = 0; i < m.num_particles(); ++i) {
+        if (!s.position_m[i].allFinite()) return std::numeric_limits<double>::infinity();
+        c += m.mass_kg[i] * s.position_m[i];
+        c0 += m.mass_kg[i] * m.rest_position_m[i];
+        mass += m.mass_kg[i];
+    }
+    if (!(mass > 0.0)) return 0.0;
+    c /= mass;
+    c0 /= mass;
+    Mat3 A = Mat3::Zero();  // Σ m (x - c)(x̄ - c̄)ᵀ
+    for (int i = 0; i < m.num_particles(); ++i)
+        A += m.mass_kg[i] * (s.position_m[i] - c) * (m.rest_position_m[i] - c0).transpose();
+    const Mat3 R = polar_rotation_svd(A);
+    double d = 0.0;
+    for (int i = 0; i < m.num_particles(); ++i)
+        d = std::max(d, (s.position_m[i] - c - R * (m.rest_position_m[i] - c0)).norm());
     return d;
 }
 

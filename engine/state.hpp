@@ -51,6 +51,12 @@ Vec3 angular_momentum(const Model& model, const State& state);
 double kinetic_energy(const Model& model, const State& state);
 /// max_i |x_i - x̄_i| (m).
 double max_displacement(const Model& model, const State& state);
+/// How far the object is from a rigid motion of its rest shape (m): max_i |x_i - (c + R (x̄_i - c̄))|
+/// with c, c̄ the current and rest centres of mass and R the polar rotation of the whole
+/// object's mass-weighted moment matrix (shape matching of one group of every particle,
+/// Müller et al. 2005). Unlike max_displacement it ignores a fall or a throw. O(n), no
+/// allocation; infinity when a position is not finite.
+double max_deformation(const Model& model, const State& state);
 /// Every position, velocity, orientation and angular velocity finite.
 bool all_finite(const State& state);
 

@@ -9,6 +9,7 @@
 
 #include "engine/mesh.hpp"
 #include "haptics/proxy/bvh.hpp"
+#include "haptics/proxy/proxy.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -272,6 +273,65 @@ TEST(BvhOverlap, FixedCapacityBufferReportsTotal) {
     EXPECT_EQ(two[0], 0);  // the triangle (0, 1, 2) holds (0.5, -0.5)
     EXPECT_EQ(bvh.overlap_sphere(m.positions, Vec3(0, 0, 0.1001), 0.1, two), 0u);
     EXPECT_EQ(bvh.overlap_sphere(m.positions, Vec3(0, 0, 0.0999), 0.1, two), 2u);
+}
+
+}  // namespace
+}  // namespace oph::haptics
+
+namespace oph::haptics {
+namespace {
+
+// The winding number along a ray: 1 inside a closed surface, 0 outside, whatever the ray's
+// direction; 2 inside two nested copies of the same orientation, 0 between a box and an
+// inverted copy inside it (a fold: the surface doubles back over itself).
+TEST(BvhWinding, InsideOutsideNestedAndInverted) {
+    const TriMesh box = load_mesh(std::string(OPH_ASSET_DIR) + "/meshes/box.obj");  // 2 cm cube at the origin
+    ASSERT_TRUE(closed_surface(box.triangles));
+    Bvh bvh;
+    bvh.build(box.positions, box.triangles);
+    const Vec3 dirs[] = {Vec3(0.2113, 0.9561, 0.2031).normalized(), Vec3(-0.6737, 0.3119, 0.6699).normalized(),
+                         Vec3(0.5378, -0.7423, -0.3997).normalized()};
+    const Vec3 inside[] = {Vec3(0.0013, 0.0021, -0.0007), Vec3(0.0093, -0.0091, 0.0089)};
+    const Vec3 outside[] = {Vec3(0.0013, 0.0121, -0.0007), Vec3(0.0, -0.05, 0.0), Vec3(0.3, 0.2, 0.1)};
+    for (const Vec3& d : dirs) {
+        bool ambiguous = true;
+        for (const Vec3& p : inside) {
+            EXPECT_EQ(bvh.ray_winding(box.positions, p, d, ambiguous), 1) << p.transpose();
+            EXPECT_FALSE(ambiguous);
+        }
+        for (const Vec3& p : outside) EXPECT_EQ(bvh.ray_winding(box.positions, p, d, ambiguous), 0) << p.transpose();
+    }
+    // a half-size copy inside, first the same way round, then turned inside out
+    TriMesh two = box;
+    const int n = static_cast<int>(box.positions.size());
+    for (const Vec3& v : box.positions) two.positions.push_back(0.5 * v);
+    for (const auto& t : box.triangles) two.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+    Bvh nested;
+    nested.build(two.positions, two.triangles);
+    bool ambiguous = false;
+    EXPECT_EQ(nested.ray_winding(two.positions, inside[0], dirs[0], ambiguous), 2);
+    EXPECT_EQ(nested.ray_winding(two.positions, inside[1], dirs[0], ambiguous), 1);
+    TriMesh folded = two;
+    for (std::size_t i = box.triangles.size(); i < folded.triangles.size(); ++i) std::swap(folded.triangles[i][1], folded.triangles[i][2]);
+    Bvh fold;
+    fold.build(folded.positions, folded.triangles);
+    EXPECT_EQ(fold.ray_winding(folded.positions, inside[0], dirs[1], ambiguous), 0);
+    EXPECT_EQ(fold.ray_winding(folded.positions, inside[1], dirs[1], ambiguous), 1);
+    // a ray through a vertex is flagged
+    bvh.ray_winding(box.positions, Vec3::Zero(), Vec3(1, 1, 1).normalized(), ambiguous);
+    EXPECT_TRUE(ambiguous);
+}
+
+TEST(BvhWinding, ClosedSurfaceNeedsEveryEdgeTwiceInOppositeDirections) {
+    const TriMesh box = load_mesh(std::string(OPH_ASSET_DIR) + "/meshes/box.obj");
+    EXPECT_TRUE(closed_surface(box.triangles));
+    auto open = box.triangles;
+    open.pop_back();
+    EXPECT_FALSE(closed_surface(open));
+    auto flipped = box.triangles;
+    std::swap(flipped[3][1], flipped[3][2]);
+    EXPECT_FALSE(closed_surface(flipped));
+    EXPECT_FALSE(closed_surface({}));
 }
 
 }  // namespace

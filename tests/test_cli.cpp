@@ -282,7 +282,7 @@ TEST(Cli, ANonFiniteFigureIsNull) {
     EXPECT_NE(r.out.find("\"max_displacement_m\":null"), std::string::npos) << r.out;
     EXPECT_TRUE(j.at("deform_us").is_number()) << r.out;
     EXPECT_EQ(r.status, j.at("finite").get<bool>() ? 0 : 1) << r.err;
-    EXPECT_NE(r.err.find("max displacement from rest inf m"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("max displacement from rest over the run inf m"), std::string::npos) << r.err;
 }
 
 TEST(CliJson, NonFiniteNumbersAreNull) {

@@ -49,17 +49,20 @@ struct SimulateOptions {
 const char* kSimulateAbout =
     "Steps the scene's objects and prints the median time per step of each phase (Deform:\n"
     "the OP step of method.md section 1; Blend: skinning the surface, section 2), then the\n"
-    "particle and vertex counts, the largest particle displacement from rest (m) and\n"
-    "whether every value stayed finite.\n"
+    "particle and vertex counts, the largest particle displacement from rest over the run\n"
+    "(m) and whether every value stayed finite.\n"
     "\n"
     "With a trajectory (or a scene whose [device] names one) the haptic loop runs too,\n"
     "in lockstep: ticks at the haptic rate (1 kHz), a physics step every 1/physics rate.\n"
     "\n"
     "--json: stdout holds one JSON object and nothing else (the text above goes to stderr):\n"
     "  scene, steps, dt_s, particles, vertices, deform_us, blend_us (medians per step, us),\n"
-    "  max_displacement_m, finite, asleep_steps; with a device also coupling,\n"
+    "  max_displacement_m, finite, asleep_steps, guard_restores (physics steps the guard\n"
+    "  undid: the object non-finite or deformed beyond its size, restored at rest); with a\n"
+    "  device also coupling,\n"
     "  haptic_tick_p50_us, haptic_tick_p99_us, max_force_N, max_penetration_m, pop_through,\n"
-    "  rejected_readings;\n"
+    "  rejected_readings (device readings refused and held), nonfinite_readings (of those,\n"
+    "  NaN or Inf), final_force_N (|F| at the last tick);\n"
     "  with --realtime instead scene, haptic_ticks, physics_steps, haptic_period_mean_us,\n"
     "  haptic_period_p50_us, haptic_period_p99_us, haptic_period_max_us, overruns,\n"
     "  realtime_granted and the haptic fields; with spidar-sim or spidar also spidar_frame,\n"
@@ -181,6 +184,8 @@ struct RunFigures {
     long long asleep = 0;             ///< object-steps skipped asleep
     std::vector<double> deform_us, blend_us, tick_us;
     haptics::RunMetrics metrics;
+    long long guard_restores = 0;     ///< physics steps the session's guard undid (diverged)
+    double max_disp = 0.0;            ///< largest displacement from rest over the run (m)
 };
 
 // No device: steps and blends, each timed.
@@ -198,6 +203,7 @@ RunFigures run_offline(World& world, long long steps) {
         const auto t2 = clock::now();
         f.deform_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
         f.blend_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
+        for (const WorldObject& o : world.objects) f.max_disp = std::max(f.max_disp, max_displacement(o.model, o.state));
     }
     return f;
 }
@@ -210,13 +216,22 @@ RunFigures run_lockstep(World& world, haptics::Device& device, const SimulatePla
     const double seconds = steps ? static_cast<double>(*steps) * dt : path.time_s.back() + 0.2;
     std::vector<haptics::TickRecord> ticks;
     std::vector<haptics::PhysicsStepReport> reports;
-    session.run_lockstep(seconds, &ticks, &reports);
     RunFigures f;
+    // one physics step's worth of ticks at a time, so the largest displacement over the run
+    // is seen, not only the one at its end
+    const long chunks = std::max(1L, std::lround(seconds / dt));
+    ticks.reserve(static_cast<std::size_t>(std::ceil(seconds * session.settings().haptic_rate_hz)) + 8);
+    reports.reserve(static_cast<std::size_t>(chunks) + 8);
+    for (long c = 0; c < chunks; ++c) {
+        session.run_lockstep(dt, &ticks, &reports);
+        for (const WorldObject& o : world.objects) f.max_disp = std::max(f.max_disp, max_displacement(o.model, o.state));
+    }
     f.steps = static_cast<long long>(reports.size());
     for (const auto& r : reports) {
         f.deform_us.push_back(r.deform_us);
         f.blend_us.push_back(r.blend_us + r.refit_us);
         f.asleep += r.world.asleep;
+        f.guard_restores += r.restored ? 1 : 0;
     }
     for (const auto& t : ticks) f.tick_us.push_back(t.compute_us);
     f.metrics = measure(ticks, p);
@@ -335,6 +350,8 @@ void add_haptic_json(Json& j, const CouplingDesc& c, const std::vector<double>& 
     j["max_penetration_m"] = json_number(m.max_penetration_m);
     j["pop_through"] = m.pop_through;
     j["rejected_readings"] = m.rejected_readings;  // device readings refused in the tick (held)
+    j["nonfinite_readings"] = m.nonfinite_readings;
+    j["final_force_N"] = json_number(m.final_force_N);
 }
 
 void print_report(std::FILE* out, const SimulatePlan& p, const World& world, const RunFigures& f) {
@@ -358,7 +375,7 @@ void print_report(std::FILE* out, const SimulatePlan& p, const World& world, con
 }
 
 void print_totals(std::FILE* out, const Totals& t) {
-    std::fprintf(out, "particles %d, vertices %d, max displacement from rest %.6g m, finite %s\n", t.particles,
+    std::fprintf(out, "particles %d, vertices %d, max displacement from rest over the run %.6g m, finite %s\n", t.particles,
                  t.vertices, t.max_disp, t.finite ? "yes" : "NO");
 }
 
@@ -374,6 +391,7 @@ Json report_json(const SimulatePlan& p, const World& world, const RunFigures& f,
     j["max_displacement_m"] = json_number(t.max_disp);
     j["finite"] = t.finite;
     j["asleep_steps"] = f.asleep;
+    j["guard_restores"] = f.guard_restores;
     if (p.haptic) add_haptic_json(j, p.coupling, f.tick_us, f.metrics);
     return j;
 }
@@ -442,7 +460,8 @@ int run_simulate(const SimulateOptions& o) {
         f = run_lockstep(world, *device, p, path, o.steps);
     }
     const auto* spidar = dynamic_cast<const haptics::SpidarDevice*>(device.get());
-    const Totals t = totals_of(world);
+    Totals t = totals_of(world);
+    t.max_disp = std::max(t.max_disp, f.max_disp);
     std::FILE* text = o.json ? stderr : stdout;
     print_report(text, p, world, f);
     if (spidar) print_spidar_line(text, *spidar);

@@ -198,7 +198,7 @@ Applied AppCore::apply(const AppParams& p) {
     // validate everything before changing anything
     if (const std::string e = solver_problem(p.solver); !e.empty()) throw ModelError(e);
     {
-        if (const std::string e = haptics::proxy_settings_problem(haptics::proxy_settings_of(p.coupling)); !e.empty())
+        if (const std::string e = haptics::proxy_settings_problem(haptics::proxy_settings_of(p.coupling, 1000.0)); !e.empty())
             throw ModelError("proxy: " + e);
         if (!(p.coupling.k_f_N_per_m > 0.0)) throw ModelError("coupling.k_f_N_per_m must be > 0");
         if (!(p.coupling.k_c >= 0.0 && p.coupling.k_c <= 1.0)) throw ModelError("coupling.k_c must be in [0, 1]");

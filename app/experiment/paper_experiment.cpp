@@ -17,6 +17,8 @@ PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec) {
     caps.max_force_N = 20.0;
     TrajectoryDevice device(make_press_trajectory(top, spec.depth_m, spec.timing), caps);
     SessionSettings ss;
+    ss.passivity.enabled = false;  // the paper's baseline as the paper ran it: no passivity controller
+    ss.physics_guard = false;      // and no physics guard
     ss.coupling = scene.coupling;
     ss.coupling.kind = spec.coupling;
     ss.coupling.k_f_N_per_m = spec.k_f_N_per_m;
@@ -59,6 +61,8 @@ Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec
     caps.max_force_N = 20.0;
     TrajectoryDevice device(path, caps);
     SessionSettings ss;
+    ss.passivity.enabled = false;  // the paper's baseline as the paper ran it: no passivity controller
+    ss.physics_guard = false;      // and no physics guard
     ss.coupling = scene.coupling;
     ss.coupling.kind = spec.coupling;
     ss.coupling.k_f_N_per_m = spec.k_f_N_per_m;

@@ -3,6 +3,7 @@
 #include "haptics/proxy/bvh.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -446,6 +447,72 @@ ClosestHit Bvh::closest_point(const std::vector<Vec3>& positions, const Vec3& p,
         best.signed_distance = (p - best.point).dot(pseudo) < 0.0 ? -best.distance : best.distance;
     }
     return best;
+}
+
+namespace {
+
+// Whether the ray p + s d (s >= 0) meets the box; inv = 1 / d per axis (inf for 0).
+bool ray_meets_box(const Vec3& p, const Vec3& inv, const double lo[3], const double hi[3]) {
+    double s0 = 0.0, s1 = kInf;
+    for (int k = 0; k < 3; ++k) {
+        double a = (lo[k] - p[k]) * inv[k], b = (hi[k] - p[k]) * inv[k];
+        if (std::isnan(a) || std::isnan(b)) {  // d[k] = 0 with p on a slab face
+            if (p[k] < lo[k] || p[k] > hi[k]) return false;
+            continue;
+        }
+        if (a > b) std::swap(a, b);
+        s0 = std::max(s0, a);
+        s1 = std::min(s1, b);
+        if (s0 > s1) return false;
+    }
+    return true;
+}
+
+// +1 / -1 when the ray p + s d (s > 0) crosses the triangle leaving through / entering its
+// front side, 0 when it misses (Moller & Trumbore 1997); `ambiguous` near an edge or vertex.
+int ray_crossing(const Vec3& p, const Vec3& d, const Vec3& v0, const Vec3& v1, const Vec3& v2, bool& ambiguous) {
+    const Vec3 e1 = v1 - v0, e2 = v2 - v0;
+    const Vec3 q = d.cross(e2);
+    const double det = e1.dot(q);
+    const double scale = e1.squaredNorm() + e2.squaredNorm();
+    if (!(std::abs(det) > 1e-14 * scale)) return 0;  // the ray runs in the triangle's plane
+    const Vec3 o = p - v0;
+    const double u = o.dot(q) / det;
+    const Vec3 r = o.cross(e1);
+    const double v = d.dot(r) / det;
+    const double s = e2.dot(r) / det;
+    constexpr double eps = 1e-9;
+    if (u < -eps || v < -eps || u + v > 1.0 + eps || s <= 0.0) return 0;
+    if (u < eps || v < eps || u + v > 1.0 - eps) ambiguous = true;
+    // det = e1 . (d x e2) = -d . (e1 x e2): < 0 when the ray runs along the outward normal,
+    // i.e. leaves through the front
+    return det < 0.0 ? 1 : -1;
+}
+
+}  // namespace
+
+int Bvh::ray_winding(const std::vector<Vec3>& positions, const Vec3& p, const Vec3& dir, bool& ambiguous) const {
+    ambiguous = false;
+    if (nodes_.empty()) return 0;
+    const Vec3 inv(1.0 / dir.x(), 1.0 / dir.y(), 1.0 / dir.z());
+    int winding = 0;
+    int stack[kStackSize];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const Node& nd = nodes_[stack[--sp]];
+        if (!ray_meets_box(p, inv, nd.lo, nd.hi)) continue;
+        if (nd.count > 0) {
+            for (int s = nd.first; s < nd.first + nd.count; ++s) {
+                const auto& tri = tris_[s];
+                winding += ray_crossing(p, dir, positions[tri[0]], positions[tri[1]], positions[tri[2]], ambiguous);
+            }
+            continue;
+        }
+        stack[sp++] = nd.first;
+        stack[sp++] = static_cast<int>(&nd - nodes_.data()) + 1;
+    }
+    return winding;
 }
 
 std::size_t Bvh::overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,

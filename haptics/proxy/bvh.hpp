@@ -92,6 +92,14 @@ public:
     std::size_t overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,
                                std::span<int> out) const;
 
+    /// Winding number of the surface about p, counted along one ray from p: the sum over the
+    /// triangles the ray p + s dir (s > 0) crosses of +1 where it leaves through the front
+    /// (outer) side and -1 where it enters. For a closed, consistently oriented surface this is
+    /// the generalised winding number, exact even where the surface folds over itself: 1 inside,
+    /// 0 outside. `ambiguous` is set when the ray passes within round-off of an edge or a vertex
+    /// (the count may then be off by one: cast another direction). No allocation.
+    int ray_winding(const std::vector<Vec3>& positions, const Vec3& p, const Vec3& dir, bool& ambiguous) const;
+
     bool empty() const { return nodes_.empty(); }
     std::size_t num_nodes() const { return nodes_.size(); }
     std::size_t num_triangles() const { return tris_.size(); }

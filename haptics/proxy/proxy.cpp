@@ -41,6 +41,8 @@ std::string proxy_settings_problem(const ProxySettings& s) {
     if (!std::isfinite(s.friction_dynamic) || !(s.friction_dynamic >= 0.0) ||
         !(s.friction_dynamic <= s.friction_static))
         return problem("friction_dynamic", s.friction_dynamic, "a finite value >= 0 and <= friction_static");
+    if (s.release_after_ticks < 1 || s.release_after_ticks > 1000)
+        return problem("release_after_ticks", s.release_after_ticks, "an integer in 1..1000");
     if (s.max_iterations < 1 || s.max_iterations > 64)
         return problem("max_iterations", s.max_iterations, "an integer in 1..64");
     return "";
@@ -50,6 +52,7 @@ Proxy::Proxy(const ProxySettings& settings) : settings_(settings) {}
 
 void Proxy::reset(const Vec3& position_m) {
     position_ = position_m;
+    stranded_ticks_ = 0;
     num_contacts_ = 0;
     primary_ = 0;
     sliding_ = false;
@@ -387,7 +390,9 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
     const bool shade = settings_.force_shading && normals.size() == positions.size();
     const bool friction = settings_.friction_static > 0.0 || settings_.friction_dynamic > 0.0;
 
+    escaped_ = false;
     carry(positions, triangles);
+    release_if_stranded(positions, bvh, device_position_m);
     if (num_contacts_ == 0) depenetrate(positions, triangles, bvh);
     Vec3 target = device_position_m;
     bool target_fixed = false;  // shading and friction adjust the target once per tick
@@ -457,6 +462,47 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
         if (num_contacts_ > 0) solve(device_position_m, false, unused, true, false);
     }
     finish(positions, normals, triangles);
+}
+
+int Proxy::winding(const std::vector<Vec3>& positions, const Bvh& bvh, const Vec3& p) const {
+    // generic directions: an axis-aligned or diagonal ray would run along a box's edges
+    static const std::array<Vec3, 3> dirs = {Vec3(0.2113, 0.9561, 0.2031).normalized(),
+                                             Vec3(-0.6737, 0.3119, 0.6699).normalized(),
+                                             Vec3(0.5378, -0.7423, -0.3997).normalized()};
+    int w = 0;
+    for (const Vec3& d : dirs) {
+        bool ambiguous = false;
+        w = bvh.ray_winding(positions, p, d, ambiguous);
+        if (!ambiguous) break;
+    }
+    return w;
+}
+
+void Proxy::release_if_stranded(const std::vector<Vec3>& positions, const Bvh& bvh, const Vec3& device_m) {
+    if (!closed_surface_ || num_contacts_ == 0) {  // a free proxy goes to the device anyway
+        stranded_ticks_ = 0;
+        return;
+    }
+    const double reach = settings_.radius_m + 2.0 * settings_.skin_m;
+    const bool device_free = !bvh.closest_point(positions, device_m, reach).found &&
+                             winding(positions, bvh, device_m) == 0;
+    stranded_ticks_ = device_free ? stranded_ticks_ + 1 : 0;
+    if (stranded_ticks_ < settings_.release_after_ticks) return;
+    reset(device_m);
+    escaped_ = true;
+    ++escapes_;
+}
+
+bool closed_surface(const std::vector<std::array<int, 3>>& triangles) {
+    std::vector<std::pair<int, int>> edges;
+    edges.reserve(3 * triangles.size());
+    for (const auto& t : triangles)
+        for (int k = 0; k < 3; ++k) edges.emplace_back(t[k], t[(k + 1) % 3]);
+    std::sort(edges.begin(), edges.end());
+    if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return false;  // an edge used twice one way
+    for (const auto& [a, b] : edges)
+        if (!std::binary_search(edges.begin(), edges.end(), std::make_pair(b, a))) return false;
+    return !triangles.empty();
 }
 
 double Proxy::penetration(const std::vector<Vec3>& positions, const Bvh& bvh) const {

@@ -38,6 +38,10 @@ struct ProxySettings {
     bool force_shading = false;   ///< interpolated vertex normals (Morgenbesser & Srinivasan 1996)
     double friction_static = 0.0; ///< mu_s: sticks while |tangential offset| <= mu_s * depth
     double friction_dynamic = 0.0;///< mu_d <= mu_s: while sliding, lags by mu_d * depth
+    int release_after_ticks = 10; ///< a proxy held in contact while the device is free of a closed
+                                  ///< surface (outside it, the sphere at the device touching
+                                  ///< nothing) for this many ticks in a row is released to the
+                                  ///< device, 1..1000 (10 ms at 1 kHz; see Proxy::escaped)
     int max_iterations = 4;       ///< constraint/sweep iterations per tick, 1..64: the bound on a
                                   ///< tick's cost (p99 7.7 us on the full bunny); motion left
                                   ///< over (rolling off a crease, a new third plane) finishes
@@ -72,6 +76,14 @@ public:
 
     /// Puts the proxy at position_m with no contacts (it must be outside the surface).
     void reset(const Vec3& position_m);
+    /// New settings (a live change of radius, shading, friction ...) keeping the position and
+    /// the contacts: the next update() carries them at the new radius and drops any out of reach.
+    void configure(const ProxySettings& settings) { settings_ = settings; }
+
+    /// The surface is closed and consistently oriented (every edge shared by two triangles
+    /// in opposite directions: closed_surface() in this header): it has an inside, and a
+    /// proxy held against it while the device is outside is released (escaped(), below).
+    void set_closed_surface(bool closed) { closed_surface_ = closed; }
 
     /// One haptic tick. positions/normals/triangles: the current surface (normals are read
     /// only with force shading and may then be per-vertex unit normals; otherwise they may be
@@ -83,6 +95,16 @@ public:
                 const Vec3& device_position_m);
 
     const Vec3& position() const { return position_; }
+    /// This tick released a stranded proxy: for release_after_ticks ticks in a row it was held
+    /// in contact with a closed surface while the device was outside that surface (winding
+    /// number 0) with nothing within the proxy's reach. An unobstructed god-object reaches
+    /// such a device within a few ticks, so a proxy still held is on the wrong side of the
+    /// object: the surface folded or swept over it, or a reading jumped through the object,
+    /// and its constraints would pull the user back into the object for as long as the run
+    /// lasts. It is put at the device with no contacts instead (by definition the god-object
+    /// is where the device is when the device is outside).
+    bool escaped() const { return escaped_; }
+    long escapes() const { return escapes_; }
     bool in_contact() const { return num_contacts_ > 0; }
     int num_constraints() const { return num_contacts_; }
     const ProxyContact& contact(int i) const { return contacts_[i]; }
@@ -109,6 +131,10 @@ private:
     void acquire(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                  const Bvh& bvh);
     void prune();
+    /// Winding number of the surface about p (0 outside), from up to three ray directions
+    /// until one passes clear of every edge and vertex.
+    int winding(const std::vector<Vec3>& positions, const Bvh& bvh, const Vec3& p) const;
+    void release_if_stranded(const std::vector<Vec3>& positions, const Bvh& bvh, const Vec3& device_m);
     // held: the target is friction's, keep planes the goal is within a skin of; drop = false:
     // only record the multipliers as depths, keeping every contact
     bool solve(const Vec3& target, bool record_depth, Vec3& goal, bool held = false, bool drop = true);
@@ -127,6 +153,14 @@ private:
     int primary_ = 0;
     bool sliding_ = false;
     int iterations_ = 0;
+    bool closed_surface_ = false;
+    bool escaped_ = false;
+    int stranded_ticks_ = 0;  ///< consecutive ticks held in contact with the device free
+    long escapes_ = 0;
 };
+
+/// Whether a triangle mesh is closed and consistently oriented: every directed edge (a, b)
+/// appears once and its reverse (b, a) once. Allocates (call when a model is built).
+bool closed_surface(const std::vector<std::array<int, 3>>& triangles);
 
 }  // namespace oph::haptics

@@ -44,6 +44,7 @@ RunMetrics measure_run(const std::vector<TickRecord>& r, const Vec3& axis, doubl
         const bool now_inside = r[k].penetration_m + radius < 0.0;  // the centre is below the surface
         if (now_inside && !inside) ++m.pop_through;
         if (r[k].reading_rejected) ++m.rejected_readings;
+        if (r[k].reading_nonfinite) ++m.nonfinite_readings;
         inside = now_inside;
         if (r[k].contact && m.first_contact_s < 0.0) m.first_contact_s = r[k].time_s;
         if (k + 1 < r.size()) {
@@ -54,6 +55,7 @@ RunMetrics measure_run(const std::vector<TickRecord>& r, const Vec3& axis, doubl
         if (r[k].time_s >= from_s + kSettleAllowance_s && r[k].time_s <= to_s) held.push_back(r[k].force_N.dot(axis));
     }
     m.max_penetration_m = std::max(0.0, m.max_penetration_m);
+    if (!r.empty()) m.final_force_N = r.back().force_N.norm();
     if (!held.empty()) {
         const auto [lo, hi] = std::minmax_element(held.begin(), held.end());
         m.p2p_force_N = *hi - *lo;

@@ -17,6 +17,8 @@ struct RunMetrics {
     double settle_time_s = 0.0;        ///< from the hold's start until F stays within 5 % of its final value
     double first_contact_s = -1.0;
     long rejected_readings = 0;        ///< ticks whose device reading was refused and held
+    long nonfinite_readings = 0;       ///< of those, readings that were not finite (NaN, ±Inf)
+    double final_force_N = 0.0;        ///< |F| at the last tick: what the user feels as the run ends
 };
 
 /// Metrics of `records` along `axis` (e.g. +y). [hold_start_s, hold_end_s] is the hold of

@@ -12,8 +12,11 @@
 
 namespace oph::haptics {
 
-ProxySettings proxy_settings_of(const CouplingDesc& c) {
+ProxySettings proxy_settings_of(const CouplingDesc& c, double haptic_rate_hz) {
     ProxySettings p;
+    // a stranded proxy is released after 10 ms (proxy.hpp), well inside the 50 ms in which
+    // the force must fall once the device is outside the object
+    p.release_after_ticks = std::max(1, static_cast<int>(std::ceil(kStrandedRelease_s * haptic_rate_hz)));
     p.radius_m = c.proxy_radius_m;
     p.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);  // ε: kept outside the surface
     p.force_shading = c.force_shading;
@@ -53,7 +56,12 @@ std::string session_problem(const SessionSettings& s, const World& world) {
     if (!(c.k_f_N_per_m > 0.0)) return "coupling.k_f_N_per_m must be > 0";
     if (!(c.k_c >= 0.0 && c.k_c <= 1.0)) return "coupling.k_c must be in [0, 1]";
     if (!(c.max_force_N > 0.0)) return "coupling.max_force_N must be > 0";
-    if (const std::string e = proxy_settings_problem(proxy_settings_of(c)); !e.empty()) return "proxy: " + e;
+    if (!(s.passivity.max_damping_Ns_per_m > 0.0 && s.passivity.max_damping_Ns_per_m <= 1e4)) {
+        o << "passivity.max_damping_Ns_per_m = " << s.passivity.max_damping_Ns_per_m << ": must be in (0, 10000] N s/m";
+        return o.str();
+    }
+    if (const std::string e = proxy_settings_problem(proxy_settings_of(c, s.haptic_rate_hz)); !e.empty())
+        return "proxy: " + e;
     return "";
 }
 
@@ -83,23 +91,24 @@ HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings
     : model_(model),
       device_(device),
       settings_(settings),
-      proxy_(proxy_settings_of(settings.coupling)),
+      proxy_(proxy_settings_of(settings.coupling, settings.haptic_rate_hz)),
       watchdog_(watchdog_for(model), 0.0),
+      passivity_(settings.passivity),
       last_step_(first_surface.step) {
     const DeviceSample first = device_.read(0.0);
     if (!first.position_m.allFinite())  // nothing to hold yet: refuse to start rather than spread a NaN
         throw std::invalid_argument("session: the first reading of device '" + device_.capabilities().name +
                                     "' is not finite");
     device_m_ = previous_device_m_ = first.position_m;
+    closed_surface_ = closed_surface(model.rest_surface.triangles);
+    proxy_.set_closed_surface(closed_surface_);
     proxy_.reset(first.position_m);
     previous_proxy_m_ = first.position_m;
 }
 
 void HapticSide::set_coupling(const CouplingDesc& coupling) {
     settings_.coupling = coupling;
-    const Vec3 at = proxy_.position();
-    proxy_ = Proxy(proxy_settings_of(coupling));
-    proxy_.reset(at);
+    proxy_.configure(proxy_settings_of(coupling, settings_.haptic_rate_hz));  // keeps its contacts
 }
 
 bool HapticSide::plausible(const Vec3& p, double t) const {
@@ -123,12 +132,15 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     }
     proxy_.update(surf.positions_m, surf.normals, model_.rest_surface.triangles, surf.bvh, device_m_);
     const Vec3 l = proxy_.position();
+    if (proxy_.escaped()) previous_proxy_m_ = l;  // released to the device: no damper kick from the jump
     const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
     const Vec3 l_dot = (l - previous_proxy_m_) / h;
     const CouplingDesc& c = settings_.coupling;
     // F_user = k_f (l - u) - b_f (u̇ - l̇), clamped to the device and the scene, never zeroed;
     // scaled by the watchdog's gain (1 while the physics side publishes)
-    const Vec3 f = c.k_f_N_per_m * (l - device_m_) - c.b_f_Ns_per_m * (u_dot - l_dot);
+    // plus the passivity controller's damper when the coupling has created energy
+    const Vec3 f = c.k_f_N_per_m * (l - device_m_) - c.b_f_Ns_per_m * (u_dot - l_dot) +
+                   passivity_.update(force_N_, device_m_ - previous_device_m_, h, proxy_.in_contact());
     if (surf.step != last_step_) {
         last_step_ = surf.step;
         watchdog_.feed(t);
@@ -152,6 +164,9 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     r.force_N = force_N_;
     r.force_gain = gain;
     r.reading_rejected = rejected;
+    r.reading_nonfinite = rejected && !s.position_m.allFinite();
+    r.passivity_energy_J = passivity_.energy_J();
+    r.passivity_damping_Ns_per_m = passivity_.damping_Ns_per_m();
     r.contact = msg.contact;
     r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
     int particle = -1;
@@ -190,6 +205,24 @@ PhysicsSide::PhysicsSide(World& world, const SessionSettings& settings) : world_
     world_.needs_surface = true;  // the proxy touches the surface
     couplings_.emplace(object().model);
     inputs_.assign(world_.objects.size(), StepInput{});
+    last_good_ = object().state;
+}
+
+bool PhysicsSide::guard() {
+    WorldObject& o = object();
+    const bool good = all_finite(o.state) &&
+                      max_deformation(o.model, o.state) <= kGuardDeformation_sizes * o.model.characteristic_length_m;
+    if (good) {
+        last_good_ = o.state;  // equal sizes: no allocation
+        return false;
+    }
+    o.state = last_good_;
+    // at rest: the energy that made it diverge is removed, not replayed into the next step
+    for (Vec3& v : o.state.velocity_mps) v.setZero();
+    for (Vec3& w : o.state.angular_velocity) w.setZero();
+    o.surface_stale = true;
+    ++guard_restores_;
+    return true;
 }
 
 SurfaceSnapshot PhysicsSide::make_snapshot() {
@@ -215,6 +248,7 @@ PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapsh
     PhysicsStepReport report;
     report.world = step_world(world_, inputs_);
     ++steps_;
+    if (settings_.physics_guard) report.restored = guard();
     const auto t1 = clock::now();
     auto t2 = t1, t3 = t1;
     if (o.surface_stale) {
@@ -249,7 +283,7 @@ HapticSession::HapticSession(World& world, Device& device, const SessionSettings
 void HapticSession::set_coupling(const CouplingDesc& coupling) {
     SessionSettings s = settings_;
     s.coupling = coupling;
-    if (const std::string p = proxy_settings_problem(proxy_settings_of(coupling)); !p.empty())
+    if (const std::string p = proxy_settings_problem(proxy_settings_of(coupling, settings_.haptic_rate_hz)); !p.empty())
         throw ModelError("session: proxy: " + p);
     settings_ = s;
     haptic_.set_coupling(coupling);

@@ -19,6 +19,7 @@
 #include "haptics/devices/device.hpp"
 #include "haptics/coupling/coupling.hpp"
 #include "haptics/proxy/proxy.hpp"
+#include "haptics/session/passivity.hpp"
 #include "haptics/session/watchdog.hpp"
 
 namespace oph::haptics {
@@ -38,6 +39,9 @@ struct TickRecord {
     /// This tick's device reading was refused (not finite, or farther from the last accepted
     /// one than a hand can move in the time between): the last accepted reading was held.
     bool reading_rejected = false;
+    bool reading_nonfinite = false;   ///< ... because it was not finite (NaN or ±Inf)
+    double passivity_energy_J = 0.0;  ///< the passivity observer's E: energy the user put in so far
+    double passivity_damping_Ns_per_m = 0.0;  ///< the passivity controller's damper this tick (0: passive)
 };
 
 /// One physics step, timed by phase (the paper's Fig. 8 breakdown).
@@ -46,6 +50,9 @@ struct PhysicsStepReport {
     double deform_us = 0.0;  ///< the OP step with the coupling
     double blend_us = 0.0;   ///< skinning the touched surface
     double refit_us = 0.0;   ///< refitting its bounding-volume hierarchy
+    /// The step left the touched object non-finite or deformed beyond kGuardDeformation_sizes:
+    /// the state before it was restored, at rest (velocities zeroed), and the step counted.
+    bool restored = false;
 };
 
 struct SessionSettings {
@@ -57,7 +64,18 @@ struct SessionSettings {
     /// glitch of one or a few ticks never reaches the coupling; a real move is accepted as
     /// soon as that time has passed (a 5 cm jump after 5 ms). Human hands stay below ~3 m/s.
     double max_device_speed_mps = 10.0;
+    /// The passivity controller at the user's port (haptics/session/passivity.hpp): on for
+    /// people; the paper experiment switches it off to keep the paper's baseline.
+    PassivitySettings passivity;
+    /// The physics guard (PhysicsSide::guard): on for people; the paper experiment switches it
+    /// off, so its diverging baseline diverges as the paper's did.
+    bool physics_guard = true;
 };
+
+/// The physics guard's bound: a particle farther than this many object sizes
+/// (Model::characteristic_length_m, the rest bounding-box diagonal) from the object's best
+/// rigid placement (max_deformation) means the step diverged: no material folds that far.
+inline constexpr double kGuardDeformation_sizes = 1.0;
 
 /// Physics side -> haptic side, every physics step. Sized once; copying it into a slot of
 /// the same size allocates nothing.
@@ -72,8 +90,12 @@ struct SurfaceSnapshot {
 /// "" or the problem ("field = value: expected").
 std::string session_problem(const SessionSettings& s, const World& world);
 
-/// The proxy settings a coupling description implies (skin ε = min(10 µm, r/10)).
-ProxySettings proxy_settings_of(const CouplingDesc& coupling);
+/// How long a proxy may be held against the object while the device is outside it (s).
+inline constexpr double kStrandedRelease_s = 0.01;
+
+/// The proxy settings a coupling description implies (skin ε = min(10 µm, r/10)) at a haptic
+/// rate (Hz: the stranded proxy's release, kStrandedRelease_s, in ticks).
+ProxySettings proxy_settings_of(const CouplingDesc& coupling, double haptic_rate_hz);
 
 class HapticSide {
 public:
@@ -88,6 +110,7 @@ public:
     /// stops publishing, the force ramps to zero (timeout max(20 ms, 1.5 physics steps), then
     /// 25 ms) and back when it resumes.
     const Watchdog& watchdog() const { return watchdog_; }
+    const PassivityController& passivity() const { return passivity_; }
     /// Device readings refused so far (not finite, or an impossible jump).
     long rejected_readings() const { return rejected_readings_; }
 
@@ -99,6 +122,7 @@ private:
     SessionSettings settings_;
     Proxy proxy_;
     Watchdog watchdog_;
+    PassivityController passivity_;
     long last_step_ = 0;
     Vec3 force_N_ = Vec3::Zero();
     Vec3 device_m_ = Vec3::Zero();
@@ -108,6 +132,7 @@ private:
     double previous_time_s_ = 0.0;    ///< time of the last tick (s): the velocities' interval
     double accepted_time_s_ = 0.0;    ///< time of the last accepted device reading (s)
     long rejected_readings_ = 0;
+    bool closed_surface_ = false;     ///< the touched surface has an inside (Proxy::set_closed_surface)
 };
 
 class PhysicsSide {
@@ -120,13 +145,20 @@ public:
     SurfaceSnapshot make_snapshot();
     void set_coupling(const CouplingDesc& coupling) { settings_.coupling = coupling; }
     WorldObject& object() { return world_.objects[static_cast<std::size_t>(settings_.object)]; }
+    /// Steps whose result the guard refused (non-finite or diverged) and undid.
+    long guard_restores() const { return guard_restores_; }
 
 private:
+    /// After a step: keeps the state as the last good one, or restores that one at rest.
+    /// True when it restored.
+    bool guard();
     World& world_;
     SessionSettings settings_;
     std::optional<CouplingSet> couplings_;  ///< one of every kind: a live change allocates nothing
     std::vector<StepInput> inputs_;       ///< one per world object, sized once
     long steps_ = 0;
+    State last_good_;                     ///< the touched object after the last good step (sized once)
+    long guard_restores_ = 0;
 };
 
 class HapticSession {
@@ -154,6 +186,8 @@ public:
     const SessionSettings& settings() const { return settings_; }
     /// The latest tick's contact message (what the next physics step couples to).
     const ContactMessage& last_contact() const { return contact_; }
+    /// Physics steps the guard undid (PhysicsSide::guard_restores).
+    long guard_restores() const { return physics_.guard_restores(); }
     /// Changes the coupling live (kind, k_f, k_c, ...): validated, wakes the object.
     void set_coupling(const CouplingDesc& coupling);
     WorldObject& object() { return physics_.object(); }

@@ -1,0 +1,131 @@
+// A proxy stranded on the wrong side of the object (the surface folded or swept over it, or a
+// reading jumped through the object) must not pull the user into the object: once the device
+// is outside the surface, the force falls below 0.05 N within 50 ms, for every coupling.
+// And a live change of coupling keeps the proxy's contacts mid-press.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "engine/scenes.hpp"
+#include "haptics/devices/device_request.hpp"
+#include "haptics/devices/trajectory_device.hpp"
+#include "haptics/session/session.hpp"
+
+namespace oph::haptics {
+namespace {
+
+constexpr CouplingDesc::Kind kCouplings[] = {CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint,
+                                             CouplingDesc::Kind::Xpbd};
+
+// 1 cm above the top, 2 mm into it by 1 s; at 1.5 s `jump_ms` ticks `jump_m` below the top
+// (the device passes through the object: the reading check accepts it once 10 m/s could have
+// made the move); back 2 mm in until 2 s; lifted to 1 cm above over 0.4 s and held 1 s.
+Trajectory jump_through(const Vec3& top, double jump_m, int jump_ms) {
+    Trajectory t;
+    for (int k = 0; k <= 3400; ++k) {
+        const double s = 1e-3 * k;
+        double y = top.y() + 0.01 - 0.012 * std::min(s, 1.0);
+        if (k >= 1500 && k < 1500 + jump_ms) y = top.y() - jump_m;
+        if (s > 2.0) y = top.y() - 0.002 + 0.012 * std::min((s - 2.0) / 0.4, 1.0);
+        t.time_s.push_back(s);
+        t.position_m.push_back(Vec3(top.x(), y, top.z()));
+    }
+    return t;
+}
+
+struct Lift {
+    double free_since_s = -1.0;   ///< first tick of the final lift with the device 1 mm clear of the rest top
+    double quiet_after_s = -1.0;  ///< from then, when |F| fell below 0.05 N for good
+    double final_force_N = 0.0;
+    long escapes = 0;
+};
+
+Lift run_jump(const char* scene, CouplingDesc::Kind kind, double jump_m, int jump_ms) {
+    World world = make_world(find_scene(scene), true);
+    const Vec3 top = top_of(world.objects.front().model);
+    TrajectoryDevice device(jump_through(top, jump_m, jump_ms), virtual_capabilities("jump"));
+    SessionSettings ss;
+    ss.coupling.kind = kind;
+    HapticSession session(world, device, ss);
+    std::vector<TickRecord> ticks;
+    session.run_lockstep(3.4, &ticks);
+    Lift l;
+    for (const TickRecord& t : ticks) {
+        if (t.time_s < 2.0) continue;
+        const bool clear = t.device_m.y() > top.y() + ss.coupling.proxy_radius_m + 1e-3;
+        if (clear && l.free_since_s < 0.0) l.free_since_s = t.time_s;
+        if (l.free_since_s >= 0.0 && t.force_N.norm() >= 0.05) l.quiet_after_s = -1.0;
+        if (l.free_since_s >= 0.0 && t.force_N.norm() < 0.05 && l.quiet_after_s < 0.0) l.quiet_after_s = t.time_s;
+    }
+    l.final_force_N = ticks.back().force_N.norm();
+    l.escapes = session.proxy().escapes();
+    return l;
+}
+
+TEST(StrandedProxy, AfterAJumpThroughTheObjectTheForceFallsWithin50msOfTheLift) {
+    // 5 cm for 20 ms and 10 cm for 10 ms: the device ends below the 2 cm paper box (or deep in
+    // the bunny), the proxy follows it through, then is held on the far side when the device
+    // comes back. The force-based coupling diverges on the paper box by design (the paper's
+    // baseline: docs/experiment.md); the physics guard holds it there.
+    struct Case {
+        const char* scene;
+        CouplingDesc::Kind kind;
+    };
+    const Case cases[] = {{"paper-box", CouplingDesc::Kind::ForceBased}, {"paper-box", CouplingDesc::Kind::HapticConstraint},
+                          {"paper-box", CouplingDesc::Kind::Xpbd},
+                          {"bunny", CouplingDesc::Kind::ForceBased}, {"bunny", CouplingDesc::Kind::HapticConstraint},
+                          {"bunny", CouplingDesc::Kind::Xpbd}};
+    for (const auto& [jump_m, jump_ms] : {std::pair{0.05, 20}, std::pair{0.1, 10}}) {
+        for (const Case& c : cases) {
+            SCOPED_TRACE(std::string(c.scene) + " " + to_string(c.kind) + " jump " + std::to_string(jump_m));
+            const Lift l = run_jump(c.scene, c.kind, jump_m, jump_ms);
+            ASSERT_GE(l.free_since_s, 0.0);
+            ASSERT_GE(l.quiet_after_s, 0.0) << "the force never fell below 0.05 N after the lift";
+            EXPECT_LE(l.quiet_after_s - l.free_since_s, 0.05);
+            EXPECT_LT(l.final_force_N, 0.05);
+        }
+    }
+    // the haptic constraint's proxy was stranded under the box and released
+    EXPECT_GE(run_jump("paper-box", CouplingDesc::Kind::HapticConstraint, 0.05, 20).escapes, 1);
+}
+
+TEST(StrandedProxy, AnOrdinaryPressIsNeverReleased) {
+    for (const CouplingDesc::Kind kind : kCouplings) {
+        World world = make_world(find_scene("bunny"), true);
+        TrajectoryDevice device(make_press_trajectory(top_of(world.objects.front().model), 0.004),
+                                virtual_capabilities("press"));
+        SessionSettings ss;
+        ss.coupling.kind = kind;
+        HapticSession session(world, device, ss);
+        session.run_lockstep(device.trajectory().time_s.back());
+        EXPECT_EQ(session.proxy().escapes(), 0) << to_string(kind);
+    }
+}
+
+TEST(StrandedProxy, ALiveCouplingChangeKeepsTheContacts) {
+    World world = make_world(find_scene("paper-box"), true);
+    const Trajectory press = make_press_trajectory(top_of(world.objects.front().model), 0.003);
+    TrajectoryDevice device(press, virtual_capabilities("press"));
+    SessionSettings ss;
+    ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+    HapticSession session(world, device, ss);
+    session.run_lockstep(1.5);  // pressing 3 mm in
+    ASSERT_TRUE(session.proxy().in_contact());
+    const Vec3 before = session.force_N();
+    ASSERT_GT(before.norm(), 0.1);
+    for (const CouplingDesc::Kind kind : kCouplings) {
+        CouplingDesc c = ss.coupling;
+        c.kind = kind;
+        c.k_c = 0.3;
+        c.proxy_radius_m = 1.2e-3;
+        session.set_coupling(c);
+        EXPECT_TRUE(session.proxy().in_contact()) << to_string(kind);
+        const TickRecord next = session.tick(session.time_s() + session.tick_period_s());
+        EXPECT_TRUE(next.contact) << to_string(kind);
+        // the proxy is still on the surface: the force changes by the radius change at most
+        EXPECT_GT(next.force_N.norm(), 0.5 * before.norm()) << to_string(kind);
+    }
+}
+
+}  // namespace
+}  // namespace oph::haptics
