@@ -11,7 +11,7 @@ PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec) {
     haptics::HapticScene s = scene;
     for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
     World world = make_haptic_world(s, true);
-    const Vec3 top = top_of(world.objects.front().model);
+    const Vec3 top = spec.press_point_m.value_or(top_of(world.objects.front().model));
     DeviceCapabilities caps;
     caps.name = "press";
     caps.max_force_N = 20.0;
@@ -47,7 +47,7 @@ Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec
     haptics::HapticScene s = scene;
     for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
     World world = make_haptic_world(s, true);
-    const Vec3 top = top_of(world.objects.front().model);
+    const Vec3 top = spec.press_point_m.value_or(top_of(world.objects.front().model));
     // the device comes down from above (so the proxy meets the surface from outside) and
     // is then held at the press depth
     Trajectory path;

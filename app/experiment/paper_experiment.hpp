@@ -3,6 +3,7 @@
 // against k_f, and the two stability tests. Plots and files are the CLI's business.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,9 @@ struct PressSpec {
     double stiffness = 0.5;        ///< the box's shape-matching k
     double depth_m = 0.005;        ///< device depth below the top at the bottom of the press
     PressTiming timing;
+    /// The rest-surface point pressed straight down; empty: the object's top (top_of). A
+    /// curved object's highest point may be a tip the proxy slides off.
+    std::optional<Vec3> press_point_m;
 };
 
 struct PressRun {
