@@ -326,7 +326,12 @@ TEST(Cli, ExperimentPaperWritesOneJsonObject) {
         EXPECT_EQ(id.at("paper_k_c"), kc[k]);
         EXPECT_TRUE(id.at("converged").is_boolean());
         EXPECT_TRUE(id.at("saturated").is_boolean());
-        for (const char* key : {"k_c", "h_f_m", "h_c_m", "force_static_N", "h_f_dynamic_m", "object_stiffness_N_per_m",
+        // the note says what the flags say, and nothing they do not
+        const std::string note = id.at("note");
+        EXPECT_EQ(note.rfind("matched", 0) == 0, id.at("matched").get<bool>()) << note;
+        EXPECT_EQ(note.find("saturated") != std::string::npos, id.at("saturated").get<bool>()) << note;
+        EXPECT_EQ(note.find("not converged") != std::string::npos, !id.at("converged").get<bool>()) << note;
+        for (const char* key : {"k_c", "k_c_per_iteration", "h_f_m", "h_c_m", "force_static_N", "h_f_dynamic_m", "object_stiffness_N_per_m",
                                 "paper_implied_stiffness_N_per_m"})
             EXPECT_TRUE(id.at(key).is_number() || id.at(key).is_null()) << key << ": " << id.dump();
     }

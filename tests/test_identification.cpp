@@ -5,6 +5,8 @@
 // paper's three (k_f, k_c) pairs are consistent with one linear object.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "app/experiment/paper_experiment.hpp"
 
 namespace oph::haptics {
@@ -67,14 +69,97 @@ TEST(Identification, ForceBasedDepthMatchedByTheConstraintOrReportedSaturated) {
     // at k_f = 300 N/m the force-based depth reaches what the constraint does at k_c = 1:
     // the saturated branch, reported as such
     EXPECT_TRUE(id.saturated);
+    EXPECT_FALSE(id.matched);
     EXPECT_GE(id.depth_force_m, id.depth_constraint_full_m - 1e-6);
     EXPECT_DOUBLE_EQ(id.k_c, 1.0);
-    if (!id.saturated) {
-        EXPECT_NEAR(id.depth_constraint_m, id.depth_force_m, 0.2e-3);
-    }
+    // the saturation is no artefact of h_c(1) still moving: it chatters by ~0.1 um, far
+    // less than h_f - h_c(1) (~30 um)
+    EXPECT_GT(id.depth_force_m - id.depth_constraint_full_m, 10.0 * id.full_spread_m);
+    EXPECT_EQ(identification_note(id).rfind("saturated at k_c = 1: h_f >= h_c(1)", 0), 0u) << identification_note(id);
     // a stiffer spring presses deeper (or as deep)
     const Identification soft = identify_k_c(box, 100.0, 0.075, PressSpec{});
     EXPECT_LE(soft.depth_force_m, id.depth_force_m + 1e-7);
+    // at k_f = 100 N/m, h_f lies below h_c(1): h_c is continuous in k_c' from 0 up to h_c(1),
+    // so some k_c' reaches h_f, and the bisection must find it. It lies beyond k_c = 0.99
+    // (k_c' > 0.37), where a bisection on k_c itself stalls 0.05 mm (0.8 %) short; 14 halvings
+    // of k_c' leave well under a micrometre (h_c moves ~0.3 mm over k_c' in (0.6, 1)).
+    ASSERT_FALSE(soft.saturated);
+    EXPECT_LT(soft.depth_force_m, soft.depth_constraint_full_m);
+    EXPECT_NEAR(soft.depth_constraint_m, soft.depth_force_m, 1e-3 * soft.depth_force_m);
+    const int n_s = box.objects.front().solver.iterations;
+    EXPECT_NEAR(soft.k_c_per_iteration, 1.0 - std::pow(1.0 - soft.k_c, 1.0 / n_s), 1e-6);
+    EXPECT_GT(soft.k_c_per_iteration, 0.37);
+    EXPECT_LT(soft.k_c_per_iteration, 1.0);
+}
+
+// The matched path, bisection arms both ways: with the box made as heavy as the paper's
+// pair (k_f = 300 N/m, k_c = 0.225) implies, the force-based coupling meets the stiffness
+// K_paper = k_f (h_c(1) / h_c(0.225) - 1), which the PBD box presents linearly in mass
+// (above), so the identification must land on the paper's k_c. The constraint's depth
+// does not depend on the mass at all (a positional push), so the prediction is clean.
+TEST(Identification, HeavyBoxIdentifiesThePapersKc) {
+    HapticScene box = find_haptic_scene("paper-box");
+    const Equilibrium light = equilibrium_press(box, spec(CouplingDesc::Kind::ForceBased, 300.0, 0.0));
+    const Equilibrium paper = equilibrium_press(box, spec(CouplingDesc::Kind::HapticConstraint, 300.0, 0.225));
+    const Equilibrium full = equilibrium_press(box, spec(CouplingDesc::Kind::HapticConstraint, 300.0, 1.0));
+    ASSERT_TRUE(light.converged && paper.converged);
+    const double K_light = light.force_N / light.depth_m;
+    const double K_paper = 300.0 * (full.depth_m / paper.depth_m - 1.0);
+    ASSERT_GT(K_paper / K_light, 50.0) << "the paper's pair implies a much heavier box";
+    for (ObjectDesc& o : box.objects) o.mass_kg *= K_paper / K_light;
+    const Identification id = identify_k_c(box, 300.0, 0.225, PressSpec{});
+    EXPECT_FALSE(id.saturated);
+    EXPECT_TRUE(id.converged);
+    EXPECT_TRUE(id.matched);
+    EXPECT_NEAR(id.depth_constraint_m, id.depth_force_m, kIdentificationMatchTolerance * id.depth_force_m);
+    EXPECT_NEAR(id.k_c, 0.225, 0.1 * 0.225);
+    EXPECT_NEAR(id.k_c_per_iteration, 1.0 - std::pow(1.0 - id.k_c, 1.0 / box.objects.front().solver.iterations), 1e-12);
+    EXPECT_EQ(identification_note(id), "matched");
+}
+
+// The note says each thing only when it is true. The old report printed "k_c -> 1: h_c does
+// not settle above k_c = 0.99" whenever anything had not converged, also for a k_c of 0.3.
+TEST(IdentificationNote, SaysOnlyWhatIsTrue) {
+    Identification id;
+    id.k_f_N_per_m = 100.0;
+    id.k_c = 0.3;
+    id.depth_force_m = 3.0e-3;
+    id.depth_constraint_m = 3.01e-3;
+    id.force_converged = id.full_converged = id.constraint_converged = id.converged = true;
+    id.matched = true;
+    EXPECT_EQ(identification_note(id), "matched");
+
+    // the same match, the force-based equilibrium still moving: no "matched", no "k_c -> 1",
+    // no "saturated"; what did not settle, by how much
+    Identification unsettled = id;
+    unsettled.force_converged = unsettled.converged = unsettled.matched = false;
+    unsettled.force_spread_m = 0.25e-6;
+    EXPECT_EQ(identification_note(unsettled), "h_c = h_f within 1 %; not converged: h_f still moves by 0.25 um");
+
+    Identification off = id;
+    off.depth_constraint_m = 2.9e-3;
+    off.matched = false;
+    EXPECT_EQ(identification_note(off), "not matched: h_c - h_f = -0.100 mm");
+
+    Identification saturated = id;
+    saturated.saturated = true;
+    saturated.matched = false;
+    saturated.k_c = 1.0;
+    EXPECT_EQ(identification_note(saturated), "saturated at k_c = 1: h_f >= h_c(1)");
+    saturated.full_converged = saturated.constraint_converged = saturated.converged = false;
+    saturated.full_spread_m = saturated.constraint_spread_m = 0.1e-6;
+    EXPECT_EQ(identification_note(saturated), "saturated at k_c = 1: h_f >= h_c(1); not converged: h_c(1) still moves by 0.1 um");
+
+    // h_c(1) only decides saturation: unsettled, it is no part of a non-saturated note
+    Identification both = off;
+    both.full_converged = false;
+    both.full_spread_m = 1e-6;
+    EXPECT_EQ(identification_note(both), "not matched: h_c - h_f = -0.100 mm");
+    both.force_converged = both.constraint_converged = both.converged = false;
+    both.force_spread_m = 2e-6;
+    both.constraint_spread_m = 3e-6;
+    EXPECT_EQ(identification_note(both),
+              "not matched: h_c - h_f = -0.100 mm; not converged: h_f still moves by 2 um, h_c still moves by 3 um");
 }
 
 TEST(Identification, PaperPairsImplyOneLinearObject) {

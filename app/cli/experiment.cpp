@@ -98,11 +98,11 @@ const char* kExperimentAbout =
     "  test 2:         k_f = 300 N/m with stiffness 0.5, 0.4, 0.3, both couplings\n"
     "Writes DIR/<run>.csv (time_s, device_y_m, proxy_y_m, particle_y_m, force_y_N at the\n"
     "haptic rate), DIR/fig2.png .. fig5.png (the paper's figures 2-5), DIR/summary.md and\n"
-    "DIR/summary.json (one object; identification: k_f, k_c, paper_k_c, h_f_m, h_c_m,\n"
-    "force_static_N, h_f_dynamic_m, object_stiffness_N_per_m,\n"
-    "paper_implied_stiffness_N_per_m, saturated, converged; runs: test, coupling, k_f, k_c,\n"
-    "stiffness, p2p_force_N, zeta, passivity_J, max_penetration_m, pop_through; a number\n"
-    "that is not finite is null).";
+    "DIR/summary.json (one object; identification: k_f, k_c, k_c_per_iteration, paper_k_c,\n"
+    "h_f_m, h_c_m, force_static_N, h_f_dynamic_m, object_stiffness_N_per_m,\n"
+    "paper_implied_stiffness_N_per_m, saturated, converged, matched, note; runs: test,\n"
+    "coupling, k_f, k_c, stiffness, p2p_force_N, zeta, passivity_J, max_penetration_m,\n"
+    "pop_through; a number that is not finite is null).";
 
 Json identification_json(const haptics::Identification& id) {
     Json j;
@@ -115,8 +115,11 @@ Json identification_json(const haptics::Identification& id) {
     j["h_f_dynamic_m"] = json_number(id.dynamic_depth_force_m);
     j["object_stiffness_N_per_m"] = json_number(id.object_stiffness_N_per_m());
     j["paper_implied_stiffness_N_per_m"] = json_number(id.paper_implied_stiffness_N_per_m());
+    j["k_c_per_iteration"] = json_number(id.k_c_per_iteration);
     j["saturated"] = id.saturated;
     j["converged"] = id.converged;
+    j["matched"] = id.matched;
+    j["note"] = haptics::identification_note(id);
     return j;
 }
 
@@ -154,18 +157,18 @@ int run_paper(const ExperimentOptions& o) {
     std::printf("identification (static equilibrium, device held %.1f mm below the top, stiffness %.2f):\n",
                 1e3 * base.depth_m, base.stiffness);
     const char* id_header =
-        "| k_f (N/m) | k_c ours | k_c paper | h_f static (mm) | h_c (mm) | F_f static (N) | K seen by force-based (N/m) | K the paper's pair implies (N/m) | h_f dynamic mean (mm) | note |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n";
+        "| k_f (N/m) | k_c ours | k_c' ours (per iteration) | k_c paper | h_f static (mm) | h_c (mm) | F_f static (N) | K seen by force-based (N/m) | K the paper's pair implies (N/m) | h_f dynamic mean (mm) | note |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
     std::string id_table = id_header;
     for (int k = 0; k < 3; ++k) {
         ids.push_back(haptics::identify_k_c(scene, paper_kf[k], paper_kc[k], base));
         const auto& id = ids.back();
-        char line[320];
-        std::snprintf(line, sizeof line, "| %.0f | %.4f | %.3f | %.3f | %.3f | %.4f | %.2f | %.0f | %.3f | %s |\n",
-                      id.k_f_N_per_m, id.k_c, id.paper_k_c, 1e3 * id.depth_force_m, 1e3 * id.depth_constraint_m,
-                      id.force_force_N, id.object_stiffness_N_per_m(), id.paper_implied_stiffness_N_per_m(),
-                      1e3 * id.dynamic_depth_force_m,
-                      !id.converged ? "k_c -> 1: h_c does not settle above k_c = 0.99" : id.saturated ? "saturated: h_f >= h_c(1)" : "matched");
+        char line[512];
+        std::snprintf(line, sizeof line, "| %.0f | %.7f | %.4f | %.3f | %.3f | %.3f | %.4f | %.2f | %.0f | %.3f | %s |\n",
+                      id.k_f_N_per_m, id.k_c, id.k_c_per_iteration, id.paper_k_c, 1e3 * id.depth_force_m,
+                      1e3 * id.depth_constraint_m, id.force_force_N, id.object_stiffness_N_per_m(),
+                      id.paper_implied_stiffness_N_per_m(), 1e3 * id.dynamic_depth_force_m,
+                      haptics::identification_note(id).c_str());
         id_table += line;
     }
     std::printf("%s", id_table.c_str());

@@ -1,6 +1,8 @@
 #include "app/experiment/paper_experiment.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "engine/blend.hpp"
 #include "haptics/session/session.hpp"
@@ -77,6 +79,8 @@ Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec
     Equilibrium eq;
     double t = 0.0, last_depth = 0.0;
     int quiet = 0;
+    constexpr int kWindow = 50;  // the convergence window (iterations)
+    double recent[kWindow] = {};
     for (int it = 0; it < es.max_iterations; ++it) {
         for (int k = 0; k < tps; ++k, t += tick_s) haptic.tick(t, surface, msg);
         previous_x = o.state.position_m;
@@ -98,8 +102,12 @@ Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec
         eq.iterations = it + 1;
         eq.depth_m = depth;
         eq.force_N = haptic.force_N().norm();
+        recent[it % kWindow] = depth;
+        const int n = std::min(it + 1, kWindow);
+        const auto [lo, hi] = std::minmax_element(recent, recent + n);
+        eq.spread_m = *hi - *lo;
         if (t > descend_s && std::abs(depth - last_depth) < es.tolerance_m) {
-            if (++quiet >= 50) {
+            if (++quiet >= kWindow) {
                 eq.converged = true;
                 break;
             }
@@ -121,7 +129,8 @@ Identification identify_k_c(const haptics::HapticScene& scene, double k_f, doubl
     const Equilibrium ef = equilibrium_press(scene, f);
     id.depth_force_m = ef.depth_m;
     id.force_force_N = ef.force_N;
-    id.converged = ef.converged;
+    id.force_converged = ef.converged;
+    id.force_spread_m = ef.spread_m;
     id.dynamic_depth_force_m = run_press(scene, f).surface_depth_m;
     PressSpec c = base;
     c.coupling = CouplingDesc::Kind::HapticConstraint;
@@ -131,25 +140,58 @@ Identification identify_k_c(const haptics::HapticScene& scene, double k_f, doubl
     c.k_c = 1.0;
     const Equilibrium full = equilibrium_press(scene, c);
     id.depth_constraint_full_m = full.depth_m;
+    id.full_converged = full.converged;
+    id.full_spread_m = full.spread_m;
+    Equilibrium ec = full;
     if (id.depth_force_m >= full.depth_m) {
         // the constraint cannot push deeper than the device: k_c = 1 is the closest match
         id.saturated = true;
-        id.k_c = 1.0;
-        id.depth_constraint_m = full.depth_m;
-        return id;
+        id.k_c = id.k_c_per_iteration = 1.0;
+    } else {
+        // h_c grows with k_c' = 1 - (1 - k_c)^(1/n_s): bisection on k_c' to 2^-14
+        const int n_s = scene.objects.front().solver.iterations;
+        const auto k_c_of = [n_s](double per_iteration) { return 1.0 - std::pow(1.0 - per_iteration, n_s); };
+        double lo = 0.0, hi = 1.0;
+        for (int it = 0; it < 14; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            c.k_c = k_c_of(mid);
+            (equilibrium_press(scene, c).depth_m < id.depth_force_m ? lo : hi) = mid;
+        }
+        id.k_c_per_iteration = 0.5 * (lo + hi);
+        id.k_c = c.k_c = k_c_of(id.k_c_per_iteration);
+        ec = equilibrium_press(scene, c);
     }
-    // h_c grows with k_c: bisection to 1e-4 in k_c
-    double lo = 0.0, hi = 1.0;
-    for (int it = 0; it < 14; ++it) {
-        c.k_c = 0.5 * (lo + hi);
-        (equilibrium_press(scene, c).depth_m < id.depth_force_m ? lo : hi) = c.k_c;
-    }
-    id.k_c = 0.5 * (lo + hi);
-    c.k_c = id.k_c;
-    const Equilibrium ec = equilibrium_press(scene, c);
     id.depth_constraint_m = ec.depth_m;
-    id.converged = id.converged && ec.converged;
+    id.constraint_converged = ec.converged;
+    id.constraint_spread_m = ec.spread_m;
+    id.converged = id.force_converged && id.constraint_converged;
+    id.matched = !id.saturated && id.converged &&
+                 std::abs(id.depth_constraint_m - id.depth_force_m) <= kIdentificationMatchTolerance * id.depth_force_m;
     return id;
+}
+
+std::string identification_note(const Identification& id) {
+    std::string note;
+    char buf[128];
+    if (id.saturated) {
+        note = "saturated at k_c = 1: h_f >= h_c(1)";
+    } else if (std::abs(id.depth_constraint_m - id.depth_force_m) <= kIdentificationMatchTolerance * id.depth_force_m) {
+        std::snprintf(buf, sizeof buf, "h_c = h_f within %.0f %%", 100.0 * kIdentificationMatchTolerance);
+        note = id.matched ? "matched" : buf;
+    } else {
+        std::snprintf(buf, sizeof buf, "not matched: h_c - h_f = %+.3f mm", 1e3 * (id.depth_constraint_m - id.depth_force_m));
+        note = buf;
+    }
+    std::string unsettled;
+    const auto add = [&](bool converged, const char* what, double spread_m) {
+        if (converged) return;
+        std::snprintf(buf, sizeof buf, "%s%s still moves by %.2g um", unsettled.empty() ? "" : ", ", what, 1e6 * spread_m);
+        unsettled += buf;
+    };
+    add(id.force_converged, "h_f", id.force_spread_m);
+    add(id.constraint_converged, id.saturated ? "h_c(1)" : "h_c", id.constraint_spread_m);
+    if (!unsettled.empty()) note += "; not converged: " + unsettled;
+    return note;
 }
 
 }  // namespace oph::haptics

@@ -50,6 +50,7 @@ struct Equilibrium {
     double force_N = 0.0;          ///< |F_user| at the fixed point (N)
     int iterations = 0;            ///< relaxation iterations used
     bool converged = false;        ///< depth changed < tolerance_m over the last 50 iterations
+    double spread_m = 0.0;         ///< max - min of the depth over the last 50 iterations (m)
 };
 struct EquilibriumSettings {
     double relaxation = 0.02;      ///< beta in (0, 1]: stable while beta (1 + loop gain) < 2
@@ -58,16 +59,27 @@ struct EquilibriumSettings {
 };
 Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec& spec, const EquilibriumSettings& settings = {});
 
+/// h_c matches h_f when they differ by at most this fraction of h_f.
+inline constexpr double kIdentificationMatchTolerance = 0.01;
+
 struct Identification {
     double k_f_N_per_m = 0.0;
     double k_c = 0.0;              ///< ours: the k_c whose equilibrium depth equals the force-based one
+    double k_c_per_iteration = 0.0;   ///< k_c' = 1 - (1 - k_c)^(1/n_s), the variable bisected
     double paper_k_c = 0.0;        ///< the paper's value for this k_f
     double depth_force_m = 0.0;    ///< h_f, static equilibrium of the force-based coupling
     double depth_constraint_m = 0.0;  ///< h_c at our k_c
     double force_force_N = 0.0;    ///< |F_user| at the force-based equilibrium
     double dynamic_depth_force_m = 0.0;  ///< mean depth over the hold of the dynamic force-based press
-    bool converged = false;        ///< the force-based equilibrium and the final one converged
+    /// Which equilibria settled (Equilibrium::converged), and by how much each still moved.
+    bool force_converged = false;        ///< h_f
+    bool full_converged = false;         ///< h_c(k_c = 1)
+    bool constraint_converged = false;   ///< h_c at our k_c (the same as full when saturated)
+    double force_spread_m = 0.0, full_spread_m = 0.0, constraint_spread_m = 0.0;
+    bool converged = false;        ///< the two depths compared, h_f and h_c, converged
     bool saturated = false;        ///< h_f >= h_c(k_c = 1): no k_c reaches h_f, k_c = 1 reported
+    /// Not saturated, converged, and |h_c - h_f| <= kIdentificationMatchTolerance h_f.
+    bool matched = false;
     double depth_constraint_full_m = 0.0;   ///< h_c at k_c = 1, the deepest the constraint goes
     double depth_constraint_paper_m = 0.0;  ///< h_c at the paper's k_c
     /// The object stiffness under which the paper's pair would match: a linear object K
@@ -82,9 +94,18 @@ struct Identification {
 };
 
 /// The paper's identification for one k_f (method.md section 6): the force-based press's
-/// depth h_f, then bisection on k_c in [0, 1] until the haptic constraint's h_c = h_f. The
-/// depths are static equilibria (equilibrium_press), the "same spring effect" the paper
-/// asks for; the dynamic force-based press oscillates about a deeper mean (reported too).
+/// depth h_f, then bisection until the haptic constraint's h_c = h_f. The depths are static
+/// equilibria (equilibrium_press), the "same spring effect" the paper asks for; the dynamic
+/// force-based press oscillates about a deeper mean (reported too). The bisection runs on
+/// the per-iteration k_c' in [0, 1], on which h_c grows smoothly: on k_c itself every
+/// k_c' above 0.4 lies beyond k_c = 0.99 (n_s = 10), out of a bisection's reach.
 Identification identify_k_c(const haptics::HapticScene& scene, double k_f_N_per_m, double paper_k_c, const PressSpec& base);
+
+/// What an identification found, in words, each said only when its flag says so: "matched";
+/// "h_c = h_f within 1 %" (not every equilibrium converged); "not matched: h_c - h_f = ..."; or
+/// "saturated at k_c = 1: h_f >= h_c(1)"; then "not converged: ..." naming each of the two
+/// compared equilibria (h_f; h_c, which is h_c(1) when saturated) that did not settle and how
+/// far it still moved over the convergence window.
+std::string identification_note(const Identification& id);
 
 }  // namespace oph::haptics
