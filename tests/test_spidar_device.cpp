@@ -40,6 +40,34 @@ SpidarSimParams still_hand() {
 
 // ---- simulated hardware ---------------------------------------------------------------------
 
+// After a 1 s stall one exchange integrates only the last kMaxCatchUpPeriods periods (the
+// hand target is sampled twice per sub-step), not 10,000 sub-steps, and still arrives at the
+// exchange's time; the skip is counted.
+TEST(SpidarSim, AStalledLoopIsCaughtUpInABoundedNumberOfSubsteps) {
+    const SpidarFrame f = find_spidar_frame("X5");
+    const SpidarSimParams p = still_hand();
+    long samples = 0;
+    SimulatedSpidarHardware hw(f, p, [&samples](double) {
+        ++samples;
+        return Vec3::Zero();
+    });
+    std::array<double, 8> volts{};
+    SpidarCounts counts{};
+    hw.exchange(volts, counts);
+    samples = 0;
+    hw.set_exchange_time(hw.state().time_s + 1.0);
+    const double due = hw.state().time_s + 1.0;
+    hw.exchange(volts, counts);
+    EXPECT_LE(samples, 2L * kMaxCatchUpPeriods * p.substeps + 2);
+    EXPECT_NEAR(hw.state().time_s, due, 1e-9);
+    EXPECT_EQ(hw.stats().gaps_skipped, 1u);
+    // an ordinary period is integrated whole, and not counted as a skip
+    samples = 0;
+    hw.exchange(volts, counts);
+    EXPECT_EQ(samples, 2L * p.substeps);
+    EXPECT_EQ(hw.stats().gaps_skipped, 1u);
+}
+
 TEST(SpidarSim, MotorsHonourTheFrameVoltsPerNewtonAndStringsCannotPush) {
     const SpidarFrame f = find_spidar_frame("X5");
     SimulatedSpidarHardware hw(f, still_hand(), [](double) { return Vec3::Zero(); });

@@ -22,6 +22,8 @@ struct SpidarIoStats {
     std::uint64_t dropped_replies = 0;  ///< ticks whose reply was lost or short (counts kept)
     std::uint64_t resyncs = 0;          ///< times the reader skipped bytes to find a header
     std::uint64_t reconnects = 0;       ///< times the port was reopened
+    std::uint64_t gaps_skipped = 0;     ///< (simulated hardware) stalls longer than kMaxCatchUpPeriods
+                                        ///< periods: only their last periods were integrated
 };
 
 class SpidarIo {

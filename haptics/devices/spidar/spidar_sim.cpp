@@ -64,10 +64,18 @@ bool SimulatedSpidarHardware::exchange(std::span<const double> volts, std::span<
     if (exchange_time_s_ >= 0.0) dt = std::clamp(exchange_time_s_ - state_.time_s, 0.0, 1.0);
     exchange_time_s_ = -1.0;
     if (dt > 0.0) {
-        // sub-steps no longer than a period's 1/substeps, also across a stalled loop's gap
+        // sub-steps no longer than a period's 1/substeps, also across a stalled loop's gap; a
+        // gap longer than kMaxCatchUpPeriods periods is skipped up to its last ones (the grip
+        // held where it was, then the hand's spring catches up), so one exchange integrates at
+        // most kMaxCatchUpPeriods * substeps sub-steps: a fixed bound in the tick
+        const double covered = std::min(dt, kMaxCatchUpPeriods / params_.rate_Hz);
+        if (covered < dt) {
+            state_.time_s += dt - covered;
+            ++stats_.gaps_skipped;
+        }
         const double h_max = 1.0 / (params_.rate_Hz * params_.substeps);
-        const int n = std::max(1, static_cast<int>(std::ceil(dt / h_max - 1e-9)));
-        for (int k = 0; k < n; ++k) integrate(dt / n);
+        const int n = std::max(1, static_cast<int>(std::ceil(covered / h_max - 1e-9)));
+        for (int k = 0; k < n; ++k) integrate(covered / n);
     }
     // the reply: the counts at the start of the exchange (the board's header-time snapshot)
     snapshot_ = state_;

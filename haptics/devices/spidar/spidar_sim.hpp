@@ -30,6 +30,9 @@
 
 namespace oph::haptics {
 
+/// The most periods one exchange of the simulated hardware integrates after a stall.
+inline constexpr int kMaxCatchUpPeriods = 4;
+
 struct SpidarSimParams {
     double torque_constant_N_m_per_A = 0.0209;  ///< k_t (N m/A), > 0 (a small DC motor's)
     double pulley_radius_m = 0.006;             ///< r (m), > 0
