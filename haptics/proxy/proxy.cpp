@@ -506,9 +506,12 @@ bool closed_surface(const std::vector<std::array<int, 3>>& triangles) {
 }
 
 double Proxy::penetration(const std::vector<Vec3>& positions, const Bvh& bvh) const {
-    const ClosestHit h = bvh.closest_point(positions, position_, std::numeric_limits<double>::infinity());
-    if (!h.found) return std::numeric_limits<double>::infinity();
-    return h.signed_distance - settings_.radius_m;
+    if (bvh.empty()) return std::numeric_limits<double>::infinity();
+    const double reach = kPenetrationReach * settings_.radius_m;
+    const ClosestHit h = bvh.closest_point(positions, position_, reach);
+    if (h.found) return h.signed_distance - settings_.radius_m;
+    const bool inside = closed_surface_ && winding(positions, bvh, position_) != 0;
+    return (inside ? -reach : reach) - settings_.radius_m;
 }
 
 }  // namespace oph::haptics

@@ -116,8 +116,12 @@ public:
     const ProxySettings& settings() const { return settings_; }
 
     /// Signed distance of the proxy centre from the surface minus radius_m (m): about +skin_m
-    /// when resting on it, negative when the sphere reaches below the surface.
+    /// when resting on it, negative when the sphere reaches below the surface. Bounded cost:
+    /// the closest-point query looks only within kPenetrationReach radii; beyond, the value
+    /// is ±(kPenetrationReach - 1) radii, its sign from the winding number on a closed surface
+    /// (+ on an open one).
     double penetration(const std::vector<Vec3>& positions, const Bvh& bvh) const;
+    static constexpr double kPenetrationReach = 20.0;
 
 private:
     struct Plane {

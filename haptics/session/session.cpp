@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -101,6 +102,11 @@ HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings
                                     "' is not finite");
     device_m_ = previous_device_m_ = first.position_m;
     closed_surface_ = closed_surface(model.rest_surface.triangles);
+    double nearest_m2 = std::numeric_limits<double>::infinity();  // the record's first particle
+    for (int i = 0; i < model.num_particles(); ++i) {
+        const double d2 = (first_surface.particles_m[static_cast<std::size_t>(i)] - first.position_m).squaredNorm();
+        if (d2 < nearest_m2) nearest_m2 = d2, record_particle_ = i;
+    }
     proxy_.set_closed_surface(closed_surface_);
     proxy_.reset(first.position_m);
     previous_proxy_m_ = first.position_m;
@@ -169,7 +175,6 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     r.passivity_damping_Ns_per_m = passivity_.damping_Ns_per_m();
     r.contact = msg.contact;
     r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
-    int particle = -1;
     if (msg.contact) {
         const ProxyContact& pc = proxy_.primary_contact();
         msg.triangle = pc.triangle;
@@ -180,20 +185,12 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
         for (int k = 0; k < b.count; ++k)
             if (b.weight[k] > best) {
                 best = b.weight[k];
-                particle = b.particle[k];
+                record_particle_ = b.particle[k];
             }
     }
-    if (particle < 0) {  // nearest particle to the proxy
-        double best_d2 = 1e300;
-        for (int i = 0; i < static_cast<int>(surf.particles_m.size()); ++i) {
-            const double d2 = (surf.particles_m[static_cast<std::size_t>(i)] - l).squaredNorm();
-            if (d2 < best_d2) {
-                best_d2 = d2;
-                particle = i;
-            }
-        }
-    }
-    r.particle_m = surf.particles_m[static_cast<std::size_t>(particle)];
+    // the particle carrying the contact, or out of contact the last one that did (at first the
+    // one nearest the device): O(1) per tick, not a scan of every particle
+    r.particle_m = surf.particles_m[static_cast<std::size_t>(record_particle_)];
     r.compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }

@@ -29,7 +29,8 @@ struct TickRecord {
     double time_s = 0.0;
     Vec3 device_m = Vec3::Zero();     ///< u
     Vec3 proxy_m = Vec3::Zero();      ///< l
-    Vec3 particle_m = Vec3::Zero();   ///< the particle carrying most of the contact (or nearest)
+    Vec3 particle_m = Vec3::Zero();   ///< the particle carrying most of the contact (out of contact the
+                                      ///< last that did; before any contact the one nearest the device)
     Vec3 force_N = Vec3::Zero();      ///< rendered to the user, after the clamp
     double penetration_m = 0.0;       ///< proxy's signed distance to the surface minus radius
     bool contact = false;
@@ -133,6 +134,7 @@ private:
     double accepted_time_s_ = 0.0;    ///< time of the last accepted device reading (s)
     long rejected_readings_ = 0;
     bool closed_surface_ = false;     ///< the touched surface has an inside (Proxy::set_closed_surface)
+    int record_particle_ = 0;         ///< the particle the tick records (TickRecord::particle_m)
 };
 
 class PhysicsSide {
