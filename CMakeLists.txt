@@ -86,6 +86,7 @@ target_link_libraries(oph_haptics INTERFACE oph_session oph_haptic_scene oph_dev
 oph_module(oph_report app/report)
 oph_module(oph_experiment app/experiment DEPS oph_haptics)
 oph_module(oph_study app/study DEPS oph_haptics oph_report)
+oph_module(oph_hardcases app/hardcases DEPS oph_haptics)  # the hard-case catalogue (docs/hardcases.md)
 # render/: the GL 3.3 core renderer, compiled once; its gl* calls are direct prototypes
 # resolved by whichever GL library the executable links: libGL for the window
 # (op-haptics), libOSMesa for snapshots (op-haptics-cli, oph_tests). Never both in one
@@ -118,7 +119,7 @@ find_package(nlohmann_json 3 REQUIRED)
 oph_module(oph_cli app/cli HEADERS_ONLY)
 file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
 add_executable(op-haptics-cli ${OPH_CLI_SOURCES})
-target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study
+target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study oph_hardcases
   oph_snapshot oph_imgui_gl3 CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # op-haptics: the GLFW + Dear ImGui window (links libGL, never libOSMesa)
@@ -144,7 +145,7 @@ if(OPH_BUILD_TESTS)
 
   file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
   add_executable(oph_tests ${OPH_TEST_SOURCES})
-  target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study
+  target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study oph_hardcases
     oph_snapshot oph_imgui_gl3 GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(oph_tests PRIVATE
     OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"

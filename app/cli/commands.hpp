@@ -25,6 +25,9 @@ void add_snapshot(CLI::App& app, int& status);
 /// `study --out DIR`: what accuracy costs in time.
 void add_study(CLI::App& app, int& status);
 
+/// `hardcases`: run the hard-case catalogue and print its table (--json: one object).
+void add_hardcases(CLI::App& app, int& status);
+
 /// `device list`: SPIDAR-G6 motor boards on serial ports.
 void add_device(CLI::App& app, int& status);
 

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
     oph::cli::add_experiment(app, status);
     oph::cli::add_snapshot(app, status);
     oph::cli::add_study(app, status);
+    oph::cli::add_hardcases(app, status);
     oph::cli::add_device(app, status);
     add_help(app);
     try {
