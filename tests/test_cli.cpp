@@ -164,19 +164,38 @@ TEST(Cli, EveryCommandHasGeneratedHelp) {
     for (const char* args : {"--help", "-h", "help"}) {
         const Result r = run(args);
         EXPECT_EQ(r.status, 0) << args << ": " << r.out;
-        for (const char* cmd : {"simulate", "validate", "experiment", "snapshot", "study", "device"})
+        for (const char* cmd : {"simulate", "validate", "experiment", "snapshot", "study", "hardcases", "device"})
             EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd << " in " << args << ": " << r.out;
     }
     const std::pair<const char*, const char*> cases[] = {
         {"simulate --help", "--trajectory"},        {"validate --help", "--scene"},
         {"experiment --help", "--out"},             {"experiment paper --help", "summary.json"},
         {"snapshot --help", "--max-differing-share"}, {"study --help", "--rounds"},
-        {"device list --help", "--timeout-ms"}};
+        {"device list --help", "--timeout-ms"},     {"hardcases --help", "--filter"}};
     for (const auto& [args, option] : cases) {
         const Result r = run(args);
         EXPECT_EQ(r.status, 0) << args << ": " << r.out;
         EXPECT_NE(r.out.find(option), std::string::npos) << args << ": " << r.out;
     }
+}
+
+TEST(Cli, HardcasesPrintsItsRowsAsOneJsonObject) {
+    const Split r = run_split("hardcases --json --filter NaN");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    ASSERT_TRUE(j.at("rows").is_array());
+    EXPECT_GE(j.at("rows").size(), 4u);
+    for (const json& row : j.at("rows")) {
+        for (const char* key : {"case", "invariant", "worst", "unit", "limit", "sense", "limit_why", "worst_in", "pass"})
+            EXPECT_TRUE(row.contains(key)) << key << " in " << row.dump();
+        EXPECT_NE(row.at("case").get<std::string>().find("NaN"), std::string::npos);
+        EXPECT_TRUE(row.at("pass").get<bool>());
+    }
+    EXPECT_TRUE(j.at("all_pass").get<bool>());
+    const Result table = run("hardcases --filter \"invalid input\"");
+    EXPECT_EQ(table.status, 0) << table.out;
+    EXPECT_NE(table.out.find("| case | invariant | worst measured | limit | pass |"), std::string::npos) << table.out;
+    EXPECT_NE(table.out.find("refused with a clear error"), std::string::npos) << table.out;
 }
 
 TEST(Cli, SimulateWithAPressRunsTheHapticLoop) {
