@@ -2,6 +2,8 @@
 // converged in its step, and the CSV holds every configuration the study claims.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -411,7 +413,7 @@ TEST(StudyCli, BadOutIsAUsageErrorBeforeTheSweep) {
 // files exist, the CSV holds the quick grid (n_s 1, 4, 16 x substeps 1, 4, 16), the plot
 // reads back, study.md counts the same.
 TEST(StudyCli, QuickRunsEndToEnd) {
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "oph_test_study_quick";
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("oph_test_study_quick_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
     std::string out;
     ASSERT_EQ(cli("study --quick --scene bar-sag --scene bar-sag --rounds 1 --out " + dir.string(), out), 0) << out;
