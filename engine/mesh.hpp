@@ -2,7 +2,9 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -55,6 +57,18 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
 
 /// Same as load_mesh, also reporting the raw and welded counts in `stats`.
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshLoadStats& stats);
+
+/// The same for a mesh file's bytes held in memory. `format` is the file's extension as
+/// assimp knows it ("obj", "ply", "off", "stl", ...; letters and digits, required: the bytes
+/// are handed to that format's importer only), `name` names the mesh in messages. Files the
+/// bytes refer to (an OBJ's mtllib) are looked for as paths from the working directory.
+/// Throws MeshError as load_mesh does, naming `name`.
+TriMesh load_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::string& format,
+                              const std::string& name, const MeshLoadOptions& options = {});
+
+/// Same as load_mesh_from_memory, also reporting the raw and welded counts in `stats`.
+TriMesh load_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::string& format,
+                              const std::string& name, const MeshLoadOptions& options, MeshLoadStats& stats);
 
 /// Writes a Wavefront OBJ (positions and triangles; normals are recomputed on load).
 /// Throws MeshError when the file cannot be written.

@@ -1,4 +1,5 @@
 // load_mesh: any format assimp reads, merged into one welded, validated triangle mesh.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -104,12 +105,22 @@ void check_file(const std::string& path) {
     if (!ec && size == 0) fail(path, "file is empty (contains no geometry)");
 }
 
-// The file as assimp parses it, triangulated; owned by `importer`. At least one mesh.
-const aiScene& read_scene(const std::string& path, Assimp::Importer& importer) {
-    // No JoinIdenticalVertices: STL stores three vertices per face and some formats split
-    // vertices by attribute, so welding is done below, on positions only, with a relative
-    // tolerance. No FindDegenerates either: it would turn zero-area triangles into lines.
-    const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
+// No JoinIdenticalVertices: STL stores three vertices per face and some formats split
+// vertices by attribute, so welding is done below, on positions only, with a relative
+// tolerance. No FindDegenerates either: it would turn zero-area triangles into lines.
+constexpr unsigned kImportSteps = aiProcess_Triangulate | aiProcess_SortByPType;
+
+// The format of bytes in memory: letters and digits, as a file extension.
+void check_format(const std::string& name, const std::string& format) {
+    const bool plain = !format.empty() && format.size() <= 16 &&
+                       std::all_of(format.begin(), format.end(), [](char c) {
+                           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+                       });
+    if (!plain) fail(name, "format = '" + format + "': expected a file extension such as 'obj', 'ply' or 'off'");
+}
+
+// What assimp parsed (owned by `importer`), triangulated; at least one mesh.
+const aiScene& checked_scene(const std::string& path, const aiScene* scene, Assimp::Importer& importer) {
     if (scene == nullptr) {
         const std::string why = importer.GetErrorString();
         fail(path, "cannot read the mesh (unreadable or unparseable): " +
@@ -273,6 +284,21 @@ void drop_unreferenced_vertices(TriMesh& mesh, MeshLoadStats& stats) {
         for (int& k : tri) k = remap[static_cast<std::size_t>(k)];
 }
 
+// The rest of loading, the same for a file and for bytes in memory.
+TriMesh mesh_of(const std::string& path, const aiScene& scene, const MeshLoadOptions& options,
+                MeshLoadStats& stats) {
+    check_triangles_only(path, scene);
+    TriMesh out = merge_instances(path, scene, stats);
+    check_values(path, out);
+    weld(path, options, out, stats);
+    drop_unreferenced_vertices(out, stats);
+    stats.welded_vertices = static_cast<int>(out.positions.size());
+    compute_vertex_normals(out);
+    const std::string problem = mesh_problem(out);
+    if (!problem.empty()) fail(path, problem);
+    return out;
+}
+
 }  // namespace
 
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
@@ -285,17 +311,25 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
     check_options(path, options);
     check_file(path);
     Assimp::Importer importer;
-    const aiScene& scene = read_scene(path, importer);
-    check_triangles_only(path, scene);
-    TriMesh out = merge_instances(path, scene, stats);
-    check_values(path, out);
-    weld(path, options, out, stats);
-    drop_unreferenced_vertices(out, stats);
-    stats.welded_vertices = static_cast<int>(out.positions.size());
-    compute_vertex_normals(out);
-    const std::string problem = mesh_problem(out);
-    if (!problem.empty()) fail(path, problem);
-    return out;
+    const aiScene& scene = checked_scene(path, importer.ReadFile(path, kImportSteps), importer);
+    return mesh_of(path, scene, options, stats);
+}
+
+TriMesh load_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::string& format,
+                              const std::string& name, const MeshLoadOptions& options) {
+    MeshLoadStats stats;
+    return load_mesh_from_memory(bytes, format, name, options, stats);
+}
+
+TriMesh load_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::string& format,
+                              const std::string& name, const MeshLoadOptions& options, MeshLoadStats& stats) {
+    stats = MeshLoadStats{};
+    check_options(name, options);
+    check_format(name, format);
+    if (bytes.empty()) fail(name, "is empty (contains no geometry)");
+    Assimp::Importer importer;
+    const aiScene* scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), kImportSteps, format.c_str());
+    return mesh_of(name, checked_scene(name, scene, importer), options, stats);
 }
 
 }  // namespace oph

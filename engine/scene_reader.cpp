@@ -9,15 +9,31 @@
 
 namespace oph {
 
+namespace {
+
+[[noreturn]] void syntax_error(const std::string& path, const toml::parse_error& e) {
+    std::ostringstream o;
+    o << path << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": TOML syntax error: " << e.description();
+    throw SceneError(o.str());
+}
+
+}  // namespace
+
 toml::table parse_toml_file(const std::string& path, const char* what) {
     if (!std::filesystem::exists(path)) throw SceneError(path + ": " + what + " file not found");
     try {
         return toml::parse_file(path);
     } catch (const toml::parse_error& e) {
-        std::ostringstream o;
-        o << path << ":" << e.source().begin.line << ":" << e.source().begin.column
-          << ": TOML syntax error: " << e.description();
-        throw SceneError(o.str());
+        syntax_error(path, e);
+    }
+}
+
+toml::table parse_toml_text(std::string_view text, const std::string& path) {
+    try {
+        return toml::parse(text, path);
+    } catch (const toml::parse_error& e) {
+        syntax_error(path, e);
     }
 }
 

@@ -5,6 +5,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <toml++/toml.h>
@@ -22,6 +23,10 @@ std::string closest(const std::string& word, const std::vector<std::string>& can
 /// Parses a TOML file. Throws SceneError "PATH: <what> file not found" or
 /// "PATH:LINE:COLUMN: TOML syntax error: ..." (`what` names the kind of file: "scene").
 toml::table parse_toml_file(const std::string& path, const char* what);
+
+/// Parses TOML text held in memory; `path` names it in messages (no file is opened). Throws
+/// SceneError "PATH:LINE:COLUMN: TOML syntax error: ...".
+toml::table parse_toml_text(std::string_view text, const std::string& path);
 
 class TableReader {
 public:

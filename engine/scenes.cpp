@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
+#include <utility>
 
 #include "engine/scene_reader.hpp"
 #include "engine/trajectory.hpp"
@@ -219,10 +220,7 @@ void read_sleep(TableReader& r, SleepDesc& s) {
     r.finish();
 }
 
-}  // namespace
-
-Scene load_scene_file(const std::string& path) {
-    const auto document = std::make_shared<const toml::table>(parse_toml_file(path, "scene"));
+Scene read_scene(std::shared_ptr<const toml::table> document, const std::string& path) {
     const toml::table& root = *document;
     const fs::path dir = fs::path(path).parent_path();
     TableReader top(root, "", path);
@@ -264,8 +262,18 @@ Scene load_scene_file(const std::string& path) {
         }
     top.finish();
     if (scene.objects.empty()) throw SceneError(path + ": a scene needs at least one [[object]]");
-    scene.document = document;
+    scene.document = std::move(document);
     return scene;
+}
+
+}  // namespace
+
+Scene load_scene_file(const std::string& path) {
+    return read_scene(std::make_shared<const toml::table>(parse_toml_file(path, "scene")), path);
+}
+
+Scene load_scene_text(std::string_view text, const std::string& path) {
+    return read_scene(std::make_shared<const toml::table>(parse_toml_text(text, path)), path);
 }
 
 const std::vector<std::string>& engine_scene_tables() {

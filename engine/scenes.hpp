@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <toml++/toml.h>
@@ -69,6 +70,10 @@ std::string find_asset_toml(const std::string& name_or_path, const std::string& 
 
 /// Parses and validates a scene file, loading its meshes. Throws SceneError.
 Scene load_scene_file(const std::string& path);
+
+/// The same for scene text held in memory: `path` names it in messages and its directory is
+/// where the meshes are found (no file of that name need exist). Throws SceneError.
+Scene load_scene_text(std::string_view text, const std::string& path);
 
 /// A shipped scene by name (assets/scenes/NAME.toml), or any scene file by path (anything
 /// containing '/' or ending in .toml). Throws SceneError listing the shipped names.

@@ -24,9 +24,9 @@ const std::vector<std::string>& builtin_trajectory_names() {
     return names;
 }
 
-Trajectory load_trajectory_csv(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error(path + ": trajectory file not found or unreadable");
+namespace {
+
+Trajectory read_trajectory_csv(std::istream& in, const std::string& path) {
     Trajectory t;
     std::string line;
     int line_no = 0;
@@ -76,6 +76,19 @@ Trajectory load_trajectory_csv(const std::string& path) {
         throw std::runtime_error(path + ": a trajectory needs at least two rows, found " +
                                  std::to_string(t.time_s.size()));
     return t;
+}
+
+}  // namespace
+
+Trajectory load_trajectory_csv(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error(path + ": trajectory file not found or unreadable");
+    return read_trajectory_csv(in, path);
+}
+
+Trajectory parse_trajectory_csv(std::string_view text, const std::string& path) {
+    std::istringstream in{std::string(text)};
+    return read_trajectory_csv(in, path);
 }
 
 }  // namespace oph

@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/math.hpp"
@@ -26,5 +27,8 @@ const std::vector<std::string>& builtin_trajectory_names();
 /// std::runtime_error "FILE:LINE: problem" for a missing file, a malformed or non-finite
 /// number, fewer than two rows, or time that does not increase.
 Trajectory load_trajectory_csv(const std::string& path);
+
+/// The same for CSV text held in memory; `path` names it in messages (no file is opened).
+Trajectory parse_trajectory_csv(std::string_view text, const std::string& path);
 
 }  // namespace oph

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <sstream>
+#include <utility>
 
 #include "engine/scene_reader.hpp"
 
@@ -31,16 +32,10 @@ RecordDesc read_record_table(TableReader& r) {
     throw SceneError(msg.str());
 }
 
-}  // namespace
-
-const std::vector<std::string>& haptic_scene_tables() {
-    static const std::vector<std::string> keys{"coupling", "device", "record"};
-    return keys;
-}
-
-HapticScene load_haptic_scene(const std::string& path) {
+/// The haptic layer's tables of an engine scene read from `path`.
+HapticScene read_haptic_tables(Scene engine_part, const std::string& path) {
     HapticScene s;
-    static_cast<Scene&>(s) = load_scene_file(path);
+    static_cast<Scene&>(s) = std::move(engine_part);
     const std::string dir = std::filesystem::path(path).parent_path().string();
     for (const auto& [key, table] : s.foreign_tables) {
         TableReader r(*table, key, path);
@@ -57,6 +52,19 @@ HapticScene load_haptic_scene(const std::string& path) {
         throw SceneError(path + ": coupling.kind = '" + to_string(s.coupling.kind) +
                          "' conflicts with device.kind = 'none' (a coupling needs a device to follow)");
     return s;
+}
+
+}  // namespace
+
+const std::vector<std::string>& haptic_scene_tables() {
+    static const std::vector<std::string> keys{"coupling", "device", "record"};
+    return keys;
+}
+
+HapticScene load_haptic_scene(const std::string& path) { return read_haptic_tables(load_scene_file(path), path); }
+
+HapticScene load_haptic_scene_text(std::string_view text, const std::string& path) {
+    return read_haptic_tables(load_scene_text(text, path), path);
 }
 
 World make_haptic_world(const HapticScene& s, bool surface_wanted) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "engine/scenes.hpp"
 #include "engine/world.hpp"
@@ -31,6 +32,10 @@ const std::vector<std::string>& haptic_scene_tables();
 /// Parses and validates a scene file, loading its meshes. Throws SceneError naming the file,
 /// line, key and value, also for a top-level table nobody reads ("did you mean").
 HapticScene load_haptic_scene(const std::string& path);
+
+/// The same for scene text held in memory: `path` names it in messages and its directory is
+/// where meshes, trajectories and frame files are found (no file of that name need exist).
+HapticScene load_haptic_scene_text(std::string_view text, const std::string& path);
 
 /// A shipped scene by name (assets/scenes/NAME.toml), or any scene file by path.
 HapticScene find_haptic_scene(const std::string& name_or_path);

@@ -97,10 +97,7 @@ double require_number(TableReader& r, const std::string& key, const char* what) 
     return *v;
 }
 
-}  // namespace
-
-SpidarFrame load_spidar_frame_file(const std::string& path) {
-    const toml::table root = parse_toml_file(path, "SPIDAR frame");
+SpidarFrame read_frame(const toml::table& root, const std::string& path) {
     SpidarFrame f;
     f.source_path = path;
     f.name = fs::path(path).stem().string();
@@ -141,6 +138,16 @@ SpidarFrame load_spidar_frame_file(const std::string& path) {
     top.finish();
     if (const std::string e = validate(f); !e.empty()) throw SceneError(path + ": " + e);
     return f;
+}
+
+}  // namespace
+
+SpidarFrame load_spidar_frame_file(const std::string& path) {
+    return read_frame(parse_toml_file(path, "SPIDAR frame"), path);
+}
+
+SpidarFrame load_spidar_frame_text(std::string_view text, const std::string& path) {
+    return read_frame(parse_toml_text(text, path), path);
 }
 
 std::vector<std::string> shipped_spidar_frames() { return asset_toml_names("spidar"); }

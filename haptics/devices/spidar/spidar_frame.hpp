@@ -9,6 +9,7 @@
 
 #include <array>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/math.hpp"
@@ -60,6 +61,9 @@ std::string validate(const SpidarFrame& frame);
 /// file, bad TOML, an unknown key, a missing or out-of-range value, or a frame validate()
 /// rejects.
 SpidarFrame load_spidar_frame_file(const std::string& path);
+
+/// The same for frame text held in memory; `path` names it in messages (no file is opened).
+SpidarFrame load_spidar_frame_text(std::string_view text, const std::string& path);
 
 /// Names of the frames shipped in assets/spidar/ (file stems), sorted.
 std::vector<std::string> shipped_spidar_frames();
