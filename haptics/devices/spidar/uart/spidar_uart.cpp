@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -61,7 +62,6 @@ std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_
         // Collect bytes until the echoed header and its six fields are in, or the time is up.
         std::array<std::uint8_t, 256> in{};
         std::size_t n = 0;
-        const std::uint8_t want = uart::header(uart::kBoardInfo, id);
         const auto t0 = Clock::now();
         const std::uint8_t* reply = nullptr;
         while (!reply) {
@@ -70,27 +70,36 @@ std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_
             const long got = port.read_some(std::span(in).subspan(n), left);
             if (got < 0) throw std::runtime_error("the serial port went away while probing board id " + std::to_string(id));
             n += static_cast<std::size_t>(got);
-            for (std::size_t k = 0; k + uart::kBoardInfoReplyLength <= n; ++k)
-                if (in[k] == want) {
-                    reply = in.data() + k;
-                    break;
-                }
+            reply = find_board_info_reply(std::span(in).first(n), id);
         }
         if (!reply) continue;
-        SpidarBoardInfo b;
-        b.id = uart::header_board(reply[0]);
-        b.model = reply[1];
-        b.n_target = reply[2];
-        b.n_motor = reply[3];
-        b.n_current = reply[4];
-        b.n_force = reply[5];
-        b.n_touch = reply[6];
-        const int channels = b.n_motor + b.n_current + b.n_force;
-        if (b.model <= 0 || channels <= 0 || channels >= 100) continue;
-        b.known = uart::find_model(b.model);
-        found.push_back(b);
+        if (const auto b = decode_board_info(std::span<const std::uint8_t, uart::kBoardInfoReplyLength>(
+                reply, uart::kBoardInfoReplyLength)))
+            found.push_back(*b);
     }
     return found;
+}
+
+const std::uint8_t* find_board_info_reply(std::span<const std::uint8_t> bytes, int id) {
+    const std::uint8_t want = uart::header(uart::kBoardInfo, id);
+    for (std::size_t k = 0; k + uart::kBoardInfoReplyLength <= bytes.size(); ++k)
+        if (bytes[k] == want) return bytes.data() + k;
+    return nullptr;
+}
+
+std::optional<SpidarBoardInfo> decode_board_info(std::span<const std::uint8_t, uart::kBoardInfoReplyLength> reply) {
+    SpidarBoardInfo b;
+    b.id = uart::header_board(reply[0]);
+    b.model = reply[1];
+    b.n_target = reply[2];
+    b.n_motor = reply[3];
+    b.n_current = reply[4];
+    b.n_force = reply[5];
+    b.n_touch = reply[6];
+    const int channels = b.n_motor + b.n_current + b.n_force;
+    if (b.model <= 0 || channels <= 0 || channels >= 100) return std::nullopt;
+    b.known = uart::find_model(b.model);
+    return b;
 }
 
 std::int16_t SpidarUart::volts_to_digits(double volts) {
@@ -112,7 +121,7 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
     check("reconnect_interval_ms", options_.reconnect_interval_ms, 0, 3600000);
     check("max_count_step", options_.max_count_step, 1, 32768);
     if (options_.port.empty()) throw std::invalid_argument("SpidarUartOptions.port is empty: name a serial port");
-    board_of_id_.fill(-1);
+    reader_ = uart::ReplyReader(options_.max_count_step);
     port_ = SerialPort::open(options_.port);
     boards_ = probe_spidar_boards(port_, options_.probe_timeout_us);
     if (boards_.empty())
@@ -124,15 +133,14 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
         if (!info.supported())
             throw std::runtime_error("board " + info.summary() + " on '" + options_.port +
                                      "': this driver has verified packet lengths for the B5M (model 7) only");
-        Board& b = board_[static_cast<std::size_t>(board_count_)];
+        Board& b = board_[static_cast<std::size_t>(board_count_++)];
         b.id = static_cast<std::uint8_t>(info.id);
-        b.motors = info.known->motors;      // host table, not the reply (a B5M reports nCurrent 0)
+        // host table, not the reply (a B5M reports nCurrent 0); counters numbered board by board
+        reader_.add_board(info.id, info.known->motors);
         b.currents = info.known->currents;
-        b.first_counter = counters;
         b.first_current = currents;
-        counters += b.motors;
+        counters += info.known->motors;
         currents += b.currents;
-        board_of_id_[static_cast<std::size_t>(info.id)] = board_count_++;
     }
     motor_count_ = std::min(counters, currents);
     if (options_.reply_timeout_us == 0)  // auto: 600 us, plus the wire time of each further board's packets
@@ -152,21 +160,22 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
     if (port_.write_all(std::span(tx_).first(tx_len_), options_.probe_timeout_us) != static_cast<long>(tx_len_))
         throw std::runtime_error("cannot write the first CI_CURRENT to '" + options_.port + "'");
     const auto t0 = Clock::now();
-    while (!all_answered() && port_.is_open()) {
+    while (!reader_.all_answered() && port_.is_open()) {
         const long left = options_.probe_timeout_us - micros_since(t0);
         if (left <= 0) break;
         pump(left);
     }
-    if (!all_answered()) {
+    if (!reader_.all_answered()) {
         std::string missing;
         for (int k = 0; k < board_count_; ++k)
-            if (!board_[static_cast<std::size_t>(k)].answered)
+            if (!reader_.answered(k))
                 missing += (missing.empty() ? "" : ", ") + std::to_string(board_[static_cast<std::size_t>(k)].id);
         throw std::runtime_error("board id(s) " + missing + " on '" + options_.port +
                                  "' answered BOARD_INFO but not the first CI_CURRENT within " +
                                  std::to_string(options_.probe_timeout_us / 1000) + " ms");
     }
     stats_ = {};
+    reader_.reset_stats();
     description_ = "SPIDAR UART on '" + options_.port + "' (2000000 baud), " + std::to_string(board_count_) +
                    (board_count_ == 1 ? " board" : " boards");
     for (const SpidarBoardInfo& info : boards_) description_ += "; " + info.summary();
@@ -219,80 +228,19 @@ void SpidarUart::build_current_packets(std::span<const double> motor_volts) {
     tx_len_ = n;
 }
 
-bool SpidarUart::all_answered() const {
-    for (int k = 0; k < board_count_; ++k)
-        if (!board_[static_cast<std::size_t>(k)].answered) return false;
-    return true;
-}
-
-void SpidarUart::discard_ring() {
-    ring_head_ = ring_tail_;
-    skipping_ = false;
-}
-
-void SpidarUart::pump(long timeout_us) {
-    if (ring_used() == kRingSize) {  // a full ring is garbage: no reply is that long
-        discard_ring();
-        ++stats_.resyncs;
-    }
-    const std::size_t at = ring_tail_ & (kRingSize - 1);
-    const std::size_t room = std::min(kRingSize - ring_used(), kRingSize - at);
-    const long got = port_.read_some(std::span(ring_).subspan(at, room), timeout_us);
+long SpidarUart::pump(long timeout_us) {
+    const long got = port_.read_some(reader_.room(), timeout_us);
     if (got < 0) {
         handle_lost_port();
-        return;
+        return 0;
     }
-    ring_tail_ += static_cast<std::size_t>(got);
-    parse();
-}
-
-void SpidarUart::parse() {
-    std::array<std::uint8_t, kCurrentReplyLength> packet{};
-    while (ring_used() > 0) {
-        const std::uint8_t h = ring_at(0);
-        const int index = board_of_id_[static_cast<std::size_t>(uart::header_board(h))];
-        // A CI_CURRENT reply of a known board. A second one in a tick means the first was the
-        // previous tick's, late: the newer one is taken too.
-        const bool expected = uart::header_command(h) == uart::kCurrent && index >= 0;
-        if (expected) {
-            if (ring_used() < packet.size()) return;  // keep the partial packet for the next read
-            for (std::size_t i = 0; i < packet.size(); ++i) packet[i] = ring_at(i);
-            if (accept_reply(board_[static_cast<std::size_t>(index)], packet.data())) {
-                ring_head_ += packet.size();
-                skipping_ = false;
-                continue;
-            }
-        }
-        // Not a reply we wait for (garbage, a false header): drop one byte.
-        ++ring_head_;
-        if (!skipping_) ++stats_.resyncs;
-        skipping_ = true;
-    }
-}
-
-bool SpidarUart::accept_reply(Board& b, const std::uint8_t* packet) {
-    // Largest plausible change of a 16-bit count since the board's last reply.
-    const std::uint64_t ticks = b.ticks_since_reply + 1;
-    const std::uint64_t limit =
-        b.rebase ? 32768u : std::min<std::uint64_t>(32768u, ticks * static_cast<std::uint64_t>(options_.max_count_step));
-    std::array<std::int16_t, uart::kB5mMotors> diff{};
-    for (int m = 0; m < b.motors; ++m) {
-        const auto p = static_cast<std::uint16_t>(uart::get_i16(packet + uart::kCurrentReplyPosOffset + 2 * m));
-        const auto last = static_cast<std::uint16_t>(count_[static_cast<std::size_t>(b.first_counter + m)]);
-        diff[static_cast<std::size_t>(m)] = static_cast<std::int16_t>(static_cast<std::uint16_t>(p - last));
-        if (static_cast<std::uint64_t>(std::abs(int(diff[static_cast<std::size_t>(m)]))) > limit) return false;
-    }
-    // Unwrap: count += int16(p - int16(count)), in 32 bits.
-    for (int m = 0; m < b.motors; ++m) count_[static_cast<std::size_t>(b.first_counter + m)] += diff[static_cast<std::size_t>(m)];
-    b.answered = true;
-    b.rebase = false;
-    b.ticks_since_reply = 0;
-    return true;
+    reader_.received(static_cast<std::size_t>(got));
+    return got;
 }
 
 void SpidarUart::handle_lost_port() {
     port_.close();
-    discard_ring();
+    reader_.discard();
     last_reopen_ = Clock::now();
 }
 
@@ -309,25 +257,18 @@ void SpidarUart::try_reconnect() {
     negotiate_lengths();
     if (port_.is_open() && options_.encoder_mask) write_encoder_mask();
     if (!port_.is_open()) return;
-    discard_ring();
+    reader_.discard();
     // A board that was power-cycled restarts its counters: take its next reply as it is.
-    for (int k = 0; k < board_count_; ++k) board_[static_cast<std::size_t>(k)].rebase = true;
+    reader_.rebase_all();
     ++stats_.reconnects;
 }
 
 void SpidarUart::drain_previous_tick() {
     // Late replies of the previous tick; whatever is still incomplete now is broken (a short
     // reply, garbage): drop it rather than misparse it with this tick's bytes.
-    long got = 1;
-    while (got > 0 && port_.is_open()) {
-        const std::size_t before = ring_tail_;
-        pump(0);
-        got = static_cast<long>(ring_tail_ - before);
+    while (port_.is_open() && pump(0) > 0) {
     }
-    if (ring_used() > 0) {
-        if (!skipping_) ++stats_.resyncs;
-        discard_ring();
-    }
+    reader_.drop_partial();
 }
 
 bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::int32_t> counts) {
@@ -337,12 +278,10 @@ bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::in
     // A reply of the previous tick that came after its budget (steady USB latency) is news
     // too: this tick reports it, so a board ~1 ms late never freezes the pose.
     std::array<bool, uart::kMaxBoards> late{};
-    for (int k = 0; k < board_count_; ++k) board_[static_cast<std::size_t>(k)].answered = false;
+    reader_.clear_answered();
     if (port_.is_open()) drain_previous_tick();
-    for (int k = 0; k < board_count_; ++k) {
-        late[static_cast<std::size_t>(k)] = board_[static_cast<std::size_t>(k)].answered;
-        board_[static_cast<std::size_t>(k)].answered = false;
-    }
+    for (int k = 0; k < board_count_; ++k) late[static_cast<std::size_t>(k)] = reader_.answered(k);
+    reader_.clear_answered();
     if (port_.is_open()) {
         // One CI_CURRENT per board, back to back with their padding.
         build_current_packets(motor_volts);
@@ -351,7 +290,7 @@ bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::in
         sent = w == static_cast<long>(tx_len_);
         // The replies, within the tick's budget.
         const auto t0 = Clock::now();
-        while (sent && port_.is_open() && !all_answered()) {
+        while (sent && port_.is_open() && !reader_.all_answered()) {
             const long left = options_.reply_timeout_us - micros_since(t0);
             if (left <= 0) break;
             pump(left);
@@ -359,15 +298,15 @@ bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::in
     }
     bool ok = sent;
     for (int k = 0; k < board_count_; ++k) {
-        Board& b = board_[static_cast<std::size_t>(k)];
-        if (!b.answered && !late[static_cast<std::size_t>(k)]) {
-            ++b.ticks_since_reply;
+        if (!reader_.answered(k) && !late[static_cast<std::size_t>(k)]) {
+            reader_.missed(k);
             ok = false;
         }
     }
     const std::size_t n = std::min(counts.size(), static_cast<std::size_t>(motor_count_));
-    for (std::size_t i = 0; i < n; ++i) counts[i] = count_[i];
+    for (std::size_t i = 0; i < n; ++i) counts[i] = reader_.count(static_cast<int>(i));
     if (!ok) ++stats_.dropped_replies;
+    stats_.resyncs = reader_.resyncs();
     return ok;
 }
 

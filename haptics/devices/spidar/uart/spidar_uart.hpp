@@ -10,7 +10,8 @@
 //   - currents are indexed by global D/A (current) channel, counts by global counter channel,
 //     numbered board by board; SPIDAR motor i uses current channel i and counter channel i;
 //   - encoder counts: the 16-bit pos is unwrapped to int32 (count += int16(p - int16(count)));
-//   - the reply reader keeps partial input in a ring buffer and is driven by ppoll() with a
+//   - the reply reader (uart::ReplyReader, spidar_uart_reader.hpp) keeps partial input in a
+//     ring buffer; it is driven by ppoll() with a
 //     deadline of reply_timeout_us per exchange: a lost or short reply drops that tick's
 //     update (counted), never stalls the loop, and never leaves a stale read position: bytes
 //     still incomplete at the start of the next tick are discarded (counted as a resync);
@@ -34,6 +35,7 @@
 #include "haptics/devices/spidar/uart/serial_port.hpp"
 #include "haptics/devices/spidar/spidar_io.hpp"
 #include "haptics/devices/spidar/uart/spidar_uart_protocol.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart_reader.hpp"
 
 namespace oph::haptics {
 
@@ -53,6 +55,14 @@ struct SpidarBoardInfo {
 /// timeout_us per id for the 7-byte BOARD_INFO reply. A board is accepted when the reply
 /// arrived whole, echoes the probed header, has model > 0 and 0 < nMotor+nCurrent+nForce < 100.
 std::vector<SpidarBoardInfo> probe_spidar_boards(SerialPort& port, long timeout_us = 50000);
+
+/// The reply to the BOARD_INFO probe of board `id` among the bytes read so far: the first
+/// echo of its header that has the six fields after it, or nullptr when none has yet.
+const std::uint8_t* find_board_info_reply(std::span<const std::uint8_t> bytes, int id);
+
+/// The fields of a BOARD_INFO reply (header first), or nullopt when the board is not
+/// accepted: model 0, or nMotor + nCurrent + nForce not in 1..99.
+std::optional<SpidarBoardInfo> decode_board_info(std::span<const std::uint8_t, uart::kBoardInfoReplyLength> reply);
 
 struct SpidarUartOptions {
     std::string port;                ///< e.g. /dev/ttyUSB0, or an emulator's pty or symlink
@@ -97,43 +107,28 @@ public:
 private:
     struct Board {
         std::uint8_t id = 0;
-        int first_counter = 0;  ///< global counter channel of its pos[0]
         int first_current = 0;  ///< global D/A channel of its current[0]
-        int motors = 0, currents = 0;
-        bool answered = false;  ///< this tick's reply arrived
-        bool rebase = true;     ///< accept the next reply without the step check
-        std::uint64_t ticks_since_reply = 0;
+        int currents = 0;
     };
-    static constexpr std::size_t kRingSize = 4096;  // power of two
-    static constexpr int kMaxChannels = uart::kMaxBoards * uart::kB5mMotors;
+    static constexpr int kMaxChannels = uart::ReplyReader::kMaxChannels;
 
     void negotiate_lengths();
     void write_encoder_mask();
     void build_current_packets(std::span<const double> motor_volts);
-    void pump(long timeout_us);          // read what arrives within timeout_us and parse it
-    void parse();                        // consume complete packets from the ring
-    bool accept_reply(Board& b, const std::uint8_t* packet);
-    bool all_answered() const;
+    long pump(long timeout_us);  // reads what arrives within timeout_us into the reader: bytes read
     void drain_previous_tick();
-    void discard_ring();
     void handle_lost_port();
     void try_reconnect();
-    std::size_t ring_used() const { return ring_tail_ - ring_head_; }
-    std::uint8_t ring_at(std::size_t i) const { return ring_[(ring_head_ + i) & (kRingSize - 1)]; }
 
     SpidarUartOptions options_;
     SerialPort port_;
     std::vector<SpidarBoardInfo> boards_;
     std::array<Board, uart::kMaxBoards> board_{};
     int board_count_ = 0;
-    std::array<int, uart::kMaxBoards> board_of_id_{};  // -1: no board with that id
     int motor_count_ = 0;
-    std::array<std::int32_t, kMaxChannels> count_{};  // unwrapped, per global counter channel
+    uart::ReplyReader reader_;  // the boards' replies: counts per global counter channel
     std::array<std::uint8_t, 1024> tx_{};
     std::size_t tx_len_ = 0;
-    std::array<std::uint8_t, kRingSize> ring_{};
-    std::size_t ring_head_ = 0, ring_tail_ = 0;  // free-running indices
-    bool skipping_ = false;  // inside a run of skipped bytes (one resync per run)
     SpidarIoStats stats_;
     std::chrono::steady_clock::time_point last_reopen_{};
     int last_reopen_error_ = 0;
