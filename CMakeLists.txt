@@ -16,10 +16,24 @@ endif()
 option(OPH_WERROR "Treat warnings as errors" ON)
 option(OPH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OPH_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(OPH_FUZZ "Build the libFuzzer targets fuzz_* (clang only; docs/fuzzing.md)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(OPH_WERROR)
   add_compile_options(-Werror)
+endif()
+if(OPH_FUZZ)
+  # Every library is compiled with coverage instrumentation and the sanitizers, so libFuzzer
+  # sees inside our code and a bad read, a leak or undefined behaviour stops the run; the
+  # fuzz_* executables add -fsanitize=fuzzer (fuzz/CMakeLists.txt). Build only those:
+  # cmake --build build-fuzz --target fuzz_all
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "OPH_FUZZ=ON needs clang for libFuzzer (found ${CMAKE_CXX_COMPILER_ID}): "
+                        "configure with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -O1 -g)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -132,6 +146,9 @@ target_link_libraries(oph-simplify-mesh PRIVATE oph_engine meshoptimizer::meshop
 add_executable(oph-make-box ${CMAKE_SOURCE_DIR}/assets/tools/make_box.cpp)
 target_link_libraries(oph-make-box PRIVATE oph_engine)
 
+# ---- fuzzing: the checks (always), the libFuzzer targets (OPH_FUZZ=ON) --------
+add_subdirectory(fuzz)
+
 # ---- tests -------------------------------------------------------------------
 if(OPH_BUILD_TESTS)
   enable_testing()
@@ -145,9 +162,10 @@ if(OPH_BUILD_TESTS)
   file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
   add_executable(oph_tests ${OPH_TEST_SOURCES})
   target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study
-    oph_snapshot oph_imgui_gl3 GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+    oph_snapshot oph_imgui_gl3 oph_fuzz_checks GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(oph_tests PRIVATE
     OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
+    OPH_FUZZ_CORPUS_DIR="${CMAKE_SOURCE_DIR}/fuzz/corpus"
     OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets"
     OPH_CLI_PATH="$<TARGET_FILE:op-haptics-cli>"
     OPH_GUI_PATH="$<TARGET_FILE:op-haptics>"
