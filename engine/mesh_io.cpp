@@ -119,7 +119,7 @@ void check_format(const std::string& name, const std::string& format) {
     if (!plain) fail(name, "format = '" + format + "': expected a file extension such as 'obj', 'ply' or 'off'");
 }
 
-// What assimp parsed (owned by `importer`), triangulated; at least one mesh.
+// What assimp parsed (owned by `importer`); at least one mesh.
 const aiScene& checked_scene(const std::string& path, const aiScene* scene, Assimp::Importer& importer) {
     if (scene == nullptr) {
         const std::string why = importer.GetErrorString();
@@ -131,6 +131,44 @@ const aiScene& checked_scene(const std::string& path, const aiScene* scene, Assi
                    "recognised as vertices and faces)");
     }
     return *scene;
+}
+
+// The meshes as the importer delivered them, before any post-processing step sees them:
+// every face has vertex indices and every index names a vertex of its mesh. Debian's assimp
+// is built with its assertions on, and its steps trust the importers: a face without indices
+// (a truncated OFF file gives them) made Triangulate abort the whole program, and a
+// polygon's index past the vertices would be read there. The primitive types, which the
+// steps also trust, are recomputed from the faces.
+void check_imported_faces(const std::string& path, aiScene& scene) {
+    for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+        aiMesh* mesh = scene.mMeshes[m];
+        if (mesh == nullptr) continue;
+        const std::string name = "mesh \"" + std::string(mesh->mName.C_Str()) + "\"";
+        if ((mesh->mNumVertices > 0 && mesh->mVertices == nullptr) || (mesh->mNumFaces > 0 && mesh->mFaces == nullptr))
+            fail(path, name + " declares vertices or faces the importer did not deliver");
+        unsigned types = 0;
+        for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+            const aiFace& face = mesh->mFaces[f];
+            if (face.mNumIndices == 0 || face.mIndices == nullptr)
+                fail(path, "face " + std::to_string(f) + " of " + name + " has no vertex indices (a truncated file?)");
+            for (unsigned c = 0; c < face.mNumIndices; ++c)
+                if (face.mIndices[c] >= mesh->mNumVertices)
+                    fail(path, "a face of " + name + " references vertex " + std::to_string(face.mIndices[c]) + " of " +
+                                   std::to_string(mesh->mNumVertices));
+            types |= face.mNumIndices == 1   ? aiPrimitiveType_POINT
+                     : face.mNumIndices == 2 ? aiPrimitiveType_LINE
+                     : face.mNumIndices == 3 ? aiPrimitiveType_TRIANGLE
+                                             : aiPrimitiveType_POLYGON;
+        }
+        if (types != 0) mesh->mPrimitiveTypes = types;  // (a mesh without faces keeps the importer's)
+    }
+}
+
+// `raw` (imported with no post-processing) checked, then triangulated and split by type.
+const aiScene& processed_scene(const std::string& path, const aiScene* raw, Assimp::Importer& importer) {
+    // the scene is the importer's to change until it is destroyed: the steps do the same
+    check_imported_faces(path, const_cast<aiScene&>(checked_scene(path, raw, importer)));
+    return checked_scene(path, importer.ApplyPostProcessing(kImportSteps), importer);
 }
 
 // Points, lines or polygons left after triangulation: refused, counted by kind.
@@ -311,7 +349,7 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
     check_options(path, options);
     check_file(path);
     Assimp::Importer importer;
-    const aiScene& scene = checked_scene(path, importer.ReadFile(path, kImportSteps), importer);
+    const aiScene& scene = processed_scene(path, importer.ReadFile(path, 0), importer);
     return mesh_of(path, scene, options, stats);
 }
 
@@ -328,8 +366,8 @@ TriMesh load_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::st
     check_format(name, format);
     if (bytes.empty()) fail(name, "is empty (contains no geometry)");
     Assimp::Importer importer;
-    const aiScene* scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), kImportSteps, format.c_str());
-    return mesh_of(name, checked_scene(name, scene, importer), options, stats);
+    const aiScene* raw = importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, format.c_str());
+    return mesh_of(name, processed_scene(name, raw, importer), options, stats);
 }
 
 }  // namespace oph
