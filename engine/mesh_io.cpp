@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -103,6 +104,53 @@ void check_file(const std::string& path) {
     }
     const auto size = fs::file_size(path, ec);
     if (!ec && size == 0) fail(path, "file is empty (contains no geometry)");
+}
+
+// A PLY file's start is read for its header (real headers take well under 1 KiB).
+constexpr std::size_t kPlyHeaderScan = std::size_t{1} << 20;
+
+// Debian's assimp (5.2) loops forever on a PLY header that never ends: one without a line
+// whose first word is "end_header" (fuzz/corpus/mesh/finding-ply-without-end-header.ply).
+// Such bytes are refused before assimp sees them; `head` is the start of the file. Lines end
+// at '\n' or '\r' and words at blanks, as assimp's tokenizer has them; the word is
+// case-sensitive there too.
+void check_ply_header(const std::string& path, std::string_view head) {
+    if (!head.starts_with("ply")) return;
+    std::size_t line = 0;
+    while (line < head.size()) {
+        std::size_t end = head.find_first_of("\r\n", line);
+        if (end == std::string_view::npos) end = head.size();
+        std::string_view words = head.substr(line, end - line);
+        words.remove_prefix(std::min(words.find_first_not_of(" \t"), words.size()));
+        constexpr std::string_view kEnd = "end_header";
+        if (words.starts_with(kEnd) &&
+            (words.size() == kEnd.size() || words[kEnd.size()] == ' ' || words[kEnd.size()] == '\t' ||
+             words[kEnd.size()] == '\0'))
+            return;
+        line = end + 1;
+    }
+    fail(path, "PLY header has no end_header line" +
+                   std::string(head.size() >= kPlyHeaderScan ? " in its first 1 MiB" : "") +
+                   " (a truncated or damaged header)");
+}
+
+// ---- before assimp: the formats it mishandles ---------------------------------------------
+
+void check_before_import(const std::string& path, std::string_view bytes) { check_ply_header(path, bytes); }
+
+// What check_before_import needs of a file: the first kPlyHeaderScan bytes of a PLY file,
+// the first few bytes of any other.
+std::string bytes_to_check(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(4096, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    if (head.starts_with("ply") && head.size() == 4096) {
+        head.resize(kPlyHeaderScan);
+        in.read(head.data() + 4096, static_cast<std::streamsize>(kPlyHeaderScan - 4096));
+        head.resize(4096 + static_cast<std::size_t>(in.gcount()));
+    }
+    return head;
 }
 
 // No JoinIdenticalVertices: STL stores three vertices per face and some formats split
@@ -348,6 +396,7 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
     stats = MeshLoadStats{};
     check_options(path, options);
     check_file(path);
+    check_before_import(path, bytes_to_check(path));
     Assimp::Importer importer;
     const aiScene& scene = processed_scene(path, importer.ReadFile(path, 0), importer);
     return mesh_of(path, scene, options, stats);
@@ -365,6 +414,7 @@ TriMesh load_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::st
     check_options(name, options);
     check_format(name, format);
     if (bytes.empty()) fail(name, "is empty (contains no geometry)");
+    check_before_import(name, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
     Assimp::Importer importer;
     const aiScene* raw = importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, format.c_str());
     return mesh_of(name, processed_scene(name, raw, importer), options, stats);
