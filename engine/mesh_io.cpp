@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -134,17 +135,139 @@ void check_ply_header(const std::string& path, std::string_view head) {
                    " (a truncated or damaged header)");
 }
 
+// ---- OFF: checked before assimp reads it ------------------------------------------------
+
+// A run of '\r' and '\n' ends a line, and blank lines are skipped, as assimp reads OFF lists.
+std::vector<std::string_view> text_lines(std::string_view text) {
+    std::vector<std::string_view> lines;
+    std::size_t at = 0;
+    while (at < text.size()) {
+        const std::size_t end = std::min(text.find_first_of("\r\n", at), text.size());
+        if (end > at) lines.push_back(text.substr(at, end - at));
+        at = end + 1;
+    }
+    return lines;
+}
+
+std::vector<std::string_view> words_of(std::string_view line) {
+    std::vector<std::string_view> words;
+    std::size_t at = 0;
+    while ((at = line.find_first_not_of(" \t", at)) != std::string_view::npos) {
+        const std::size_t end = std::min(line.find_first_of(" \t", at), line.size());
+        words.push_back(line.substr(at, end - at));
+        at = end;
+    }
+    return words;
+}
+
+bool comment_or_blank(std::string_view line) {
+    const std::vector<std::string_view> w = words_of(line);
+    return w.empty() || w.front().front() == '#';
+}
+
+// The first word of the text, comment lines skipped ("" when there is none).
+std::string_view first_word(std::string_view text) {
+    for (std::string_view line : text_lines(text.substr(0, 4096)))
+        if (!comment_or_blank(line)) return words_of(line).front();
+    return {};
+}
+
+bool is_off(const std::string& extension, std::string_view text) {
+    std::string ext = extension;
+    for (char& c : ext) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+    return ext == "off" || first_word(text).ends_with("OFF");
+}
+
+// An unsigned decimal integer (digits only), or -1 for anything else or beyond 10^9.
+long long plain_count(std::string_view w) {
+    if (w.empty() || w.size() > 9) return -1;
+    long long v = 0;
+    for (char c : w) {
+        if (c < '0' || c > '9') return -1;
+        v = v * 10 + (c - '0');
+    }
+    return v;
+}
+
+bool is_number(std::string_view w) {
+    double d = 0.0;
+    if (!w.empty() && w.front() == '+') w.remove_prefix(1);
+    const auto r = std::from_chars(w.data(), w.data() + w.size(), d);
+    return r.ec == std::errc() && r.ptr == w.data() + w.size();
+}
+
+// Debian's assimp (5.2) crashes on an OFF file with more malformed face lines than faces
+// declared: each one lowers the face count, which wraps around, and the next step reads far
+// past the face array (fuzz/corpus/mesh/finding-off-face-count-wraps.off); a face list cut
+// short leaves faces without indices. So OFF text is checked first, strictly: an optional
+// keyword OFF (with the prefixes ST, C, N), the vertex and face counts, then that many vertex
+// lines of at least three numbers and that many face lines "n i_1 ... i_n" (n in 1..9, every
+// index below the vertex count), with no comment or NUL inside the lists.
+void check_off_text(const std::string& path, std::string_view text) {
+    auto refuse = [&](const std::string& what) { fail(path, "OFF: " + what); };
+    if (text.find('\0') != std::string_view::npos) refuse("the text holds a NUL byte");
+    const std::vector<std::string_view> lines = text_lines(text);
+    std::size_t k = 0;
+    while (k < lines.size() && comment_or_blank(lines[k])) ++k;
+    if (k == lines.size()) refuse("no header");
+    std::vector<std::string_view> header = words_of(lines[k++]);
+    if (header.front().ends_with("OFF")) {
+        const std::string_view prefix = header.front().substr(0, header.front().size() - 3);
+        if (!(prefix.empty() || prefix == "C" || prefix == "N" || prefix == "CN" || prefix == "ST" ||
+              prefix == "STC" || prefix == "STN" || prefix == "STCN"))
+            refuse("header keyword '" + std::string(header.front()) + "' is not supported (OFF, COFF, NOFF, STOFF)");
+        header.erase(header.begin());
+        if (header.empty()) {
+            while (k < lines.size() && comment_or_blank(lines[k])) ++k;
+            if (k == lines.size()) refuse("no vertex and face counts after the header");
+            header = words_of(lines[k++]);
+        }
+    }
+    const long long vertices = header.size() >= 2 ? plain_count(header[0]) : -1;
+    const long long faces = header.size() >= 2 ? plain_count(header[1]) : -1;
+    if (vertices < 1 || faces < 1)
+        refuse("expected the vertex and face counts (at least 1 each), found '" +
+               std::string(header.empty() ? "" : header.front()) + "'");
+    if (static_cast<std::size_t>(vertices + faces) > lines.size() - k)
+        refuse("the header declares " + std::to_string(vertices) + " vertices and " + std::to_string(faces) +
+               " faces, the file has only " + std::to_string(lines.size() - k) + " lines after it");
+    for (long long v = 0; v < vertices; ++v, ++k) {
+        const std::vector<std::string_view> w = words_of(lines[k]);
+        if (w.size() < 3 || !is_number(w[0]) || !is_number(w[1]) || !is_number(w[2]))
+            refuse("vertex " + std::to_string(v) + ": expected three numbers, found '" + std::string(lines[k]) + "'");
+    }
+    for (long long f = 0; f < faces; ++f, ++k) {
+        const std::vector<std::string_view> w = words_of(lines[k]);
+        const long long n = w.empty() ? -1 : plain_count(w[0]);
+        bool ok = n >= 1 && n <= 9 && static_cast<long long>(w.size()) > n;
+        for (long long c = 1; ok && c <= n; ++c) {
+            const long long idx = plain_count(w[static_cast<std::size_t>(c)]);
+            ok = idx >= 0 && idx < vertices;
+        }
+        if (!ok)
+            refuse("face " + std::to_string(f) + ": expected a count n in 1..9 and n vertex indices below " +
+                   std::to_string(vertices) + ", found '" + std::string(lines[k]) + "'");
+    }
+}
+
 // ---- before assimp: the formats it mishandles ---------------------------------------------
 
-void check_before_import(const std::string& path, std::string_view bytes) { check_ply_header(path, bytes); }
+void check_before_import(const std::string& path, const std::string& extension, std::string_view bytes) {
+    check_ply_header(path, bytes);
+    if (is_off(extension, bytes)) check_off_text(path, bytes);
+}
 
-// What check_before_import needs of a file: the first kPlyHeaderScan bytes of a PLY file,
-// the first few bytes of any other.
-std::string bytes_to_check(const std::string& path) {
+// What check_before_import needs of a file: all of an OFF file, the first kPlyHeaderScan
+// bytes of a PLY file, the first few bytes of any other.
+std::string bytes_to_check(const std::string& path, const std::string& extension) {
     std::ifstream in(path, std::ios::binary);
     std::string head(4096, '\0');
     in.read(head.data(), static_cast<std::streamsize>(head.size()));
     head.resize(static_cast<std::size_t>(in.gcount()));
+    if (is_off(extension, head)) {
+        std::ifstream all(path, std::ios::binary);
+        return {std::istreambuf_iterator<char>(all), std::istreambuf_iterator<char>()};
+    }
     if (head.starts_with("ply") && head.size() == 4096) {
         head.resize(kPlyHeaderScan);
         in.read(head.data() + 4096, static_cast<std::streamsize>(kPlyHeaderScan - 4096));
@@ -396,7 +519,9 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options, MeshL
     stats = MeshLoadStats{};
     check_options(path, options);
     check_file(path);
-    check_before_import(path, bytes_to_check(path));
+    const std::string dotted = std::filesystem::path(path).extension().string();
+    const std::string extension = dotted.empty() ? dotted : dotted.substr(1);
+    check_before_import(path, extension, bytes_to_check(path, extension));
     Assimp::Importer importer;
     const aiScene& scene = processed_scene(path, importer.ReadFile(path, 0), importer);
     return mesh_of(path, scene, options, stats);
@@ -414,7 +539,7 @@ TriMesh load_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::st
     check_options(name, options);
     check_format(name, format);
     if (bytes.empty()) fail(name, "is empty (contains no geometry)");
-    check_before_import(name, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    check_before_import(name, format, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
     Assimp::Importer importer;
     const aiScene* raw = importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, format.c_str());
     return mesh_of(name, processed_scene(name, raw, importer), options, stats);
