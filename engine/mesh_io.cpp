@@ -107,34 +107,6 @@ void check_file(const std::string& path) {
     if (!ec && size == 0) fail(path, "file is empty (contains no geometry)");
 }
 
-// A PLY file's start is read for its header (real headers take well under 1 KiB).
-constexpr std::size_t kPlyHeaderScan = std::size_t{1} << 20;
-
-// Debian's assimp (5.2) loops forever on a PLY header that never ends: one without a line
-// whose first word is "end_header" (fuzz/corpus/mesh/finding-ply-without-end-header.ply).
-// Such bytes are refused before assimp sees them; `head` is the start of the file. Lines end
-// at '\n' or '\r' and words at blanks, as assimp's tokenizer has them; the word is
-// case-sensitive there too.
-void check_ply_header(const std::string& path, std::string_view head) {
-    if (!head.starts_with("ply")) return;
-    std::size_t line = 0;
-    while (line < head.size()) {
-        std::size_t end = head.find_first_of("\r\n", line);
-        if (end == std::string_view::npos) end = head.size();
-        std::string_view words = head.substr(line, end - line);
-        words.remove_prefix(std::min(words.find_first_not_of(" \t"), words.size()));
-        constexpr std::string_view kEnd = "end_header";
-        if (words.starts_with(kEnd) &&
-            (words.size() == kEnd.size() || words[kEnd.size()] == ' ' || words[kEnd.size()] == '\t' ||
-             words[kEnd.size()] == '\0'))
-            return;
-        line = end + 1;
-    }
-    fail(path, "PLY header has no end_header line" +
-                   std::string(head.size() >= kPlyHeaderScan ? " in its first 1 MiB" : "") +
-                   " (a truncated or damaged header)");
-}
-
 // ---- OFF: checked before assimp reads it ------------------------------------------------
 
 // A run of '\r' and '\n' ends a line, and blank lines are skipped, as assimp reads OFF lists.
@@ -248,6 +220,90 @@ void check_off_text(const std::string& path, std::string_view text) {
             refuse("face " + std::to_string(f) + ": expected a count n in 1..9 and n vertex indices below " +
                    std::to_string(vertices) + ", found '" + std::string(lines[k]) + "'");
     }
+}
+
+// ---- PLY: the header checked before assimp reads it ---------------------------------------
+
+// A PLY file's start is read for its header (real headers take well under 1 KiB).
+constexpr std::size_t kPlyHeaderScan = std::size_t{1} << 20;
+
+bool ply_type(std::string_view w) {
+    static constexpr std::string_view kTypes[] = {"char",  "uchar",  "short", "ushort", "int",   "uint",
+                                                  "float", "double", "int8",  "uint8",  "int16", "uint16",
+                                                  "int32", "uint32", "float32", "float64"};
+    for (std::string_view t : kTypes)
+        if (w.size() == t.size() &&
+            std::equal(w.begin(), w.end(), t.begin(), [](char a, char b) { return (a | 0x20) == b; }))
+            return true;
+    return false;
+}
+
+// Debian's assimp (5.2) mishandles PLY headers: one without an "end_header" line makes it
+// loop forever (fuzz/corpus/mesh/finding-ply-without-end-header.ply), and a damaged one (a
+// property of no type, an element declared twice) made it free memory it never allocated
+// (finding-ply-bad-free.ply). So the header is checked first, line by line, against the
+// PLY grammar: "ply", one "format ascii|binary_little_endian|binary_big_endian VERSION",
+// "comment ..." and "obj_info ..." lines, "element NAME COUNT" (each name once), "property
+// TYPE NAME" or "property list TYPE TYPE NAME" after an element, and "end_header". `head`
+// is the start of the file; lines end at '\n' or '\r', as assimp reads them.
+void check_ply_header(const std::string& path, std::string_view head) {
+    if (!head.starts_with("ply")) return;
+    auto refuse = [&](int line, const std::string& what) {
+        fail(path, "PLY header line " + std::to_string(line) + ": " + what);
+    };
+    std::vector<std::string_view> elements;
+    bool format = false;
+    int line_no = 0;
+    std::size_t at = 0;
+    while (at < head.size()) {
+        std::size_t end = head.find_first_of("\r\n", at);
+        if (end == std::string_view::npos) end = head.size();
+        const std::string_view line = head.substr(at, end - at);
+        at = end + 1;
+        if (end < head.size() && head[end] == '\r' && at < head.size() && head[at] == '\n') ++at;  // one CRLF line
+        ++line_no;
+        if (line.find('\0') != std::string_view::npos) refuse(line_no, "holds a NUL byte");
+        const std::vector<std::string_view> w = words_of(line);
+        auto shown = [&] {  // (appended, not "'" + ...: GCC 12's -Wrestrict misfires on that)
+            std::string q(1, '\'');
+            q.append(line.substr(0, 80));
+            q.push_back('\'');
+            return q;
+        };
+        if (line_no == 1) {
+            if (w.size() != 1 || w[0] != "ply") refuse(line_no, "expected 'ply', found " + shown());
+            continue;
+        }
+        if (w.empty()) continue;
+        if (w[0] == "comment" || w[0] == "obj_info") continue;
+        if (w[0] == "end_header") {
+            if (w.size() != 1) refuse(line_no, "expected 'end_header' alone, found " + shown());
+            if (!format) refuse(line_no, "the header has no format line");
+            return;
+        }
+        if (w[0] == "format") {
+            if (format) refuse(line_no, "a second format line");
+            if (w.size() != 3 || !(w[1] == "ascii" || w[1] == "binary_little_endian" || w[1] == "binary_big_endian") ||
+                !is_number(w[2]))
+                refuse(line_no, "expected 'format ascii|binary_little_endian|binary_big_endian 1.0', found " + shown());
+            format = true;
+        } else if (w[0] == "element") {
+            if (w.size() != 3 || plain_count(w[2]) < 0) refuse(line_no, "expected 'element NAME COUNT', found " + shown());
+            if (std::find(elements.begin(), elements.end(), w[1]) != elements.end())
+                refuse(line_no, "element '" + std::string(w[1]) + "' is declared twice");
+            elements.push_back(w[1]);
+        } else if (w[0] == "property") {
+            if (elements.empty()) refuse(line_no, "a property before any element");
+            const bool list = w.size() == 5 && w[1] == "list" && ply_type(w[2]) && ply_type(w[3]);
+            if (!list && !(w.size() == 3 && ply_type(w[1])))
+                refuse(line_no, "expected 'property TYPE NAME' or 'property list TYPE TYPE NAME', found " + shown());
+        } else {
+            refuse(line_no, "expected format, element, property, comment or end_header, found " + shown());
+        }
+    }
+    fail(path, "PLY header has no end_header line" +
+                   std::string(head.size() >= kPlyHeaderScan ? " in its first 1 MiB" : "") +
+                   " (a truncated or damaged header)");
 }
 
 // ---- before assimp: the formats it mishandles ---------------------------------------------
