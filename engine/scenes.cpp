@@ -165,13 +165,18 @@ ObjectDesc read_object(TableReader& r, const SceneWide& w, const fs::path& dir, 
     const Vec3 scale = r.vec3_or_scalar("scale").value_or(Vec3::Ones());
     if (fit) {
         const double h = r.require_range("fit_height_m", *fit, 0.0, 1e3, true);
+        if (!(bounds(o.surface.positions).size().y() > 0.0))  // fit_mesh divides by it
+            r.fail("fit_height_m", "cannot scale the mesh to a height: it is flat in y (zero y extent)");
         fit_mesh(o.surface, h, Vec3::Zero());
     }
     for (int a = 0; a < 3; ++a)
-        if (!(scale[a] > 0.0)) r.fail("scale", "every factor must be > 0");
+        if (!(scale[a] > 0.0 && scale[a] <= 1e6)) r.fail("scale", "every factor must be in (0, 1e6]");
     const Mat3 R = rotation_from_degrees(r.vec3("rotation_deg").value_or(Vec3::Zero()));
     const Vec3 t = r.vec3("position_m").value_or(Vec3::Zero());
     for (Vec3& p : o.surface.positions) p = R * scale.cwiseProduct(p) + t;
+    // A tiny factor can collapse the mesh below double precision, a far position overflow it.
+    if (const std::string problem = mesh_problem(o.surface); !problem.empty())
+        r.fail(has_scale ? "scale" : fit ? "fit_height_m" : "position_m", "leaves the posed mesh unusable: " + problem);
     compute_vertex_normals(o.surface);
 
     o.mass_kg = r.require_range("mass_kg", r.number("mass_kg").value_or(0.1), 0.0, 1e6, true);
