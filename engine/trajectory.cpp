@@ -63,9 +63,17 @@ Trajectory read_trajectory_csv(std::istream& in, const std::string& path) {
         if (v.size() != 4)
             throw std::runtime_error(path + ":" + std::to_string(line_no) + ": expected 4 columns time_s,x_m,y_m,z_m, found " +
                                      std::to_string(v.size()));
-        for (double x : v)
-            if (!std::isfinite(x))
-                throw std::runtime_error(path + ":" + std::to_string(line_no) + ": non-finite value");
+        // Bounded, so that every sample and a device's velocity (differences over 1 ms) stay finite.
+        static constexpr const char* kColumns[] = {"time_s", "x_m", "y_m", "z_m"};
+        for (std::size_t k = 0; k < 4; ++k) {
+            const double limit = k == 0 ? kMaxTrajectoryTime_s : kMaxTrajectoryPosition_m;
+            if (!std::isfinite(v[k]) || std::abs(v[k]) > limit) {
+                std::ostringstream o;
+                o << path << ":" << line_no << ": " << kColumns[k] << " = " << v[k] << ": expected a finite value within +-"
+                  << limit << (k == 0 ? " s" : " m");
+                throw std::runtime_error(o.str());
+            }
+        }
         if (!t.time_s.empty() && !(v[0] > t.time_s.back()))
             throw std::runtime_error(path + ":" + std::to_string(line_no) + ": time_s = " + std::to_string(v[0]) +
                                      " does not increase (previous " + std::to_string(t.time_s.back()) + ")");

@@ -23,9 +23,14 @@ struct Trajectory {
 /// over the object's top).
 const std::vector<std::string>& builtin_trajectory_names();
 
+/// The largest |time_s| (s) and |x_m|, |y_m|, |z_m| (m) a trajectory file may hold.
+inline constexpr double kMaxTrajectoryTime_s = 1e9;
+inline constexpr double kMaxTrajectoryPosition_m = 1e6;
+
 /// Reads "time_s,x_m,y_m,z_m" rows (an optional header line; '#' comments). Throws
 /// std::runtime_error "FILE:LINE: problem" for a missing file, a malformed or non-finite
-/// number, fewer than two rows, or time that does not increase.
+/// number, a value beyond the limits above, fewer than two rows, or time that does not
+/// increase.
 Trajectory load_trajectory_csv(const std::string& path);
 
 /// The same for CSV text held in memory; `path` names it in messages (no file is opened).
