@@ -44,6 +44,10 @@ std::string validate(const SpidarFrame& f) {
         const SpidarMotor& m = f.motors[static_cast<std::size_t>(i)];
         if (!m.position_m.allFinite() || !m.grip_point_m.allFinite())
             o << "motor[" << i << "]: position_m and grip_point_m must be finite";
+        else if (m.position_m.cwiseAbs().maxCoeff() > kMaxFrameCoordinate_m ||
+                 m.grip_point_m.cwiseAbs().maxCoeff() > kMaxFrameCoordinate_m)
+            o << "motor[" << i << "]: position_m and grip_point_m must lie within +-" << kMaxFrameCoordinate_m
+              << " m of the frame centre along every axis";
         else if (!(std::isfinite(m.metres_per_count) && std::abs(m.metres_per_count) > 0.0 &&
                    std::abs(m.metres_per_count) < 1e-2))
             o << "motor[" << i << "].metres_per_count = " << m.metres_per_count
@@ -88,6 +92,11 @@ namespace {
 Vec3 require_vec3(TableReader& r, const std::string& key) {
     const auto v = r.vec3(key);
     if (!v) r.fail(key, "is required ([x, y, z] in metres)");
+    if (v->cwiseAbs().maxCoeff() > kMaxFrameCoordinate_m) {
+        std::ostringstream o;
+        o << "expected every coordinate within +-" << kMaxFrameCoordinate_m << " m of the frame centre";
+        r.fail(key, o.str());
+    }
     return *v;
 }
 

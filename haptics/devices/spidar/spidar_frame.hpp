@@ -46,6 +46,10 @@ struct SpidarFrame {
     double max_volts(int motor) const;
 };
 
+/// validate() refuses a motor position or grip point farther than this from the frame centre
+/// along any axis (m): a SPIDAR-G6 frame is well under a metre, and the string lengths and
+/// the structure matrix must stay finite.
+inline constexpr double kMaxFrameCoordinate_m = 10.0;
 /// validate() refuses a grip whose points all lie closer than this to its centre (m).
 inline constexpr double kMinGripRadius_m = 1e-3;
 /// and a structure matrix at the centre (torque rows / grip radius) whose smallest singular
