@@ -105,3 +105,56 @@ TEST(InMemoryReaders, TrajectoryTextAndFrameTextReadAsTheirFiles) {
     }
     EXPECT_NE(error_of([] { haptics::load_spidar_frame_text("[frame]\n", "f.toml"); }).find("f.toml"), std::string::npos);
 }
+
+// What fuzzing found (docs/fuzzing.md, "Findings"): each is now an error naming the input,
+// the field and the value. The inputs themselves are in fuzz/corpus/ (Fuzz.CorpusReplays).
+TEST(ReaderFindings, MeshesAssimpMishandlesAreRefusedFirst) {
+    auto error = [](const std::string& text, const std::string& format) {
+        return error_of([&] {
+            load_mesh_from_memory({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()}, format, "m." + format);
+        });
+    };
+    // a face list cut short: assimp's Triangulate aborted the program
+    EXPECT_NE(error("OFF\n4 4 6\n0 0 0\n1 0 0\n3 0 2 1\n", "off").find("m.off: OFF: the header declares 4 vertices and 4 faces"),
+              std::string::npos);
+    // more bad face lines than faces: assimp's face count wrapped and it crashed
+    const std::string wraps = error("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\nx\nx\n", "off");
+    EXPECT_NE(wraps.find("m.off: OFF: face 0: expected a count n in 1..9"), std::string::npos) << wraps;
+    // a PLY header that never ends: assimp looped forever
+    const std::string ply = error("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", "ply");
+    EXPECT_NE(ply.find("m.ply: PLY header has no end_header line"), std::string::npos) << ply;
+    const std::string word = error("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_headerx\n", "ply");
+    EXPECT_NE(word.find("m.ply: PLY header line 5: expected format, element, property, comment or end_header, found "
+                        "'end_headerx'"),
+              std::string::npos)
+        << word;
+    // a damaged PLY header: assimp freed memory it never allocated
+    const std::string twice =
+        error("ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nelement vertex 1\nend_header\n", "ply");
+    EXPECT_NE(twice.find("m.ply: PLY header line 5: element 'vertex' is declared twice"), std::string::npos) << twice;
+    const std::string type = error("ply\nformat ascii 1.0\nelement vertex 1\nproperty ,loat y\nend_header\n", "ply");
+    EXPECT_NE(type.find("PLY header line 4: expected 'property TYPE NAME'"), std::string::npos) << type;
+    // and a good OFF with comments before the header still loads
+    const std::string off = "# c\nOFF\n# c\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    EXPECT_EQ(error(off, "off"), "");
+}
+
+TEST(ReaderFindings, ScenesTrajectoriesAndFramesNameTheBadValue) {
+    const std::string dir = asset_dir() + "/scenes/";
+    std::string e = error_of([&] { load_scene_text("[[object]]\nmesh = \"../meshes/box.obj\"\nscale = 1e200\n", dir + "s.toml"); });
+    EXPECT_NE(e.find("s.toml:3: object[0].scale = 1e+200: every factor must be in (0, 1e6]"), std::string::npos) << e;
+    e = error_of([&] { load_scene_text("[[object]]\nmesh = \"../meshes/box.obj\"\nscale = 1e-200\n", dir + "s.toml"); });
+    EXPECT_NE(e.find("object[0].scale = 1e-200: leaves the posed mesh unusable: degenerate"), std::string::npos) << e;
+    const std::string flat = std::string(OPH_FUZZ_CORPUS_DIR) + "/mesh/valid-flat-triangle.obj";
+    e = error_of([&] { load_scene_text("[[object]]\nmesh = \"" + flat + "\"\nfit_height_m = 0.1\nparticles = 3\n", dir + "s.toml"); });
+    EXPECT_NE(e.find("object[0].fit_height_m = 0.1: cannot scale the mesh to a height: it is flat in y"), std::string::npos) << e;
+    e = error_of([] { parse_trajectory_csv("0,1,0,0\n0.2,0,0,+0x1p1023\n", "t.csv"); });
+    EXPECT_NE(e.find("t.csv:2: z_m = 8.98847e+307: expected a finite value within +-1e+06 m"), std::string::npos) << e;
+    e = error_of([] { parse_trajectory_csv("0,0,0,0\n2e9,0,0,0\n", "t.csv"); });
+    EXPECT_NE(e.find("t.csv:2: time_s = 2e+09"), std::string::npos) << e;
+    std::string frame = text_of(asset_dir() + "/spidar/X5.toml");
+    frame.replace(frame.find("position_m = [") + 14, 7, "-1e308");  // motor 0's x, -0.0775
+    e = error_of([&] { haptics::load_spidar_frame_text(frame, "f.toml"); });
+    EXPECT_NE(e.find("motor[0].position_m = [-1e+308"), std::string::npos) << e;
+    EXPECT_NE(e.find("within +-10 m of the frame centre"), std::string::npos) << e;
+}
