@@ -44,6 +44,10 @@ std::string validate(const SpidarFrame& f) {
         const SpidarMotor& m = f.motors[static_cast<std::size_t>(i)];
         if (!m.position_m.allFinite() || !m.grip_point_m.allFinite())
             o << "motor[" << i << "]: position_m and grip_point_m must be finite";
+        else if (m.position_m.cwiseAbs().maxCoeff() > kMaxFrameCoordinate_m ||
+                 m.grip_point_m.cwiseAbs().maxCoeff() > kMaxFrameCoordinate_m)
+            o << "motor[" << i << "]: position_m and grip_point_m must lie within +-" << kMaxFrameCoordinate_m
+              << " m of the frame centre along every axis";
         else if (!(std::isfinite(m.metres_per_count) && std::abs(m.metres_per_count) > 0.0 &&
                    std::abs(m.metres_per_count) < 1e-2))
             o << "motor[" << i << "].metres_per_count = " << m.metres_per_count
@@ -88,6 +92,11 @@ namespace {
 Vec3 require_vec3(TableReader& r, const std::string& key) {
     const auto v = r.vec3(key);
     if (!v) r.fail(key, "is required ([x, y, z] in metres)");
+    if (v->cwiseAbs().maxCoeff() > kMaxFrameCoordinate_m) {
+        std::ostringstream o;
+        o << "expected every coordinate within +-" << kMaxFrameCoordinate_m << " m of the frame centre";
+        r.fail(key, o.str());
+    }
     return *v;
 }
 
@@ -97,10 +106,7 @@ double require_number(TableReader& r, const std::string& key, const char* what) 
     return *v;
 }
 
-}  // namespace
-
-SpidarFrame load_spidar_frame_file(const std::string& path) {
-    const toml::table root = parse_toml_file(path, "SPIDAR frame");
+SpidarFrame read_frame(const toml::table& root, const std::string& path) {
     SpidarFrame f;
     f.source_path = path;
     f.name = fs::path(path).stem().string();
@@ -141,6 +147,16 @@ SpidarFrame load_spidar_frame_file(const std::string& path) {
     top.finish();
     if (const std::string e = validate(f); !e.empty()) throw SceneError(path + ": " + e);
     return f;
+}
+
+}  // namespace
+
+SpidarFrame load_spidar_frame_file(const std::string& path) {
+    return read_frame(parse_toml_file(path, "SPIDAR frame"), path);
+}
+
+SpidarFrame load_spidar_frame_text(std::string_view text, const std::string& path) {
+    return read_frame(parse_toml_text(text, path), path);
 }
 
 std::vector<std::string> shipped_spidar_frames() { return asset_toml_names("spidar"); }

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/math.hpp"
@@ -45,6 +46,10 @@ struct SpidarFrame {
     double max_volts(int motor) const;
 };
 
+/// validate() refuses a motor position or grip point farther than this from the frame centre
+/// along any axis (m): a SPIDAR-G6 frame is well under a metre, and the string lengths and
+/// the structure matrix must stay finite.
+inline constexpr double kMaxFrameCoordinate_m = 10.0;
 /// validate() refuses a grip whose points all lie closer than this to its centre (m).
 inline constexpr double kMinGripRadius_m = 1e-3;
 /// and a structure matrix at the centre (torque rows / grip radius) whose smallest singular
@@ -60,6 +65,9 @@ std::string validate(const SpidarFrame& frame);
 /// file, bad TOML, an unknown key, a missing or out-of-range value, or a frame validate()
 /// rejects.
 SpidarFrame load_spidar_frame_file(const std::string& path);
+
+/// The same for frame text held in memory; `path` names it in messages (no file is opened).
+SpidarFrame load_spidar_frame_text(std::string_view text, const std::string& path);
 
 /// Names of the frames shipped in assets/spidar/ (file stems), sorted.
 std::vector<std::string> shipped_spidar_frames();
