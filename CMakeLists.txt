@@ -22,6 +22,28 @@ if(OPH_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# Sanitizers, for every target (.ci/sanitize builds build-asan with "address,undefined" and
+# build-tsan with "thread", both with clang-14). Undefined behaviour aborts at the first
+# report instead of printing and going on.
+set(OPH_SANITIZE "" CACHE STRING "Sanitizers to build with: empty, address, undefined, address,undefined, thread or thread,undefined")
+if(OPH_SANITIZE)
+  string(REPLACE "," ";" oph_sanitizers "${OPH_SANITIZE}")
+  foreach(s IN LISTS oph_sanitizers)
+    if(NOT s MATCHES "^(address|undefined|thread)$")
+      message(FATAL_ERROR "OPH_SANITIZE = '${OPH_SANITIZE}': '${s}' is not one of address, undefined, thread")
+    endif()
+  endforeach()
+  if("address" IN_LIST oph_sanitizers AND "thread" IN_LIST oph_sanitizers)
+    message(FATAL_ERROR "OPH_SANITIZE = '${OPH_SANITIZE}': address and thread cannot be combined")
+  endif()
+  add_compile_options(-fsanitize=${OPH_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${OPH_SANITIZE})
+  if("undefined" IN_LIST oph_sanitizers)
+    add_compile_options(-fno-sanitize-recover=undefined)
+    add_link_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp REQUIRED)
 find_package(meshoptimizer REQUIRED)
