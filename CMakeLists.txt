@@ -165,9 +165,17 @@ if(OPH_BUILD_TESTS)
   target_link_libraries(oph_test_support PUBLIC oph_haptics)
 
   file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
-  add_executable(oph_tests ${OPH_TEST_SOURCES})
+  # tests/rt_probe.cpp defines malloc, operator new, the pthread locks and the write family
+  # (counted in the real-time tests): in oph_tests alone, never in an archive others link
+  add_executable(oph_tests ${OPH_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/tests/rt_probe.cpp)
   target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study
-    oph_snapshot oph_imgui_gl3 GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+    oph_snapshot oph_imgui_gl3 GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  if(NOT OPH_SANITIZE)
+    # export those definitions, so calls from the shared libraries (libstdc++, libc) reach
+    # them too; under a sanitizer they are the sanitizer's and rt_probe.cpp defines none
+    target_link_options(oph_tests PRIVATE -Wl,--dynamic-list=${CMAKE_SOURCE_DIR}/tests/rt_probe.dynlist)
+    set_property(TARGET oph_tests APPEND PROPERTY LINK_DEPENDS ${CMAKE_SOURCE_DIR}/tests/rt_probe.dynlist)
+  endif()
   target_compile_definitions(oph_tests PRIVATE
     OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
     OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets"

@@ -1,4 +1,7 @@
-// Nothing allocates inside a physics step or a blend: counted by replacing operator new.
+// Nothing allocates inside a physics step or a blend, a haptic tick or a device exchange.
+// The counter (tests/rt_probe.hpp) sees every form of operator new and of malloc, on every
+// thread: by interposition in a normal build, through the sanitizer's allocator hooks under
+// ASan/TSan. NoAllocation.TheCounterSeesEveryFormOfAllocation proves that it does.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -9,6 +12,9 @@
 #include <functional>
 #include <cstdlib>
 #include <new>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/session/session.hpp"
@@ -18,35 +24,67 @@
 #include "haptics/devices/trajectory_device.hpp"
 #include "haptics/session/threaded_session.hpp"
 #include "app/core/mouse_target.hpp"
+#include "tests/rt_probe.hpp"
+#include "tests/sanitizers.hpp"
 #include "tests/support/test_support.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-void* operator new(std::size_t size) {
-    if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(size ? size : 1)) return p;
-    throw std::bad_alloc();
-}
-// operator new above is malloc, so free is its match; GCC 12 cannot see that once a
-// unique_ptr's delete is inlined here and warns (-Wmismatched-new-delete, a false positive).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace oph {
 namespace {
 
-long count_allocations(const std::function<void()>& f) {
-    g_allocations = 0;
-    g_counting = true;
-    f();
-    g_counting = false;
-    return g_allocations.load();
+using test::count_allocations;
+
+// The pointer escapes to the optimiser: an allocation and its free cannot be elided.
+void escape(void* p) { asm volatile("" : : "g"(p) : "memory"); }
+
+struct alignas(64) Wide {  // over __STDCPP_DEFAULT_NEW_ALIGNMENT__: the aligned operator new
+    double d[8];
+};
+
+// Each form, alone inside the counted region, must raise the count: a counter blind to one
+// of them fails here, not silently in the tests below.
+TEST(NoAllocation, TheCounterSeesEveryFormOfAllocation) {
+    SCOPED_TRACE(std::string("counted by ") + test::allocation_counting_method());
+    static_assert(alignof(Wide) > __STDCPP_DEFAULT_NEW_ALIGNMENT__);
+    const std::vector<std::pair<const char*, std::function<void()>>> forms = {
+        {"new", [] { int* p = new int(1); escape(p); delete p; }},
+        {"new[]", [] { int* p = new int[7]; escape(p); delete[] p; }},
+        {"nothrow new", [] { int* p = new (std::nothrow) int(1); escape(p); delete p; }},
+        {"nothrow new[]", [] { int* p = new (std::nothrow) int[7]; escape(p); delete[] p; }},
+        {"aligned new", [] { Wide* p = new Wide; escape(p); delete p; }},
+        {"aligned new[]", [] { Wide* p = new Wide[3]; escape(p); delete[] p; }},
+        {"aligned nothrow new", [] { Wide* p = new (std::nothrow) Wide; escape(p); delete p; }},
+        {"aligned nothrow new[]", [] { Wide* p = new (std::nothrow) Wide[3]; escape(p); delete[] p; }},
+        {"operator new(size, align_val_t)",
+         [] {
+             void* p = ::operator new(40, std::align_val_t{128});
+             escape(p);
+             ::operator delete(p, std::align_val_t{128});
+         }},
+        {"malloc", [] { void* p = std::malloc(40); escape(p); std::free(p); }},
+        {"calloc", [] { void* p = std::calloc(5, 8); escape(p); std::free(p); }},
+        {"aligned_alloc", [] { void* p = std::aligned_alloc(64, 128); escape(p); std::free(p); }},
+        {"posix_memalign",
+         [] {
+             void* p = nullptr;
+             if (posix_memalign(&p, 64, 40) == 0) escape(p);
+             std::free(p);
+         }},
+        {"std::vector growth", [] { std::vector<int> v(100); v.push_back(1); escape(v.data()); }},
+    };
+    for (const auto& [name, f] : forms) EXPECT_GE(count_allocations(f), 1) << name;
+    // realloc: the first block is made outside the region, only the growth is inside
+    void* p = std::malloc(8);
+    escape(p);
+    const long grown = count_allocations([&] {
+        p = std::realloc(p, 1 << 16);
+        escape(p);
+    });
+    std::free(p);
+    EXPECT_GE(grown, 1) << "realloc";
+    // and a region that allocates nothing counts nothing (frees are not allocations)
+    int* q = new int(3);
+    escape(q);
+    EXPECT_EQ(count_allocations([&] { delete q; }), 0);
 }
 
 TEST(NoAllocation, StepAndBlendAllocateNothing) {
