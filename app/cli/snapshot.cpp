@@ -1,5 +1,6 @@
 // `snapshot`: renders a scene offscreen (OSMesa, no display) after N lockstep physics steps,
 // the same frame the app shows, and optionally compares it with a golden image.
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -7,6 +8,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <system_error>
 #include <vector>
 
 #include "app/cli/commands.hpp"
@@ -50,18 +53,30 @@ struct SnapshotOptions {
     std::optional<double> max_differing_share;
 };
 
-// "WxH" with each side in [16, 8192] pixels
-bool read_size(const std::string& s, int& w, int& h) {
+// "WxH" with each side a whole number in [16, 8192] pixels. Returns what is wrong with it,
+// naming the value, or an empty string when it reads (then w and h are set). Each side is
+// read by std::from_chars on a view into s: no copies, no end pointers into temporaries.
+std::string size_problem(std::string_view s, int& w, int& h) {
+    const std::string quoted = "'" + std::string(s) + "'";
     const std::size_t x = s.find('x');
-    if (x == std::string::npos) return false;
-    char* e1 = nullptr;
-    char* e2 = nullptr;
-    const std::string a = s.substr(0, x), b = s.substr(x + 1);
-    const long wa = std::strtol(a.c_str(), &e1, 10), hb = std::strtol(b.c_str(), &e2, 10);
-    if (a.empty() || b.empty() || *e1 != '\0' || *e2 != '\0' || wa < 16 || hb < 16 || wa > 8192 || hb > 8192) return false;
-    w = static_cast<int>(wa);
-    h = static_cast<int>(hb);
-    return true;
+    if (x == std::string_view::npos) return quoted + ": expected WxH, for example 640x480";
+    const auto side = [&](std::string_view part, const char* name, int& out) -> std::string {
+        int v = 0;
+        const char* end = part.data() + part.size();
+        const auto [ptr, ec] = std::from_chars(part.data(), end, v);
+        if (part.empty() || ec != std::errc{} || ptr != end)
+            return quoted + ": the " + name + " '" + std::string(part) + "' is not a whole number of pixels";
+        if (v < 16 || v > 8192)
+            return quoted + ": the " + name + " " + std::to_string(v) + " is outside [16, 8192] pixels";
+        out = v;
+        return {};
+    };
+    int wa = 0, hb = 0;
+    if (std::string e = side(s.substr(0, x), "width", wa); !e.empty()) return e;
+    if (std::string e = side(s.substr(x + 1), "height", hb); !e.empty()) return e;
+    w = wa;
+    h = hb;
+    return {};
 }
 
 // "X,Z" in mm, each within 10 m
@@ -115,8 +130,7 @@ void add_options(CLI::App& s, SnapshotOptions& o) {
         ->check(CLI::Validator(
             [](std::string& v) {
                 int w = 0, h = 0;
-                return read_size(v, w, h) ? std::string{}
-                                          : "'" + v + "': expected WxH with each side in [16, 8192] pixels";
+                return size_problem(v, w, h);
             },
             ""))
         ->capture_default_str();
@@ -176,7 +190,8 @@ app::AppParams params_of(const SnapshotOptions& o) {
 
 app::SnapshotView view_of(const SnapshotOptions& o) {
     app::SnapshotView view;
-    read_size(o.size, view.width_px, view.height_px);
+    if (const std::string e = size_problem(o.size, view.width_px, view.height_px); !e.empty())
+        throw UsageError("--size = " + e);  // checked by the option already: not reached
     view.panel = o.panel;
     set_flags(view.show, o.show, true);
     set_flags(view.show, o.hide, false);
