@@ -18,6 +18,7 @@ packages=(
   libbenchmark-dev       # Google Benchmark
   libcli11-dev           # CLI11: both programs' command lines (subcommands, checked options, --help)
   nlohmann-json3-dev     # nlohmann-json: the commands' JSON output, and the tests that parse it
+  clang-14 libclang-rt-14-dev  # .ci/sanitize: ASan, UBSan, LSan and TSan builds (OPH_SANITIZE)
 )
 
 missing=()
