@@ -116,7 +116,6 @@ void AppCore::build_session(World& world, const AppParams& p) {
         device_ = std::move(device);
         threaded_ = std::move(t);
         threaded_->set_paused(paused_);
-        threaded_->start();
     } else {
         auto l = std::make_unique<haptics::HapticSession>(world, *device, s);
         lockstep_.reset();
@@ -128,6 +127,10 @@ void AppCore::build_session(World& world, const AppParams& p) {
     model_copy_ = o.model;
     accuracy_valid_ = false;
     ++generation_;  // results of jobs for the old session are dropped
+}
+
+void AppCore::start_session() {
+    if (threaded_) threaded_->start();
 }
 
 void AppCore::load(const AppParams& p) {
@@ -154,7 +157,10 @@ void AppCore::load(const AppParams& p) {
         build_session(*world, p);
     } catch (...) {
         mouse_.set(old_mouse);
-        if (world_) build_session(*world_, params_);  // back to what ran before
+        if (world_) {  // back to what ran before
+            build_session(*world_, params_);
+            start_session();
+        }
         throw;
     }
     world_ = std::move(world);
@@ -165,7 +171,9 @@ void AppCore::load(const AppParams& p) {
     plots_.clear();
     tick_ = TickView{};
     tick_.device_m = tick_.proxy_m = home;
+    // the first view is copied from the world before the physics thread may step it
     take_view_from_world();
+    start_session();
 }
 
 Applied AppCore::apply(const AppParams& p) {
@@ -219,8 +227,10 @@ Applied AppCore::apply(const AppParams& p) {
         } catch (...) {
             set_solver(o, before);
             build_session(*world_, params_);
+            start_session();
             throw;
         }
+        start_session();
         params_ = p;
         return Applied::Rebuilt;
     }

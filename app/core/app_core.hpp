@@ -159,7 +159,13 @@ private:
         Quat device_orientation = Quat::Identity();
         bool contact = false;
     };
+    /// Makes the device and the session on `world`; a threaded session is made but not
+    /// started, so the caller may still read the world (start_session() then starts it).
     void build_session(World& world, const AppParams& params);
+    /// Starts the threaded session's loops (nothing for lockstep): from here on the physics
+    /// thread owns the world, and this thread reads it only through the session's views.
+    void start_session();
+    /// The view from the world itself: lockstep, or a threaded session not yet started.
     void take_view_from_world();
     void take_tick(const haptics::TickRecord& r);
     void record_tick();  ///< force and heights: one sample per frame (threaded) or step (lockstep)
