@@ -303,7 +303,10 @@ TEST(CliJson, NonFiniteNumbersAreNull) {
     // bytes that are not UTF-8 do not make the output fail: they become U+FFFD
     oph::cli::Json bad;
     bad["scene"] = std::string("caf\xe9");
-    EXPECT_NO_THROW(json::parse(oph::cli::json_text(bad)));
+    EXPECT_NO_THROW({
+        const json parsed = json::parse(oph::cli::json_text(bad));
+        EXPECT_TRUE(parsed.contains("scene"));
+    });
 }
 
 // The paper's evaluation writes summary.json as one object a strict parser reads: three
