@@ -8,7 +8,9 @@
 // In a normal build the test program defines those functions itself, forwarding to glibc's
 // allocator (__libc_malloc and its siblings), so every block is freed by the allocator that
 // made it. Under AddressSanitizer or ThreadSanitizer the sanitizer owns all of them, so the
-// program defines none and counts through __sanitizer_install_malloc_and_free_hooks.
+// program defines none and counts through __sanitizer_install_malloc_and_free_hooks. ASan
+// calls the hooks for every form; TSan (clang 14) not for aligned_alloc, memalign and
+// posix_memalign, a blind spot NoAllocation.TheCounterSeesEveryFormOfAllocation names.
 //
 // Locks and writes are counted on the measuring thread only: the program defines the pthread
 // lock functions (mutex lock, trylock, timedlock and clocklock; rwlock read and write,

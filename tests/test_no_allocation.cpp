@@ -11,6 +11,7 @@
 #include <unistd.h>
 #include <functional>
 #include <cstdlib>
+#include <malloc.h>
 #include <new>
 #include <string>
 #include <utility>
@@ -40,12 +41,26 @@ struct alignas(64) Wide {  // over __STDCPP_DEFAULT_NEW_ALIGNMENT__: the aligned
     double d[8];
 };
 
+// Forms this build's counter cannot see. ThreadSanitizer (clang 14) runs the malloc hooks in
+// its malloc, calloc, realloc and operator new interceptors but not in aligned_alloc,
+// posix_memalign or memalign, and the test program may not define those itself there (the
+// sanitizer owns them). The normal build and ASan see every form; NoAllocation.* runs in
+// both, so a hidden aligned_alloc in a tick is still caught there.
+bool blind_to(const std::string& form) {
+#if defined(OPH_TSAN)
+    return form == "aligned_alloc" || form == "memalign" || form == "posix_memalign";
+#else
+    (void)form;
+    return false;
+#endif
+}
+
 // Each form, alone inside the counted region, must raise the count: a counter blind to one
 // of them fails here, not silently in the tests below.
 TEST(NoAllocation, TheCounterSeesEveryFormOfAllocation) {
     SCOPED_TRACE(std::string("counted by ") + test::allocation_counting_method());
     static_assert(alignof(Wide) > __STDCPP_DEFAULT_NEW_ALIGNMENT__);
-    const std::vector<std::pair<const char*, std::function<void()>>> forms = {
+    const std::vector<std::pair<std::string, std::function<void()>>> forms = {
         {"new", [] { int* p = new int(1); escape(p); delete p; }},
         {"new[]", [] { int* p = new int[7]; escape(p); delete[] p; }},
         {"nothrow new", [] { int* p = new (std::nothrow) int(1); escape(p); delete p; }},
@@ -63,6 +78,7 @@ TEST(NoAllocation, TheCounterSeesEveryFormOfAllocation) {
         {"malloc", [] { void* p = std::malloc(40); escape(p); std::free(p); }},
         {"calloc", [] { void* p = std::calloc(5, 8); escape(p); std::free(p); }},
         {"aligned_alloc", [] { void* p = std::aligned_alloc(64, 128); escape(p); std::free(p); }},
+        {"memalign", [] { void* p = memalign(64, 40); escape(p); std::free(p); }},
         {"posix_memalign",
          [] {
              void* p = nullptr;
@@ -71,7 +87,15 @@ TEST(NoAllocation, TheCounterSeesEveryFormOfAllocation) {
          }},
         {"std::vector growth", [] { std::vector<int> v(100); v.push_back(1); escape(v.data()); }},
     };
-    for (const auto& [name, f] : forms) EXPECT_GE(count_allocations(f), 1) << name;
+    for (const auto& [name, f] : forms) {
+        if (blind_to(name)) {
+            // a known blind spot, checked to still be one: when the sanitizer starts calling
+            // its hooks here, this fails and the exception above should go
+            EXPECT_EQ(count_allocations(f), 0) << name << ": now seen; drop it from blind_to()";
+        } else {
+            EXPECT_GE(count_allocations(f), 1) << name;
+        }
+    }
     // realloc: the first block is made outside the region, only the growth is inside
     void* p = std::malloc(8);
     escape(p);
