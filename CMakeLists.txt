@@ -146,7 +146,7 @@ target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_
 # op-haptics: the GLFW + Dear ImGui window (links libGL, never libOSMesa)
 file(GLOB OPH_GUI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/gui/*.cpp)
 add_executable(op-haptics ${OPH_GUI_SOURCES})
-target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX CLI11::CLI11)
+target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX CLI11::CLI11 ${CMAKE_DL_LIBS})
 
 # ---- asset tools (committed, so every asset can be regenerated) -------------
 add_executable(oph-simplify-mesh ${CMAKE_SOURCE_DIR}/assets/tools/simplify_mesh.cpp)

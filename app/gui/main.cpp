@@ -3,6 +3,9 @@
 // haptic thread and a physics thread) and the window draws a copied draw list, so drawing
 // never holds up the haptic loop. The mouse drives the simulated hand: a left drag moves the
 // grip in the camera plane, the wheel moves it in depth.
+#include <dlfcn.h>
+#include <link.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -10,6 +13,7 @@
 #include <cstring>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <GLFW/glfw3.h>
@@ -113,6 +117,35 @@ void write_screenshot(const std::string& path, int w, int h) {
 Vec3 clamp_target(const Vec3& p, const oph::Aabb& b) {
     const Vec3 pad = Vec3::Constant(b.diagonal());
     return p.cwiseMax(b.lo - pad).cwiseMin(b.hi + pad);
+}
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OPH_GUI_LEAK_CHECKED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) && !defined(OPH_GUI_LEAK_CHECKED)
+#define OPH_GUI_LEAK_CHECKED 1
+#endif
+
+// Under AddressSanitizer, LeakSanitizer reports leaks at exit, after glfwTerminate has
+// unloaded the libraries GLFW opened (libGL, the X extensions, the DRI driver): a leak inside
+// one of them would then show only "<unknown module>" frames, which no suppression can name.
+// So the ASan build keeps every loaded library mapped until exit (RTLD_NODELETE), and a leak
+// report names its library (.ci/lsan.supp suppresses the foreign ones by name). Other builds
+// do nothing here.
+void keep_libraries_for_leak_reports() {
+#if defined(OPH_GUI_LEAK_CHECKED)
+    std::vector<std::string> names;
+    dl_iterate_phdr(
+        [](dl_phdr_info* info, std::size_t, void* out) {
+            if (info->dlpi_name != nullptr && info->dlpi_name[0] != '\0')
+                static_cast<std::vector<std::string>*>(out)->emplace_back(info->dlpi_name);
+            return 0;
+        },
+        &names);
+    for (const std::string& name : names) dlopen(name.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
 }
 
 int run(const Options& opt) {
@@ -225,6 +258,7 @@ int run(const Options& opt) {
     ImGui_ImplOpenGL3_Shutdown();
     ImGui_ImplGlfw_Shutdown();
     ImGui::DestroyContext();
+    keep_libraries_for_leak_reports();
     glfwDestroyWindow(window);
     glfwTerminate();
     return status;
