@@ -184,7 +184,17 @@ if(OPH_BUILD_TESTS)
     OPH_GOLDEN_DIR="${CMAKE_SOURCE_DIR}/tests/golden")
   add_dependencies(oph_tests op-haptics-cli op-haptics)
   include(GoogleTest)
-  gtest_discover_tests(oph_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # Tests that are a wall-clock timing measurement (a reply budget, a deadline, a rate): a
+  # sanitizer's 2-15x slowdown makes them fail without any bug, so they carry the label
+  # "timing" and .ci/sanitize leaves them out (ctest -LE timing). Every other build runs them.
+  set(OPH_TIMING_TESTS
+    # replies 0.8 and 1.2 ms late against the 600 us budget of a 1 kHz loop, counted per tick
+    SpidarUart.ASteadyLateReplyKeepsTheCountsUpdating
+  )
+  list(JOIN OPH_TIMING_TESTS ":" oph_timing_filter)
+  gtest_discover_tests(oph_tests TEST_FILTER "-${oph_timing_filter}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(oph_tests TEST_FILTER "${oph_timing_filter}" DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 300 LABELS timing)
 
   # golden-image comparisons: one test per line of tests/golden/cases.txt
   # ("NAME snapshot options..."), the same list tests/golden/regenerate.sh renders
