@@ -36,6 +36,28 @@ if(OPH_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Sanitizers, for every target (.ci/sanitize builds build-asan with "address,undefined" and
+# build-tsan with "thread", both with clang-14). Undefined behaviour aborts at the first
+# report instead of printing and going on.
+set(OPH_SANITIZE "" CACHE STRING "Sanitizers to build with: empty, address, undefined, address,undefined, thread or thread,undefined")
+if(OPH_SANITIZE)
+  string(REPLACE "," ";" oph_sanitizers "${OPH_SANITIZE}")
+  foreach(s IN LISTS oph_sanitizers)
+    if(NOT s MATCHES "^(address|undefined|thread)$")
+      message(FATAL_ERROR "OPH_SANITIZE = '${OPH_SANITIZE}': '${s}' is not one of address, undefined, thread")
+    endif()
+  endforeach()
+  if("address" IN_LIST oph_sanitizers AND "thread" IN_LIST oph_sanitizers)
+    message(FATAL_ERROR "OPH_SANITIZE = '${OPH_SANITIZE}': address and thread cannot be combined")
+  endif()
+  add_compile_options(-fsanitize=${OPH_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${OPH_SANITIZE})
+  if("undefined" IN_LIST oph_sanitizers)
+    add_compile_options(-fno-sanitize-recover=undefined)
+    add_link_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp REQUIRED)
 find_package(meshoptimizer REQUIRED)
@@ -139,7 +161,7 @@ target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_
 # op-haptics: the GLFW + Dear ImGui window (links libGL, never libOSMesa)
 file(GLOB OPH_GUI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/gui/*.cpp)
 add_executable(op-haptics ${OPH_GUI_SOURCES})
-target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX CLI11::CLI11)
+target_link_libraries(op-haptics PRIVATE oph_shell oph_imgui_gl3 glfw OpenGL::OpenGL OpenGL::GLX CLI11::CLI11 ${CMAKE_DL_LIBS})
 
 # ---- asset tools (committed, so every asset can be regenerated) -------------
 add_executable(oph-simplify-mesh ${CMAKE_SOURCE_DIR}/assets/tools/simplify_mesh.cpp)
@@ -161,9 +183,17 @@ if(OPH_BUILD_TESTS)
   target_link_libraries(oph_test_support PUBLIC oph_haptics)
 
   file(GLOB OPH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
-  add_executable(oph_tests ${OPH_TEST_SOURCES})
+  # tests/rt_probe.cpp defines malloc, operator new, the pthread locks and the write family
+  # (counted in the real-time tests): in oph_tests alone, never in an archive others link
+  add_executable(oph_tests ${OPH_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/tests/rt_probe.cpp)
   target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study oph_hardcases
-    oph_snapshot oph_imgui_gl3 oph_fuzz_checks GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+    oph_snapshot oph_imgui_gl3 oph_fuzz_checks GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  if(NOT OPH_SANITIZE)
+    # export those definitions, so calls from the shared libraries (libstdc++, libc) reach
+    # them too; under a sanitizer they are the sanitizer's and rt_probe.cpp defines none
+    target_link_options(oph_tests PRIVATE -Wl,--dynamic-list=${CMAKE_SOURCE_DIR}/tests/rt_probe.dynlist)
+    set_property(TARGET oph_tests APPEND PROPERTY LINK_DEPENDS ${CMAKE_SOURCE_DIR}/tests/rt_probe.dynlist)
+  endif()
   target_compile_definitions(oph_tests PRIVATE
     OPH_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
     OPH_FUZZ_CORPUS_DIR="${CMAKE_SOURCE_DIR}/fuzz/corpus"
@@ -173,7 +203,17 @@ if(OPH_BUILD_TESTS)
     OPH_GOLDEN_DIR="${CMAKE_SOURCE_DIR}/tests/golden")
   add_dependencies(oph_tests op-haptics-cli op-haptics)
   include(GoogleTest)
-  gtest_discover_tests(oph_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # Tests that are a wall-clock timing measurement (a reply budget, a deadline, a rate): a
+  # sanitizer's 2-15x slowdown makes them fail without any bug, so they carry the label
+  # "timing" and .ci/sanitize leaves them out (ctest -LE timing). Every other build runs them.
+  set(OPH_TIMING_TESTS
+    # replies 0.8 and 1.2 ms late against the 600 us budget of a 1 kHz loop, counted per tick
+    SpidarUart.ASteadyLateReplyKeepsTheCountsUpdating
+  )
+  list(JOIN OPH_TIMING_TESTS ":" oph_timing_filter)
+  gtest_discover_tests(oph_tests TEST_FILTER "-${oph_timing_filter}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(oph_tests TEST_FILTER "${oph_timing_filter}" DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 300 LABELS timing)
 
   # golden-image comparisons: one test per line of tests/golden/cases.txt
   # ("NAME snapshot options..."), the same list tests/golden/regenerate.sh renders
