@@ -18,6 +18,7 @@ std::atomic<long> g_allocations{0};
 thread_local bool t_in_region = false;
 thread_local long t_locks = 0;
 thread_local long t_writes = 0;
+thread_local long t_port_calls = 0;
 
 inline void note_allocation() {
     if (g_counting_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
@@ -49,9 +50,11 @@ const char* allocation_counting_method() { return g_hooks_installed != 0 ? "sani
 
 // ---- a normal build: this program's own allocation, lock and write functions -----------
 #include <dlfcn.h>
+#include <fcntl.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <sys/uio.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -218,6 +221,9 @@ inline void note_lock() {
 inline void note_write() {
     if (t_in_region) ++t_writes;
 }
+inline void note_port_call() {
+    if (t_in_region) ++t_port_calls;
+}
 
 // The next definition of a symbol (glibc's), looked up once. Racing first calls look up the
 // same address, so a plain atomic store is enough.
@@ -257,6 +263,12 @@ using FflushFn = int (*)(FILE*);
 using VprintfFn = int (*)(const char*, va_list);
 using VfprintfFn = int (*)(FILE*, const char*, va_list);
 using VdprintfFn = int (*)(int, const char*, va_list);
+using OpenFn = int (*)(const char*, int, ...);
+using OpenatFn = int (*)(int, const char*, int, ...);
+using CloseFn = int (*)(int);
+using TcsetattrFn = int (*)(int, int, const struct termios*);
+using FopenFn = FILE* (*)(const char*, const char*);
+using FcloseFn = int (*)(FILE*);
 
 constinit Next<MutexFn> next_mutex_lock{"pthread_mutex_lock"};
 constinit Next<MutexFn> next_mutex_trylock{"pthread_mutex_trylock"};
@@ -287,6 +299,18 @@ constinit Next<FflushFn> next_fflush{"fflush"};
 constinit Next<VprintfFn> next_vprintf{"vprintf"};
 constinit Next<VfprintfFn> next_vfprintf{"vfprintf"};
 constinit Next<VdprintfFn> next_vdprintf{"vdprintf"};
+constinit Next<OpenFn> next_open{"open"};
+constinit Next<OpenFn> next_open64{"open64"};
+constinit Next<OpenatFn> next_openat{"openat"};
+constinit Next<OpenatFn> next_openat64{"openat64"};
+constinit Next<CloseFn> next_close{"close"};
+constinit Next<TcsetattrFn> next_tcsetattr{"tcsetattr"};
+constinit Next<FopenFn> next_fopen{"fopen"};
+constinit Next<FopenFn> next_fopen64{"fopen64"};
+constinit Next<FcloseFn> next_fclose{"fclose"};
+
+// open's third argument is there only when the flags create a file
+inline bool open_takes_mode(int flags) { return (flags & O_CREAT) != 0 || (flags & O_TMPFILE) == O_TMPFILE; }
 
 // Look every symbol up before main, so that no measured call is the first (dlsym may
 // allocate); a call made before this runs looks its own symbol up.
@@ -320,6 +344,15 @@ __attribute__((constructor(101))) void look_up_next_symbols() {
     next_vprintf.get();
     next_vfprintf.get();
     next_vdprintf.get();
+    next_open.get();
+    next_open64.get();
+    next_openat.get();
+    next_openat64.get();
+    next_close.get();
+    next_tcsetattr.get();
+    next_fopen.get();
+    next_fopen64.get();
+    next_fclose.get();
 }
 
 }  // namespace
@@ -468,6 +501,71 @@ int dprintf(int fd, const char* format, ...) {
     return r;
 }
 
+int open(const char* path, int flags, ...) {
+    note_port_call();
+    mode_t mode = 0;
+    if (open_takes_mode(flags)) {
+        va_list args;
+        va_start(args, flags);
+        mode = va_arg(args, mode_t);
+        va_end(args);
+    }
+    return next_open.get()(path, flags, mode);
+}
+int open64(const char* path, int flags, ...) {
+    note_port_call();
+    mode_t mode = 0;
+    if (open_takes_mode(flags)) {
+        va_list args;
+        va_start(args, flags);
+        mode = va_arg(args, mode_t);
+        va_end(args);
+    }
+    return next_open64.get()(path, flags, mode);
+}
+int openat(int dir, const char* path, int flags, ...) {
+    note_port_call();
+    mode_t mode = 0;
+    if (open_takes_mode(flags)) {
+        va_list args;
+        va_start(args, flags);
+        mode = va_arg(args, mode_t);
+        va_end(args);
+    }
+    return next_openat.get()(dir, path, flags, mode);
+}
+int openat64(int dir, const char* path, int flags, ...) {
+    note_port_call();
+    mode_t mode = 0;
+    if (open_takes_mode(flags)) {
+        va_list args;
+        va_start(args, flags);
+        mode = va_arg(args, mode_t);
+        va_end(args);
+    }
+    return next_openat64.get()(dir, path, flags, mode);
+}
+int close(int fd) {
+    note_port_call();
+    return next_close.get()(fd);
+}
+int tcsetattr(int fd, int when, const struct termios* t) noexcept {
+    note_port_call();
+    return next_tcsetattr.get()(fd, when, t);
+}
+FILE* fopen(const char* path, const char* mode) {
+    note_port_call();
+    return next_fopen.get()(path, mode);
+}
+FILE* fopen64(const char* path, const char* mode) {
+    note_port_call();
+    return next_fopen64.get()(path, mode);
+}
+int fclose(FILE* f) {
+    note_port_call();
+    return next_fclose.get()(f);
+}
+
 }  // extern "C"
 
 namespace oph::test {
@@ -485,6 +583,7 @@ RtCounts measure_rt(const std::function<void()>& f) {
             g_allocations.store(0);
             t_locks = 0;
             t_writes = 0;
+            t_port_calls = 0;
             t_in_region = true;
             g_counting_allocations.store(true);
         }
@@ -501,6 +600,7 @@ RtCounts measure_rt(const std::function<void()>& f) {
     c.allocations = g_allocations.load();
     c.locks = t_locks;
     c.writes = t_writes;
+    c.port_calls = t_port_calls;
     return c;
 }
 

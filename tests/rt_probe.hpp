@@ -16,7 +16,8 @@
 // lock functions (mutex lock, trylock, timedlock and clocklock; rwlock read and write,
 // plain, try, timed and clock; spin lock and trylock) and the write family (write, writev, pwrite, fwrite, fputs, fputc,
 // putc, puts, printf, fprintf, vprintf, vfprintf, dprintf, vdprintf, fflush and the
-// _unlocked forms that are real functions), forwarding each to the next definition
+// _unlocked forms that are real functions), and the calls that open, configure or close a
+// file or device (open, open64, openat, openat64, close, tcsetattr, fopen, fopen64, fclose), forwarding each to the next definition
 // (dlsym(RTLD_NEXT)). Not seen: a lock made of a bare futex or a spinning atomic, and
 // output written by a raw syscall instruction. Under a sanitizer those symbols are the
 // sanitizer's interceptors, so nothing is defined and `counts_locks_and_writes()` is false.
@@ -30,6 +31,7 @@ struct RtCounts {
     long allocations = 0;  ///< on every thread
     long locks = 0;        ///< pthread locks taken (or tried) by the measuring thread
     long writes = 0;       ///< calls of the write family made by the measuring thread
+    long port_calls = 0;   ///< open, close, tcsetattr and fopen/fclose calls by the measuring thread
 };
 
 /// Runs f and counts what it did (see above). Not reentrant: one measurement at a time.
@@ -38,7 +40,7 @@ RtCounts measure_rt(const std::function<void()>& f);
 /// Runs f and returns the allocations made, on every thread, while it ran.
 long count_allocations(const std::function<void()>& f);
 
-/// Whether locks and writes are counted in this build (false under ASan/TSan/MSan).
+/// Whether locks, writes and port calls are counted in this build (false under ASan/TSan/MSan).
 bool counts_locks_and_writes();
 
 /// How allocations are seen in this build, for messages: "interposition" or "sanitizer hooks".

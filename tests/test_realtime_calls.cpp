@@ -8,9 +8,12 @@
 
 #include <fcntl.h>
 #include <pthread.h>
+#include <termios.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -23,9 +26,11 @@
 
 #include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/devices/spidar/uart/spidar_uart.hpp"
 #include "haptics/devices/trajectory_device.hpp"
 #include "haptics/session/session.hpp"
 #include "tests/rt_probe.hpp"
+#include "tests/support/spidar_board_emulator.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace oph {
@@ -177,9 +182,70 @@ TEST(RealtimeCalls, TheDetectorSeesLocksAndWrites) {
     EXPECT_EQ(elsewhere.writes, 0);
     EXPECT_EQ(elsewhere.locks, 0);
 
+    // opening, configuring and closing a file or device
+    const std::vector<std::pair<const char*, std::function<void()>>> port_calls = {
+        {"open + close", [&] { ::close(::open("/dev/null", O_RDONLY)); }},
+        {"openat + close", [&] { ::close(::openat(AT_FDCWD, "/dev/null", O_RDONLY)); }},
+        {"tcsetattr", [&] { termios t{}; (void)::tcsetattr(null_fd, TCSANOW, &t); }},
+        {"std::ifstream", [&] { std::ifstream in("/dev/null"); }},
+    };
+    for (const auto& [name, f] : port_calls) {
+        const test::RtCounts c = test::measure_rt(f);
+        EXPECT_GE(c.port_calls, 1) << name;
+    }
+
     ::close(null_fd);
     std::fclose(null_file);
     pthread_spin_destroy(&spin);
+}
+
+// The SPIDAR UART driver's reconnect: the tick thread hands the lost port over and takes the
+// reopened one back; the reopener thread closes, opens, configures and negotiates. Fails when
+// exchange() reopens the port itself.
+TEST(RealtimeCalls, AUartReconnectOpensAndClosesNothingOnTheTickThread) {
+    if (!test::counts_locks_and_writes()) GTEST_SKIP() << kSkipReason;
+    haptics::SpidarBoardEmulator::Options eo;
+    eo.link_path = "/tmp/oph_rt_reconnect_" + std::to_string(::getpid());  // a udev-like symlink
+    haptics::SpidarBoardEmulator emu(eo);
+    haptics::SpidarUartOptions o;
+    o.port = eo.link_path;
+    o.reply_timeout_us = 5000;
+    o.reconnect_interval_ms = 2;
+    haptics::SpidarUart d(o);
+    std::array<double, 8> volts{};
+    std::array<std::int32_t, 8> counts{};
+    ASSERT_TRUE(d.exchange(volts, counts));
+
+    emu.unplug();  // the emulator's own calls, outside the measured region
+    int unplugged_ok = 0;
+    const test::RtCounts lost = test::measure_rt([&] {
+        for (int k = 0; k < 50; ++k) {
+            unplugged_ok += d.exchange(volts, counts) ? 1 : 0;
+            std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
+    });
+    EXPECT_EQ(unplugged_ok, 0) << "no device while the port is gone";
+    EXPECT_FALSE(d.connected());
+    EXPECT_GE(d.reopen_attempts(), 1u) << "the reopener tried while the tick ran";
+    EXPECT_EQ(lost.port_calls, 0) << "the tick closed or opened the lost port itself";
+    EXPECT_EQ(lost.locks, 0);
+
+    emu.replug();
+    int ticks = 0;
+    const test::RtCounts back = test::measure_rt([&] {
+        const auto t0 = std::chrono::steady_clock::now();
+        while (d.stats().reconnects == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
+            (void)d.exchange(volts, counts);
+            ++ticks;
+            std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
+        for (int k = 0; k < 20; ++k) (void)d.exchange(volts, counts);
+    });
+    ASSERT_EQ(d.stats().reconnects, 1u) << "after " << ticks << " ticks";
+    EXPECT_TRUE(d.connected());
+    EXPECT_EQ(back.port_calls, 0) << "the tick opened or configured the new port itself";
+    EXPECT_EQ(back.locks, 0);
+    EXPECT_TRUE(d.exchange(volts, counts)) << "the reopened port talks to the board";
 }
 
 }  // namespace

@@ -433,11 +433,16 @@ TEST(SpidarUart, ReconnectsWhenThePortComesBack) {
     emu.unplug();
     EXPECT_FALSE(d.exchange(volts, counts));  // sees the hang-up
     EXPECT_FALSE(d.connected());
-    for (int k = 0; k < 5; ++k) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    // no device until the reopener has the port back: each tick says so, and fast
+    const auto lost_at = Clock::now();
+    while (d.last_reopen_error() == 0 && Clock::now() - lost_at < std::chrono::seconds(3)) {
+        const auto t = Clock::now();
         EXPECT_FALSE(d.exchange(volts, counts));
+        EXPECT_LT(Clock::now() - t, std::chrono::milliseconds(50)) << "an exchange with no port waits for nothing";
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     EXPECT_EQ(d.last_reopen_error(), ENOENT);  // the link is gone while unplugged
+    EXPECT_EQ(d.stats().reconnects, 0u);
     EXPECT_EQ(counts[2], -300);
 
     pos.fill(-700);

@@ -116,12 +116,14 @@ std::vector<std::string> list_serial_ports(const std::string& dir) {
     return ports;
 }
 
-SerialPort::SerialPort(SerialPort&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
+SerialPort::SerialPort(SerialPort&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)), lost_(std::exchange(other.lost_, false)) {}
 
 SerialPort& SerialPort::operator=(SerialPort&& other) noexcept {
     if (this != &other) {
         close();
         fd_ = std::exchange(other.fd_, -1);
+        lost_ = std::exchange(other.lost_, false);
     }
     return *this;
 }
@@ -148,30 +150,27 @@ void SerialPort::close() {
         ::close(fd_);
     }
     fd_ = -1;
+    lost_ = false;
 }
 
 long SerialPort::read_some(std::span<std::uint8_t> out, long timeout_us) {
-    if (fd_ < 0) return -1;
+    if (!is_open()) return -1;
     if (out.empty()) return 0;
     pollfd p{fd_, POLLIN, 0};
     const timespec ts = to_timespec(timeout_us);
     const int n = ::ppoll(&p, 1, &ts, nullptr);
-    if (n < 0) return errno == EINTR ? 0 : (close(), -1);
+    if (n < 0) return errno == EINTR ? 0 : lose();
     if (n == 0) return 0;
-    if (p.revents & POLLNVAL) {
-        close();
-        return -1;
-    }
+    if (p.revents & POLLNVAL) return lose();
     // POLLHUP with data still buffered: read the data first; the next call sees the hang-up.
     const ssize_t got = ::read(fd_, out.data(), out.size());
     if (got > 0) return static_cast<long>(got);
-    if (got < 0 && (errno == EAGAIN || errno == EINTR)) return (p.revents & (POLLHUP | POLLERR)) ? (close(), -1) : 0;
-    close();  // 0 (end of file: hang-up) or EIO: the device is gone
-    return -1;
+    if (got < 0 && (errno == EAGAIN || errno == EINTR)) return (p.revents & (POLLHUP | POLLERR)) ? lose() : 0;
+    return lose();  // 0 (end of file: hang-up) or EIO: the device is gone
 }
 
 long SerialPort::write_all(std::span<const std::uint8_t> bytes, long timeout_us) {
-    if (fd_ < 0) return -1;
+    if (!is_open()) return -1;
     const auto t0 = std::chrono::steady_clock::now();
     std::size_t done = 0;
     while (done < bytes.size()) {
@@ -180,25 +179,19 @@ long SerialPort::write_all(std::span<const std::uint8_t> bytes, long timeout_us)
             done += static_cast<std::size_t>(n);
             continue;
         }
-        if (n < 0 && errno != EAGAIN && errno != EINTR) {
-            close();
-            return -1;
-        }
+        if (n < 0 && errno != EAGAIN && errno != EINTR) return lose();
         const long left = timeout_us - micros_since(t0);
         if (left <= 0) break;
         pollfd p{fd_, POLLOUT, 0};
         const timespec ts = to_timespec(left);
         const int r = ::ppoll(&p, 1, &ts, nullptr);
-        if (r > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL))) {
-            close();
-            return -1;
-        }
+        if (r > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL))) return lose();
     }
     return static_cast<long>(done);
 }
 
 void SerialPort::discard_input() {
-    if (fd_ >= 0) (void)::tcflush(fd_, TCIFLUSH);
+    if (is_open()) (void)::tcflush(fd_, TCIFLUSH);
 }
 
 }  // namespace oph::haptics

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cerrno>
 #include <cstring>
 #include <optional>
 #include <stdexcept>
@@ -147,9 +148,9 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
         options_.reply_timeout_us =
             600 + (board_count_ - 1) * (kCurrentCommandLength + kCurrentPadding) * kByteTime_us;
 
-    negotiate_lengths();
+    negotiate_lengths(port_);
     if (!port_.is_open()) throw lost_during(options_.port, "length negotiation");
-    if (options_.encoder_mask) write_encoder_mask();
+    if (options_.encoder_mask) write_encoder_mask(port_);
     if (!port_.is_open()) throw lost_during(options_.port, "SET_PARAM");
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
     port_.discard_input();  // nothing answers SET_CMDLEN: whatever came is noise
@@ -181,9 +182,17 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
     for (const SpidarBoardInfo& info : boards_) description_ += "; " + info.summary();
     description_ += "; " + std::to_string(motor_count_) + " motors in all, reply timeout " +
                     std::to_string(options_.reply_timeout_us) + " us";
+    reopener_ = std::thread([this] { run_reopener(); });
 }
 
-void SpidarUart::negotiate_lengths() {
+SpidarUart::~SpidarUart() {
+    if (!reopener_.joinable()) return;
+    link_.store(kStopping, std::memory_order_release);
+    link_.notify_all();
+    reopener_.join();
+}
+
+void SpidarUart::negotiate_lengths(SerialPort& port) const {
     // Every board reads every SET_CMDLEN and files the table under the target id.
     std::size_t n = 0;
     std::array<std::uint8_t, kNegotiationLeadingZeros + uart::kMaxBoards * 13 + uart::kNegotiationTrailingZeros> pkt{};
@@ -193,10 +202,10 @@ void SpidarUart::negotiate_lengths() {
         for (std::uint8_t len : uart::kB5mCommandLength) pkt[n++] = len;
     }
     n += uart::kNegotiationTrailingZeros;
-    (void)port_.write_all(std::span(pkt).first(n), options_.write_timeout_us);
+    (void)port.write_all(std::span(pkt).first(n), options_.write_timeout_us);
 }
 
-void SpidarUart::write_encoder_mask() {
+void SpidarUart::write_encoder_mask(SerialPort& port) const {
     constexpr int kLength = uart::kB5mCommandLength[uart::kSetParam];  // 34
     constexpr int kPadding = 5;  // no reply; the trailing zeros push the last bytes in
     std::array<std::uint8_t, uart::kMaxBoards * (kLength + kPadding)> pkt{};
@@ -207,7 +216,7 @@ void SpidarUart::write_encoder_mask() {
         uart::put_u32(&pkt[n + 2], *options_.encoder_mask);
         n += kLength + kPadding;
     }
-    (void)port_.write_all(std::span(pkt).first(n), options_.write_timeout_us);
+    (void)port.write_all(std::span(pkt).first(n), options_.write_timeout_us);
 }
 
 void SpidarUart::build_current_packets(std::span<const double> motor_volts) {
@@ -231,36 +240,81 @@ void SpidarUart::build_current_packets(std::span<const double> motor_volts) {
 long SpidarUart::pump(long timeout_us) {
     const long got = port_.read_some(reader_.room(), timeout_us);
     if (got < 0) {
-        handle_lost_port();
+        hand_over_lost_port();
         return 0;
     }
     reader_.received(static_cast<std::size_t>(got));
     return got;
 }
 
-void SpidarUart::handle_lost_port() {
-    port_.close();
+// ---- the loop's side of a reconnect: two stores and a wake-up, no syscall of its own ------
+
+void SpidarUart::hand_over_lost_port() {
     reader_.discard();
-    last_reopen_ = Clock::now();
+    spare_ = std::move(port_);  // spare_ is empty in kOpen: nothing to close; port_ is empty now
+    link_.store(kLost, std::memory_order_release);
+    link_.notify_one();  // a futex wake when the reopener waits; no lock
 }
 
-void SpidarUart::try_reconnect() {
-    const auto now = Clock::now();
-    if (now - last_reopen_ < std::chrono::milliseconds(options_.reconnect_interval_ms)) return;
-    last_reopen_ = now;
-    const int err = port_.try_open(options_.port.c_str());
-    if (err != 0) {
-        last_reopen_error_ = err;
-        return;
-    }
-    last_reopen_error_ = 0;
-    negotiate_lengths();
-    if (port_.is_open() && options_.encoder_mask) write_encoder_mask();
-    if (!port_.is_open()) return;
+void SpidarUart::take_reopened_port() {
+    if (link_.load(std::memory_order_acquire) != kReady) return;
+    port_ = std::move(spare_);  // port_ is empty here: nothing to close
     reader_.discard();
     // A board that was power-cycled restarts its counters: take its next reply as it is.
     reader_.rebase_all();
     ++stats_.reconnects;
+    link_.store(kOpen, std::memory_order_release);
+}
+
+// ---- the reopener thread ------------------------------------------------------------------
+
+void SpidarUart::run_reopener() {
+    const auto interval = std::chrono::milliseconds(std::max(options_.reconnect_interval_ms, 1));
+    for (;;) {
+        const int link = link_.load(std::memory_order_acquire);
+        if (link == kStopping) return;
+        if (link != kLost) {
+            link_.wait(link, std::memory_order_acquire);
+            continue;
+        }
+        spare_.close();  // the lost port, closed here: a tty close may wait for its driver
+        // The first attempt waits too: a port that has just hung up may not be gone yet.
+        if (!sleep_unless_stopping(interval)) return;
+        if (!reopen_into_spare()) continue;
+        int expected = kLost;  // fails only when the destructor has begun
+        link_.compare_exchange_strong(expected, kReady, std::memory_order_acq_rel);
+    }
+}
+
+bool SpidarUart::reopen_into_spare() {
+    reopen_attempts_.fetch_add(1, std::memory_order_relaxed);
+    const int err = spare_.try_open(options_.port.c_str());
+    if (err != 0) {
+        last_reopen_error_.store(err, std::memory_order_relaxed);
+        return false;
+    }
+    negotiate_lengths(spare_);
+    if (spare_.is_open() && options_.encoder_mask) write_encoder_mask(spare_);
+    // nothing answers SET_CMDLEN or SET_PARAM: whatever comes in the next 2 ms is noise
+    if (spare_.is_open() && !sleep_unless_stopping(std::chrono::milliseconds(2))) return false;
+    if (!spare_.is_open()) {
+        last_reopen_error_.store(EIO, std::memory_order_relaxed);  // gone again mid-negotiation
+        return false;
+    }
+    spare_.discard_input();
+    last_reopen_error_.store(0, std::memory_order_relaxed);
+    return true;
+}
+
+bool SpidarUart::sleep_unless_stopping(std::chrono::milliseconds duration) const {
+    // in slices, so the destructor never waits long for a reopener asleep between attempts
+    constexpr auto kSlice = std::chrono::milliseconds(10);
+    const auto end = Clock::now() + duration;
+    for (auto now = Clock::now(); now < end; now = Clock::now()) {
+        if (link_.load(std::memory_order_acquire) == kStopping) return false;
+        std::this_thread::sleep_for(std::min<Clock::duration>(end - now, kSlice));
+    }
+    return link_.load(std::memory_order_acquire) != kStopping;
 }
 
 void SpidarUart::drain_previous_tick() {
@@ -273,7 +327,7 @@ void SpidarUart::drain_previous_tick() {
 
 bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::int32_t> counts) {
     ++stats_.exchanges;
-    if (!port_.is_open()) try_reconnect();
+    if (!port_.is_open()) take_reopened_port();  // no device until the reopener has one ready
     bool sent = false;
     // A reply of the previous tick that came after its budget (steady USB latency) is news
     // too: this tick reports it, so a board ~1 ms late never freezes the pose.
@@ -286,7 +340,7 @@ bool SpidarUart::exchange(std::span<const double> motor_volts, std::span<std::in
         // One CI_CURRENT per board, back to back with their padding.
         build_current_packets(motor_volts);
         const long w = port_.write_all(std::span(tx_).first(tx_len_), options_.write_timeout_us);
-        if (w < 0) handle_lost_port();
+        if (w < 0) hand_over_lost_port();
         sent = w == static_cast<long>(tx_len_);
         // The replies, within the tick's budget.
         const auto t0 = Clock::now();

@@ -19,17 +19,24 @@
 //     tick report true, so a steady ~1 ms USB latency does not freeze the pose;
 //   - a reply that would move a string faster than max_count_step counts per tick is taken
 //     for a false header (no checksum on this line) and skipped byte by byte;
-//   - when the port goes away (unplugged), every reconnect_interval_ms it is reopened and the
-//     lengths renegotiated, without leaving the loop; exchange() reports false meanwhile.
-// Nothing in exchange() allocates, locks or logs. One thread owns a SpidarUart.
+//   - when the port goes away (unplugged), the loop hands it to the driver's reopener thread,
+//     which closes it, tries to reopen it every reconnect_interval_ms and renegotiates the
+//     lengths on the new line; exchange() reports false and sends nothing meanwhile (no
+//     device: SpidarDevice holds the pose and its output is void until recalibrate()), and
+//     takes the port back, ready, at the first tick after the reopener has finished.
+// Nothing in exchange() allocates, locks, logs, opens or configures a port: the hand-over is
+// one atomic word each way (lost, ready), and a wake-up of the reopener when the port is lost.
+// One thread owns a SpidarUart and calls exchange(); the reopener is internal to it.
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "haptics/devices/spidar/uart/serial_port.hpp"
@@ -72,7 +79,9 @@ struct SpidarUartOptions {
     long write_timeout_us = 100;     ///< longest wait for room in the output buffer, [0, 100000]
     long probe_timeout_us = 50000;   ///< per board id during enumeration (not in the loop); a
                                      ///< board answers at once, so only absent ids cost this
-    int reconnect_interval_ms = 100;  ///< between reopen attempts while the port is gone, >= 0
+    /// Between reopen attempts while the port is gone (ms), in [0, 3600000]; the first attempt
+    /// waits this long after the loss too. 0 retries at once, yet at most once a millisecond.
+    int reconnect_interval_ms = 100;
     int max_count_step = 1024;       ///< plausible counts per tick per motor (23 m/s of string),
                                      ///< in [1, 32768]
     /// When set, SET_PARAM writes this encoder mask (bit i: motor i counts a quadrature
@@ -89,6 +98,10 @@ public:
     /// opened, no board answers (and what was tried), a board's model is unsupported, or the
     /// first reply does not come.
     explicit SpidarUart(SpidarUartOptions options);
+    /// Stops and joins the reopener (within about 10 ms, or one reopen attempt in progress).
+    ~SpidarUart() override;
+    SpidarUart(const SpidarUart&) = delete;
+    SpidarUart& operator=(const SpidarUart&) = delete;
 
     int motor_count() const override { return motor_count_; }
     bool exchange(std::span<const double> motor_volts, std::span<std::int32_t> counts) override;
@@ -98,8 +111,11 @@ public:
     const std::vector<SpidarBoardInfo>& boards() const { return boards_; }
     /// Whether the port is open now (false between an unplug and a successful reopen).
     bool connected() const { return port_.is_open(); }
-    /// errno of the last failed reopen (0 when none failed).
-    int last_reopen_error() const { return last_reopen_error_; }
+    /// errno of the last failed reopen (0 when none failed, or since one succeeded); written by
+    /// the reopener thread, readable from any thread.
+    int last_reopen_error() const { return last_reopen_error_.load(std::memory_order_relaxed); }
+    /// Reopen attempts the reopener has made (any thread).
+    std::uint64_t reopen_attempts() const { return reopen_attempts_.load(std::memory_order_relaxed); }
 
     /// SDEC digits for a motor voltage: trunc(V x 4096/3.3), clamped to +-1024; NaN gives 0.
     static std::int16_t volts_to_digits(double volts);
@@ -112,16 +128,32 @@ private:
     };
     static constexpr int kMaxChannels = uart::ReplyReader::kMaxChannels;
 
-    void negotiate_lengths();
-    void write_encoder_mask();
+    /// Who holds `spare_`, and what it holds. The loop owns port_ always, and spare_ in kOpen
+    /// and kReady; the reopener owns spare_ in kLost. Each transition publishes (release).
+    enum Link : int {
+        kOpen = 0,      ///< port_ is the line; spare_ empty; the reopener sleeps
+        kLost = 1,      ///< spare_ holds the lost port: the reopener closes it and reopens into it
+        kReady = 2,     ///< spare_ is open and negotiated: the loop swaps it in at its next tick
+        kStopping = 3,  ///< the destructor: the reopener returns
+    };
+
+    void negotiate_lengths(SerialPort& port) const;
+    void write_encoder_mask(SerialPort& port) const;
     void build_current_packets(std::span<const double> motor_volts);
     long pump(long timeout_us);  // reads what arrives within timeout_us into the reader: bytes read
     void drain_previous_tick();
-    void handle_lost_port();
-    void try_reconnect();
+    void hand_over_lost_port();
+    void take_reopened_port();
+    void run_reopener();
+    bool reopen_into_spare();
+    bool sleep_unless_stopping(std::chrono::milliseconds duration) const;
 
     SpidarUartOptions options_;
     SerialPort port_;
+    SerialPort spare_;  // see Link
+    std::atomic<int> link_{kOpen};
+    std::atomic<int> last_reopen_error_{0};
+    std::atomic<std::uint64_t> reopen_attempts_{0};
     std::vector<SpidarBoardInfo> boards_;
     std::array<Board, uart::kMaxBoards> board_{};
     int board_count_ = 0;
@@ -130,9 +162,8 @@ private:
     std::array<std::uint8_t, 1024> tx_{};
     std::size_t tx_len_ = 0;
     SpidarIoStats stats_;
-    std::chrono::steady_clock::time_point last_reopen_{};
-    int last_reopen_error_ = 0;
     std::string description_;
+    std::thread reopener_;  // last: started when every other member is set
 };
 
 }  // namespace oph::haptics
