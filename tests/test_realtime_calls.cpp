@@ -1,4 +1,4 @@
-// Nothing locks and nothing writes to a file or stream inside a haptic tick or a physics
+// Nothing locks, writes to a file or stream, or opens or closes one inside a haptic tick or a physics
 // step (docs/architecture.md: "nothing allocates, locks or logs"). The lock and write
 // counters of tests/rt_probe.hpp run on the measuring thread, so the ticks and steps are
 // driven in lockstep on this thread, as NoAllocation.* drives them. Under a sanitizer the
@@ -68,6 +68,7 @@ TEST(RealtimeCalls, HapticTicksAndPhysicsStepsLockNothingAndWriteNothing) {
         const test::RtCounts c = measure_pressing(session, in_contact);
         EXPECT_EQ(c.locks, 0) << to_string(kind);
         EXPECT_EQ(c.writes, 0) << to_string(kind);
+        EXPECT_EQ(c.port_calls, 0) << to_string(kind);
         EXPECT_EQ(c.allocations, 0) << to_string(kind);
         EXPECT_GT(in_contact, 100) << to_string(kind) << ": the ticks must have been in contact";
     }
@@ -89,6 +90,7 @@ TEST(RealtimeCalls, SpidarTicksLockNothingAndWriteNothing) {
     const test::RtCounts c = measure_pressing(session, in_contact);
     EXPECT_EQ(c.locks, 0);
     EXPECT_EQ(c.writes, 0);
+    EXPECT_EQ(c.port_calls, 0);
     EXPECT_EQ(c.allocations, 0);
     EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
 }
@@ -111,6 +113,7 @@ TEST(RealtimeCalls, StepAndBlendLockNothingAndWriteNothing) {
     });
     EXPECT_EQ(c.locks, 0);
     EXPECT_EQ(c.writes, 0);
+    EXPECT_EQ(c.port_calls, 0);
     EXPECT_EQ(c.allocations, 0);
 }
 
