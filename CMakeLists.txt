@@ -115,8 +115,12 @@ oph_module(oph_spidar_uart haptics/devices/spidar/uart DEPS oph_spidar)
 oph_module(oph_device_registry haptics/devices/registry DEPS oph_devices PRIVATE_DEPS oph_spidar oph_spidar_uart)
 oph_module(oph_session haptics/session DEPS oph_proxy oph_coupling oph_devices oph_rt)
 oph_module(oph_haptic_scene haptics/scene DEPS oph_coupling oph_device_registry)
+# the tick log: the ring-fed writer thread, the reader, the replay device (docs/recording.md)
+find_package(nlohmann_json 3 REQUIRED)
+oph_module(oph_record haptics/record DEPS oph_session oph_rt PRIVATE_DEPS nlohmann_json::nlohmann_json)
 add_library(oph_haptics INTERFACE)  # what a program of the app layer links
-target_link_libraries(oph_haptics INTERFACE oph_session oph_haptic_scene oph_device_registry oph_spidar oph_spidar_uart)
+target_link_libraries(oph_haptics INTERFACE oph_session oph_haptic_scene oph_device_registry oph_spidar oph_spidar_uart
+  oph_record)
 
 # app: libraries, then the two programs
 oph_module(oph_report app/report)
@@ -151,7 +155,6 @@ target_link_libraries(oph_snapshot PUBLIC oph_shell PkgConfig::OPH_OSMESA)
 # op-haptics-cli: everything without a window (links libOSMesa, never libGL)
 # both programs parse their command line with CLI11; the commands' JSON is nlohmann-json's
 find_package(CLI11 CONFIG REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
 oph_module(oph_cli app/cli HEADERS_ONLY)
 file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
 add_executable(op-haptics-cli ${OPH_CLI_SOURCES})

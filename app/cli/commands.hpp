@@ -28,6 +28,9 @@ void add_study(CLI::App& app, int& status);
 /// `hardcases`: run the hard-case catalogue and print its table (--json: one object).
 void add_hardcases(CLI::App& app, int& status);
 
+/// `replay LOG.csv`: re-run a recorded session from its tick log and compare the forces.
+void add_replay(CLI::App& app, int& status);
+
 /// `device list`: SPIDAR-G6 motor boards on serial ports.
 void add_device(CLI::App& app, int& status);
 

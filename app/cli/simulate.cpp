@@ -22,6 +22,7 @@
 #include "app/cli/options.hpp"
 #include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/devices/spidar/spidar_device.hpp"
+#include "haptics/record/tick_log_writer.hpp"
 #include "haptics/rt/stats.hpp"
 #include "haptics/session/metrics.hpp"
 #include "haptics/session/session.hpp"
@@ -44,6 +45,7 @@ struct SimulateOptions {
     std::optional<long long> k_f;              ///< N/m; default the scene's
     std::optional<double> k_c;                 ///< default the scene's
     long long depth_mm = 5;
+    std::optional<std::string> record;         ///< tick log CSV; default the scene's [record] csv
 };
 
 const char* kSimulateAbout =
@@ -73,7 +75,8 @@ const char* kSimulateAbout =
     "  spidar_pose_not_converged, and the safety counters spidar_pose_non_finite,\n"
     "  spidar_nan_guard_events, spidar_force_clamped_ticks, spidar_rate_limited_ticks,\n"
     "  spidar_slack_events, spidar_dropped_replies, spidar_resyncs, spidar_reconnects,\n"
-    "  spidar_needs_calibration (any event is also a warning on stderr). A number that is not\n"
+    "  spidar_needs_calibration (any event is also a warning on stderr); with --record (or the\n"
+    "  scene's [record] csv) also record_path, record_rows, record_dropped_ticks. A number that is not\n"
     "  finite is written as null. Percentiles interpolate between the closest ranks\n"
     "  (haptics/rt/stats.hpp; docs/app.md).\n"
     "\n"
@@ -120,6 +123,11 @@ void add_options(CLI::App& s, SimulateOptions& o) {
                "run the haptic loop and the physics on their own threads in real\n"
                "time (paced at 1 kHz and the physics rate) instead of lockstep, and\n"
                "report the haptic period p50/p99/max and overruns");
+    s.add_option("--record", o.record,
+                 "write every haptic tick (at the scene's [record] rate_hz) to this CSV,\n"
+                 "with a JSON sidecar beside it (docs/recording.md); 'op-haptics-cli\n"
+                 "replay FILE' re-runs it. Default: the scene's [record] csv")
+        ->type_name("FILE.csv");
     s.add_flag("--json", o.json, "one JSON object on stdout, the text on stderr (fields below)");
 }
 
@@ -131,6 +139,8 @@ struct SimulatePlan {
     bool haptic = false;
     CouplingDesc coupling;
     PressPlan press;
+    std::string record_path;  ///< "" = no tick log
+    std::string device_kind;  ///< for the log's sidecar
 };
 
 CouplingDesc coupling_of(const SimulateOptions& o, const haptics::HapticScene& scene, bool haptic) {
@@ -152,17 +162,18 @@ SimulatePlan plan_run(const SimulateOptions& o) {
                          "' needs a window or hardware; give --trajectory press|FILE to run it headless");
     p.coupling = coupling_of(o, p.scene, p.haptic);
     p.press.depth_m = 1e-3 * static_cast<double>(o.depth_mm);
+    p.record_path = o.record.value_or(p.scene.record.csv_path);
+    if (!p.record_path.empty() && !p.haptic)
+        throw UsageError("--record '" + p.record_path + "': a tick log needs the haptic loop: give --trajectory press|FILE");
+    p.device_kind = o.device.value_or(p.scene.device.none() ? "trajectory" : p.scene.device.kind);
     return p;
 }
 
 // ---- the device -----------------------------------------------------------------------------
 
 // --device, else the kind the scene names, else the trajectory played exactly
-std::unique_ptr<haptics::Device> build_device(const SimulateOptions& o, const haptics::HapticScene& scene,
-                                              const Trajectory& path) {
-    std::string kind = scene.device.none() ? "trajectory" : scene.device.kind;
-    if (o.device) kind = *o.device;
-    return make_device(kind, path, scene.device);
+std::unique_ptr<haptics::Device> build_device(const SimulatePlan& p, const Trajectory& path) {
+    return make_device(p.device_kind, path, p.scene.device);
 }
 
 haptics::SessionSettings session_settings(const SimulatePlan& p) {
@@ -177,6 +188,51 @@ haptics::RunMetrics measure(const std::vector<haptics::TickRecord>& ticks, const
                                 press_hold_end(p.press));
 }
 
+// ---- the tick log ---------------------------------------------------------------------------
+
+// A writer for the plan's log, or none; opened before the run, so an unwritable path fails
+// before the first tick
+std::unique_ptr<haptics::TickLogWriter> open_tick_log(const SimulatePlan& p, const haptics::SessionSettings& ss,
+                                                      const haptics::DeviceSample& first,
+                                                      const haptics::DeviceCapabilities& device, bool lockstep) {
+    if (p.record_path.empty()) return nullptr;
+    haptics::TickLogMeta meta = haptics::tick_log_meta_of(ss, first, device);
+    meta.scene = p.scene.source_path;
+    meta.scene_hash = haptics::file_hash(p.scene.source_path);
+    meta.device = p.device_kind;
+    meta.mode = lockstep ? "lockstep" : "realtime";
+    meta.rate_hz = std::min(p.scene.record.rate_hz, ss.haptic_rate_hz);
+    // lockstep waits for the writer rather than lose a row; a real-time loop never waits
+    return std::make_unique<haptics::TickLogWriter>(p.record_path, meta, lockstep);
+}
+
+struct RecordFigures {
+    bool written = false;
+    haptics::TickLogSummary summary;
+};
+
+RecordFigures close_tick_log(std::unique_ptr<haptics::TickLogWriter>& log) {
+    RecordFigures r;
+    if (!log) return r;
+    r.summary = log->close();
+    r.written = true;
+    return r;
+}
+
+void print_record_line(std::FILE* out, const RecordFigures& r) {
+    if (!r.written) return;
+    std::fprintf(out, "tick log %s: %llu rows, %llu ticks dropped (ring full); sidecar %s\n", r.summary.csv_path.c_str(),
+                 static_cast<unsigned long long>(r.summary.rows),
+                 static_cast<unsigned long long>(r.summary.dropped_ticks), r.summary.sidecar_path.c_str());
+}
+
+void add_record_json(Json& j, const RecordFigures& r) {
+    if (!r.written) return;
+    j["record_path"] = r.summary.csv_path;
+    j["record_rows"] = r.summary.rows;
+    j["record_dropped_ticks"] = r.summary.dropped_ticks;
+}
+
 // ---- the runs -------------------------------------------------------------------------------
 
 struct RunFigures {
@@ -186,6 +242,7 @@ struct RunFigures {
     haptics::RunMetrics metrics;
     long long guard_restores = 0;     ///< physics steps the session's guard undid (diverged)
     double max_disp = 0.0;            ///< largest displacement from rest over the run (m)
+    RecordFigures record;
 };
 
 // No device: steps and blends, each timed.
@@ -212,6 +269,8 @@ RunFigures run_offline(World& world, long long steps) {
 RunFigures run_lockstep(World& world, haptics::Device& device, const SimulatePlan& p, const Trajectory& path,
                         std::optional<long long> steps) {
     haptics::HapticSession session(world, device, session_settings(p));
+    auto log = open_tick_log(p, session.settings(), session.first_reading(), device.capabilities(), true);
+    session.set_tick_sink(log.get());
     const double dt = world.objects.front().model.solver.dt_s;
     const double seconds = steps ? static_cast<double>(*steps) * dt : path.time_s.back() + 0.2;
     std::vector<haptics::TickRecord> ticks;
@@ -235,6 +294,8 @@ RunFigures run_lockstep(World& world, haptics::Device& device, const SimulatePla
     }
     for (const auto& t : ticks) f.tick_us.push_back(t.compute_us);
     f.metrics = measure(ticks, p);
+    session.set_tick_sink(nullptr);
+    f.record = close_tick_log(log);
     return f;
 }
 
@@ -244,6 +305,7 @@ struct RealtimeFigures {
     haptics::TimingStats haptic, physics;
     std::vector<double> tick_us;      ///< compute time of each recorded tick
     haptics::RunMetrics metrics;
+    RecordFigures record;
 };
 
 // The haptic and physics threads in real time, for the trajectory and 0.2 s more.
@@ -252,10 +314,13 @@ RealtimeFigures run_realtime(World& world, haptics::Device& device, const Simula
     haptics::ThreadedSession rt(world, device, ss);
     const double run_s = path.time_s.back() + 0.2;
     rt.record_ticks(static_cast<std::size_t>(std::ceil(1.5 * run_s * ss.haptic_rate_hz)) + 64);
+    auto log = open_tick_log(p, ss, rt.first_reading(), device.capabilities(), false);
+    rt.set_tick_sink(log.get());
     rt.start();
     std::this_thread::sleep_for(std::chrono::duration<double>(run_s));
     rt.stop();
     RealtimeFigures f;
+    f.record = close_tick_log(log);
     const std::vector<haptics::TickRecord> recorded = rt.recorded_ticks();
     for (const auto& r : recorded) f.tick_us.push_back(r.compute_us);
     f.metrics = measure(recorded, p);  // the device's clock starts at the first tick: the press's phases are on it
@@ -437,8 +502,10 @@ int realtime_command(const SimulateOptions& o, const SimulatePlan& p, World& wor
                              "scheduling: %s\n", f.realtime.message.c_str());
     if (spidar) print_spidar_line(text, *spidar);
     print_realtime_report(text, p, f);
+    print_record_line(text, f.record);
     if (o.json) {
         Json j = realtime_json(p, f);
+        add_record_json(j, f.record);
         if (spidar) add_spidar_json(j, *spidar);
         print_json(j);
     }
@@ -455,7 +522,7 @@ int run_simulate(const SimulateOptions& o) {
         f = run_offline(world, o.steps.value_or(1000));
     } else {
         const Trajectory path = resolve_trajectory(p.trajectory, world.objects.front().model, p.press);
-        device = build_device(o, p.scene, path);
+        device = build_device(p, path);
         if (o.realtime) return realtime_command(o, p, world, *device, path);
         f = run_lockstep(world, *device, p, path, o.steps);
     }
@@ -466,8 +533,10 @@ int run_simulate(const SimulateOptions& o) {
     print_report(text, p, world, f);
     if (spidar) print_spidar_line(text, *spidar);
     print_totals(text, t);
+    print_record_line(text, f.record);
     if (o.json) {
         Json j = report_json(p, world, f, t);
+        add_record_json(j, f.record);
         if (spidar) add_spidar_json(j, *spidar);
         print_json(j);
     }

@@ -96,7 +96,7 @@ HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings
       watchdog_(watchdog_for(model), 0.0),
       passivity_(settings.passivity),
       last_step_(first_surface.step) {
-    const DeviceSample first = device_.read(0.0);
+    const DeviceSample first = first_reading_ = device_.read(0.0);
     if (!first.position_m.allFinite())  // nothing to hold yet: refuse to start rather than spread a NaN
         throw std::invalid_argument("session: the first reading of device '" + device_.capabilities().name +
                                     "' is not finite");
@@ -173,6 +173,8 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     r.reading_nonfinite = rejected && !s.position_m.allFinite();
     r.passivity_energy_J = passivity_.energy_J();
     r.passivity_damping_Ns_per_m = passivity_.damping_Ns_per_m();
+    r.reading_m = s.position_m;
+    r.reading_valid = s.valid;
     r.contact = msg.contact;
     r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
     if (msg.contact) {
@@ -291,7 +293,9 @@ void HapticSession::set_coupling(const CouplingDesc& coupling) {
 TickRecord HapticSession::tick(double t) {
     time_s_ = t;
     ++ticks_;
-    return haptic_.tick(t, surface_, contact_);
+    const TickRecord r = haptic_.tick(t, surface_, contact_);
+    if (sink_) sink_->on_tick(r);
+    return r;
 }
 
 PhysicsStepReport HapticSession::physics_step() {

@@ -43,6 +43,18 @@ struct TickRecord {
     bool reading_nonfinite = false;   ///< ... because it was not finite (NaN or ±Inf)
     double passivity_energy_J = 0.0;  ///< the passivity observer's E: energy the user put in so far
     double passivity_damping_Ns_per_m = 0.0;  ///< the passivity controller's damper this tick (0: passive)
+    /// The device's reading as read, before the check (device_m is what the tick used): with
+    /// reading_valid, what a replay feeds back to reproduce the run (haptics/record/).
+    Vec3 reading_m = Vec3::Zero();
+    bool reading_valid = true;
+};
+
+/// Receives each tick's record on the ticking thread, right after the tick (a recorder).
+/// Runs inside the 1 kHz loop: must not allocate, lock, log or block.
+class TickSink {
+public:
+    virtual ~TickSink() = default;
+    virtual void on_tick(const TickRecord& record) noexcept = 0;
 };
 
 /// One physics step, timed by phase (the paper's Fig. 8 breakdown).
@@ -105,6 +117,8 @@ public:
     /// One tick at time t against `surface`. Allocates nothing.
     TickRecord tick(double time_s, const SurfaceSnapshot& surface, ContactMessage& out);
     const Proxy& proxy() const { return proxy_; }
+    /// The reading taken when the side was made (time 0), which the first tick moves from.
+    const DeviceSample& first_reading() const { return first_reading_; }
     const Vec3& force_N() const { return force_N_; }
     void set_coupling(const CouplingDesc& coupling);
     /// The physics watchdog: fed whenever the snapshot's step changes; when the physics side
@@ -120,6 +134,7 @@ private:
     bool plausible(const Vec3& p, double t) const;
     const Model& model_;
     Device& device_;
+    DeviceSample first_reading_;
     SessionSettings settings_;
     Proxy proxy_;
     Watchdog watchdog_;
@@ -184,6 +199,7 @@ public:
     double tick_period_s() const { return 1.0 / settings_.haptic_rate_hz; }
     double time_s() const { return time_s_; }
     const Proxy& proxy() const { return haptic_.proxy(); }
+    const DeviceSample& first_reading() const { return haptic_.first_reading(); }
     const Vec3& force_N() const { return haptic_.force_N(); }
     const SessionSettings& settings() const { return settings_; }
     /// The latest tick's contact message (what the next physics step couples to).
@@ -193,6 +209,9 @@ public:
     /// Changes the coupling live (kind, k_f, k_c, ...): validated, wakes the object.
     void set_coupling(const CouplingDesc& coupling);
     WorldObject& object() { return physics_.object(); }
+    /// Every tick from now on is also given to `sink` (nullptr: none). It must outlive the
+    /// session or be unset first.
+    void set_tick_sink(TickSink* sink) { sink_ = sink; }
 
 private:
     SessionSettings settings_;
@@ -204,6 +223,7 @@ private:
     long steps_ = 0;                  ///< physics steps run so far
     double time_s_ = 0.0;
     long ticks_ = 0;
+    TickSink* sink_ = nullptr;
 };
 
 /// Ticks per physics step for a world object and a haptic rate, rounded to a whole number

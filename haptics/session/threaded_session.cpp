@@ -67,6 +67,11 @@ void ThreadedSession::record_ticks(std::size_t capacity) {
     recorded_count_.store(0, std::memory_order_relaxed);
 }
 
+void ThreadedSession::set_tick_sink(TickSink* sink) {
+    if (running_) throw ModelError("session: set_tick_sink() must come before start()");
+    sink_ = sink;
+}
+
 std::vector<TickRecord> ThreadedSession::recorded_ticks() const {
     const std::size_t n = recorded_count_.load(std::memory_order_acquire);
     return std::vector<TickRecord>(recorded_.begin(), recorded_.begin() + static_cast<std::ptrdiff_t>(n));
@@ -93,6 +98,7 @@ void ThreadedSession::start() {
                     recorded_[n] = r;
                     recorded_count_.store(n + 1, std::memory_order_release);
                 }
+                if (sink_) sink_->on_tick(r);
                 haptic_ticks_.fetch_add(1, std::memory_order_relaxed);
             },
             stop_);

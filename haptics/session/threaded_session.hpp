@@ -53,6 +53,11 @@ public:
     void record_ticks(std::size_t capacity);
     /// After stop(): the ticks kept, in order.
     std::vector<TickRecord> recorded_ticks() const;
+    /// Before start(): the haptic thread gives every tick to `sink` (a recorder's ring), which
+    /// must outlive the run (stop() first).
+    void set_tick_sink(TickSink* sink);
+    /// The device reading the haptic side started from (a recorder's sidecar keeps it).
+    const DeviceSample& first_reading() const { return haptic_->first_reading(); }
     /// Changes the coupling live (kind, k_f, k_c, proxy options) from one control thread:
     /// validated here, then picked up by each loop at its next tick through a triple buffer.
     void set_coupling(const CouplingDesc& coupling);
@@ -92,6 +97,7 @@ private:
     std::atomic<long> haptic_ticks_{0};
     std::vector<TickRecord> recorded_;             ///< sized by record_ticks(), haptic thread writes
     std::atomic<std::size_t> recorded_count_{0};
+    TickSink* sink_ = nullptr;                     ///< set before start(), read by the haptic thread
     std::atomic<long> physics_steps_{0};
     std::thread haptic_thread_;
     std::thread physics_thread_;
