@@ -212,6 +212,10 @@ if(OPH_BUILD_TESTS)
   set(OPH_TIMING_TESTS
     # replies 0.8 and 1.2 ms late against the 600 us budget of a 1 kHz loop, counted per tick
     SpidarUart.ASteadyLateReplyKeepsTheCountsUpdating
+    # dents and forces after 300-500 ms windows of wall time: with the sanitizer's slowdown
+    # on a loaded machine the 100 Hz physics thread falls behind and the soft model's dent
+    # has not grown yet (seen under ASan: 5.0 mm where 9.8 mm is reached in real time)
+    AppLoop.ThreadedLiveChangesReachTheRunningThreads
   )
   list(JOIN OPH_TIMING_TESTS ":" oph_timing_filter)
   gtest_discover_tests(oph_tests TEST_FILTER "-${oph_timing_filter}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -69,6 +69,8 @@ TickLogWriter::TickLogWriter(std::string csv_path, TickLogMeta meta, bool lossle
         throw std::runtime_error("cannot write tick log '" + csv_path_ + "': " + e);
     }
     writer_ = std::thread([this] { run_writer(); });
+    // the thread's start-up (which allocates) is over before the first tick
+    while (!writer_running_.load(std::memory_order_acquire)) std::this_thread::yield();
 }
 
 TickLogWriter::~TickLogWriter() {
@@ -113,6 +115,7 @@ std::size_t TickLogWriter::drain() {
 }
 
 void TickLogWriter::run_writer() {
+    writer_running_.store(true, std::memory_order_release);
     auto last_flush = std::chrono::steady_clock::now();
     while (!stop_.load(std::memory_order_acquire)) {
         drain();

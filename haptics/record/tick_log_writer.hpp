@@ -80,6 +80,7 @@ private:
     std::uint64_t rows_ = 0;                     // writer thread
     std::string error_;                          // writer thread until joined
     std::atomic<bool> stop_{false};
+    std::atomic<bool> writer_running_{false};  // the constructor waits for it
     bool closed_ = false;
     std::thread writer_;
 };

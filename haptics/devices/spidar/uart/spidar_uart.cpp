@@ -183,6 +183,9 @@ SpidarUart::SpidarUart(SpidarUartOptions options) : options_(std::move(options))
     description_ += "; " + std::to_string(motor_count_) + " motors in all, reply timeout " +
                     std::to_string(options_.reply_timeout_us) + " us";
     reopener_ = std::thread([this] { run_reopener(); });
+    // Wait until the thread runs: its start-up (the C library's and a sanitizer's bookkeeping,
+    // which allocate) is over before the first exchange, never inside the loop's time.
+    while (!reopener_running_.load(std::memory_order_acquire)) std::this_thread::yield();
 }
 
 SpidarUart::~SpidarUart() {
@@ -270,6 +273,7 @@ void SpidarUart::take_reopened_port() {
 
 void SpidarUart::run_reopener() {
     const auto interval = std::chrono::milliseconds(std::max(options_.reconnect_interval_ms, 1));
+    reopener_running_.store(true, std::memory_order_release);
     for (;;) {
         const int link = link_.load(std::memory_order_acquire);
         if (link == kStopping) return;

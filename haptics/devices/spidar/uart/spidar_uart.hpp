@@ -154,6 +154,7 @@ private:
     std::atomic<int> link_{kOpen};
     std::atomic<int> last_reopen_error_{0};
     std::atomic<std::uint64_t> reopen_attempts_{0};
+    std::atomic<bool> reopener_running_{false};  // the constructor waits for it
     std::vector<SpidarBoardInfo> boards_;
     std::array<Board, uart::kMaxBoards> board_{};
     int board_count_ = 0;
