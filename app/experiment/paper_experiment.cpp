@@ -9,7 +9,7 @@
 
 namespace oph::haptics {
 
-PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec) {
+PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec, const PressObserver& after_step) {
     haptics::HapticScene s = scene;
     for (ObjectDesc& o : s.objects) o.solver.stiffness = spec.stiffness;
     World world = make_haptic_world(s, true);
@@ -31,7 +31,18 @@ PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec) {
     const PressTiming& t = spec.timing;
     run.hold_start_s = t.approach_s + t.press_s;
     run.hold_end_s = run.hold_start_s + t.hold_s;
-    session.run_lockstep(run.hold_end_s + t.release_s + 0.2, &run.records);
+    // one physics step's ticks at a time (the same ticks and steps as one call: the session
+    // counts both), so the observer sees each step
+    const long ticks = std::lround((run.hold_end_s + t.release_s + 0.2) * ss.haptic_rate_hz);
+    const long per_step = session.ticks_per_step();
+    run.records.reserve(static_cast<std::size_t>(ticks));
+    run.steps.reserve(static_cast<std::size_t>(ticks / per_step + 1));
+    for (long done = 0; done < ticks; done += per_step) {
+        const long n = std::min(per_step, ticks - done);
+        const std::size_t before = run.steps.size();
+        session.run_lockstep(static_cast<double>(n) * session.tick_period_s(), &run.records, &run.steps);
+        if (after_step && run.steps.size() > before) after_step(session.object(), run.records.back());
+    }
     run.metrics = measure_run(run.records, Vec3::UnitY(), ss.coupling.proxy_radius_m, run.hold_start_s, run.hold_end_s);
     // the surface under the proxy: its rest height is the top (the proxy rests radius +
     // skin above it); average over the second half of the hold

@@ -3,6 +3,7 @@
 // against k_f, and the two stability tests. Plots and files are the CLI's business.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,13 +29,20 @@ struct PressSpec {
 struct PressRun {
     PressSpec spec;
     std::vector<TickRecord> records;  ///< every haptic tick
+    std::vector<PhysicsStepReport> steps;  ///< every physics step (its Deform, Blend, refit times)
     RunMetrics metrics;
     double surface_depth_m = 0.0;     ///< how far the touched surface went down in the hold
     double hold_start_s = 0.0, hold_end_s = 0.0;
 };
 
-/// One press of `scene`'s first object (the paper box) with the device playing the press.
-PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec);
+/// Called after each physics step of a press with the touched object (its state and blended
+/// surface just after the step) and the tick that preceded the step.
+using PressObserver = std::function<void(const WorldObject& object, const TickRecord& tick)>;
+
+/// One press of `scene`'s first object (the paper box) with the device playing the press,
+/// in lockstep; `after_step`, when given, sees every physics step (the run is the same with
+/// or without it).
+PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec, const PressObserver& after_step = {});
 
 /// The static equilibrium of a press: the device held at spec.depth_m below the top until
 /// nothing moves. It is the fixed point x* = Step(x*) of a physics step with zero velocity,
