@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 
 namespace oph::cli {
@@ -102,6 +103,22 @@ CLI::Validator rewritten_by(std::function<std::string(const std::string&)> rewri
             return std::string{};
         },
         description);
+}
+
+std::filesystem::path writable_dir(const std::string& dir) {
+    namespace fs = std::filesystem;
+    if (dir.empty()) throw UsageError("--out '': needs a directory");
+    std::error_code ec;
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw UsageError("--out " + dir + ": not a directory");
+    fs::create_directories(dir, ec);
+    if (ec) throw UsageError("--out " + dir + ": cannot create the directory (" + ec.message() + ")");
+    const fs::path probe = fs::path(dir) / ".oph-write-probe";
+    {
+        std::ofstream f(probe);
+        if (!(f << "probe\n")) throw UsageError("--out " + dir + ": cannot write there");
+    }
+    fs::remove(probe, ec);
+    return dir;
 }
 
 std::string selected_command(const CLI::App& top) {

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -28,6 +29,11 @@ CLI::Validator accepted_by(std::function<void(const std::string&)> parse, const 
 
 /// A transform: the value becomes `rewrite(value)`; a UsageError from it is the error.
 CLI::Validator rewritten_by(std::function<std::string(const std::string&)> rewrite, const std::string& description);
+
+/// --out DIR for a command's files: created if missing and proven writable (a probe file
+/// made and removed) before the command runs, so a bad directory is a UsageError naming
+/// --out ("--out DIR: cannot write there"), not a lost run.
+std::filesystem::path writable_dir(const std::string& dir);
 
 /// The names of the (sub)commands the parse selected below `top`: "simulate", "device list".
 std::string selected_command(const CLI::App& top);

@@ -42,24 +42,6 @@ void progress_bar(int done, int total, const std::string& what) {
     std::fflush(stderr);
 }
 
-// --out: created if missing, and proven writable (a probe file made and removed) before
-// the sweep, so a bad directory is a usage error naming --out, not a lost run.
-fs::path writable_dir(const std::string& dir) {
-    if (dir.empty()) throw UsageError("--out '': needs a directory");
-    std::error_code ec;
-    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw UsageError("--out " + dir + ": not a directory");
-    fs::create_directories(dir, ec);
-    if (ec) throw UsageError("--out " + dir + ": cannot create the directory (" + ec.message() + ")");
-    const fs::path probe = fs::path(dir) / ".study-write-probe";
-    {
-        std::ofstream f(probe);
-        if (!(f << "probe\n")) throw UsageError("--out " + dir + ": cannot write there");
-    }
-    fs::remove(probe, ec);
-    return dir;
-}
-
-
 const char* kStudyAbout =
     "What accuracy costs in time. On each scenario (paper-box-press, bunny-poke, bar-sag;\n"
     "default all three; the scene names paper-box, bunny also work), sweeps n_s = 1..64,\n"
