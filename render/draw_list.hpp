@@ -34,6 +34,9 @@ struct ShowFlags {
     bool device = true;      ///< the device end-point u
     bool force = true;       ///< the rendered force as an arrow at the proxy
     bool strings = true;     ///< SPIDAR strings (when the device has them)
+    /// The coupling spring k_f from the device end-point u to the proxy l, as a coil drawn
+    /// over everything (u is inside the object while it presses), with u marked at its end.
+    bool spring = false;
 };
 
 struct DrawList {
@@ -41,6 +44,10 @@ struct DrawList {
     std::vector<float> surface_positions_m;
     std::vector<float> surface_normals;
     std::vector<std::uint32_t> surface_triangles;
+    /// Per-vertex colours, rgb in [0, 1] (3 per vertex, as many vertices as the positions):
+    /// the surface lit in these instead of its one colour (a field on it, a displacement).
+    /// Empty: the one colour.
+    std::vector<float> surface_colors;
     std::vector<Ellipsoid> particles;
     std::vector<Segment> group_links;
     std::vector<Segment> strings;  ///< SPIDAR strings, motor eyelet -> grip attachment

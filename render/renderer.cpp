@@ -1,5 +1,6 @@
 #include "render/renderer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -30,23 +31,57 @@ void main() {
 )";
 
 // Blinn-Phong with a fixed key light from above and a head light; two-sided, so the inside
-// of a dent or a translucent surface's far side is lit too.
-const char* kLitFragment = R"(#version 330 core
-in vec3 v_normal;
-in vec3 v_world;
-uniform vec3 u_eye;
-uniform vec4 u_color;
-out vec4 o_color;
-void main() {
-    vec3 n = normalize(v_normal);
-    vec3 v = normalize(u_eye - v_world);
+// of a dent or a translucent surface's far side is lit too. Shared by both lit programs.
+const char* kShade = R"(
+vec4 shade(vec3 base, float alpha, vec3 normal, vec3 world, vec3 eye) {
+    vec3 n = normalize(normal);
+    vec3 v = normalize(eye - world);
     if (dot(n, v) < 0.0) n = -n;
     vec3 key = normalize(vec3(0.35, 1.0, 0.45));
     vec3 h = normalize(key + v);
     float diffuse = 0.55 * max(dot(n, key), 0.0) + 0.35 * max(dot(n, v), 0.0);
     float specular = 0.22 * pow(max(dot(n, h), 0.0), 48.0);
-    o_color = vec4(u_color.rgb * (0.18 + diffuse) + vec3(specular), u_color.a);
+    return vec4(base * (0.18 + diffuse) + vec3(specular), alpha);
 }
+)";
+
+// one colour for the whole mesh
+const std::string kLitFragment = std::string(R"(#version 330 core
+in vec3 v_normal;
+in vec3 v_world;
+uniform vec3 u_eye;
+uniform vec4 u_color;
+out vec4 o_color;
+)") + kShade + R"(
+void main() { o_color = shade(u_color.rgb, u_color.a, v_normal, v_world, u_eye); }
+)";
+
+// a colour per vertex (the surface coloured by a field), the alpha from u_color
+const char* kColoredVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_color;
+uniform mat4 u_view_projection;
+out vec3 v_normal;
+out vec3 v_world;
+out vec3 v_color;
+void main() {
+    v_world = a_position;
+    v_normal = a_normal;
+    v_color = a_color;
+    gl_Position = u_view_projection * vec4(a_position, 1.0);
+}
+)";
+
+const std::string kColoredFragment = std::string(R"(#version 330 core
+in vec3 v_normal;
+in vec3 v_world;
+in vec3 v_color;
+uniform vec3 u_eye;
+uniform vec4 u_color;
+out vec4 o_color;
+)") + kShade + R"(
+void main() { o_color = shade(v_color, u_color.a, v_normal, v_world, u_eye); }
 )";
 
 const char* kLineVertex = R"(#version 330 core
@@ -157,13 +192,17 @@ void set_color(int location, const float rgba[4]) { glUniform4f(location, rgba[0
 }  // namespace
 
 Renderer::Renderer() {
-    lit_program_ = link(kLitVertex, kLitFragment, "lit");
+    lit_program_ = link(kLitVertex, kLitFragment.c_str(), "lit");
+    colored_program_ = link(kColoredVertex, kColoredFragment.c_str(), "colored");
     line_program_ = link(kLineVertex, kLineFragment, "line");
     lit_view_projection_ = glGetUniformLocation(lit_program_, "u_view_projection");
     lit_model_ = glGetUniformLocation(lit_program_, "u_model");
     lit_normal_ = glGetUniformLocation(lit_program_, "u_normal_matrix");
     lit_eye_ = glGetUniformLocation(lit_program_, "u_eye");
     lit_color_ = glGetUniformLocation(lit_program_, "u_color");
+    colored_view_projection_ = glGetUniformLocation(colored_program_, "u_view_projection");
+    colored_eye_ = glGetUniformLocation(colored_program_, "u_eye");
+    colored_color_ = glGetUniformLocation(colored_program_, "u_color");
     line_view_projection_ = glGetUniformLocation(line_program_, "u_view_projection");
     line_color_ = glGetUniformLocation(line_program_, "u_color");
 
@@ -201,6 +240,9 @@ Renderer::Renderer() {
     glBindBuffer(GL_ARRAY_BUFFER, surface_normals_);
     glEnableVertexAttribArray(1);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+    glGenBuffers(1, &surface_colors_);
+    glBindBuffer(GL_ARRAY_BUFFER, surface_colors_);
+    glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, 0, nullptr);  // enabled only while colouring
     glGenBuffers(1, &surface_ebo_);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, surface_ebo_);
 
@@ -219,11 +261,12 @@ Renderer::~Renderer() {
         glDeleteBuffers(1, &m->ebo);
         glDeleteVertexArrays(1, &m->vao);
     }
-    const unsigned buffers[] = {surface_positions_, surface_normals_, surface_ebo_, line_vbo_};
-    glDeleteBuffers(4, buffers);
+    const unsigned buffers[] = {surface_positions_, surface_normals_, surface_colors_, surface_ebo_, line_vbo_};
+    glDeleteBuffers(5, buffers);
     const unsigned arrays[] = {surface_vao_, line_vao_};
     glDeleteVertexArrays(2, arrays);
     glDeleteProgram(lit_program_);
+    glDeleteProgram(colored_program_);
     glDeleteProgram(line_program_);
 }
 
@@ -253,10 +296,58 @@ void Renderer::draw_surface(const DrawList& list, const float rgba[4]) {
                  list.surface_normals.data(), GL_STREAM_DRAW);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(list.surface_triangles.size() * sizeof(std::uint32_t)),
                  list.surface_triangles.data(), GL_STREAM_DRAW);
+    const GLsizei indices = static_cast<GLsizei>(list.surface_triangles.size());
+    if (list.surface_colors.size() == list.surface_positions_m.size()) {
+        glBindBuffer(GL_ARRAY_BUFFER, surface_colors_);
+        glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(list.surface_colors.size() * sizeof(float)),
+                     list.surface_colors.data(), GL_STREAM_DRAW);
+        glEnableVertexAttribArray(2);
+        glUseProgram(colored_program_);
+        set_color(colored_color_, rgba);
+        glDrawElements(GL_TRIANGLES, indices, GL_UNSIGNED_INT, nullptr);
+        glDisableVertexAttribArray(2);
+        glUseProgram(lit_program_);
+        return;
+    }
     glUniformMatrix4fv(lit_model_, 1, GL_FALSE, Eigen::Matrix4f::Identity().eval().data());
     glUniformMatrix3fv(lit_normal_, 1, GL_FALSE, Eigen::Matrix3f::Identity().eval().data());
     set_color(lit_color_, rgba);
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(list.surface_triangles.size()), GL_UNSIGNED_INT, nullptr);
+    glDrawElements(GL_TRIANGLES, indices, GL_UNSIGNED_INT, nullptr);
+}
+
+void Renderer::draw_spring(const DrawList& list, float coil_radius_m, const float rgba[4], const float device_rgba[4]) {
+    // a helix about the axis u -> l: straight leads over the first and last 15 %, kTurns
+    // turns between them
+    static constexpr int kTurns = 6, kPerTurn = 16;
+    static constexpr float kLead = 0.15f;
+    const Eigen::Vector3f u(list.device_m[0], list.device_m[1], list.device_m[2]);
+    const Eigen::Vector3f l(list.proxy_m[0], list.proxy_m[1], list.proxy_m[2]);
+    const Eigen::Vector3f axis = l - u;
+    glDisable(GL_DEPTH_TEST);
+    if (axis.norm() > 1e-7f) {
+        const Eigen::Vector3f z = axis.normalized();
+        const Eigen::Vector3f helper = std::abs(z.y()) < 0.9f ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitX();
+        const Eigen::Vector3f x = helper.cross(z).normalized(), y = z.cross(x);
+        const auto f3 = [](const Eigen::Vector3f& p) { return F3{p.x(), p.y(), p.z()}; };
+        std::vector<Segment> coil;
+        Eigen::Vector3f last = u + kLead * axis;
+        coil.push_back({f3(u), f3(last)});
+        const int n = kTurns * kPerTurn;
+        for (int i = 1; i <= n; ++i) {
+            const float s = static_cast<float>(i) / static_cast<float>(n);
+            const float phase = 6.2831853f * static_cast<float>(kTurns) * s;
+            // the radius grows in over the first and out over the last half turn: no kink
+            const float taper = std::min({1.0f, 2.0f * static_cast<float>(kTurns) * s, 2.0f * static_cast<float>(kTurns) * (1.0f - s)});
+            const Eigen::Vector3f p = u + (kLead + (1.0f - 2.0f * kLead) * s) * axis +
+                                      taper * coil_radius_m * (std::cos(phase) * x + std::sin(phase) * y);
+            coil.push_back({f3(last), f3(p)});
+            last = p;
+        }
+        coil.push_back({f3(last), f3(l)});
+        draw_segments(coil, rgba);
+    }
+    draw_sphere(list.device_m, 0.7f * list.marker_m, device_rgba);
+    glEnable(GL_DEPTH_TEST);
 }
 
 void Renderer::draw_segments(const std::vector<Segment>& segments, const float rgba[4]) {
@@ -293,6 +384,9 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
 
     glUseProgram(line_program_);
     glUniformMatrix4fv(line_view_projection_, 1, GL_FALSE, vp.data());
+    glUseProgram(colored_program_);
+    glUniformMatrix4fv(colored_view_projection_, 1, GL_FALSE, vp.data());
+    glUniform3f(colored_eye_, eye.x(), eye.y(), eye.z());
     glUseProgram(lit_program_);
     glUniformMatrix4fv(lit_view_projection_, 1, GL_FALSE, vp.data());
     glUniform3f(lit_eye_, eye.x(), eye.y(), eye.z());
@@ -365,6 +459,13 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
         glDepthMask(GL_TRUE);
         glDisable(GL_BLEND);
     }
+
+    // the spring over everything, after the surface and the proxy: its coil a few pixels
+    // wide whatever the zoom
+    static constexpr float kSpring[4] = {0.92f, 0.42f, 0.05f, 1.0f};
+    if (show.spring && list.has_proxy && list.has_device)
+        draw_spring(list, std::max(0.5f * list.marker_m, 4.0f * camera.metres_per_pixel(static_cast<float>(height_px))),
+                    kSpring, kDevice);
 
     if (show.surface && see_inside && !list.surface_triangles.empty()) {
         // translucent last, without writing depth, so what is inside shows through

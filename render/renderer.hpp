@@ -1,9 +1,10 @@
 // The OpenGL 3.3 core renderer: draws a DrawList (render/draw_list.hpp) into the bound
 // framebuffer. The same code serves the window (libGL) and the snapshots (libOSMesa).
-//   - the blended surface, smooth shaded (per-vertex normals, Blinn-Phong, two-sided);
-//     translucent when particles or groups are shown so they are visible inside it;
+//   - the blended surface, smooth shaded (per-vertex normals, Blinn-Phong, two-sided), in one
+//     colour or in per-vertex colours (DrawList::surface_colors); translucent when particles
+//     or groups are shown so they are visible inside it;
 //   - particles as ellipsoids, group links as lines, the proxy sphere, the device point,
-//     the force arrow and SPIDAR strings, each behind a ShowFlags toggle.
+//     the force arrow, SPIDAR strings and the coupling spring, each behind a ShowFlags toggle.
 #pragma once
 
 #include <cstdint>
@@ -39,12 +40,14 @@ private:
     void draw_segments(const std::vector<Segment>& segments, const float rgba[4]);
     void draw_surface(const DrawList& list, const float rgba[4]);
     void draw_sphere(const F3& center, float radius_m, const float rgba[4]);
+    void draw_spring(const DrawList& list, float coil_radius_m, const float rgba[4], const float device_rgba[4]);
 
-    unsigned lit_program_ = 0, line_program_ = 0;
+    unsigned lit_program_ = 0, colored_program_ = 0, line_program_ = 0;
+    int colored_view_projection_ = -1, colored_eye_ = -1, colored_color_ = -1;
     int lit_view_projection_ = -1, lit_model_ = -1, lit_normal_ = -1, lit_eye_ = -1, lit_color_ = -1;
     int line_view_projection_ = -1, line_color_ = -1;
     Mesh sphere_, arrow_;
-    unsigned surface_vao_ = 0, surface_positions_ = 0, surface_normals_ = 0, surface_ebo_ = 0;
+    unsigned surface_vao_ = 0, surface_positions_ = 0, surface_normals_ = 0, surface_colors_ = 0, surface_ebo_ = 0;
     unsigned line_vao_ = 0, line_vbo_ = 0;
 };
 
