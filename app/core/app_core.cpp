@@ -401,16 +401,7 @@ double AppCore::max_surface_displacement_m() const {
 void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& show) const {
     const Model& m = object().model;
     out.show = show;
-    out.surface_positions_m.resize(3 * surface_m_.size());
-    out.surface_normals.resize(3 * normals_.size());
-    for (std::size_t i = 0; i < surface_m_.size(); ++i)
-        for (int k = 0; k < 3; ++k) out.surface_positions_m[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(surface_m_[i][k]);
-    for (std::size_t i = 0; i < normals_.size(); ++i)
-        for (int k = 0; k < 3; ++k) out.surface_normals[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(normals_[i][k]);
-    out.surface_triangles.resize(3 * m.rest_surface.triangles.size());
-    for (std::size_t t = 0; t < m.rest_surface.triangles.size(); ++t)
-        for (int k = 0; k < 3; ++k)
-            out.surface_triangles[3 * t + static_cast<std::size_t>(k)] = static_cast<std::uint32_t>(m.rest_surface.triangles[t][static_cast<std::size_t>(k)]);
+    fill_surface(out, m, surface_m_, normals_);
 
     out.particles.resize(particles_m_.size());
     for (std::size_t i = 0; i < particles_m_.size(); ++i) {
@@ -434,13 +425,33 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
         for (const haptics::SpidarMotor& motor : spidar_frame_.motors)
             out.strings.push_back({f3(spidar_centre_m_ + motor.position_m), f3(tick_.device_m + r * motor.grip_point_m)});
     }
+    fill_haptic_marks(out, m, HapticMarks{tick_.proxy_m, params_.coupling.proxy_radius_m, tick_.device_m, tick_.force_N,
+                                          tick_.contact});
+}
+
+void fill_surface(render::DrawList& out, const Model& m, const std::vector<Vec3>& positions_m,
+                  const std::vector<Vec3>& normals) {
+    out.surface_positions_m.resize(3 * positions_m.size());
+    out.surface_normals.resize(3 * normals.size());
+    for (std::size_t i = 0; i < positions_m.size(); ++i)
+        for (int k = 0; k < 3; ++k) out.surface_positions_m[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(positions_m[i][k]);
+    for (std::size_t i = 0; i < normals.size(); ++i)
+        for (int k = 0; k < 3; ++k) out.surface_normals[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(normals[i][k]);
+    out.surface_colors.clear();  // the one surface colour unless the caller colours it
+    out.surface_triangles.resize(3 * m.rest_surface.triangles.size());
+    for (std::size_t t = 0; t < m.rest_surface.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k)
+            out.surface_triangles[3 * t + static_cast<std::size_t>(k)] = static_cast<std::uint32_t>(m.rest_surface.triangles[t][static_cast<std::size_t>(k)]);
+}
+
+void fill_haptic_marks(render::DrawList& out, const Model& m, const HapticMarks& marks) {
     out.has_proxy = true;
-    out.proxy_m = f3(tick_.proxy_m);
-    out.proxy_radius_m = static_cast<float>(params_.coupling.proxy_radius_m);
+    out.proxy_m = f3(marks.proxy_m);
+    out.proxy_radius_m = static_cast<float>(marks.proxy_radius_m);
     out.has_device = true;
-    out.device_m = f3(tick_.device_m);
-    out.force_N = f3(tick_.force_N);
-    out.contact = tick_.contact;
+    out.device_m = f3(marks.device_m);
+    out.force_N = f3(marks.force_N);
+    out.contact = marks.contact;
     const double size = m.characteristic_length_m > 0.0 ? m.characteristic_length_m : 0.1;
     out.force_scale_m_per_N = static_cast<float>(0.1 * size);  // 1 N = a tenth of the object
     out.marker_m = static_cast<float>(0.012 * size);

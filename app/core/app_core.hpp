@@ -14,6 +14,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "app/core/mouse_target.hpp"
 #include "app/core/plots.hpp"
@@ -57,6 +58,24 @@ struct AppParams {
 
 /// The surface point the built-in press starts over (see AppParams::press_at).
 Vec3 press_point(const Model& model, const AppParams& params);
+
+/// A surface of `model` (its rest triangles) at `positions_m` with `normals` into `out`'s
+/// surface arrays: what the app draws of an object, for any state of it (AppCore's latest,
+/// or a moment a command kept).
+void fill_surface(render::DrawList& out, const Model& model, const std::vector<Vec3>& positions_m,
+                  const std::vector<Vec3>& normals);
+
+/// What a haptic tick shows: the proxy, the device end-point and the rendered force (SI).
+struct HapticMarks {
+    Vec3 proxy_m = Vec3::Zero();
+    double proxy_radius_m = 0.0;
+    Vec3 device_m = Vec3::Zero();
+    Vec3 force_N = Vec3::Zero();
+    bool contact = false;
+};
+/// `marks` into `out`, with the marker size and force scale of `model` (1 N is drawn as a
+/// tenth of the object).
+void fill_haptic_marks(render::DrawList& out, const Model& model, const HapticMarks& marks);
 
 enum class Runtime { Lockstep, Threaded };
 
