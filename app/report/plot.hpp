@@ -99,6 +99,23 @@ std::vector<double> nice_ticks(double lo, double hi, int target);
 // exponent form for very large or very small magnitudes).
 std::string format_tick(double value, double step);
 
+// A sequential colour map for a magnitude: t in [0, 1] (clamped; NaN as 0) from pale
+// cream (0) through green-teal and blue to deep violet (1), darker at every step, so the
+// order reads in grey too.
+Color sequential_color(double t);
+
+// A vertical colour bar of sequential_color over [lo, hi] (hi at the top): the gradient,
+// "nice" ticks with their labels right of it, and `label` above it.
+struct ColorBarSpec {
+    double lo = 0.0, hi = 1.0;
+    std::string label;
+    std::string top_label;  // beside hi's tick when given: "and more" for a clamped scale
+    int height = 400;     // pixels, the whole image
+    int bar_width = 22;   // pixels
+    int text_scale = 2;
+};
+Image render_color_bar(const ColorBarSpec& spec);
+
 // Text in the built-in font: width/height in pixels at `scale`.
 int text_width(const std::string& text, int scale);
 int text_height(int scale);
