@@ -1,6 +1,7 @@
 #include "app/shell/snapshot_image.hpp"
 
 #include <stdexcept>
+#include <utility>
 
 #include <imgui.h>
 #include <imgui_impl_opengl3.h>
@@ -72,6 +73,22 @@ report::Image render_snapshot(AppCore& core, const SnapshotView& view) {
     img.height = view.height_px;
     img.rgb = gl.finish_frame();
     return img;
+}
+
+std::vector<report::Image> render_shots(const std::vector<SceneShot>& shots, int width_px, int height_px) {
+    render::OffscreenContext gl(width_px, height_px);
+    render::Renderer renderer;
+    std::vector<report::Image> images;
+    for (const SceneShot& shot : shots) {
+        gl.begin_frame();
+        renderer.draw(shot.list, shot.camera, 0, 0, width_px, height_px);
+        report::Image img;
+        img.width = width_px;
+        img.height = height_px;
+        img.rgb = gl.finish_frame();
+        images.push_back(std::move(img));
+    }
+    return images;
 }
 
 }  // namespace oph::app

@@ -2,8 +2,11 @@
 // OSMesa into an RGB image. Deterministic: the same core state gives the same bytes.
 #pragma once
 
+#include <vector>
+
 #include "app/core/app_core.hpp"
 #include "app/report/png.hpp"
+#include "render/camera.hpp"
 #include "render/draw_list.hpp"
 
 namespace oph::app {
@@ -20,5 +23,14 @@ struct SnapshotView {
 /// Renders `core`'s current state. Throws std::runtime_error when no offscreen context can
 /// be made or the shaders do not build.
 report::Image render_snapshot(AppCore& core, const SnapshotView& view);
+
+/// A command's own scene to render: what to draw and from where.
+struct SceneShot {
+    render::DrawList list;
+    render::OrbitCamera camera;
+};
+/// Each shot rendered offscreen at width x height pixels into an image of its own (one
+/// offscreen context for all). Deterministic; throws as render_snapshot does.
+std::vector<report::Image> render_shots(const std::vector<SceneShot>& shots, int width_px, int height_px);
 
 }  // namespace oph::app
