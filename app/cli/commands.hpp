@@ -10,6 +10,10 @@ class App;
 
 namespace oph::cli {
 
+/// `demo [--out DIR] [--json]`: the bunny pressed through the force-based coupling and the
+/// haptic constraint; a table, DIR/demo.png and DIR/forces.png.
+void add_demo(CLI::App& app, int& status);
+
 /// `simulate`: step a scene headless and report timing and state (--json: one object).
 void add_simulate(CLI::App& app, int& status);
 

@@ -14,6 +14,7 @@ namespace {
 
 const char* kAbout =
     "op-haptics-cli: headless oriented-particle haptics (Ding, Mitake & Hasegawa 2015).\n"
+    "'op-haptics-cli demo' shows the point: the bunny pressed through both couplings.\n"
     "With no command it simulates the default scene (bunny). 'op-haptics-cli COMMAND --help'\n"
     "gives a command's options.";
 
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
     app.get_formatter()->column_width(28);
     app.require_subcommand(0, 1);
     int status = 0;
+    oph::cli::add_demo(app, status);
     oph::cli::add_simulate(app, status);
     oph::cli::add_validate(app, status);
     oph::cli::add_experiment(app, status);
