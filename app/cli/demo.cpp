@@ -241,11 +241,11 @@ void print_table(std::FILE* out, const haptics::HapticScene& scene, const Model&
     std::fprintf(out, "demo: scene %s (%d vertices, %d particles), pressed %.0f mm at k_f %.0f N/m, in lockstep\n",
                  scene.name.c_str(), model.num_vertices(), model.num_particles(), 1e3 * haptics::PressSpec{}.depth_m,
                  kPaperKf_N_per_m);
-    std::fprintf(out, "%-20s %14s %18s %12s %18s %14s %14s\n", "coupling", "hold p2p (N)", "max penetr. (mm)",
-                 "pop-through", "step p50 (us)", "tick p50 (us)", "tick p99 (us)");
+    std::fprintf(out, "%-20s %14s %18s %12s %22s %14s %14s\n", "coupling", "hold p2p (N)", "max penetr. (mm)",
+                 "pop-through", "Deform+Blend p50 (us)", "tick p50 (us)", "tick p99 (us)");
     for (const DemoRun& r : runs) {
         const haptics::RunMetrics& m = r.press.metrics;
-        std::fprintf(out, "%-20s %14.4g %18.3f %12d %18.1f %14.2f %14.2f\n", r.label, m.p2p_force_N, 1e3 * m.max_penetration_m,
+        std::fprintf(out, "%-20s %14.4g %18.3f %12d %22.1f %14.2f %14.2f\n", r.label, m.p2p_force_N, 1e3 * m.max_penetration_m,
                      m.pop_through, r.deform_us + r.blend_us, r.tick_p50_us, r.tick_p99_us);
     }
 }
