@@ -38,6 +38,16 @@ const DemoRun& demo_run() {
     return run;
 }
 
+// The folder goes when the process's tests are done.
+class RemoveDemoDir : public ::testing::Environment {
+public:
+    void TearDown() override {
+        std::error_code ec;
+        fs::remove_all(demo_dir(), ec);
+    }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveDemoDir = ::testing::AddGlobalTestEnvironment(new RemoveDemoDir);
+
 // Mean brightness (0-255) of the pixels of columns [x0, x1) that are neither the view's
 // background nor white (the captions): the surface, as coloured.
 double surface_brightness(const oph::report::Image& img, int x0, int x1) {
