@@ -188,6 +188,24 @@ std::optional<Vec3> TableReader::vec3(const std::string& key) {
     return v;
 }
 
+std::optional<std::vector<double>> TableReader::numbers(const std::string& key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    const auto* a = n->as_array();
+    if (!a || a->empty()) fail(key, "expected a non-empty array of numbers");
+    std::vector<double> v;
+    for (const toml::node& e : *a) {
+        if (const auto* f = e.as_floating_point())
+            v.push_back(f->get());
+        else if (const auto* i = e.as_integer())
+            v.push_back(static_cast<double>(i->get()));
+        else
+            fail(key, std::string("expected an array of numbers, found an element of type ") + type_name(e));
+        if (!std::isfinite(v.back())) fail(key, "every element must be finite");
+    }
+    return v;
+}
+
 std::optional<Vec3> TableReader::vec3_or_scalar(const std::string& key) {
     const toml::node* n = table_.get(key);
     if (n && (n->is_floating_point() || n->is_integer())) {

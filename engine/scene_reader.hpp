@@ -38,6 +38,11 @@ public:
     std::optional<bool> boolean(const std::string& key);
     std::optional<std::string> string(const std::string& key);
     std::optional<Vec3> vec3(const std::string& key);
+    /// The value itself, marked as read (nullptr when absent): for a caller that reads a
+    /// type the getters here do not (an array of strings).
+    const toml::node* raw(const std::string& key) { return get(key); }
+    /// A non-empty array of finite numbers.
+    std::optional<std::vector<double>> numbers(const std::string& key);
     /// [x, y, z], or one number s meaning [s, s, s].
     std::optional<Vec3> vec3_or_scalar(const std::string& key);
     /// A sub-table (nullptr when absent; an error when present with another type).

@@ -164,7 +164,8 @@ TEST(Cli, EveryCommandHasGeneratedHelp) {
     for (const char* args : {"--help", "-h", "help"}) {
         const Result r = run(args);
         EXPECT_EQ(r.status, 0) << args << ": " << r.out;
-        for (const char* cmd : {"demo", "simulate", "validate", "experiment", "snapshot", "study", "hardcases", "device"})
+        for (const char* cmd : {"demo", "simulate", "validate", "experiment", "snapshot", "study", "hardcases", "replay",
+                                "trials", "device"})
             EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd << " in " << args << ": " << r.out;
     }
     const std::pair<const char*, const char*> cases[] = {
@@ -172,7 +173,8 @@ TEST(Cli, EveryCommandHasGeneratedHelp) {
         {"experiment --help", "--out"},             {"experiment paper --help", "summary.json"},
         {"snapshot --help", "--max-differing-share"}, {"study --help", "--rounds"},
         {"device list --help", "--timeout-ms"},     {"hardcases --help", "--filter"},
-        {"demo --help", "forces.png"}};
+        {"demo --help", "forces.png"},             {"replay --help", "max_force_diff_N"},
+        {"trials plan --help", "--participant-index"}, {"simulate --help", "--record"}};
     for (const auto& [args, option] : cases) {
         const Result r = run(args);
         EXPECT_EQ(r.status, 0) << args << ": " << r.out;

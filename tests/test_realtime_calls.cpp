@@ -212,7 +212,7 @@ TEST(RealtimeCalls, AUartReconnectOpensAndClosesNothingOnTheTickThread) {
     haptics::SpidarBoardEmulator emu(eo);
     haptics::SpidarUartOptions o;
     o.port = eo.link_path;
-    o.reply_timeout_us = 5000;
+    o.reply_timeout_us = 50000;  // a loaded machine: the replies of the connected ticks must come
     o.reconnect_interval_ms = 2;
     haptics::SpidarUart d(o);
     std::array<double, 8> volts{};

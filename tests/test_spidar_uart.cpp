@@ -419,8 +419,10 @@ TEST(SpidarUart, ReconnectsWhenThePortComesBack) {
     Emulator::Options eo;
     eo.link_path = dir.path + "/ttyUSB0";  // a stable name, like a udev symlink
     Emulator emu(eo);
+    // the relaxed 50 ms reply budget: a 5 ms one missed the first reply on a loaded machine
+    // (a clean-clone CI run with other builds beside it); without a port an exchange waits
+    // for nothing whatever the budget
     SpidarUartOptions o = relaxed(eo.link_path);
-    o.reply_timeout_us = 5000;
     o.reconnect_interval_ms = 5;
     SpidarUart d(o);
     std::array<std::int32_t, 8> pos{}, counts{};

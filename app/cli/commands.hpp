@@ -35,6 +35,9 @@ void add_hardcases(CLI::App& app, int& status);
 /// `replay LOG.csv`: re-run a recorded session from its tick log and compare the forces.
 void add_replay(CLI::App& app, int& status);
 
+/// `trials plan PROTOCOL --participant ID`: a study session's planned trials.
+void add_trials(CLI::App& app, int& status);
+
 /// `device list`: SPIDAR-G6 motor boards on serial ports.
 void add_device(CLI::App& app, int& status);
 

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
     oph::cli::add_study(app, status);
     oph::cli::add_hardcases(app, status);
     oph::cli::add_replay(app, status);
+    oph::cli::add_trials(app, status);
     oph::cli::add_device(app, status);
     add_help(app);
     try {

@@ -1,0 +1,142 @@
+// `trials plan PROTOCOL --participant ID`: reads a study protocol (app/trials/protocol.hpp,
+// docs/trials.md) and prints the session's plan: the seed, the block order and every trial
+// with its condition and interval order, exactly as a run of that session will meet them.
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "app/cli/commands.hpp"
+#include "app/cli/json_output.hpp"
+#include "app/cli/options.hpp"
+#include "app/cli/usage_error.hpp"
+#include "app/trials/session_plan.hpp"
+
+namespace oph::cli {
+namespace {
+
+struct TrialsPlanOptions {
+    std::string protocol;
+    std::string participant;
+    std::optional<int> participant_index;
+    int session = 1;
+    bool json = false;
+};
+
+const char* kPlanAbout =
+    "Reads PROTOCOL (a study's TOML file: docs/trials.md), checks it, and prints the plan of\n"
+    "one session: the seed (from the study id, the participant and the session), the block\n"
+    "order (practice first; the others in the balanced Latin square row of the participant's\n"
+    "index when the study counterbalances), and every trial: its block, its condition (for a\n"
+    "staircase: set when it runs), and for two intervals which comes first.\n"
+    "The participant index is the number the id ends with (P07: 7) unless\n"
+    "--participant-index gives it.\n"
+    "\n"
+    "--json: one object: study, version, protocol_hash, participant, participant_index,\n"
+    "session, seed, block_order, planned_trials (a count) and trials (index, block,\n"
+    "trial_in_block, practice, procedure, adaptive, comparison, reference, comparison_first,\n"
+    "break_after).\n"
+    "\n"
+    "Exit status: 0, 1 when the protocol cannot be used, 2 on a usage error.";
+
+std::string setting_text(const trials::Setting& s) {
+    std::string out;
+    for (const auto& [k, v] : s) out += (out.empty() ? "" : ", ") + k + " " + v.str();
+    return out;
+}
+
+Json setting_json(const trials::Setting& s) {
+    Json j = Json::object();
+    for (const auto& [k, v] : s) j[k] = v.text.empty() ? Json(v.number) : Json(v.text);
+    return j;
+}
+
+Json plan_json(const trials::SessionPlan& p) {
+    Json j;
+    j["study"] = p.study;
+    j["version"] = p.version;
+    j["protocol_hash"] = p.protocol_hash;
+    j["participant"] = p.participant;
+    j["participant_index"] = p.participant_index;
+    j["session"] = p.session;
+    j["seed"] = p.seed;
+    j["block_order"] = p.block_order;
+    j["planned_trials"] = p.trials.size();
+    Json list = Json::array();
+    for (const trials::PlannedTrial& t : p.trials) {
+        Json row;
+        row["index"] = t.index;
+        row["block"] = t.block;
+        row["trial_in_block"] = t.trial_in_block;
+        row["practice"] = t.practice;
+        row["procedure"] = to_string(t.procedure);
+        row["adaptive"] = t.adaptive;
+        row["comparison"] = setting_json(t.comparison);
+        row["reference"] = setting_json(t.reference);
+        row["comparison_first"] = t.comparison_first;
+        row["break_after"] = t.break_after;
+        list.push_back(row);
+    }
+    j["trials"] = list;
+    return j;
+}
+
+void print_plan(std::FILE* out, const trials::SessionPlan& p) {
+    std::fprintf(out, "study %s v%d, participant %s (index %d), session %d, seed %llu; blocks:", p.study.c_str(),
+                 p.version, p.participant.c_str(), p.participant_index, p.session,
+                 static_cast<unsigned long long>(p.seed));
+    for (const std::string& b : p.block_order) std::fprintf(out, " %s", b.c_str());
+    std::fprintf(out, "; %zu planned trials\n", p.trials.size());
+    for (const trials::PlannedTrial& t : p.trials) {
+        const std::string comparison = t.adaptive ? "staircase level" : setting_text(t.comparison);
+        std::fprintf(out, "%4d  %-18s %3d  %s%s%s%s\n", t.index, t.block.c_str(), t.trial_in_block,
+                     comparison.c_str(),
+                     t.reference.empty() ? "" : ("  vs reference " + setting_text(t.reference)).c_str(),
+                     t.reference.empty() ? "" : (t.comparison_first ? " (comparison first)" : " (reference first)"),
+                     t.break_after ? "  [break]" : "");
+    }
+}
+
+int run_plan(const TrialsPlanOptions& o) {
+    const trials::Protocol protocol = trials::load_protocol(o.protocol);
+    try {
+        trials::check_participant_id(o.participant);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--participant: ") + e.what());
+    }
+    int index = o.participant_index.value_or(trials::participant_index_of(o.participant));
+    if (index < 0)
+        throw UsageError("--participant '" + o.participant +
+                         "' ends with no number: give --participant-index N for the counterbalancing row");
+    const trials::SessionPlan plan = trials::plan_session(protocol, o.participant, index, o.session);
+    print_plan(o.json ? stderr : stdout, plan);
+    if (o.json) print_json(plan_json(plan));
+    return 0;
+}
+
+}  // namespace
+
+void add_trials(CLI::App& app, int& status) {
+    CLI::App* t = app.add_subcommand("trials", "user studies from a protocol: 'trials plan PROTOCOL --participant ID'");
+    t->require_subcommand(0, 1);
+    t->callback([t] {
+        if (t->get_subcommands().empty()) throw UsageError("expected 'trials plan' (see 'op-haptics-cli trials --help')");
+    });
+    auto o = std::make_shared<TrialsPlanOptions>();
+    CLI::App* plan = t->add_subcommand("plan", "check a study protocol and print one session's planned trials");
+    plan->add_option("protocol", o->protocol, "the study's protocol (.toml; assets/protocols/ has an example)")
+        ->type_name("PROTOCOL.toml")
+        ->required();
+    plan->add_option("--participant", o->participant, "a pseudonymous id (letters, digits, _ and -)")
+        ->type_name("ID")
+        ->required();
+    plan->add_option("--participant-index", o->participant_index, "the counterbalancing row (default: the id's number)")
+        ->type_name("N")
+        ->check(integer_in(0, 1000000));
+    plan->add_option("--session", o->session, "the session number")->type_name("N")->check(integer_in(1, 1000))->capture_default_str();
+    plan->add_flag("--json", o->json, "one JSON object on stdout, the text on stderr (fields below)");
+    plan->footer(kPlanAbout);
+    plan->callback([o, &status] { status = run_plan(*o); });
+}
+
+}  // namespace oph::cli
