@@ -501,48 +501,39 @@ int dprintf(int fd, const char* format, ...) {
     return r;
 }
 
+// open's mode argument, read where the flags say there is one
+static mode_t mode_of(int flags, va_list args) { return open_takes_mode(flags) ? va_arg(args, mode_t) : 0; }
+
 int open(const char* path, int flags, ...) {
     note_port_call();
-    mode_t mode = 0;
-    if (open_takes_mode(flags)) {
-        va_list args;
-        va_start(args, flags);
-        mode = va_arg(args, mode_t);
-        va_end(args);
-    }
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_of(flags, args);
+    va_end(args);
     return next_open.get()(path, flags, mode);
 }
 int open64(const char* path, int flags, ...) {
     note_port_call();
-    mode_t mode = 0;
-    if (open_takes_mode(flags)) {
-        va_list args;
-        va_start(args, flags);
-        mode = va_arg(args, mode_t);
-        va_end(args);
-    }
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_of(flags, args);
+    va_end(args);
     return next_open64.get()(path, flags, mode);
 }
 int openat(int dir, const char* path, int flags, ...) {
     note_port_call();
-    mode_t mode = 0;
-    if (open_takes_mode(flags)) {
-        va_list args;
-        va_start(args, flags);
-        mode = va_arg(args, mode_t);
-        va_end(args);
-    }
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_of(flags, args);
+    va_end(args);
     return next_openat.get()(dir, path, flags, mode);
 }
 int openat64(int dir, const char* path, int flags, ...) {
     note_port_call();
-    mode_t mode = 0;
-    if (open_takes_mode(flags)) {
-        va_list args;
-        va_start(args, flags);
-        mode = va_arg(args, mode_t);
-        va_end(args);
-    }
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_of(flags, args);
+    va_end(args);
     return next_openat64.get()(dir, path, flags, mode);
 }
 int close(int fd) {
