@@ -126,8 +126,14 @@ TEST(NoAllocation, StepAndBlendAllocateNothing) {
         }
     });
     EXPECT_EQ(n, 0);
-    // the counter works: a vector that grows is seen
-    EXPECT_GT(count_allocations([] { std::vector<int> v(100); v.push_back(1); }), 0);
+    // the counter works: a vector that grows is seen (its data escapes: clang elides a
+    // new/delete pair it sees whole, as it did under TSan at -O2)
+    EXPECT_GT(count_allocations([] {
+                  std::vector<int> v(100);
+                  v.push_back(1);
+                  escape(v.data());
+              }),
+              0);
 }
 
 TEST(NoAllocation, HapticTicksAndCoupledPhysicsStepsAllocateNothing) {
