@@ -2,6 +2,8 @@
 // --compare exit status and diff image.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -110,7 +112,7 @@ int run(const std::string& cmd) {
 // a changed region fails with exit 3 and writes the diff image.
 TEST(RenderCompare, SnapshotCommandExitsNonZeroBeyondToleranceAndWritesTheDiff) {
     namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / "oph_render_compare";
+    const fs::path dir = fs::temp_directory_path() / ("oph_render_compare_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     const std::string cli = OPH_CLI_PATH;
     const std::string base = cli + " snapshot --scene paper-box --steps 5 --size 160x120 ";

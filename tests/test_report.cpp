@@ -1,6 +1,8 @@
 // The report PNG writer/reader (app/report/png, on stb) and the plot renderer.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <stb/stb_image_write.h>  // declarations only: the implementation lives in app/report/png.cpp
 
 #include <algorithm>
@@ -41,7 +43,10 @@ void save_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes)
     f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
 }
 
-std::string temp_path(const std::string& name) { return ::testing::TempDir() + "oph_report_" + name; }
+// per process: another user's run may have left its files in /tmp (sticky: not ours to replace)
+std::string temp_path(const std::string& name) {
+    return ::testing::TempDir() + "oph_report_" + std::to_string(::getpid()) + "_" + name;
+}
 
 rep::Image noise_image(int w, int h, unsigned seed) {
     rep::Image img = rep::make_image(w, h);

@@ -1,6 +1,8 @@
 // SPIDAR-G6 model: frame files, calibration, pose from lengths and counts, wrench to tensions.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -24,7 +26,7 @@ namespace fs = std::filesystem;
 using Mat8 = Eigen::Matrix<double, kSpidarMotors, kSpidarMotors>;
 
 std::string write_temp(const std::string& name, const std::string& text) {
-    const fs::path p = fs::temp_directory_path() / ("oph_spidar_" + name + ".toml");
+    const fs::path p = fs::temp_directory_path() / ("oph_spidar_" + std::to_string(::getpid()) + "_" + name + ".toml");
     std::ofstream(p) << text;
     return p.string();
 }

@@ -192,7 +192,7 @@ const TinyRun& tiny_run() {
 
 // The issue's columns, by name (not the code's own csv_header()).
 TEST(StudyCsv, HeaderHasTheIssuesColumns) {
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "oph_test_study_header";
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("oph_test_study_header_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     write_csv(tiny_run().result, (dir / "study.csv").string());
     std::ifstream f(dir / "study.csv");
@@ -276,7 +276,7 @@ TEST(StudySweep, ParticleCountsShareTheHighestCountsReference) {
 // (box and bunny, xpbd and constraint: 4), each row vertex error and force error side by
 // side (620 x 440 each), both panels drawn.
 TEST(StudyPlot, WritesAVertexAndAForcePanelPerCoupling) {
-    const std::filesystem::path p = std::filesystem::temp_directory_path() / "oph_test_study_plot.png";
+    const std::filesystem::path p = std::filesystem::temp_directory_path() / ("oph_test_study_plot_" + std::to_string(::getpid()) + ".png");
     write_plot(tiny_run().result, p.string());
     const report::Image img = report::read_png(p.string());
     EXPECT_EQ(img.width, 2 * 620);
@@ -306,7 +306,7 @@ TEST(StudyCsv, HoldsEveryConfigurationItClaims) {
     EXPECT_EQ(calls, last_total);
     EXPECT_EQ(last_total, 5 + 20 * 2);
 
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "oph_test_study_csv";
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("oph_test_study_csv_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     write_csv(r, (dir / "study.csv").string());
     write_markdown(r, "test", (dir / "study.md").string());
@@ -340,7 +340,7 @@ TEST(StudyCsv, HoldsEveryConfigurationItClaims) {
 }
 
 TEST(StudyCsv, MalformedFilesAreNamed) {
-    const std::filesystem::path p = std::filesystem::temp_directory_path() / "oph_test_study_bad.csv";
+    const std::filesystem::path p = std::filesystem::temp_directory_path() / ("oph_test_study_bad_" + std::to_string(::getpid()) + ".csv");
     {
         std::ofstream f(p);
         f << csv_header() << "\n";
@@ -398,7 +398,7 @@ TEST(StudyCli, UsageErrorsNameTheOption) {
 
 // A bad --out is a usage error naming --out, before any run of the sweep.
 TEST(StudyCli, BadOutIsAUsageErrorBeforeTheSweep) {
-    const std::filesystem::path file = std::filesystem::temp_directory_path() / "oph_test_study_out_file";
+    const std::filesystem::path file = std::filesystem::temp_directory_path() / ("oph_test_study_out_file_" + std::to_string(::getpid()));
     { std::ofstream(file) << "x\n"; }
     for (const std::string& out : {file.string(), std::string("/proc/nope"), std::string("''")}) {
         std::string text;
