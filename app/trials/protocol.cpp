@@ -7,20 +7,12 @@
 #include <iterator>
 #include <sstream>
 
+#include "engine/fnv1a.hpp"
 #include "engine/scene_reader.hpp"
 #include "engine/scenes.hpp"
 
 namespace oph::trials {
 namespace {
-
-std::uint64_t fnv1a(std::string_view bytes) {
-    std::uint64_t h = 14695981039346656037ull;
-    for (const char c : bytes) {
-        h ^= static_cast<unsigned char>(c);
-        h *= 1099511628211ull;
-    }
-    return h;
-}
 
 /// A level of `p` read from a TOML value; fails through `r` naming `key`.
 Level level_of(const toml::node& n, const ParameterInfo& p, TableReader& r, const std::string& key) {
@@ -235,7 +227,7 @@ Protocol load_protocol_text(std::string_view text, const std::string& path) {
     TableReader root(doc, "", path);
     Protocol p;
     p.path = path;
-    p.hash = fnv1a(text);
+    p.hash = fnv1a64(text);
     const toml::table* study = root.table("study");
     if (!study) root.fail("study", "a protocol needs a [study] table");
     TableReader s(*study, "study", path);

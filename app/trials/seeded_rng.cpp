@@ -3,16 +3,12 @@
 #include <limits>
 #include <stdexcept>
 
+#include "engine/fnv1a.hpp"
+
 namespace oph::trials {
 
 std::uint64_t session_seed(const std::string& study, const std::string& participant, int session) {
-    const std::string key = study + "/" + participant + "/" + std::to_string(session);
-    std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64: offset basis; xor, multiply by the prime
-    for (const char c : key) {
-        h ^= static_cast<unsigned char>(c);
-        h *= 1099511628211ull;
-    }
-    return h;
+    return fnv1a64(study + "/" + participant + "/" + std::to_string(session));
 }
 
 std::uint64_t SeededRng::below(std::uint64_t n) {

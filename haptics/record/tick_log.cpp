@@ -14,6 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/fnv1a.hpp"
+
 namespace oph::haptics {
 namespace {
 
@@ -247,13 +249,10 @@ TickLogMeta tick_log_meta_of(const SessionSettings& s, const DeviceSample& first
 std::uint64_t file_hash(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) return 0;
-    std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64: offset basis, then xor and multiply per byte
+    std::uint64_t h = kFnv1aOffsetBasis;
     char buf[4096];
     while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-        for (std::streamsize k = 0; k < in.gcount(); ++k) {
-            h ^= static_cast<unsigned char>(buf[k]);
-            h *= 1099511628211ull;
-        }
+        h = fnv1a64(std::string_view(buf, static_cast<std::size_t>(in.gcount())), h);
         if (!in) break;
     }
     return h;
