@@ -336,7 +336,8 @@ TEST(CliJson, NonFiniteNumbersAreNull) {
 TEST(Cli, ExperimentPaperWritesOneJsonObject) {
     const fs::path dir = fs::temp_directory_path() / ("oph_test_experiment_" + std::to_string(::getpid()));
     fs::remove_all(dir);
-    const Result r = run("experiment paper --out " + dir.string());
+    // the sensitivity study cut to one row (the full one takes a minute)
+    const Result r = run("experiment paper --mass-scales 190 --steps 0.01 --out " + dir.string());
     ASSERT_EQ(r.status, 0) << r.out;
     std::ifstream in(dir / "summary.json");
     json j;
@@ -375,6 +376,25 @@ TEST(Cli, ExperimentPaperWritesOneJsonObject) {
     EXPECT_EQ(force, 6);
     EXPECT_EQ(runs.back().at("test"), "test2");
     EXPECT_EQ(runs.back().at("k_f"), 300.0);
+    // a diverged run quotes no p2p force; every other one does
+    for (const json& run : runs) {
+        const std::string state = run.at("state");
+        EXPECT_TRUE(state == "stable" || state == "chatter" || state == "diverged") << run.dump();
+        EXPECT_EQ(run.at("p2p_force_N").is_null(), state == "diverged") << run.dump();
+    }
+    EXPECT_EQ(j.at("scene"), "paper-box-calibrated");
+    for (const char* key : {"identification", "test1_force_grows", "test1_constraint_steady", "test2_force_grows",
+                            "test2_constraint_steady", "all"})
+        EXPECT_TRUE(j.at("reproduced").at(key).is_boolean()) << key;
+    // the sensitivity rows: s = 190 at 10 ms, three values per k_f
+    ASSERT_EQ(j.at("sensitivity").size(), 1u);
+    const json& row = j.at("sensitivity")[0];
+    EXPECT_EQ(row.at("mass_scale"), 190.0);
+    EXPECT_EQ(row.at("dt_s"), 0.01);
+    EXPECT_GT(row.at("K_N_per_m").get<double>(), 100.0);
+    EXPECT_LT(row.at("loop_gain").get<double>(), 1.0);
+    for (const char* key : {"k_c", "k_c_predicted", "force_p2p_N", "force_state"}) EXPECT_EQ(row.at(key).size(), 3u) << key;
+    for (const json& s : row.at("force_state")) EXPECT_EQ(s, "stable");
 }
 
 TEST(Cli, ValidateNamesTheProblem) {

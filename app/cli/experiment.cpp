@@ -1,6 +1,7 @@
 // `experiment paper`: the paper's evaluation (method.md section 6) reproduced headless:
 // the k_c identification, test 1 (increasing k_f) and test 2 (decreasing stiffness), with
 // a CSV per run at the haptic rate, one PNG per figure of the paper (2-5) and a summary.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -8,13 +9,18 @@
 #include <stdexcept>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "app/cli/commands.hpp"
+#include "app/cli/experiment_report.hpp"
 #include "app/cli/json_output.hpp"
 #include "app/cli/options.hpp"
 #include "app/report/plot.hpp"
 #include "app/experiment/paper_experiment.hpp"
+#include "app/experiment/paper_tests.hpp"
+#include "app/experiment/parallel_for.hpp"
 
 namespace oph::cli {
 namespace {
@@ -90,30 +96,39 @@ void write_figure(const std::vector<const PressRun*>& runs, const std::vector<st
 
 
 const char* kExperimentAbout =
-    "Runs the paper's evaluation on the paper-box scene (method.md section 6):\n"
-    "  identification: for k_f = 100, 200, 300 N/m, the k_c whose static equilibrium\n"
-    "                  depth equals the force-based one (the paper: 0.075, 0.15, 0.225)\n"
+    "Runs the paper's evaluation (method.md section 6) on a scene, by default\n"
+    "paper-box-calibrated (the paper box with the force-based mass scale and the hand in\n"
+    "the loop that `experiment search` found; docs/experiment.md):\n"
+    "  sensitivity:    on the paper box under a scripted press, for mass scales s = 1, 3, 6,\n"
+    "                  25, 190, 3125 and dt = 10, 1 ms: the K the force-based coupling meets,\n"
+    "                  its loop gain, the identified k_c beside the model's, and how the\n"
+    "                  force-based press behaved (--no-sensitivity skips it)\n"
+    "  identification: for k_f = 100, 200, 300 N/m, the k_c whose static equilibrium depth\n"
+    "                  of the particle nearest the contact equals the force-based one (the\n"
+    "                  paper: 0.075, 0.15, 0.225)\n"
     "  test 1:         press, hold, release with each published (k_f, k_c) pair, both\n"
-    "                  couplings\n"
+    "                  couplings, the scene's device following the press\n"
     "  test 2:         k_f = 300 N/m with stiffness 0.5, 0.4, 0.3, both couplings\n"
     "Writes DIR/<run>.csv (time_s, device_y_m, proxy_y_m, particle_y_m, force_y_N at the\n"
-    "haptic rate), DIR/fig2.png .. fig5.png (the paper's figures 2-5), DIR/summary.md and\n"
-    "DIR/summary.json (one object; identification: k_f, k_c, k_c_per_iteration, paper_k_c,\n"
-    "h_f_m, h_c_m, force_static_N, h_f_dynamic_m, object_stiffness_N_per_m,\n"
-    "paper_implied_stiffness_N_per_m, saturated, converged, matched, note; runs: test,\n"
-    "coupling, k_f, k_c, stiffness, p2p_force_N, zeta, passivity_J, max_penetration_m,\n"
-    "pop_through; a number that is not finite is null).";
+    "haptic rate), DIR/fig2.png .. fig5.png (the paper's figures 2-5), DIR/summary.md (with\n"
+    "what reproduces and what does not) and DIR/summary.json (one object: scene, device,\n"
+    "reproduced, identification, runs, sensitivity; docs/experiment.md lists every key; a\n"
+    "number that is not finite, or the p2p force of a diverged run, is null).";
 
 Json identification_json(const haptics::Identification& id) {
     Json j;
     j["k_f"] = json_number(id.k_f_N_per_m);
     j["k_c"] = json_number(id.k_c);
+    j["k_c_predicted"] = json_number(id.k_c_predicted);
     j["paper_k_c"] = json_number(id.paper_k_c);
     j["h_f_m"] = json_number(id.depth_force_m);
     j["h_c_m"] = json_number(id.depth_constraint_m);
+    j["proxy_drop_force_m"] = json_number(id.proxy_drop_force_m);
+    j["proxy_drop_constraint_m"] = json_number(id.proxy_drop_constraint_m);
     j["force_static_N"] = json_number(id.force_force_N);
     j["h_f_dynamic_m"] = json_number(id.dynamic_depth_force_m);
     j["object_stiffness_N_per_m"] = json_number(id.object_stiffness_N_per_m());
+    j["k_effective"] = json_number(id.k_effective);
     j["paper_implied_stiffness_N_per_m"] = json_number(id.paper_implied_stiffness_N_per_m());
     j["k_c_per_iteration"] = json_number(id.k_c_per_iteration);
     j["saturated"] = id.saturated;
@@ -131,7 +146,10 @@ Json run_json(const std::string& test, const PressRun& r) {
     j["k_f"] = json_number(r.spec.k_f_N_per_m);
     j["k_c"] = json_number(r.spec.k_c);
     j["stiffness"] = json_number(r.spec.stiffness);
-    j["p2p_force_N"] = json_number(m.p2p_force_N);
+    j["state"] = to_string(r.state);
+    j["p2p_force_N"] = json_number(r.oscillation_p2p_N());
+    j["mean_hold_force_N"] = json_number(r.mean_hold_force_N);
+    j["particle_depth_m"] = json_number(r.particle_depth_m);
     j["zeta"] = json_number(m.zeta);
     j["passivity_J"] = json_number(m.passivity_J);
     j["max_penetration_m"] = json_number(m.max_penetration_m);
@@ -139,110 +157,188 @@ Json run_json(const std::string& test, const PressRun& r) {
     return j;
 }
 
+Json verdict_json(const haptics::PaperVerdict& v) {
+    Json j;
+    j["identification"] = v.identification;
+    j["max_k_c_error"] = json_number(v.max_k_c_error);
+    j["test1_force_grows"] = v.test1_force_grows;
+    j["test1_constraint_steady"] = v.test1_constraint_steady;
+    j["test2_force_grows"] = v.test2_force_grows;
+    j["test2_constraint_steady"] = v.test2_constraint_steady;
+    j["force_diverged"] = v.force_diverged;
+    j["all"] = v.all();
+    return j;
+}
+
 struct ExperimentOptions {
     std::string out;
-    std::string scene = "paper-box";
+    std::string scene = "paper-box-calibrated";
+    bool sensitivity = true;
+    std::vector<double> mass_scales{1, 3, 6, 25, 190, 3125};  ///< the sensitivity study's s
+    std::vector<double> dts_s{0.01, 0.001};                   ///< and its physics steps (s)
 };
+
+int worker_threads() { return static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u)); }
+
+/// The sensitivity study on the paper's own box (scripted press): Markdown and JSON.
+std::pair<std::string, Json> run_sensitivity(const ExperimentOptions& o) {
+    const haptics::HapticScene box = haptics::find_haptic_scene("paper-box");
+    const std::vector<double>& scales = o.mass_scales;
+    const std::vector<double>& dts = o.dts_s;
+    std::printf("sensitivity: the paper box under a scripted press, %zu mass scales x %zu steps...\n", scales.size(), dts.size());
+    std::fflush(stdout);
+    const auto rows = haptics::sensitivity_study(box, scales, dts, PressSpec{}, worker_threads());
+    const std::string md = sensitivity_markdown(rows);
+    std::printf("%s", md.c_str());
+    return {md, sensitivity_json(rows)};
+}
+
+std::string identification_table(const std::vector<haptics::Identification>& ids) {
+    std::string t =
+        "| k_f (N/m) | k_c ours | model's k_c | k_c paper | k_c' ours (per iteration) | h_f particle (mm) | h_c particle (mm) | "
+        "proxy drop, force / constraint (mm) | F_f static (N) | K met by force-based (N/m) | k effective | note |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const haptics::Identification& id : ids) {
+        char line[768];
+        std::snprintf(line, sizeof line, "| %.0f | %.4g | %.4g | %.3f | %.4g | %.3f | %.3f | %.3f / %.3f | %.4f | %.4g | %.3f | %s |\n",
+                      id.k_f_N_per_m, id.k_c, id.k_c_predicted, id.paper_k_c, id.k_c_per_iteration, 1e3 * id.depth_force_m,
+                      1e3 * id.depth_constraint_m, 1e3 * id.proxy_drop_force_m, 1e3 * id.proxy_drop_constraint_m,
+                      id.force_force_N, id.object_stiffness_N_per_m(), id.k_effective, haptics::identification_note(id).c_str());
+        t += line;
+    }
+    return t;
+}
+
+std::string run_row(const std::string& test, const PressRun& r) {
+    const haptics::RunMetrics& m = r.metrics;
+    char line[512];
+    std::snprintf(line, sizeof line, "| %s | %s | %.0f | %.4g | %.2f | %s | %.3g | %.3f | %.3f | %.3g | %.3g | %d |\n", test.c_str(),
+                  to_string(r.spec.coupling), r.spec.k_f_N_per_m,
+                  r.spec.coupling == CouplingDesc::Kind::HapticConstraint ? r.spec.k_c : 0.0, r.spec.stiffness,
+                  p2p_text(m.p2p_force_N, r.state).c_str(), r.mean_hold_force_N, 1e3 * r.particle_depth_m, m.zeta,
+                  m.passivity_J, m.max_penetration_m, m.pop_through);
+    return line;
+}
+
+void write_figures(const haptics::PaperTests& t, const fs::path& out) {
+    const auto figure = [&](const std::array<PressRun, 3>& runs, bool test1, const std::string& title, const char* file) {
+        std::vector<const PressRun*> v;
+        std::vector<std::string> labels;
+        for (const PressRun& r : runs) {
+            v.push_back(&r);
+            char l[64];
+            if (test1) std::snprintf(l, sizeof l, "kf %.0f", r.spec.k_f_N_per_m);
+            else std::snprintf(l, sizeof l, "k %.1f", r.spec.stiffness);
+            labels.push_back(l);
+        }
+        const bool scripted = runs.front().device == "scripted path";
+        write_figure(v, labels, title + (scripted ? ", scripted path" : ", hand in the loop"), (out / file).string());
+    };
+    figure(t.test1_force, true, "Fig. 2: force-based, increasing k_f", "fig2.png");
+    figure(t.test1_constraint, true, "Fig. 3: haptic constraint, increasing k_f", "fig3.png");
+    figure(t.test2_force, false, "Fig. 4: force-based, k_f 300 N/m, falling stiffness", "fig4.png");
+    figure(t.test2_constraint, false, "Fig. 5: haptic constraint, k_f 300 N/m, falling stiffness", "fig5.png");
+}
 
 int run_paper(const ExperimentOptions& o) {
     if (o.out.empty()) throw UsageError("--out DIR is required");
     const fs::path out = o.out;
     fs::create_directories(out);
     const haptics::HapticScene scene = haptics::find_haptic_scene(o.scene);
+    std::pair<std::string, Json> sensitivity;
+    if (o.sensitivity) sensitivity = run_sensitivity(o);
 
-    const double paper_kf[3] = {100.0, 200.0, 300.0};
-    const double paper_kc[3] = {0.075, 0.15, 0.225};
     PressSpec base;
-    std::vector<haptics::Identification> ids;
-    std::printf("identification (static equilibrium, device held %.1f mm below the top, stiffness %.2f):\n",
-                1e3 * base.depth_m, base.stiffness);
-    const char* id_header =
-        "| k_f (N/m) | k_c ours | k_c' ours (per iteration) | k_c paper | h_f static (mm) | h_c (mm) | F_f static (N) | K seen by force-based (N/m) | K the paper's pair implies (N/m) | h_f dynamic mean (mm) | note |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n";
-    std::string id_table = id_header;
-    for (int k = 0; k < 3; ++k) {
-        ids.push_back(haptics::identify_k_c(scene, paper_kf[k], paper_kc[k], base));
-        const auto& id = ids.back();
-        char line[512];
-        std::snprintf(line, sizeof line, "| %.0f | %.7f | %.4f | %.3f | %.3f | %.3f | %.4f | %.2f | %.0f | %.3f | %s |\n",
-                      id.k_f_N_per_m, id.k_c, id.k_c_per_iteration, id.paper_k_c, 1e3 * id.depth_force_m,
-                      1e3 * id.depth_constraint_m, id.force_force_N, id.object_stiffness_N_per_m(),
-                      id.paper_implied_stiffness_N_per_m(), 1e3 * id.dynamic_depth_force_m,
-                      haptics::identification_note(id).c_str());
-        id_table += line;
-    }
+    std::vector<haptics::Identification> ids(3);
+    std::printf("identification on %s (static equilibrium, device held %.1f mm below the top, stiffness %.2f, mass scale %g):\n",
+                scene.name.c_str(), 1e3 * base.depth_m, base.stiffness, scene.coupling.force_mass_scale);
+    std::fflush(stdout);
+    haptics::parallel_for(3, worker_threads(), [&](std::size_t k) {
+        ids[k] = haptics::identify_k_c(scene, haptics::kPaperKf[k], haptics::kPaperKc[k], base);
+    });
+    const std::string id_table = identification_table(ids);
     std::printf("%s", id_table.c_str());
 
-    std::vector<PressRun> runs;
-    std::vector<std::string> tests;
-    for (int k = 0; k < 3; ++k)
-        for (auto kind : {CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint}) {
-            PressSpec s = base;
-            s.coupling = kind;
-            s.k_f_N_per_m = paper_kf[k];
-            s.k_c = paper_kc[k];  // the published pairs (ours are printed above)
-            runs.push_back(haptics::run_press(scene, s));
-            tests.push_back("test1");
-        }
-    for (double stiffness : {0.5, 0.4, 0.3})
-        for (auto kind : {CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint}) {
-            PressSpec s = base;
-            s.coupling = kind;
-            s.k_f_N_per_m = 300.0;
-            s.k_c = paper_kc[2];
-            s.stiffness = stiffness;
-            runs.push_back(haptics::run_press(scene, s));
-            tests.push_back("test2");
-        }
+    const haptics::PaperTests tests = haptics::run_paper_tests(scene, base);
+    const haptics::PaperVerdict verdict = haptics::judge(ids, tests);
+    const std::string verdict_md = haptics::verdict_markdown(verdict, ids, tests);
 
     std::ofstream md(out / "summary.md");
+    md << "# The paper's evaluation on " << scene.name << " (device: " << tests.test1_force.front().device << ")\n\n";
+    md << "## What reproduces\n\n" << verdict_md << "\n";
     md << "## Identification\n\n" << id_table << "\n## Runs\n\n";
-    md << "| test | coupling | k_f (N/m) | k_c | stiffness | p2p force (N) | zeta | passivity (J) | max penetration (m) | pop-through |\n";
-    md << "|---|---|---|---|---|---|---|---|---|---|\n";
+    md << "| test | coupling | k_f (N/m) | k_c | stiffness | p2p force in the hold | mean hold force (N) | particle depth (mm) | zeta | passivity (J) | max penetration (m) | pop-through |\n";
+    md << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     Json summary;
+    summary["scene"] = scene.name;
+    summary["device"] = tests.test1_force.front().device;
+    summary["reproduced"] = verdict_json(verdict);
     summary["identification"] = Json::array();
     for (const haptics::Identification& id : ids) summary["identification"].push_back(identification_json(id));
     summary["runs"] = Json::array();
     std::printf("runs:\n");
-    for (std::size_t k = 0; k < runs.size(); ++k) {
-        const PressRun& r = runs[k];
-        const haptics::RunMetrics& m = r.metrics;
-        write_csv(r, (out / (run_name(tests[k], r.spec) + ".csv")).string());
-        char line[512];
-        std::snprintf(line, sizeof line, "| %s | %s | %.0f | %.4f | %.2f | %.4g | %.3f | %.3g | %.3g | %d |\n",
-                      tests[k].c_str(), to_string(r.spec.coupling), r.spec.k_f_N_per_m,
-                      r.spec.coupling == CouplingDesc::Kind::HapticConstraint ? r.spec.k_c : 0.0, r.spec.stiffness,
-                      m.p2p_force_N, m.zeta, m.passivity_J, m.max_penetration_m, m.pop_through);
-        md << line;
-        std::printf("  %s", line);
-        summary["runs"].push_back(run_json(tests[k], r));
+    const auto emit = [&](const char* test, const std::array<PressRun, 3>& force, const std::array<PressRun, 3>& constraint) {
+        for (std::size_t k = 0; k < 3; ++k)
+            for (const PressRun* r : {&force[k], &constraint[k]}) {
+                write_csv(*r, (out / (run_name(test, r->spec) + ".csv")).string());
+                const std::string row = run_row(test, *r);
+                md << row;
+                std::printf("  %s", row.c_str());
+                summary["runs"].push_back(run_json(test, *r));
+            }
+    };
+    emit("test1", tests.test1_force, tests.test1_constraint);
+    emit("test2", tests.test2_force, tests.test2_constraint);
+    if (o.sensitivity) {
+        md << "\n## Sensitivity (the paper box, scripted press)\n\n" << sensitivity.first;
+        summary["sensitivity"] = sensitivity.second;
     }
+    if (!md) throw std::runtime_error((out / "summary.md").string() + ": cannot write");
     std::ofstream js(out / "summary.json");
     js << json_text(summary, 2) << "\n";
     if (!js) throw std::runtime_error((out / "summary.json").string() + ": cannot write");
-
-    auto pick = [&](const std::string& test, CouplingDesc::Kind kind) {
-        std::vector<const PressRun*> v;
-        std::vector<std::string> labels;
-        for (std::size_t k = 0; k < runs.size(); ++k)
-            if (tests[k] == test && runs[k].spec.coupling == kind) {
-                v.push_back(&runs[k]);
-                char l[64];
-                if (test == "test1") std::snprintf(l, sizeof l, "kf %.0f", runs[k].spec.k_f_N_per_m);
-                else std::snprintf(l, sizeof l, "k %.1f", runs[k].spec.stiffness);
-                labels.push_back(l);
-            }
-        return std::make_pair(v, labels);
-    };
-    const auto f2 = pick("test1", CouplingDesc::Kind::ForceBased);
-    write_figure(f2.first, f2.second, "Fig. 2: force-based coupling, increasing k_f", (out / "fig2.png").string());
-    const auto f3 = pick("test1", CouplingDesc::Kind::HapticConstraint);
-    write_figure(f3.first, f3.second, "Fig. 3: haptic constraint, increasing k_f", (out / "fig3.png").string());
-    const auto f4 = pick("test2", CouplingDesc::Kind::ForceBased);
-    write_figure(f4.first, f4.second, "Fig. 4: force-based, k_f 300 N/m, decreasing stiffness", (out / "fig4.png").string());
-    const auto f5 = pick("test2", CouplingDesc::Kind::HapticConstraint);
-    write_figure(f5.first, f5.second, "Fig. 5: haptic constraint, k_f 300 N/m, decreasing stiffness", (out / "fig5.png").string());
+    write_figures(tests, out);
+    std::printf("what reproduces:\n%s", verdict_md.c_str());
     std::printf("wrote %s/{*.csv, fig2..fig5.png, summary.md, summary.json}\n", out.string().c_str());
+    return 0;
+}
+
+struct SearchOptions {
+    std::string out;
+    bool quick = false;
+};
+
+int run_search(const SearchOptions& o) {
+    if (o.out.empty()) throw UsageError("--out DIR is required");
+    const fs::path out = o.out;
+    fs::create_directories(out);
+    const haptics::HapticScene box = haptics::find_haptic_scene("paper-box");
+    std::vector<haptics::HandConfig> grid = haptics::search_grid();
+    if (o.quick) grid.resize(std::min<std::size_t>(grid.size(), 3));
+    std::printf("hand-in-the-loop search: %zu configurations x 10 presses...\n", grid.size());
+    std::fflush(stdout);
+    const auto outcomes = haptics::search_hand_configs(box, grid, worker_threads());
+    const std::string md = search_markdown(outcomes);
+    std::printf("%s", md.c_str());
+    const haptics::SearchOutcome* best = haptics::best_outcome(outcomes);
+    std::string verdict;
+    char buf[256];
+    if (best) {
+        std::snprintf(buf, sizeof buf, "best: physics %.0f Hz, s %g, hand %g kg, %g N/m, zeta %g (separation %.3g)\n",
+                      1.0 / best->config.dt_s, best->config.mass_scale, best->config.hand.mass_kg,
+                      best->config.hand.stiffness_N_per_m, best->config.hand.damping_ratio, best->separation);
+        verdict = buf;
+    } else {
+        verdict = "no configuration of the grid passes\n";
+    }
+    std::printf("%s", verdict.c_str());
+    std::ofstream(out / "search.md") << md << "\n" << verdict;
+    Json j;
+    j["configurations"] = search_json(outcomes);
+    j["best"] = best ? search_json({*best}).front() : Json(nullptr);
+    std::ofstream js(out / "search.json");
+    js << json_text(j, 2) << "\n";
+    if (!js) throw std::runtime_error((out / "search.json").string() + ": cannot write");
     return 0;
 }
 
@@ -253,7 +349,7 @@ void add_experiment(CLI::App& app, int& status) {
     experiment->require_subcommand(0, 1);
     experiment->callback([experiment] {
         if (experiment->get_subcommands().empty())
-            throw UsageError("expected 'experiment paper --out DIR' (the only experiment so far)");
+            throw UsageError("expected 'experiment paper --out DIR' or 'experiment search --out DIR'");
     });
     auto o = std::make_shared<ExperimentOptions>();
     CLI::App* paper = experiment->add_subcommand("paper", "the k_c identification, test 1 and test 2 of the paper");
@@ -261,8 +357,21 @@ void add_experiment(CLI::App& app, int& status) {
     paper->add_option("--scene", o->scene, "a shipped scene's name or a scene file (.toml)")
         ->type_name("NAME|FILE")
         ->capture_default_str();
+    paper->add_flag("!--no-sensitivity", o->sensitivity, "skip the sensitivity study (faster; summary.json then has no 'sensitivity')");
+    paper->add_option("--mass-scales", o->mass_scales, "the sensitivity study's force-based mass scales s")
+        ->check(CLI::Range(1e-6, 1e6))
+        ->capture_default_str();
+    paper->add_option("--steps", o->dts_s, "the sensitivity study's physics steps (s)")
+        ->check(CLI::Range(1e-4, 0.1))
+        ->capture_default_str();
     paper->footer(kExperimentAbout);
     paper->callback([o, &status] { status = run_paper(*o); });
+    auto so = std::make_shared<SearchOptions>();
+    CLI::App* search = experiment->add_subcommand(
+        "search", "the hand-in-the-loop search behind paper-box-calibrated (docs/experiment.md, 'The search')");
+    search->add_option("--out", so->out, "the directory for search.md and search.json (required)")->type_name("DIR");
+    search->add_flag("--quick", so->quick, "only the grid's first 3 configurations (a smoke test)");
+    search->callback([so, &status] { status = run_search(*so); });
 }
 
 }  // namespace oph::cli

@@ -27,6 +27,13 @@ struct CouplingDesc {
     double friction_static = 0.0; ///< μ_s of the proxy's friction cone
     double friction_dynamic = 0.0;///< μ_d <= μ_s
     double max_force_N = 20.0;    ///< clamp on the rendered force (never zeroed)
+    /// The force-based coupling's mass scale s (dimensionless, > 0): its prediction moves a
+    /// particle by h^2 F / (s m) instead of h^2 F / m, as if the contact's particles were s
+    /// times heavier, the object's own dynamics unchanged. 1 is the physical coupling. The
+    /// paper's pairs imply s ~ 190 on its box (method.md 6.1); the authors' later code sets
+    /// every particle's mass to 1 kg (s = 3125 on the 0.32 g particles of the box). Read by
+    /// the force-based coupling only.
+    double force_mass_scale = 1.0;
 };
 
 /// The key of a kind in scenes and on the command line ("none", "force", "constraint", "xpbd").

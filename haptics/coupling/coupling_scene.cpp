@@ -29,7 +29,8 @@ CouplingDesc read_coupling_table(TableReader& r) {
     const std::pair<const char*, double*> numbers[] = {
         {"k_f_N_per_m", &c.k_f_N_per_m}, {"b_f_Ns_per_m", &c.b_f_Ns_per_m}, {"k_c", &c.k_c},
         {"proxy_radius_m", &c.proxy_radius_m}, {"friction_static", &c.friction_static},
-        {"friction_dynamic", &c.friction_dynamic}, {"max_force_N", &c.max_force_N}};
+        {"friction_dynamic", &c.friction_dynamic}, {"max_force_N", &c.max_force_N},
+        {"force_mass_scale", &c.force_mass_scale}};
     std::vector<std::string> given;
     for (const auto& [key, field] : numbers)
         if (const auto v = r.number(key)) {
@@ -44,6 +45,7 @@ CouplingDesc read_coupling_table(TableReader& r) {
     r.require_range("friction_static", c.friction_static, 0.0, 10.0);
     r.require_range("friction_dynamic", c.friction_dynamic, 0.0, 10.0);
     r.require_range("max_force_N", c.max_force_N, 0.0, 1e3, true);
+    r.require_range("force_mass_scale", c.force_mass_scale, 0.0, 1e6, true);
     if (c.friction_dynamic > c.friction_static)
         r.fail("friction_dynamic", "conflicts with friction_static = " + std::to_string(c.friction_static) +
                                        " (the dynamic coefficient cannot exceed the static one)");

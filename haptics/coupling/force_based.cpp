@@ -1,6 +1,8 @@
 // The conventional force-based coupling (method.md section 4a): the rendered force's
 // reaction -F_user acts on the particles bound to the contact, explicitly, in the next
-// step's prediction (from the latest tick's proxy).
+// step's prediction (from the latest tick's proxy). With a mass scale s
+// (CouplingDesc::force_mass_scale) the force applied is -F / s: the prediction
+// v += h f / m then moves the particle as if it were s times heavier.
 #include "haptics/coupling/coupling.hpp"
 
 #include "haptics/proxy/contact_binding.hpp"
@@ -14,12 +16,13 @@ public:
     explicit ForceBasedCoupling(const Model& model)
         : force_N_(static_cast<std::size_t>(model.num_particles()), Vec3::Zero()) {}
 
-    void prepare(const Model& model, const CouplingDesc&, const ContactMessage& m, StepInput& in) override {
+    void prepare(const Model& model, const CouplingDesc& desc, const ContactMessage& m, StepInput& in) override {
         for (Vec3& f : force_N_) f.setZero();
         if (!m.contact) return;
         const ContactBinding b = bind_contact(model, m.triangle, m.barycentric);
+        const double share = 1.0 / desc.force_mass_scale;  // 1 / s
         for (int k = 0; k < b.count; ++k)
-            force_N_[static_cast<std::size_t>(b.particle[k])] = -b.weight[k] * m.force_N;  // N
+            force_N_[static_cast<std::size_t>(b.particle[k])] = -(share * b.weight[k]) * m.force_N;  // N
         in.external_force_N = force_N_;
     }
 

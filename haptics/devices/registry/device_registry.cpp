@@ -16,9 +16,9 @@ namespace {
 std::vector<DeviceKindInfo>& rows() {
     static std::vector<DeviceKindInfo> table{
         {"trajectory", "scripted trajectory", "scripted press", DeviceDrive::Path, {"trajectory"}, make_trajectory_device},
-        {"hand", "simulated hand", "mouse: sim. hand", DeviceDrive::Target, {"trajectory"}, make_hand_device},
-        {"spidar-sim", "simulated SPIDAR-G6", "mouse: sim. SPIDAR-G6", DeviceDrive::Target, {"trajectory", "frame"},
-         make_spidar_sim_device},
+        {"hand", "simulated hand", "mouse: sim. hand", DeviceDrive::Target, {"trajectory", "hand"}, make_hand_device},
+        {"spidar-sim", "simulated SPIDAR-G6", "mouse: sim. SPIDAR-G6", DeviceDrive::Target,
+         {"trajectory", "frame", "hand"}, make_spidar_sim_device},
         {"spidar", "SPIDAR-G6 (UART boards)", "SPIDAR-G6 (serial)", DeviceDrive::Hardware,
          {"frame", "port", "reply_timeout_us"}, make_spidar_device},
     };
@@ -44,9 +44,10 @@ bool reads(const DeviceKindInfo* row, const std::string& option) {
 }
 
 /// An option the kind does not read: "conflicts with device.kind = 'K' (only 'a', 'b' read it)".
-void refuse_option(TableReader& r, const std::string& key, const DeviceDesc& d) {
-    r.fail(key, "conflicts with device.kind = '" + d.kind + "' (only " + quoted_list(kinds_reading(key)) +
-                    " read device." + key + ")");
+/// `option` is the row's name for the key's group ("hand" for the hand_* keys).
+void refuse_option(TableReader& r, const std::string& key, const DeviceDesc& d, const std::string& option = "") {
+    r.fail(key, "conflicts with device.kind = '" + d.kind + "' (only " +
+                    quoted_list(kinds_reading(option.empty() ? key : option)) + " read device." + key + ")");
 }
 
 void read_trajectory(TableReader& r, DeviceDesc& d, const fs::path& dir) {
@@ -94,6 +95,23 @@ void read_frame(TableReader& r, DeviceDesc& d, const fs::path& dir) {
     d.frame = *f;
 }
 
+/// The simulated hand's mechanics (option "hand"): hand_mass_kg, hand_stiffness_N_per_m,
+/// hand_damping_ratio, each optional, validated as HandParams.
+void read_hand(TableReader& r, DeviceDesc& d, const DeviceKindInfo* row) {
+    const std::pair<const char*, double*> keys[] = {{"hand_mass_kg", &d.hand.mass_kg},
+                                                    {"hand_stiffness_N_per_m", &d.hand.stiffness_N_per_m},
+                                                    {"hand_damping_ratio", &d.hand.damping_ratio}};
+    for (const auto& [key, field] : keys) {
+        const auto v = r.number(key);
+        if (!v) continue;
+        if (!reads(row, "hand")) refuse_option(r, key, d, "hand");
+        *field = *v;
+    }
+    r.require_range("hand_mass_kg", d.hand.mass_kg, 0.0, 100.0, true);
+    r.require_range("hand_stiffness_N_per_m", d.hand.stiffness_N_per_m, 0.0, 1e5, true);
+    r.require_range("hand_damping_ratio", d.hand.damping_ratio, 0.0, 100.0);
+}
+
 }  // namespace
 
 const std::vector<DeviceKindInfo>& device_table() { return rows(); }
@@ -137,6 +155,7 @@ DeviceDesc read_device_table(TableReader& r, const std::string& scene_dir) {
     if (!d.trajectory.empty() && !reads(row, "trajectory")) refuse_option(r, "trajectory", d);
     read_frame(r, d, dir);
     if (r.has("frame") && !reads(row, "frame")) refuse_option(r, "frame", d);
+    read_hand(r, d, row);
     if (const auto port = r.string("port")) {
         if (!reads(row, "port")) refuse_option(r, "port", d);
         d.port = *port;
@@ -159,6 +178,7 @@ DeviceRequest device_request(const DeviceDesc& d, Trajectory path) {
     q.frame = d.frame;
     q.port = d.port;
     q.reply_timeout_us = d.reply_timeout_us;
+    q.hand = d.hand;
     return q;
 }
 

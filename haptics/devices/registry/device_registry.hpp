@@ -31,7 +31,8 @@ struct DeviceKindInfo {
     std::string app_label;  ///< the app's device menu: "mouse: sim. SPIDAR-G6"
     DeviceDrive drive = DeviceDrive::Path;
     /// The [device] keys it reads beyond kind and haptic_rate_hz, among "trajectory",
-    /// "frame", "port" and "reply_timeout_us"; any other given key is an error.
+    /// "frame", "port", "reply_timeout_us" and "hand" (the hand_* keys); any other given
+    /// key is an error.
     std::vector<std::string> options;
     std::function<std::unique_ptr<Device>(const DeviceRequest&)> make;
 };
@@ -59,6 +60,9 @@ struct DeviceDesc {
     /// a slow latency timer.
     long reply_timeout_us = 0;
     double haptic_rate_hz = 1000.0;
+    /// hand, spidar-sim: the simulated hand holding the grip (hand_mass_kg,
+    /// hand_stiffness_N_per_m, hand_damping_ratio)
+    HandParams hand;
 
     bool none() const { return kind == "none"; }
 };
