@@ -76,8 +76,8 @@ Json sensitivity_json(const std::vector<haptics::SensitivityRow>& rows) {
 std::string search_markdown(const std::vector<haptics::SearchOutcome>& outcomes) {
     std::string md =
         "| physics (Hz) | s | hand mass (kg) | hand k (N/m) | hand zeta | force-based p2p: k_f 100 / 200 / 300, then k 0.4 / 0.3 | "
-        "haptic constraint p2p, same order | grows with k_f | grows as k falls | constraint steady | separation |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "haptic constraint p2p, same order | grows with k_f | grows as k falls | force-based chatters at k 0.3 | constraint steady | separation |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const haptics::SearchOutcome& o : outcomes) {
         std::string f, c;
         for (std::size_t k = 0; k < o.force_p2p_N.size(); ++k) {
@@ -85,10 +85,11 @@ std::string search_markdown(const std::vector<haptics::SearchOutcome>& outcomes)
             c += (k ? " / " : "") + p2p_text(o.constraint_p2p_N[k], o.constraint_state[k]);
         }
         char line[1024];
-        std::snprintf(line, sizeof line, "| %.0f | %g | %g | %g | %g | %s | %s | %s | %s | %s | %.3g |\n", 1.0 / o.config.dt_s,
+        std::snprintf(line, sizeof line, "| %.0f | %g | %g | %g | %g | %s | %s | %s | %s | %s | %s | %.3g |\n", 1.0 / o.config.dt_s,
                       o.config.mass_scale, o.config.hand.mass_kg, o.config.hand.stiffness_N_per_m, o.config.hand.damping_ratio,
                       f.c_str(), c.c_str(), o.force_grows_with_k_f ? "yes" : "no",
-                      o.force_grows_as_stiffness_falls ? "yes" : "no", o.constraint_steady ? "yes" : "no", o.separation);
+                      o.force_grows_as_stiffness_falls ? "yes" : "no", o.force_oscillates ? "yes" : "no",
+                      o.constraint_steady ? "yes" : "no", o.separation);
         md += line;
     }
     return md;
@@ -116,6 +117,7 @@ Json search_json(const std::vector<haptics::SearchOutcome>& outcomes) {
         j["constraint_state"] = cs;
         j["force_grows_with_k_f"] = o.force_grows_with_k_f;
         j["force_grows_as_stiffness_falls"] = o.force_grows_as_stiffness_falls;
+        j["force_oscillates"] = o.force_oscillates;
         j["constraint_steady"] = o.constraint_steady;
         j["separation"] = json_number(o.separation);
         j["passes"] = o.passes();
