@@ -128,6 +128,8 @@ oph_module(oph_experiment app/experiment DEPS oph_haptics)
 oph_module(oph_study app/study DEPS oph_haptics oph_report)
 oph_module(oph_hardcases app/hardcases DEPS oph_haptics)  # the hard-case catalogue (docs/hardcases.md)
 oph_module(oph_trials app/trials DEPS oph_engine)  # study protocols and session plans (docs/trials.md)
+# running a session: the simulated observer, the session's files, resume (docs/trials.md)
+oph_module(oph_trials_run app/trials/run DEPS oph_trials oph_haptics PRIVATE_DEPS nlohmann_json::nlohmann_json)
 # render/: the GL 3.3 core renderer, compiled once; its gl* calls are direct prototypes
 # resolved by whichever GL library the executable links: libGL for the window
 # (op-haptics), libOSMesa for snapshots (op-haptics-cli, oph_tests). Never both in one
@@ -159,7 +161,7 @@ find_package(CLI11 CONFIG REQUIRED)
 oph_module(oph_cli app/cli HEADERS_ONLY)
 file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
 add_executable(op-haptics-cli ${OPH_CLI_SOURCES})
-target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_trials
+target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_trials oph_trials_run
   oph_snapshot oph_imgui_gl3 CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # op-haptics: the GLFW + Dear ImGui window (links libGL, never libOSMesa)
@@ -190,7 +192,7 @@ if(OPH_BUILD_TESTS)
   # tests/rt_probe.cpp defines malloc, operator new, the pthread locks and the write family
   # (counted in the real-time tests): in oph_tests alone, never in an archive others link
   add_executable(oph_tests ${OPH_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/tests/rt_probe.cpp)
-  target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_trials
+  target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_trials oph_trials_run
     oph_snapshot oph_imgui_gl3 oph_fuzz_checks GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
   if(NOT OPH_SANITIZE)
     # export those definitions, so calls from the shared libraries (libstdc++, libc) reach

@@ -10,6 +10,7 @@
 #include "app/cli/json_output.hpp"
 #include "app/cli/options.hpp"
 #include "app/cli/usage_error.hpp"
+#include "app/trials/run/session_runner.hpp"
 #include "app/trials/session_plan.hpp"
 
 namespace oph::cli {
@@ -39,11 +40,7 @@ const char* kPlanAbout =
     "\n"
     "Exit status: 0, 1 when the protocol cannot be used, 2 on a usage error.";
 
-std::string setting_text(const trials::Setting& s) {
-    std::string out;
-    for (const auto& [k, v] : s) out += (out.empty() ? "" : ", ") + k + " " + v.str();
-    return out;
-}
+using trials::setting_text;
 
 Json setting_json(const trials::Setting& s) {
     Json j = Json::object();
@@ -97,8 +94,7 @@ void print_plan(std::FILE* out, const trials::SessionPlan& p) {
     }
 }
 
-int run_plan(const TrialsPlanOptions& o) {
-    const trials::Protocol protocol = trials::load_protocol(o.protocol);
+trials::SessionPlan plan_of(const trials::Protocol& protocol, const TrialsPlanOptions& o) {
     try {
         trials::check_participant_id(o.participant);
     } catch (const std::invalid_argument& e) {
@@ -108,7 +104,52 @@ int run_plan(const TrialsPlanOptions& o) {
     if (index < 0)
         throw UsageError("--participant '" + o.participant +
                          "' ends with no number: give --participant-index N for the counterbalancing row");
-    const trials::SessionPlan plan = trials::plan_session(protocol, o.participant, index, o.session);
+    return trials::plan_session(protocol, o.participant, index, o.session);
+}
+
+struct TrialsRunOptions : TrialsPlanOptions {
+    std::string out;
+    std::string observer;
+    std::string experimenter;
+};
+
+const char* kRunAbout =
+    "Runs one session of PROTOCOL (or resumes it: run the same command again after a crash)\n"
+    "with a simulated observer that feels every interval through the haptic loop (lockstep,\n"
+    "faster than real time), estimates stiffness from its peak force over its peak\n"
+    "deflection, adds Weber noise W and answers. Writes DIR/<study>/sub-<ID>/ses-<N>/:\n"
+    "session.json (the plan, seed and state, written before trial 1), events.jsonl,\n"
+    "trials.csv (one row per planned trial, fsynced at each trial's end; status done, or\n"
+    "skipped for a staircase trial after it finished) and servo/ (a 1 kHz tick log with its\n"
+    "sidecar per interval). docs/trials.md describes every column.\n"
+    "\n"
+    "Exit status: 0 when the session is complete, 1 on an error (an unwritable DIR, a saved\n"
+    "session of another plan), 2 on a usage error.";
+
+int run_run(const TrialsRunOptions& o) {
+    const trials::Protocol protocol = trials::load_protocol(o.protocol);
+    const trials::SessionPlan plan = plan_of(protocol, o);
+    trials::RunSettings rs;
+    rs.out_dir = o.out;
+    rs.experimenter = o.experimenter;
+    try {
+        rs.observer = trials::parse_observer(o.observer);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
+    std::printf("study %s, participant %s, session %d: %zu planned trials\n", plan.study.c_str(), plan.participant.c_str(),
+                plan.session, plan.trials.size());
+    std::fflush(stdout);
+    const trials::SessionOutcome r = trials::run_session(protocol, plan, rs);
+    if (r.resumed_at >= 0) std::printf("resumed at trial %d\n", r.resumed_at);
+    std::printf("%s: %d done, %d skipped (staircase finished), %s\n", r.dir.c_str(), r.done, r.skipped,
+                r.complete ? "complete" : "incomplete");
+    return r.complete ? 0 : 1;
+}
+
+int run_plan(const TrialsPlanOptions& o) {
+    const trials::Protocol protocol = trials::load_protocol(o.protocol);
+    const trials::SessionPlan plan = plan_of(protocol, o);
     print_plan(o.json ? stderr : stdout, plan);
     if (o.json) print_json(plan_json(plan));
     return 0;
@@ -120,7 +161,8 @@ void add_trials(CLI::App& app, int& status) {
     CLI::App* t = app.add_subcommand("trials", "user studies from a protocol: 'trials plan PROTOCOL --participant ID'");
     t->require_subcommand(0, 1);
     t->callback([t] {
-        if (t->get_subcommands().empty()) throw UsageError("expected 'trials plan' (see 'op-haptics-cli trials --help')");
+        if (t->get_subcommands().empty())
+            throw UsageError("expected 'trials plan' or 'trials run' (see 'op-haptics-cli trials --help')");
     });
     auto o = std::make_shared<TrialsPlanOptions>();
     CLI::App* plan = t->add_subcommand("plan", "check a study protocol and print one session's planned trials");
@@ -137,6 +179,24 @@ void add_trials(CLI::App& app, int& status) {
     plan->add_flag("--json", o->json, "one JSON object on stdout, the text on stderr (fields below)");
     plan->footer(kPlanAbout);
     plan->callback([o, &status] { status = run_plan(*o); });
+
+    auto r = std::make_shared<TrialsRunOptions>();
+    CLI::App* run = t->add_subcommand("run", "run or resume one session with the simulated observer");
+    run->add_option("protocol", r->protocol, "the study's protocol (.toml)")->type_name("PROTOCOL.toml")->required();
+    run->add_option("--participant", r->participant, "a pseudonymous id (letters, digits, _ and -)")->type_name("ID")->required();
+    run->add_option("--participant-index", r->participant_index, "the counterbalancing row (default: the id's number)")
+        ->type_name("N")
+        ->check(integer_in(0, 1000000));
+    run->add_option("--session", r->session, "the session number")->type_name("N")->check(integer_in(1, 1000))->capture_default_str();
+    run->add_option("--out", r->out, "where the study's sessions go")->type_name("DIR")->required();
+    run->add_option("--observer", r->observer,
+                    "the simulated participant: weber=W (its Weber fraction, 0 < W <= 2), seed=S (required: a person's "
+                    "sessions run in the app's study mode, not built yet)")
+        ->type_name("weber=W,seed=S")
+        ->required();
+    run->add_option("--experimenter", r->experimenter, "recorded in session.json")->type_name("NAME");
+    run->footer(kRunAbout);
+    run->callback([r, &status] { status = run_run(*r); });
 }
 
 }  // namespace oph::cli

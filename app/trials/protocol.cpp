@@ -198,6 +198,12 @@ const ParameterInfo* find_parameter(const std::string& key) {
     return nullptr;
 }
 
+std::string setting_text(const Setting& s) {
+    std::string out;
+    for (const auto& [k, v] : s) out += (out.empty() ? "" : ", ") + k + " " + v.str();
+    return out;
+}
+
 std::string Level::str() const {
     if (!text.empty()) return text;
     std::ostringstream s;

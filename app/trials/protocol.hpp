@@ -40,6 +40,8 @@ struct Level {
 
 /// Parameter = level pairs, in the protocol's order.
 using Setting = std::vector<std::pair<std::string, Level>>;
+/// "stiffness 0.5, k_f 300" ("" for none).
+std::string setting_text(const Setting& setting);
 
 enum class Procedure { ConstantStimuli, Staircase };
 const char* to_string(Procedure p);

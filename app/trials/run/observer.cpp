@@ -1,0 +1,147 @@
+#include "app/trials/run/observer.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <memory>
+
+#include "haptics/devices/trajectory_device.hpp"
+#include "haptics/record/tick_log_writer.hpp"
+
+namespace oph::trials {
+
+ObserverParams parse_observer(const std::string& text) {
+    ObserverParams p;
+    std::size_t at = 0;
+    while (at < text.size()) {
+        const std::size_t comma = text.find(',', at);
+        const std::string part = text.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+        at = comma == std::string::npos ? text.size() : comma + 1;
+        const std::size_t eq = part.find('=');
+        const std::string key = part.substr(0, eq), value = eq == std::string::npos ? "" : part.substr(eq + 1);
+        try {
+            std::size_t used = 0;
+            if (key == "weber") {
+                p.weber = std::stod(value, &used);
+                if (used != value.size() || !(p.weber > 0.0 && p.weber <= 2.0)) throw std::invalid_argument("range");
+            } else if (key == "seed") {
+                p.seed = std::stoull(value, &used);
+                if (used != value.size()) throw std::invalid_argument("digits");
+            } else {
+                throw std::invalid_argument("key");
+            }
+        } catch (const std::exception&) {
+            throw std::invalid_argument("--observer '" + text + "': '" + part +
+                                        "': expected weber=W (0 < W <= 2) or seed=S (a whole number)");
+        }
+    }
+    return p;
+}
+
+haptics::HapticScene scene_with(const haptics::HapticScene& base, const std::string& coupling, const Setting& setting) {
+    haptics::HapticScene s = base;
+    s.coupling.kind = haptics::coupling_kind_of(coupling);
+    for (const auto& [key, level] : setting) {
+        if (key == "stiffness") {
+            for (ObjectDesc& o : s.objects) o.solver.stiffness = level.number;
+        } else if (key == "iterations") {
+            for (ObjectDesc& o : s.objects) o.solver.iterations = static_cast<int>(level.number);
+        } else if (key == "k_f") {
+            s.coupling.k_f_N_per_m = level.number;
+        } else if (key == "k_c") {
+            s.coupling.k_c = level.number;
+        } else if (key == "b_f") {
+            s.coupling.b_f_Ns_per_m = level.number;
+        } else if (key == "coupling") {
+            s.coupling.kind = haptics::coupling_kind_of(level.text);
+        } else {
+            throw std::invalid_argument("setting: unknown parameter '" + key + "'");
+        }
+    }
+    return s;
+}
+
+haptics::PressTiming observer_press_timing() {
+    haptics::PressTiming t;
+    t.approach_s = 0.3;
+    t.press_s = 0.4;
+    t.hold_s = 0.3;
+    t.release_s = 0.3;
+    return t;
+}
+
+Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path) {
+    World world = haptics::make_haptic_world(scene, true);
+    const Vec3 top = haptics::top_of(world.objects.front().model);
+    const haptics::PressTiming timing = observer_press_timing();
+    haptics::DeviceCapabilities caps;
+    caps.name = "observer's press";
+    caps.max_force_N = scene.coupling.max_force_N;
+    haptics::TrajectoryDevice device(haptics::make_press_trajectory(top, 0.005, timing), caps);
+    haptics::SessionSettings ss;
+    ss.coupling = scene.coupling;
+    ss.haptic_rate_hz = scene.device.haptic_rate_hz;
+    haptics::HapticSession session(world, device, ss);
+    std::unique_ptr<haptics::TickLogWriter> log;
+    if (!log_path.empty()) {
+        haptics::TickLogMeta meta = haptics::tick_log_meta_of(session.settings(), session.first_reading(), caps);
+        meta.scene = scene.source_path;
+        meta.scene_hash = haptics::file_hash(scene.source_path);
+        meta.device = "trajectory";
+        log = std::make_unique<haptics::TickLogWriter>(log_path, meta, true);
+        session.set_tick_sink(log.get());
+    }
+    Felt felt;
+    felt.duration_s = timing.approach_s + timing.press_s + timing.hold_s + timing.release_s + 0.1;
+    std::vector<haptics::TickRecord> records;
+    session.run_lockstep(felt.duration_s, &records, nullptr);
+    session.set_tick_sink(nullptr);
+    if (log) felt.dropped_ticks = log->close().dropped_ticks;
+    double touch_y = 0.0, lowest_y = 0.0;
+    bool touched = false;
+    for (const haptics::TickRecord& r : records) {
+        const double f = r.force_N.norm();
+        if (f > 0.0 && !touched) {
+            touched = true;
+            touch_y = lowest_y = r.proxy_m.y();
+        }
+        if (touched) lowest_y = std::min(lowest_y, r.proxy_m.y());
+        felt.peak_force_N = std::max(felt.peak_force_N, f);
+    }
+    felt.ticks = static_cast<long>(records.size());
+    felt.peak_deflection_m = touched ? touch_y - lowest_y : 0.0;
+    felt.stiffness_N_per_m = felt.peak_deflection_m > 0.0 ? felt.peak_force_N / felt.peak_deflection_m : 0.0;
+    return felt;
+}
+
+namespace {
+
+/// The trial's generator: splitmix64 of the observer's seed and the trial index.
+SeededRng trial_rng(std::uint64_t seed, int trial) {
+    std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * (static_cast<std::uint64_t>(trial) + 1);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return SeededRng(z ^ (z >> 31));
+}
+
+/// Box-Muller on two uniforms in (0, 1].
+double normal(SeededRng& rng) {
+    const double u1 = 1.0 - rng.unit(), u2 = rng.unit();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+}  // namespace
+
+int SimulatedObserver::choose_stiffer(const Felt& first, const Felt& second, int trial) const {
+    SeededRng rng = trial_rng(p_.seed, trial);
+    const double a = first.stiffness_N_per_m * (1.0 + p_.weber * normal(rng));
+    const double b = second.stiffness_N_per_m * (1.0 + p_.weber * normal(rng));
+    return b > a ? 2 : 1;
+}
+
+double SimulatedObserver::magnitude(const Felt& felt, int trial) const {
+    SeededRng rng = trial_rng(p_.seed, trial);
+    return felt.stiffness_N_per_m * (1.0 + p_.weber * normal(rng));
+}
+
+}  // namespace oph::trials
