@@ -81,18 +81,20 @@ TEST(PaperCalibrated, ForceBasedOscillatesMoreAsKfRisesAndStiffnessFallsConstrai
     EXPECT_TRUE(v.test1_force_grows && v.test2_force_grows && v.test1_constraint_steady && v.test2_constraint_steady);
 }
 
-// The search reports what it tried: a quick slice of the grid runs, and its outcomes say
-// why a configuration fails (here the first ones, a heavy-damping-free 50 Hz hand).
-TEST(PaperSearch, OutcomesJudgeEachRule) {
+// The search's first configuration: a 20 g grip held at 30 N/m with almost no damping
+// (zeta 0.05), physics at 50 Hz. Such a hand cannot hold either coupling still: both
+// chatter at the softest press, so it fails the rule that the constraint stays steady.
+TEST(PaperSearch, AnAlmostUndampedLightHandMakesBothCouplingsChatter) {
     const std::vector<HandConfig> grid = search_grid();
     EXPECT_EQ(grid.size(), 216u);
-    HandConfig c = grid.front();
+    const HandConfig& c = grid.front();
+    ASSERT_DOUBLE_EQ(c.dt_s, 0.02);
+    ASSERT_DOUBLE_EQ(c.hand.damping_ratio, 0.05);
     const SearchOutcome o = evaluate_hand_config(find_haptic_scene("paper-box"), c);
-    for (std::size_t k = 0; k < o.force_p2p_N.size(); ++k) {
-        EXPECT_TRUE(std::isfinite(o.force_p2p_N[k]) || o.force_state[k] == PressState::Diverged);
-        EXPECT_GE(o.constraint_p2p_N[k], 0.0);
-    }
-    EXPECT_EQ(o.passes(), o.force_grows_with_k_f && o.force_grows_as_stiffness_falls && o.force_oscillates && o.constraint_steady);
+    EXPECT_EQ(o.force_state.back(), PressState::Chatter);
+    EXPECT_EQ(o.constraint_state.back(), PressState::Chatter);
+    EXPECT_FALSE(o.constraint_steady);
+    EXPECT_FALSE(o.passes());
 }
 
 }  // namespace

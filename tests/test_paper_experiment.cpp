@@ -82,18 +82,23 @@ double expect_presses_the_box(const PressRun& r) {
     return m.force_N;
 }
 
-TEST(PaperResult, ForceBasedOscillatesFiveTimesMoreAtHighSpringAndSoftModel) {
+// On the real 8 g box under a scripted press, the force-based coupling's loop gain (17-50)
+// is far beyond divergence: the run leaves the frame and is labelled diverged (its p2p is
+// no oscillation), while the haptic constraint presses the box and stays stable.
+TEST(PaperResult, ForceBasedDivergesOnTheRealBoxWhereTheConstraintStaysStable) {
     for (const auto& [k_f, stiffness] : {std::pair{300.0, 0.5}, std::pair{300.0, 0.3}}) {
         const PressRun f = press(CouplingDesc::Kind::ForceBased, k_f, 0.225, stiffness);
         const PressRun c = press(CouplingDesc::Kind::HapticConstraint, k_f, 0.225, stiffness);
         SCOPED_TRACE(stiffness);
         // the comparison counts only when both couplings really act on the user
-        const double constraint_N = expect_presses_the_box(c);
+        expect_presses_the_box(c);
         EXPECT_GT(f.metrics.max_force_N, 0.1) << "the force-based run must render a force";
-        EXPECT_GT(f.metrics.p2p_force_N, constraint_N)
-            << "the force-based oscillation is larger than the whole steady constraint force";
-        EXPECT_GE(f.metrics.p2p_force_N, 5.0 * c.metrics.p2p_force_N)
-            << "force-based p2p " << f.metrics.p2p_force_N << " N, constraint " << c.metrics.p2p_force_N << " N";
+        EXPECT_EQ(f.state, PressState::Diverged);
+        EXPECT_TRUE(f.left_frame || f.metrics.pop_through > 0);
+        EXPECT_TRUE(std::isnan(f.oscillation_p2p_N()));
+        EXPECT_EQ(c.state, PressState::Stable);
+        EXPECT_FALSE(c.left_frame);
+        EXPECT_EQ(c.metrics.pop_through, 0);
     }
 }
 

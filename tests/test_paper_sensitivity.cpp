@@ -20,13 +20,18 @@ HapticScene box_at(double mass_scale, double dt_s) { return sensitivity_scene(fi
 // a haptic constraint that pushes nothing never reaches h_f and saturates every row.
 TEST(SensitivityModel, PredictsTheIdentifiedKcWithin15Percent) {
     const HapticScene base = find_haptic_scene("paper-box");
-    for (const auto& [s, dt] : {std::pair{6.0, 0.01}, std::pair{190.0, 0.01}, std::pair{3.0, 0.001}}) {
+    // (three of the study's unsaturated rows, for time: each is three identifications; the
+    // comparison is on the per-iteration k_c', which stays informative where k_c nears 1)
+    for (const auto& [s, dt] : {std::pair{25.0, 0.01}, std::pair{190.0, 0.01}, std::pair{3.0, 0.001}}) {
         const SensitivityRow row = sensitivity_row(base, s, dt, PressSpec{});
         for (const Identification& id : row.ids) {
             SCOPED_TRACE("s " + std::to_string(s) + ", dt " + std::to_string(dt) + ", k_f " + std::to_string(id.k_f_N_per_m));
             ASSERT_FALSE(id.saturated);
             EXPECT_NEAR(id.depth_constraint_m, id.depth_force_m, kIdentificationMatchTolerance * id.depth_force_m)
                 << identification_note(id);
+            const int n_s = base.objects.front().solver.iterations;
+            const double predicted_per_iteration = 1.0 - std::pow(1.0 - id.k_c_predicted, 1.0 / n_s);
+            EXPECT_NEAR(predicted_per_iteration, id.k_c_per_iteration, 0.15 * id.k_c_per_iteration);
             EXPECT_NEAR(id.k_c_predicted, id.k_c, 0.15 * id.k_c);
             EXPECT_GT(id.k_c, 0.0);
         }
@@ -39,11 +44,11 @@ TEST(SensitivityModel, PredictsTheIdentifiedKcWithin15Percent) {
 TEST(SensitivityModel, EffectiveStiffnessInvertsThePbdStiffness) {
     // K = k m / ((1 - k) dt^2): k = 0.5, m = 1 g, dt = 10 ms gives 10 N/m, and back
     EXPECT_NEAR(effective_stiffness(10.0, 1e-3, 0.01), 0.5, 1e-12);
-    // one particle of k, asked for the k_c that matches k_f = K: b / (1 - b) = a, so
-    // b = a / (1 + a) per iteration
-    const double a = 1.0 - std::pow(0.5, 0.1);
-    const double b = a / (1.0 + a);
-    EXPECT_NEAR(predicted_k_c(10.0, 10.0, 0.5, 10), 1.0 - std::pow(1.0 - b, 10), 1e-12);
+    // one particle of k = 0.5, n_s = 10, asked for the k_c that matches k_f = K: b / (1 - b)
+    // = a = 1 - 0.5^0.1 = 0.066967, b = 0.062764, k_c = 1 - (1 - b)^10 = 0.477014 (by hand)
+    EXPECT_NEAR(predicted_k_c(10.0, 10.0, 0.5, 10), 0.4770140, 1e-6);
+    // a spring ten times the object's: b / (1 - b) = 10 a, b = 0.401079, k_c = 0.994061
+    EXPECT_NEAR(predicted_k_c(100.0, 10.0, 0.5, 10), 0.9940613, 1e-6);
     EXPECT_TRUE(std::isnan(predicted_k_c(10.0, 0.0, 0.5, 10)));
     EXPECT_TRUE(std::isnan(effective_stiffness(-1.0, 1e-3, 0.01)));
 }
@@ -100,7 +105,8 @@ TEST(Sensitivity, LoopGainSaysWhereTheScriptedForcePressDiverges) {
     const Vec3 top = top_of(o.model);
     const double g_light = loop_gain(300.0, 0.01, force_effective_mass_kg(o, top, 1.0));
     const double g_heavy = loop_gain(300.0, 0.01, force_effective_mass_kg(o, top, 190.0));
-    EXPECT_NEAR(g_light / g_heavy, 190.0, 1e-9);
+    // the pressed point's binding: 0.985 on a 0.576 g particle, so m_eff ~ 0.59 g
+    EXPECT_NEAR(force_effective_mass_kg(o, top, 1.0), 0.59e-3, 0.03e-3);
     EXPECT_GT(g_light, 2.0 * divergence_gain(0.5));
     EXPECT_LT(g_heavy, 1.0);
     EXPECT_DOUBLE_EQ(divergence_gain(0.5), 5.0);
@@ -112,7 +118,7 @@ TEST(Sensitivity, LoopGainSaysWhereTheScriptedForcePressDiverges) {
     EXPECT_TRUE(std::isnan(wild.oscillation_p2p_N()));
     EXPECT_EQ(calm.state, PressState::Stable);
     EXPECT_FALSE(calm.left_frame);
-    EXPECT_NEAR(calm.oscillation_p2p_N(), calm.metrics.p2p_force_N, 0.0);
+    EXPECT_LT(calm.metrics.p2p_force_N, 0.01 * calm.mean_hold_force_N);
     // the heavy box is really pressed: its particle goes down by F / K, about a millimetre
     EXPECT_GT(calm.particle_depth_m, 1e-3);
     EXPECT_LT(calm.particle_depth_m, 5e-3);

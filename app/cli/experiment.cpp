@@ -2,6 +2,7 @@
 // the k_c identification, test 1 (increasing k_f) and test 2 (decreasing stiffness), with
 // a CSV per run at the haptic rate, one PNG per figure of the paper (2-5) and a summary.
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -166,6 +167,8 @@ Json verdict_json(const haptics::PaperVerdict& v) {
     j["test2_force_grows"] = v.test2_force_grows;
     j["test2_constraint_steady"] = v.test2_constraint_steady;
     j["force_diverged"] = v.force_diverged;
+    j["test1_ratio"] = json_number(v.test1_ratio);
+    j["test2_ratio"] = json_number(v.test2_ratio);
     j["all"] = v.all();
     return j;
 }
@@ -240,8 +243,34 @@ void write_figures(const haptics::PaperTests& t, const fs::path& out) {
     figure(t.test2_constraint, false, "Fig. 5: haptic constraint, k_f 300 N/m, falling stiffness", "fig5.png");
 }
 
+/// Why the scene needs its calibration, with the numbers of this scene: the force-based
+/// coupling's loop gain with its mass scale and with the real mass, and the paper's and the
+/// authors' later code's facts (method.md 6.1).
+std::string configuration_markdown(const haptics::HapticScene& scene) {
+    const World world = haptics::make_haptic_world(scene, true);
+    const WorldObject& o = world.objects.front();
+    const double s = scene.coupling.force_mass_scale, dt = o.model.solver.dt_s;
+    const double m_eff = haptics::force_effective_mass_kg(o, haptics::top_of(o.model), s);
+    const double g = haptics::loop_gain(300.0, dt, m_eff), g_real = haptics::loop_gain(300.0, dt, m_eff / s);
+    char buf[1536];
+    std::snprintf(buf, sizeof buf,
+                  "- The force-based coupling's mass scale is %g: its prediction moves the contact's particles by "
+                  "h^2 F / (%g m). At k_f = 300 N/m and dt = %g ms its explicit loop gain k_f dt^2 / m_eff is %.3g "
+                  "(m_eff = %.3g g at the pressed point); with the real mass it would be %.3g, against linear "
+                  "divergence at (4 - 3k) / (1 - k) = 5 for k = 0.5.\n"
+                  "- Why a scale: with the real 8 g box the force-based coupling meets K ~ 2 N/m, diverges at every "
+                  "k_f, and the identification saturates at k_c = 1 (the sensitivity table's first row). The paper's "
+                  "pairs imply a contact about 190x heavier. The authors' later public code (Springhead, "
+                  "PHOpParticle.h) sets the particle mass to 1 (the real mass commented out), as the paper's "
+                  "mass-free pseudo-code v += dt f does, with a velocity damping of 0.05. The paper pressed with a "
+                  "SPIDAR-G6 in a person's hand; here the device is the scene's (%s).\n",
+                  s, s, 1e3 * dt, g, 1e3 * m_eff, g_real, scene.device.kind.c_str());
+    return buf;
+}
+
 int run_paper(const ExperimentOptions& o) {
     if (o.out.empty()) throw UsageError("--out DIR is required");
+    const auto started = std::chrono::steady_clock::now();
     const fs::path out = o.out;
     fs::create_directories(out);
     const haptics::HapticScene scene = haptics::find_haptic_scene(o.scene);
@@ -266,6 +295,7 @@ int run_paper(const ExperimentOptions& o) {
     std::ofstream md(out / "summary.md");
     md << "# The paper's evaluation on " << scene.name << " (device: " << tests.test1_force.front().device << ")\n\n";
     md << "## What reproduces\n\n" << verdict_md << "\n";
+    md << "## The configuration, and why\n\n" << configuration_markdown(scene) << "\n";
     md << "## Identification\n\n" << id_table << "\n## Runs\n\n";
     md << "| test | coupling | k_f (N/m) | k_c | stiffness | p2p force in the hold | mean hold force (N) | particle depth (mm) | zeta | passivity (J) | max penetration (m) | pop-through |\n";
     md << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -299,7 +329,8 @@ int run_paper(const ExperimentOptions& o) {
     if (!js) throw std::runtime_error((out / "summary.json").string() + ": cannot write");
     write_figures(tests, out);
     std::printf("what reproduces:\n%s", verdict_md.c_str());
-    std::printf("wrote %s/{*.csv, fig2..fig5.png, summary.md, summary.json}\n", out.string().c_str());
+    std::printf("wrote %s/{*.csv, fig2..fig5.png, summary.md, summary.json} in %.0f s\n", out.string().c_str(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
     return 0;
 }
 
@@ -310,6 +341,7 @@ struct SearchOptions {
 
 int run_search(const SearchOptions& o) {
     if (o.out.empty()) throw UsageError("--out DIR is required");
+    const auto started = std::chrono::steady_clock::now();
     const fs::path out = o.out;
     fs::create_directories(out);
     const haptics::HapticScene box = haptics::find_haptic_scene("paper-box");
@@ -332,7 +364,11 @@ int run_search(const SearchOptions& o) {
         verdict = "no configuration of the grid passes\n";
     }
     std::printf("%s", verdict.c_str());
-    std::ofstream(out / "search.md") << md << "\n" << verdict;
+    std::printf("wrote %s/{search.md, search.json} in %.0f s\n", out.string().c_str(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+    std::ofstream smd(out / "search.md");
+    smd << md << "\n" << verdict;
+    if (!smd) throw std::runtime_error((out / "search.md").string() + ": cannot write");
     Json j;
     j["configurations"] = search_json(outcomes);
     j["best"] = best ? search_json({*best}).front() : Json(nullptr);
@@ -362,7 +398,7 @@ void add_experiment(CLI::App& app, int& status) {
         ->check(CLI::Range(1e-6, 1e6))
         ->capture_default_str();
     paper->add_option("--steps", o->dts_s, "the sensitivity study's physics steps (s)")
-        ->check(CLI::Range(1e-4, 0.1))
+        ->check(CLI::Range(1e-3, 0.02))
         ->capture_default_str();
     paper->footer(kExperimentAbout);
     paper->callback([o, &status] { status = run_paper(*o); });

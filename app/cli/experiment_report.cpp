@@ -75,9 +75,9 @@ Json sensitivity_json(const std::vector<haptics::SensitivityRow>& rows) {
 
 std::string search_markdown(const std::vector<haptics::SearchOutcome>& outcomes) {
     std::string md =
-        "| physics (Hz) | s | hand mass (kg) | hand k (N/m) | hand zeta | force-based p2p: k_f 100 / 200 / 300, then k 0.4 / 0.3 | "
-        "haptic constraint p2p, same order | grows with k_f | grows as k falls | force-based chatters at k 0.3 | constraint steady | separation |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "| physics (Hz) | s | k_c at 100 / 200 / 300 N/m | hand mass (kg) | hand k (N/m) | hand zeta | force-based p2p: k_f 100 / 200 / 300, then k 0.4 / 0.3 | "
+        "haptic constraint p2p, same order | grows with k_f | grows as k falls | force-based chatters at k 0.3 | constraint steady | separation | passes |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const haptics::SearchOutcome& o : outcomes) {
         std::string f, c;
         for (std::size_t k = 0; k < o.force_p2p_N.size(); ++k) {
@@ -85,11 +85,13 @@ std::string search_markdown(const std::vector<haptics::SearchOutcome>& outcomes)
             c += (k ? " / " : "") + p2p_text(o.constraint_p2p_N[k], o.constraint_state[k]);
         }
         char line[1024];
-        std::snprintf(line, sizeof line, "| %.0f | %g | %g | %g | %g | %s | %s | %s | %s | %s | %s | %.3g |\n", 1.0 / o.config.dt_s,
-                      o.config.mass_scale, o.config.hand.mass_kg, o.config.hand.stiffness_N_per_m, o.config.hand.damping_ratio,
+        char kc[96];
+        std::snprintf(kc, sizeof kc, "%.3g / %.3g / %.3g%s", o.k_c[0], o.k_c[1], o.k_c[2], o.pairs_match ? "" : " (not the paper's)");
+        std::snprintf(line, sizeof line, "| %.0f | %g | %s | %g | %g | %g | %s | %s | %s | %s | %s | %s | %.3g | %s |\n",
+                      1.0 / o.config.dt_s, o.config.mass_scale, kc, o.config.hand.mass_kg, o.config.hand.stiffness_N_per_m, o.config.hand.damping_ratio,
                       f.c_str(), c.c_str(), o.force_grows_with_k_f ? "yes" : "no",
                       o.force_grows_as_stiffness_falls ? "yes" : "no", o.force_oscillates ? "yes" : "no",
-                      o.constraint_steady ? "yes" : "no", o.separation);
+                      o.constraint_steady ? "yes" : "no", o.separation, o.passes() ? "**yes**" : "no");
         md += line;
     }
     return md;
@@ -118,6 +120,8 @@ Json search_json(const std::vector<haptics::SearchOutcome>& outcomes) {
         j["force_grows_with_k_f"] = o.force_grows_with_k_f;
         j["force_grows_as_stiffness_falls"] = o.force_grows_as_stiffness_falls;
         j["force_oscillates"] = o.force_oscillates;
+        j["k_c"] = {json_number(o.k_c[0]), json_number(o.k_c[1]), json_number(o.k_c[2])};
+        j["pairs_match"] = o.pairs_match;
         j["constraint_steady"] = o.constraint_steady;
         j["separation"] = json_number(o.separation);
         j["passes"] = o.passes();

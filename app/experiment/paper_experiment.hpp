@@ -77,7 +77,8 @@ int nearest_particle(const WorldObject& object, const Vec3& point_m);
 double force_effective_mass_kg(const WorldObject& object, const Vec3& point_m, double mass_scale);
 
 /// The explicit loop gain g = k_f dt^2 / m_eff (method.md 6.1): the force-based coupling
-/// chatters from g ~ 2 and diverges linearly at g = (4 - 3k) / (1 - k).
+/// diverges linearly at g = (4 - 3k) / (1 - k); on the paper box under a scripted press it is
+/// stable up to g = 2.8 and chatters or diverges from 5.6 (the sensitivity study).
 double loop_gain(double k_f_N_per_m, double dt_s, double m_eff_kg);
 
 /// One press of `scene`'s first object (the paper box), in lockstep. The end-point plays the
@@ -93,7 +94,7 @@ PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec, con
 /// (orientations by slerp with the same beta), with `ticks_per_step` haptic ticks between
 /// steps so the proxy settles on each surface. Relaxation changes the path, never the fixed
 /// point, so the force-based coupling, whose dynamics never settle at these gains (the
-/// explicit loop gain k_f dt^2 / m_eff is 8-23 on the paper box, m_eff ~ 1.3 g), has a well-defined
+/// explicit loop gain k_f dt^2 / m_eff is 17-50 on the real paper box, m_eff ~ 0.59 g), has a well-defined
 /// depth that can be compared with the haptic constraint's.
 struct Equilibrium {
     double depth_m = 0.0;          ///< the paper's h: drop of the particle nearest the pressed point (m)

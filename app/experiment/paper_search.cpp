@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "app/experiment/parallel_for.hpp"
 
@@ -80,9 +81,37 @@ std::vector<HandConfig> search_grid() {
     return grid;
 }
 
+std::pair<std::array<double, 3>, bool> identify_pairs(const HapticScene& box, const HandConfig& c) {
+    const HapticScene scene = hand_in_loop_scene(box, c);
+    std::array<double, 3> k_c{};
+    bool ok = true;
+    for (std::size_t k = 0; k < kPaperKf.size(); ++k) {
+        const Identification id = identify_k_c(scene, kPaperKf[k], kPaperKc[k], PressSpec{});
+        k_c[k] = id.k_c;
+        ok = ok && id.matched && std::abs(id.k_c - kPaperKc[k]) <= kPairTolerance * kPaperKc[k];
+    }
+    return {k_c, ok};
+}
+
 std::vector<SearchOutcome> search_hand_configs(const HapticScene& box, const std::vector<HandConfig>& grid, int threads) {
+    // the identification of each distinct (rate, mass scale), then every configuration
+    std::vector<std::size_t> first_of(grid.size());
+    std::vector<std::size_t> distinct;
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+        std::size_t j = 0;
+        while (j < distinct.size() &&
+               !(grid[distinct[j]].dt_s == grid[i].dt_s && grid[distinct[j]].mass_scale == grid[i].mass_scale))
+            ++j;
+        if (j == distinct.size()) distinct.push_back(i);
+        first_of[i] = j;
+    }
+    std::vector<std::pair<std::array<double, 3>, bool>> pairs(distinct.size());
+    parallel_for(distinct.size(), threads, [&](std::size_t j) { pairs[j] = identify_pairs(box, grid[distinct[j]]); });
     std::vector<SearchOutcome> out(grid.size());
-    parallel_for(grid.size(), threads, [&](std::size_t i) { out[i] = evaluate_hand_config(box, grid[i]); });
+    parallel_for(grid.size(), threads, [&](std::size_t i) {
+        out[i] = evaluate_hand_config(box, grid[i]);
+        std::tie(out[i].k_c, out[i].pairs_match) = pairs[first_of[i]];
+    });
     return out;
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/experiment/paper_experiment.hpp"
+#include "app/experiment/paper_tests.hpp"
 
 namespace oph::haptics {
 
@@ -39,11 +40,15 @@ struct SearchOutcome {
     bool force_grows_as_stiffness_falls = false;  ///< p2p(0.5) < p2p(0.4) < p2p(0.3), none diverged
     bool constraint_steady = false;           ///< every constraint press stable
     bool force_oscillates = false;            ///< the hardest force-based press (k_f 300, k 0.3) chatters
+    /// the identification at this rate and mass scale (static: the hand plays no part)
+    std::array<double, 3> k_c{};
+    bool pairs_match = false;                 ///< each matched and within kPairTolerance of the paper's
     /// force p2p / constraint p2p at the hardest press (k_f 300, k 0.3): how much more the
     /// force-based coupling oscillates there (0 when it diverged); the search's tie-break
     double separation = 0.0;
     bool passes() const {
-        return force_grows_with_k_f && force_grows_as_stiffness_falls && force_oscillates && constraint_steady;
+        return pairs_match && force_grows_with_k_f && force_grows_as_stiffness_falls && force_oscillates &&
+               constraint_steady;
     }
 };
 
@@ -57,7 +62,12 @@ SearchOutcome evaluate_hand_config(const HapticScene& box, const HandConfig& c);
 /// stiffness {30, 100, 300} N/m x damping ratio {0.05, 0.07, 0.1, 0.15, 0.2, 0.3} (216).
 std::vector<HandConfig> search_grid();
 
-/// Every configuration, on `threads` threads, in grid order.
+/// The identification of one (rate, mass scale): its three k_c and whether they match the
+/// paper's pairs (each matched, within kPairTolerance).
+std::pair<std::array<double, 3>, bool> identify_pairs(const HapticScene& box, const HandConfig& c);
+
+/// Every configuration, on `threads` threads, in grid order (the identification once per
+/// rate and mass scale).
 std::vector<SearchOutcome> search_hand_configs(const HapticScene& box, const std::vector<HandConfig>& grid, int threads);
 
 /// The passing outcome with the largest separation, or nullptr when none passes.

@@ -70,6 +70,11 @@ PaperVerdict judge(const std::vector<Identification>& ids, const PaperTests& t) 
     v.test2_constraint_steady = steady(t.test2_constraint);
     for (const auto* runs : {&t.test1_force, &t.test2_force})
         for (const PressRun& r : *runs) v.force_diverged += r.state == PressState::Diverged;
+    const auto ratio = [](const PressRun& f, const PressRun& c) {
+        return f.state == PressState::Diverged ? 0.0 : f.metrics.p2p_force_N / std::max(c.metrics.p2p_force_N, 1e-12);
+    };
+    v.test1_ratio = ratio(t.test1_force[2], t.test1_constraint[2]);
+    v.test2_ratio = ratio(t.test2_force[2], t.test2_constraint[2]);
     return v;
 }
 
@@ -90,10 +95,20 @@ std::string verdict_markdown(const PaperVerdict& v, const std::vector<Identifica
           ". p2p in the hold at k_f = 100, 200, 300 N/m: " + p2ps(t.test1_force) + ".\n";
     md += std::string("- Test 1, the haptic constraint stays steady (Fig. 3): ") + yes(v.test1_constraint_steady) +
           ". " + p2ps(t.test1_constraint) + ".\n";
+    std::snprintf(buf, sizeof buf,
+                  "- How far test 1 tells the couplings apart: the force-based p2p is %.3gx the constraint's at k_f = "
+                  "300 N/m%s.\n",
+                  v.test1_ratio,
+                  t.test1_force[0].metrics.p2p_force_N <= t.test1_constraint[0].metrics.p2p_force_N
+                      ? "; at 100 N/m the constraint's is as large or larger"
+                      : "");
+    md += buf;
     md += std::string("- Test 2, the force-based oscillation grows as the stiffness falls (Fig. 4): ") +
           yes(v.test2_force_grows) + ". p2p at k = 0.5, 0.4, 0.3: " + p2ps(t.test2_force) + ".\n";
     md += std::string("- Test 2, the haptic constraint stays steady (Fig. 5): ") + yes(v.test2_constraint_steady) + ". " +
           p2ps(t.test2_constraint) + ".\n";
+    std::snprintf(buf, sizeof buf, "- How far test 2 tells them apart: %.3gx at k = 0.3.\n", v.test2_ratio);
+    md += buf;
     std::snprintf(buf, sizeof buf,
                   "- \"stable\": p2p force in the hold within %.0f %% of its mean (or 1 mN); \"chatter\": more; \"diverged\": "
                   "the proxy or a particle left the frame (the rest bounds grown by 15 mm), a value was not finite, or the "

@@ -31,6 +31,9 @@ struct PaperVerdict {
     bool test2_force_grows = false;      ///< force-based p2p 0.5 < 0.4 < 0.3, none diverged
     bool test2_constraint_steady = false;
     int force_diverged = 0;              ///< force-based presses that diverged (of 6)
+    /// force-based p2p / constraint p2p at k_f = 300 N/m (test 1's last) and at k = 0.3
+    /// (test 2's last); 0 where the force-based press diverged
+    double test1_ratio = 0.0, test2_ratio = 0.0;
     bool all() const {
         return identification && test1_force_grows && test1_constraint_steady && test2_force_grows &&
                test2_constraint_steady;

@@ -24,7 +24,13 @@ void parallel_for(std::size_t n, int threads, const Work& work) {
         }
     };
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(drain);
+    try {
+        for (int t = 1; t < threads; ++t) pool.emplace_back(drain);
+    } catch (...) {  // no thread to start: the threads running finish, then the error
+        next = n;
+        for (std::thread& t : pool) t.join();
+        throw;
+    }
     drain();
     for (std::thread& t : pool) t.join();
     for (const std::exception_ptr& e : errors)
