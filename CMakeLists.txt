@@ -129,7 +129,8 @@ oph_module(oph_study app/study DEPS oph_haptics oph_report)
 oph_module(oph_hardcases app/hardcases DEPS oph_haptics)  # the hard-case catalogue (docs/hardcases.md)
 oph_module(oph_trials app/trials DEPS oph_engine)  # study protocols and session plans (docs/trials.md)
 # running a session: the simulated observer, the session's files, resume (docs/trials.md)
-oph_module(oph_trials_run app/trials/run DEPS oph_trials oph_haptics PRIVATE_DEPS nlohmann_json::nlohmann_json)
+find_package(ZLIB REQUIRED)
+oph_module(oph_trials_run app/trials/run DEPS oph_trials oph_haptics oph_report PRIVATE_DEPS nlohmann_json::nlohmann_json ZLIB::ZLIB)
 # render/: the GL 3.3 core renderer, compiled once; its gl* calls are direct prototypes
 # resolved by whichever GL library the executable links: libGL for the window
 # (op-haptics), libOSMesa for snapshots (op-haptics-cli, oph_tests). Never both in one

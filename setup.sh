@@ -18,6 +18,7 @@ packages=(
   libbenchmark-dev       # Google Benchmark
   libcli11-dev           # CLI11: both programs' command lines (subcommands, checked options, --help)
   nlohmann-json3-dev     # nlohmann-json: the commands' JSON output, and the tests that parse it
+  zlib1g-dev             # gzip: the merged study table of 'trials analyze'
   clang-14 libclang-rt-14-dev  # libFuzzer and the sanitizers: .ci/fuzz (docs/fuzzing.md) and .ci/sanitize (OPH_SANITIZE)
 )
 

@@ -10,6 +10,7 @@
 #include "app/cli/json_output.hpp"
 #include "app/cli/options.hpp"
 #include "app/cli/usage_error.hpp"
+#include "app/trials/run/analysis.hpp"
 #include "app/trials/run/session_runner.hpp"
 #include "app/trials/session_plan.hpp"
 
@@ -109,6 +110,7 @@ trials::SessionPlan plan_of(const trials::Protocol& protocol, const TrialsPlanOp
 
 struct TrialsRunOptions : TrialsPlanOptions {
     std::string out;
+    double log_rate_hz = 1000.0;
     std::string observer;
     std::string experimenter;
 };
@@ -132,6 +134,7 @@ int run_run(const TrialsRunOptions& o) {
     trials::RunSettings rs;
     rs.out_dir = o.out;
     rs.experimenter = o.experimenter;
+    rs.log_rate_hz = o.log_rate_hz;
     try {
         rs.observer = trials::parse_observer(o.observer);
     } catch (const std::invalid_argument& e) {
@@ -145,6 +148,65 @@ int run_run(const TrialsRunOptions& o) {
     std::printf("%s: %d done, %d skipped (staircase finished), %s\n", r.dir.c_str(), r.done, r.skipped,
                 r.complete ? "complete" : "incomplete");
     return r.complete ? 0 : 1;
+}
+
+struct TrialsAnalyzeOptions {
+    std::string dir;
+    bool json = false;
+};
+
+const char* kAnalyzeAbout =
+    "Analyses every session's trials.csv under DIR (a study's folder from 'trials run', or a\n"
+    "session's). Per two-interval constant-stimuli block: the psychometric function over the\n"
+    "comparison's felt stiffness (its peak force over its peak deflection, N/m), a cumulative\n"
+    "normal fitted by maximum likelihood; PSE, JND (PSE to the 75 % point) and the Weber\n"
+    "fraction JND / the reference's felt stiffness, each with a 95 % parametric-bootstrap\n"
+    "interval. Per staircase block and session: the mean of its reversal levels after the\n"
+    "first two. Writes DIR/analysis/BLOCK.png (the fit) and DIR/analysis/trials.tsv.gz (every\n"
+    "row of every session, headerless, a session column first) with trials.json naming the\n"
+    "columns.\n"
+    "\n"
+    "--json: one object: trials (done rows), sessions, pse, jnd, weber (the first fitted block;\n"
+    "null when none), conditions (block, reference, reference_N_per_m, trials, pse_N_per_m,\n"
+    "pse_ci, jnd_N_per_m, jnd_ci, weber, weber_ci, converged, png, levels: x_N_per_m, n, k)\n"
+    "and staircases (block, session, trials, reversals, threshold).";
+
+int run_analyze(const TrialsAnalyzeOptions& o) {
+    const trials::StudyAnalysis a = trials::analyze_study(o.dir);
+    std::FILE* text = o.json ? stderr : stdout;
+    std::fprintf(text, "%d sessions, %d trials done\n", a.sessions, a.trials);
+    Json j;
+    j["trials"] = a.trials;
+    j["sessions"] = a.sessions;
+    j["pse"] = a.conditions.empty() ? Json(nullptr) : json_number(a.conditions.front().fit.pse);
+    j["jnd"] = a.conditions.empty() ? Json(nullptr) : json_number(a.conditions.front().fit.jnd);
+    j["weber"] = a.conditions.empty() ? Json(nullptr) : json_number(a.conditions.front().weber);
+    j["conditions"] = Json::array();
+    for (const trials::ConditionResult& c : a.conditions) {
+        std::fprintf(text, "%s: %d trials vs %s (%.4g N/m): PSE %.4g N/m [%.4g, %.4g], JND %.4g N/m [%.4g, %.4g], Weber %.3f [%.3f, %.3f]\n",
+                     c.block.c_str(), c.fit.trials, c.reference.c_str(), c.reference_N_per_m, c.fit.pse, c.fit.pse_lo,
+                     c.fit.pse_hi, c.fit.jnd, c.fit.jnd_lo, c.fit.jnd_hi, c.weber, c.weber_lo, c.weber_hi);
+        Json levels = Json::array();
+        for (const trials::LevelCount& l : c.levels) levels.push_back({{"x_N_per_m", json_number(l.x)}, {"n", l.n}, {"k", l.k}});
+        j["conditions"].push_back({{"block", c.block}, {"reference", c.reference},
+                                   {"reference_N_per_m", json_number(c.reference_N_per_m)}, {"trials", c.fit.trials},
+                                   {"pse_N_per_m", json_number(c.fit.pse)},
+                                   {"pse_ci", {json_number(c.fit.pse_lo), json_number(c.fit.pse_hi)}},
+                                   {"jnd_N_per_m", json_number(c.fit.jnd)},
+                                   {"jnd_ci", {json_number(c.fit.jnd_lo), json_number(c.fit.jnd_hi)}},
+                                   {"weber", json_number(c.weber)}, {"weber_ci", {json_number(c.weber_lo), json_number(c.weber_hi)}},
+                                   {"converged", c.fit.converged}, {"png", c.png}, {"levels", levels}});
+    }
+    j["staircases"] = Json::array();
+    for (const trials::StaircaseResult& s : a.staircases) {
+        std::fprintf(text, "%s (%s): %d trials, %zu reversals, threshold %.4g\n", s.block.c_str(), s.session_dir.c_str(),
+                     s.trials, s.reversal_levels.size(), s.threshold);
+        j["staircases"].push_back({{"block", s.block}, {"session", s.session_dir}, {"trials", s.trials},
+                                   {"reversals", s.reversal_levels}, {"threshold", json_number(s.threshold)}});
+    }
+    std::fprintf(text, "wrote %s\n", a.table.c_str());
+    if (o.json) print_json(j);
+    return 0;
 }
 
 int run_plan(const TrialsPlanOptions& o) {
@@ -162,7 +224,7 @@ void add_trials(CLI::App& app, int& status) {
     t->require_subcommand(0, 1);
     t->callback([t] {
         if (t->get_subcommands().empty())
-            throw UsageError("expected 'trials plan' or 'trials run' (see 'op-haptics-cli trials --help')");
+            throw UsageError("expected 'trials plan', 'trials run' or 'trials analyze' (see 'op-haptics-cli trials --help')");
     });
     auto o = std::make_shared<TrialsPlanOptions>();
     CLI::App* plan = t->add_subcommand("plan", "check a study protocol and print one session's planned trials");
@@ -195,8 +257,19 @@ void add_trials(CLI::App& app, int& status) {
         ->type_name("weber=W,seed=S")
         ->required();
     run->add_option("--experimenter", r->experimenter, "recorded in session.json")->type_name("NAME");
+    run->add_option("--log-rate", r->log_rate_hz, "rows per second of each interval's tick log (a 1 kHz log is ~0.5 MB a press)")
+        ->type_name("HZ")
+        ->check(CLI::Range(1.0, 1000.0))
+        ->capture_default_str();
     run->footer(kRunAbout);
     run->callback([r, &status] { status = run_run(*r); });
+
+    auto a = std::make_shared<TrialsAnalyzeOptions>();
+    CLI::App* analyze = t->add_subcommand("analyze", "fit the psychometric functions and staircases of a study's sessions");
+    analyze->add_option("dir", a->dir, "a study's folder (or a session's), as 'trials run --out' filled it")->type_name("DIR")->required();
+    analyze->add_flag("--json", a->json, "one JSON object on stdout, the text on stderr (fields below)");
+    analyze->footer(kAnalyzeAbout);
+    analyze->callback([a, &status] { status = run_analyze(*a); });
 }
 
 }  // namespace oph::cli

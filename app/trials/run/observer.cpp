@@ -1,5 +1,6 @@
 #include "app/trials/run/observer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -70,7 +71,7 @@ haptics::PressTiming observer_press_timing() {
     return t;
 }
 
-Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path) {
+Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path, double log_rate_hz) {
     World world = haptics::make_haptic_world(scene, true);
     const Vec3 top = haptics::top_of(world.objects.front().model);
     const haptics::PressTiming timing = observer_press_timing();
@@ -88,6 +89,7 @@ Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_pat
         meta.scene = scene.source_path;
         meta.scene_hash = haptics::file_hash(scene.source_path);
         meta.device = "trajectory";
+        meta.rate_hz = std::min(log_rate_hz, ss.haptic_rate_hz);
         log = std::make_unique<haptics::TickLogWriter>(log_path, meta, true);
         session.set_tick_sink(log.get());
     }

@@ -43,10 +43,10 @@ haptics::HapticScene scene_with(const haptics::HapticScene& base, const std::str
 /// (0.3 s approach, 0.4 s press, 0.3 s hold, 0.3 s release).
 haptics::PressTiming observer_press_timing();
 
-/// One interval: the press of `scene` in lockstep, every tick logged to `log_path` (a 1 kHz
-/// tick log with its sidecar, lossless; "" logs nothing). std::runtime_error naming the log
+/// One interval: the press of `scene` in lockstep, logged to `log_path` (a tick log with its
+/// sidecar at `log_rate_hz`, lossless; "" logs nothing). std::runtime_error naming the log
 /// when it cannot be written.
-Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path);
+Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path, double log_rate_hz = 1000.0);
 
 /// Each trial's noise comes from a generator seeded by (observer seed, trial index), so a
 /// resumed session answers exactly as an uninterrupted one.

@@ -80,6 +80,7 @@ Json plan_json(const Protocol& protocol, const SessionPlan& plan, const RunSetti
     j["device"] = "simulated observer";
     j["observer"] = {{"weber", rs.observer.weber}, {"seed", rs.observer.seed}};
     j["haptic_rate_hz"] = 1000.0;
+    j["log_rate_hz"] = rs.log_rate_hz;
     j["block_order"] = plan.block_order;
     j["planned_trials"] = plan.trials.size();
     j["state"] = state;
@@ -168,10 +169,18 @@ double compared_value(const Setting& s, const std::string& key) {
     return std::nan("");
 }
 
+/// The observer of this session: its seed mixed with the session's, so that two
+/// participants (or sessions) of one simulated observer draw independent noise.
+ObserverParams session_observer(ObserverParams o, const SessionPlan& plan) {
+    o.seed ^= plan.seed;
+    return o;
+}
+
 class Runner {
 public:
     Runner(const Protocol& p, const SessionPlan& plan, const RunSettings& rs)
-        : p_(p), plan_(plan), rs_(rs), observer_(rs.observer), scene_(haptics::find_haptic_scene(p.scene)) {
+        : p_(p), plan_(plan), rs_(rs), observer_(session_observer(rs.observer, plan)),
+          scene_(haptics::find_haptic_scene(p.scene)) {
         for (const Block& b : p.blocks)
             if (b.procedure == Procedure::Staircase) stairs_.emplace(b.name, Staircase(b.staircase));
     }
@@ -234,8 +243,8 @@ public:
         if (b.intervals == 2) {
             const Setting& first = t.comparison_first ? comparison_ : t.reference;
             const Setting& second = t.comparison_first ? t.reference : comparison_;
-            const Felt f1 = feel_interval(haptics_scene(first), log(1));
-            const Felt f2 = feel_interval(haptics_scene(second), log(2));
+            const Felt f1 = feel_interval(haptics_scene(first), log(1), rs_.log_rate_hz);
+            const Felt f2 = feel_interval(haptics_scene(second), log(2), rs_.log_rate_hz);
             const int chosen = observer_.choose_stiffer(f1, f2, t.index);
             const bool chose_comparison = (chosen == 1) == t.comparison_first;
             r.comparison = t.comparison_first ? f1 : f2;
@@ -249,7 +258,7 @@ public:
             r.correct = correct ? "1" : "0";
             if (t.adaptive) stairs_.at(t.block).respond(correct);
         } else {
-            r.comparison = feel_interval(haptics_scene(comparison_), log(1));
+            r.comparison = feel_interval(haptics_scene(comparison_), log(1), rs_.log_rate_hz);
             r.response = num(observer_.magnitude(r.comparison, t.index));  // a magnitude estimate (N/m)
         }
         return r;

@@ -17,6 +17,7 @@ struct RunSettings {
     std::string out_dir;            ///< DIR; the session goes to session_dir(DIR, ...)
     ObserverParams observer;
     std::string experimenter;       ///< recorded in session.json
+    double log_rate_hz = 1000.0;    ///< the servo logs' rows per second (the haptic rate, or fewer)
 };
 
 struct SessionOutcome {

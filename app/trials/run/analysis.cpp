@@ -1,0 +1,202 @@
+#include "app/trials/run/analysis.hpp"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "app/report/plot.hpp"
+#include "app/trials/run/session_files.hpp"
+#include "app/trials/run/session_runner.hpp"
+
+namespace oph::trials {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CsvRow {
+    std::vector<std::string> f;
+    const std::string& at(const char* name) const {
+        const auto& cols = trial_columns();
+        for (std::size_t k = 0; k < cols.size(); ++k)
+            if (cols[k] == name) return f[k];
+        throw std::logic_error(std::string("no column ") + name);
+    }
+    double number(const char* name) const { return std::stod(at(name)); }
+};
+
+std::vector<CsvRow> read_rows(const fs::path& csv) {
+    std::ifstream in(csv);
+    std::vector<CsvRow> rows;
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) {
+        ++n;
+        if (n == 1) continue;  // the header
+        CsvRow r{split_csv(line)};
+        if (r.f.size() != trial_columns().size())
+            throw std::runtime_error(csv.string() + ":" + std::to_string(n) + ": " + std::to_string(r.f.size()) +
+                                     " fields, expected " + std::to_string(trial_columns().size()));
+        rows.push_back(std::move(r));
+    }
+    return rows;
+}
+
+double felt(double force_N, double deflection_m) { return deflection_m > 0.0 ? force_N / deflection_m : 0.0; }
+
+std::string png_for(const ConditionResult& c, const fs::path& out) {
+    report::PlotSpec spec;
+    spec.title = c.block + ": P(comparison judged stiffer)";
+    spec.x_label = "comparison stiffness felt (N/m)";
+    spec.y_label = "proportion";
+    spec.y_range = report::AxisRange{0.0, 1.0};
+    report::Series points{"data", {}, {}, report::palette(0)};
+    points.line = false;
+    points.markers = true;
+    double lo = 1e300, hi = -1e300;
+    for (const LevelCount& l : c.levels) {
+        points.x.push_back(l.x);
+        points.y.push_back(static_cast<double>(l.k) / l.n);
+        lo = std::min(lo, l.x);
+        hi = std::max(hi, l.x);
+    }
+    report::Series curve{"cumulative normal fit", {}, {}, report::palette(1)};
+    for (int i = 0; i <= 100; ++i) {
+        const double x = lo + (hi - lo) * i / 100.0;
+        curve.x.push_back(x);
+        curve.y.push_back(normal_cdf((x - c.fit.pse) / c.fit.sigma));
+    }
+    spec.series = {points, curve};
+    const std::string path = (out / (c.block + ".png")).string();
+    report::write_png(report::render_plot(spec), path);
+    return path;
+}
+
+/// Reversals of a staircase's level sequence: where the direction of change flips.
+std::vector<double> reversals_of(const std::vector<double>& levels) {
+    std::vector<double> out;
+    int direction = 0;
+    for (std::size_t i = 1; i < levels.size(); ++i) {
+        const double d = levels[i] - levels[i - 1];
+        if (d == 0.0) continue;
+        const int dir = d > 0.0 ? 1 : -1;
+        if (direction != 0 && dir != direction) out.push_back(levels[i - 1]);
+        direction = dir;
+    }
+    return out;
+}
+
+void write_table(const std::vector<std::pair<std::string, CsvRow>>& rows, const fs::path& out) {
+    const std::string path = (out / "trials.tsv.gz").string();
+    gzFile gz = gzopen(path.c_str(), "wb");
+    if (!gz) throw std::runtime_error("cannot write " + path);
+    for (const auto& [session, r] : rows) {
+        std::string line = session;
+        for (const std::string& f : r.f) line += "\t" + f;
+        line += "\n";
+        if (gzwrite(gz, line.data(), static_cast<unsigned>(line.size())) != static_cast<int>(line.size())) {
+            gzclose(gz);
+            throw std::runtime_error("cannot write " + path);
+        }
+    }
+    if (gzclose(gz) != Z_OK) throw std::runtime_error("cannot write " + path);
+    nlohmann::ordered_json j;
+    std::vector<std::string> columns{"session"};
+    for (const std::string& c : trial_columns()) columns.push_back(c);
+    j["Columns"] = columns;
+    j["Description"] = "every session's trials.csv rows under the analysed folder, one per planned trial";
+    write_file_atomically((out / "trials.json").string(), j.dump(2) + "\n");
+}
+
+}  // namespace
+
+StudyAnalysis analyze_study(const std::string& dir) {
+    std::vector<fs::path> files;
+    std::error_code ec;
+    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+        if (it->path().filename() == "trials.csv") files.push_back(it->path());
+    if (ec) throw std::runtime_error("cannot read " + dir + ": " + ec.message());
+    if (files.empty()) throw std::runtime_error(dir + ": no trials.csv under it (run 'trials run' first)");
+    std::sort(files.begin(), files.end());
+    StudyAnalysis a;
+    a.sessions = static_cast<int>(files.size());
+    const fs::path out = fs::path(dir) / "analysis";
+    fs::create_directories(out, ec);
+    if (ec) throw std::runtime_error("cannot create " + out.string() + ": " + ec.message());
+    // block -> comparison -> (x sum, n, k), and the reference's felt stiffness
+    struct Acc {
+        std::string reference;
+        double ref_sum = 0.0;
+        int ref_n = 0;
+        std::map<std::string, LevelCount> by_condition;
+        std::map<std::string, double> x_sum;
+    };
+    std::map<std::string, Acc> blocks;
+    std::vector<std::pair<std::string, CsvRow>> all;
+    for (const fs::path& csv : files) {
+        const std::string session = fs::relative(csv.parent_path(), dir).string();
+        std::map<std::string, std::vector<double>> stair_levels;
+        for (CsvRow& r : read_rows(csv)) {
+            all.emplace_back(session, r);
+            if (r.at("status") != "done") continue;
+            ++a.trials;
+            if (r.at("practice") == "1") continue;  // practice is no data
+            if (r.at("procedure") == "staircase") {
+                stair_levels[r.at("block")].push_back(r.number("level"));
+                continue;
+            }
+            if (r.at("chose_comparison").empty()) continue;  // one interval: a magnitude, not a choice
+            Acc& acc = blocks[r.at("block")];
+            acc.reference = r.at("reference");
+            acc.ref_sum += felt(r.number("reference_peak_force_N"), r.number("reference_peak_deflection_m"));
+            ++acc.ref_n;
+            LevelCount& l = acc.by_condition[r.at("comparison")];
+            ++l.n;
+            l.k += r.at("chose_comparison") == "1";
+            acc.x_sum[r.at("comparison")] += felt(r.number("peak_force_N"), r.number("peak_deflection_m"));
+        }
+        for (const auto& [block, levels] : stair_levels) {
+            StaircaseResult s;
+            s.block = block;
+            s.session_dir = csv.parent_path().string();
+            s.trials = static_cast<int>(levels.size());
+            s.reversal_levels = reversals_of(levels);
+            double sum = 0.0;
+            int n = 0;
+            const std::size_t skip = s.reversal_levels.size() > 2 ? 2 : 0;  // the first two, when there are more
+            for (std::size_t i = skip; i < s.reversal_levels.size(); ++i, ++n) sum += s.reversal_levels[i];
+            s.threshold = n ? sum / n : std::nan("");
+            a.staircases.push_back(s);
+        }
+    }
+    for (auto& [block, acc] : blocks) {
+        ConditionResult c;
+        c.block = block;
+        c.reference = acc.reference;
+        c.reference_N_per_m = acc.ref_n ? acc.ref_sum / acc.ref_n : 0.0;
+        for (auto& [cond, l] : acc.by_condition) {
+            l.x = acc.x_sum[cond] / l.n;
+            c.levels.push_back(l);
+        }
+        std::sort(c.levels.begin(), c.levels.end(), [](const LevelCount& p, const LevelCount& q) { return p.x < q.x; });
+        if (c.levels.size() < 2) continue;
+        c.fit = fit_cumulative_normal(c.levels, 200, 1);
+        c.weber = c.fit.jnd / c.reference_N_per_m;
+        c.weber_lo = c.fit.jnd_lo / c.reference_N_per_m;
+        c.weber_hi = c.fit.jnd_hi / c.reference_N_per_m;
+        c.png = png_for(c, out);
+        a.conditions.push_back(c);
+    }
+    write_table(all, out);
+    a.table = (out / "trials.tsv.gz").string();
+    return a;
+}
+
+}  // namespace oph::trials
