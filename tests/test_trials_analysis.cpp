@@ -15,6 +15,7 @@
 #include "app/trials/psychometric.hpp"
 #include "app/trials/run/analysis.hpp"
 #include "app/trials/run/session_runner.hpp"
+#include "tests/support/temp_dir.hpp"
 #include "app/trials/seeded_rng.hpp"
 
 namespace oph::trials {
@@ -61,14 +62,9 @@ TEST(PsychometricFit, RecoversAKnownCumulativeNormal) {
     EXPECT_THROW(fit_cumulative_normal({{100.0, 10, 5}}), std::invalid_argument);
 }
 
-struct Dir {
-    fs::path path;
-    explicit Dir(const std::string& name)
-        : path(fs::temp_directory_path() / ("oph_trials_analysis_" + name + "_" + std::to_string(::getpid()))) {
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~Dir() { fs::remove_all(path); }
+/// A fresh folder for one test.
+struct Dir : test::TempDir {
+    explicit Dir(const std::string& name) : test::TempDir("trials_analysis_" + name) {}
 };
 
 // A staircase's rows written by hand: levels 0.70 0.68 0.66 0.68 0.66 0.64 0.66 0.64 0.66:

@@ -21,6 +21,7 @@
 
 #include "app/trials/run/session_files.hpp"
 #include "app/trials/run/session_runner.hpp"
+#include "tests/support/temp_dir.hpp"
 #include "tests/support/cli_runner.hpp"
 
 namespace oph::trials {
@@ -69,14 +70,9 @@ reference = { stiffness = 0.5 }
   max_trials = 6
 )";
 
-struct Dir {
-    fs::path path;
-    explicit Dir(const std::string& name)
-        : path(fs::temp_directory_path() / ("oph_trials_run_" + name + "_" + std::to_string(::getpid()))) {
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~Dir() { fs::remove_all(path); }
+/// A fresh folder for one test.
+struct Dir : test::TempDir {
+    explicit Dir(const std::string& name) : test::TempDir("trials_run_" + name) {}
 };
 
 Protocol small_protocol(const Dir& d) {
