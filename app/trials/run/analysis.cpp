@@ -23,13 +23,23 @@ namespace {
 
 struct CsvRow {
     std::vector<std::string> f;
+    std::string where;  ///< "FILE:LINE"
     const std::string& at(const char* name) const {
         const auto& cols = trial_columns();
         for (std::size_t k = 0; k < cols.size(); ++k)
             if (cols[k] == name) return f[k];
         throw std::logic_error(std::string("no column ") + name);
     }
-    double number(const char* name) const { return std::stod(at(name)); }
+    double number(const char* name) const {
+        const std::string& v = at(name);
+        try {
+            std::size_t used = 0;
+            const double x = std::stod(v, &used);
+            if (used == v.size() && std::isfinite(x)) return x;
+        } catch (const std::exception&) {
+        }
+        throw std::runtime_error(where + ": " + name + " = '" + v + "': expected a finite number");
+    }
 };
 
 std::vector<CsvRow> read_rows(const fs::path& csv) {
@@ -40,7 +50,7 @@ std::vector<CsvRow> read_rows(const fs::path& csv) {
     while (std::getline(in, line)) {
         ++n;
         if (n == 1) continue;  // the header
-        CsvRow r{split_csv(line)};
+        CsvRow r{split_csv(line), csv.string() + ":" + std::to_string(n)};
         if (r.f.size() != trial_columns().size())
             throw std::runtime_error(csv.string() + ":" + std::to_string(n) + ": " + std::to_string(r.f.size()) +
                                      " fields, expected " + std::to_string(trial_columns().size()));

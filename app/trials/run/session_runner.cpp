@@ -113,6 +113,7 @@ std::string check_saved_session(const std::string& path, const Protocol& protoco
     expect("study", plan.study);
     expect("participant", plan.participant);
     expect("session", plan.session);
+    expect("participant_index", plan.participant_index);
     expect("seed", hex(plan.seed));
     expect("protocol_hash", hex(protocol.hash));
     expect("planned_trials", plan.trials.size());
@@ -213,7 +214,14 @@ public:
             if (!s.finished()) throw std::runtime_error(where + ": status = skipped, but the staircase had not finished");
             return;
         }
-        const double level = std::stod(col("level"));
+        double level = 0.0;
+        try {
+            std::size_t used = 0;
+            level = std::stod(col("level"), &used);
+            if (used != col("level").size()) throw std::invalid_argument("trailing");
+        } catch (const std::exception&) {
+            throw std::runtime_error(where + ": level = '" + col("level") + "': expected a number");
+        }
         if (std::abs(level - s.level()) > 1e-9 * std::max(1.0, std::abs(level)))
             throw std::runtime_error(where + ": level = " + col("level") + ": the staircase rebuilt from the rows before is at " +
                                      num(s.level()));
