@@ -217,10 +217,23 @@ int run_plan(const TrialsPlanOptions& o) {
     return 0;
 }
 
+/// The options that pick a session: the protocol, the participant, the counterbalancing row
+/// and the session number (plan and run take the same).
+void add_session_options(CLI::App* cmd, TrialsPlanOptions& o) {
+    cmd->add_option("protocol", o.protocol, "the study's protocol (.toml; assets/protocols/ has an example)")
+        ->type_name("PROTOCOL.toml")
+        ->required();
+    cmd->add_option("--participant", o.participant, "a pseudonymous id (letters, digits, _ and -)")->type_name("ID")->required();
+    cmd->add_option("--participant-index", o.participant_index, "the counterbalancing row (default: the id's number)")
+        ->type_name("N")
+        ->check(integer_in(0, 1000000));
+    cmd->add_option("--session", o.session, "the session number")->type_name("N")->check(integer_in(1, 1000))->capture_default_str();
+}
+
 }  // namespace
 
 void add_trials(CLI::App& app, int& status) {
-    CLI::App* t = app.add_subcommand("trials", "user studies from a protocol: 'trials plan PROTOCOL --participant ID'");
+    CLI::App* t = app.add_subcommand("trials", "user studies from a protocol: 'trials plan', 'trials run', 'trials analyze'");
     t->require_subcommand(0, 1);
     t->callback([t] {
         if (t->get_subcommands().empty())
@@ -228,28 +241,14 @@ void add_trials(CLI::App& app, int& status) {
     });
     auto o = std::make_shared<TrialsPlanOptions>();
     CLI::App* plan = t->add_subcommand("plan", "check a study protocol and print one session's planned trials");
-    plan->add_option("protocol", o->protocol, "the study's protocol (.toml; assets/protocols/ has an example)")
-        ->type_name("PROTOCOL.toml")
-        ->required();
-    plan->add_option("--participant", o->participant, "a pseudonymous id (letters, digits, _ and -)")
-        ->type_name("ID")
-        ->required();
-    plan->add_option("--participant-index", o->participant_index, "the counterbalancing row (default: the id's number)")
-        ->type_name("N")
-        ->check(integer_in(0, 1000000));
-    plan->add_option("--session", o->session, "the session number")->type_name("N")->check(integer_in(1, 1000))->capture_default_str();
+    add_session_options(plan, *o);
     plan->add_flag("--json", o->json, "one JSON object on stdout, the text on stderr (fields below)");
     plan->footer(kPlanAbout);
     plan->callback([o, &status] { status = run_plan(*o); });
 
     auto r = std::make_shared<TrialsRunOptions>();
     CLI::App* run = t->add_subcommand("run", "run or resume one session with the simulated observer");
-    run->add_option("protocol", r->protocol, "the study's protocol (.toml)")->type_name("PROTOCOL.toml")->required();
-    run->add_option("--participant", r->participant, "a pseudonymous id (letters, digits, _ and -)")->type_name("ID")->required();
-    run->add_option("--participant-index", r->participant_index, "the counterbalancing row (default: the id's number)")
-        ->type_name("N")
-        ->check(integer_in(0, 1000000));
-    run->add_option("--session", r->session, "the session number")->type_name("N")->check(integer_in(1, 1000))->capture_default_str();
+    add_session_options(run, *r);
     run->add_option("--out", r->out, "where the study's sessions go")->type_name("DIR")->required();
     run->add_option("--observer", r->observer,
                     "the simulated participant: weber=W (its Weber fraction, 0 < W <= 2), seed=S (required: a person's "
