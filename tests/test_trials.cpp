@@ -215,6 +215,7 @@ reference = { stiffness = 0.5 }
 
 [[block]]
 name = "a"
+procedure = "magnitude-estimation"
 order = "sequential"
 repeats = 2
 break_every = 3
@@ -226,6 +227,7 @@ break_every = 3
 name = "b"
 procedure = "staircase"
 parameter = "k_c"
+reference = { k_c = 0.2 }
   [block.staircase]
   start = 0.5
   n_trials = 4
@@ -233,8 +235,22 @@ parameter = "k_c"
 
 [[block]]
 name = "c"
+reference = { iterations = 10 }
   [block.factors]
   iterations = [2, 20]
+)";
+
+// a QUEST block, appended to kProtocol where a test reads it
+const char* kQuestBlock = R"(
+[[block]]
+name = "d"
+procedure = "quest"
+parameter = "stiffness"
+reference = { stiffness = 0.5 }
+  [block.quest]
+  start = 0.6
+  max = 0.9
+  n_trials = 5
 )";
 
 std::string error_of(const std::string& text) {
@@ -247,11 +263,19 @@ std::string error_of(const std::string& text) {
 }
 
 TEST(Protocol, ReadsBlocksFactorsAndStaircases) {
-    const Protocol p = load_protocol_text(kProtocol, "/x/p.toml");
+    const Protocol p = load_protocol_text(std::string(kProtocol) + kQuestBlock, "/x/p.toml");
     EXPECT_EQ(p.id, "demo-study");
     EXPECT_EQ(p.version, 3);
     EXPECT_TRUE(p.latin_square);
-    ASSERT_EQ(p.blocks.size(), 4u);
+    ASSERT_EQ(p.blocks.size(), 5u);
+    EXPECT_EQ(p.blocks[1].procedure, Procedure::MagnitudeEstimation);
+    EXPECT_EQ(p.blocks[1].intervals, 1);  // magnitude estimation's default
+    EXPECT_EQ(p.blocks[3].intervals, 2);  // every other procedure's
+    EXPECT_EQ(p.blocks[4].procedure, Procedure::Quest);
+    EXPECT_EQ(p.blocks[4].quest.offset, 0.5);  // the reference's stiffness
+    EXPECT_DOUBLE_EQ(p.blocks[4].quest.min, 0.5 + 0.01 * (0.9 - 0.5));
+    EXPECT_EQ(p.blocks[4].quest.n_trials, 5);
+    EXPECT_EQ(p.blocks[4].quest.beta, 3.5);
     const std::vector<Setting> a = p.blocks[1].conditions();
     ASSERT_EQ(a.size(), 4u);  // 2 x 2, the first factor slowest
     EXPECT_EQ(a[0][0].second.number, 100);
@@ -265,13 +289,13 @@ TEST(Protocol, ReadsBlocksFactorsAndStaircases) {
 }
 
 TEST(Protocol, ErrorsNameTheFileLineAndKey) {
-    const std::string base = kProtocol;
+    const std::string base = std::string(kProtocol) + kQuestBlock;
     auto with = [&](const std::string& from, const std::string& to) {
         std::string t = base;
         t.replace(t.find(from), from.size(), to);
         return t;
     };
-    EXPECT_NE(error_of(with("k_f = [100, 300]", "k_f = [100, 3e6]")).find("p.toml:22: block[1].factors.k_f"),
+    EXPECT_NE(error_of(with("k_f = [100, 300]", "k_f = [100, 3e6]")).find("p.toml:23: block[1].factors.k_f"),
               std::string::npos)
         << error_of(with("k_f = [100, 300]", "k_f = [100, 3e6]"));
     EXPECT_NE(error_of(with("coupling = [\"force\"", "coupling = [\"spring\"")).find("'spring' is not a coupling"),
@@ -290,6 +314,19 @@ TEST(Protocol, ErrorsNameTheFileLineAndKey) {
     EXPECT_NE(error_of(with("id = \"demo-study\"", "id = \"../up\"")).find("study.id"), std::string::npos);
     EXPECT_NE(error_of("[study]\nid = \"x\"\n").find("at least one [[block]]"), std::string::npos);
     EXPECT_NE(error_of(with("iterations = [2, 20]", "iterations = [2.5]")).find("an integer"), std::string::npos);
+    // each procedure's intervals, and QUEST's bounds
+    EXPECT_NE(error_of(with("name = \"c\"", "name = \"c\"\nintervals = 1")).find("p.toml:38: block[3].intervals"),
+              std::string::npos)
+        << error_of(with("name = \"c\"", "name = \"c\"\nintervals = 1"));
+    EXPECT_NE(error_of(with("repeats = 2", "repeats = 2\nintervals = 2")).find("expected intervals = 1"), std::string::npos);
+    EXPECT_NE(error_of(with("max = 0.9", "max = 0.9\nmin = 0.4")).find("min must be above it"), std::string::npos)
+        << error_of(with("max = 0.9", "max = 0.9\nmin = 0.4"));
+    EXPECT_NE(error_of(with("max = 0.9", "max = 0.9\nbeta = -1")).find("block[4].quest.beta"), std::string::npos)
+        << error_of(with("max = 0.9", "max = 0.9\nbeta = -1"));
+    EXPECT_NE(error_of(with("[block.quest]", "[block.staircase]")).find("only a staircase block takes [block.staircase]"),
+              std::string::npos);
+    EXPECT_NE(error_of(with("procedure = \"quest\"", "procedure = \"qest\"")).find("quest or magnitude-estimation"),
+              std::string::npos);
 }
 
 // ---- session plans -------------------------------------------------------------------------
@@ -338,13 +375,20 @@ TEST(SessionPlan, TheShippedProtocolPlansFromTheCommandLine) {
     const nlohmann::json j = nlohmann::json::parse(r.out.substr(r.out.find('{')));  // after the text on stderr
     EXPECT_EQ(j.at("study"), "stiffness-jnd");
     EXPECT_EQ(j.at("participant_index"), 2);
-    // practice 2 + constant stimuli 7 x 8 + staircase 80
-    EXPECT_EQ(j.at("planned_trials"), 138);
+    // practice 2 + constant stimuli 7 x 8 + staircase 80 + QUEST 40
+    EXPECT_EQ(j.at("planned_trials"), 178);
     EXPECT_EQ(j.at("block_order").at(0), "practice");
     int first = 0;
     for (const auto& t : j.at("trials")) first += t.at("comparison_first").get<bool>() ? 1 : 0;
-    EXPECT_GT(first, 40);  // two intervals in a random order: about half of 138
-    EXPECT_LT(first, 98);
+    EXPECT_GT(first, 55);  // two intervals in a random order: 89 +- 5 sigma of 178 coin flips
+    EXPECT_LT(first, 123);
+    // the magnitude-estimation example: practice 2 + 5 levels x 6, one interval each
+    const test::CliResult me = test::run_cli("trials plan " + std::string(OPH_ASSET_DIR) +
+                                             "/protocols/stiffness-magnitude.toml --participant P02 --json");
+    ASSERT_EQ(me.status, 0) << me.out;
+    const nlohmann::json mj = nlohmann::json::parse(me.out.substr(me.out.find('{')));
+    EXPECT_EQ(mj.at("planned_trials"), 32);
+    for (const auto& t : mj.at("trials")) EXPECT_EQ(t.at("procedure"), "magnitude-estimation");
     const test::CliResult bad = test::run_cli("trials plan " + std::string(OPH_ASSET_DIR) +
                                               "/protocols/stiffness-jnd.toml --participant anon");
     EXPECT_EQ(bad.status, 2) << bad.out;

@@ -41,7 +41,7 @@ std::vector<LevelCount> synthetic(double mu, double sigma, int n, std::uint64_t 
 
 TEST(PsychometricFit, RecoversAKnownCumulativeNormal) {
     // counts at their expected values: the fit is the truth, to rounding
-    const PsychometricFit exact = fit_cumulative_normal(synthetic(250.0, 40.0, 1000, 1, true), 0);
+    const PsychometricFit exact = fit_psychometric(synthetic(250.0, 40.0, 1000, 1, true), PsychometricFunction::CumulativeNormal, 0);
     EXPECT_TRUE(exact.converged);
     EXPECT_NEAR(exact.pse, 250.0, 0.5);
     EXPECT_NEAR(exact.sigma, 40.0, 0.5);
@@ -49,7 +49,7 @@ TEST(PsychometricFit, RecoversAKnownCumulativeNormal) {
     // binomial draws, 200 per level: within a few standard errors, and the 95 % intervals
     // hold the truth
     for (std::uint64_t seed : {2u, 3u, 4u}) {
-        const PsychometricFit f = fit_cumulative_normal(synthetic(250.0, 40.0, 200, seed, false), 200, seed);
+        const PsychometricFit f = fit_psychometric(synthetic(250.0, 40.0, 200, seed, false), PsychometricFunction::CumulativeNormal, 200, seed);
         SCOPED_TRACE(seed);
         EXPECT_NEAR(f.pse, 250.0, 6.0);
         EXPECT_NEAR(f.sigma, 40.0, 8.0);
@@ -59,7 +59,7 @@ TEST(PsychometricFit, RecoversAKnownCumulativeNormal) {
         EXPECT_GT(f.jnd_hi, 0.6745 * 40.0);
         EXPECT_LT(f.jnd_hi - f.jnd_lo, 0.6745 * 40.0);  // informative: narrower than the JND
     }
-    EXPECT_THROW(fit_cumulative_normal({{100.0, 10, 5}}), std::invalid_argument);
+    EXPECT_THROW(fit_psychometric({{100.0, 10, 5}}), std::invalid_argument);
 }
 
 /// A fresh folder for one test.
@@ -80,7 +80,7 @@ TEST(StudyAnalysis, StaircaseThresholdIsTheMeanOfTheLateReversals) {
     const double levels[] = {0.70, 0.68, 0.66, 0.68, 0.66, 0.64, 0.66, 0.64, 0.66};
     for (int i = 0; i < 9; ++i)
         csv << i << ",stairs," << i << ",0,staircase,stiffness=" << levels[i] << ",stiffness=0.5,1," << levels[i]
-            << ",1,1,1,2.8,1,0.003,0.9,0.0035,0,0,done,2026-12-17T00:00:00Z\n";
+            << ",1,1,1,2.8,1,0.003,0.9,0.0035,,0,0,done,2026-12-17T00:00:00Z\n";
     csv.close();
     const StudyAnalysis a = analyze_study(d.path.string());
     ASSERT_EQ(a.staircases.size(), 1u);

@@ -29,8 +29,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A small study on the paper box: 2 practice trials, 2 levels x 2 repeats, and a staircase
-// of at most 6 trials (finished after 3 with 1 reversal, or at 6).
+// A small study on the paper box: 2 practice trials, 2 levels x 2 repeats, a staircase of at
+// most 6 trials (finished after 3 with 1 reversal, or at 6), 3 QUEST trials and 2 magnitude
+// estimates.
 const char* kSmall = R"(
 [study]
 id = "small"
@@ -68,6 +69,22 @@ reference = { stiffness = 0.5 }
   n_reversals = 1
   n_trials = 3
   max_trials = 6
+
+[[block]]
+name = "quest"
+procedure = "quest"
+parameter = "stiffness"
+reference = { stiffness = 0.5 }
+  [block.quest]
+  start = 0.7
+  max = 0.9
+  n_trials = 3
+
+[[block]]
+name = "magnitudes"
+procedure = "magnitude-estimation"
+  [block.factors]
+  stiffness = [0.4, 0.6]
 )";
 
 /// A fresh folder for one test.
@@ -170,18 +187,27 @@ TEST(TrialsRun, WritesEveryPlannedTrialOnceWithThePlanFirst) {
         EXPECT_TRUE(status == "done" || status == "skipped") << rows[k];
         if (status != "done") continue;
         ++done;
-        // both intervals' logs and sidecars are there, and the answer is one of them
-        for (int interval : {1, 2}) {
+        // every interval's log and sidecar is there, and the answer is one of them (two
+        // intervals) or a positive magnitude (one)
+        const bool magnitude = c[4] == "magnitude-estimation";
+        for (int interval = 1; interval <= (magnitude ? 1 : 2); ++interval) {
             char name[64];
             std::snprintf(name, sizeof name, "trial-%04zu-int%d", k - 1, interval);
             EXPECT_TRUE(fs::exists(dir / "servo" / (std::string(name) + ".csv"))) << name;
             EXPECT_TRUE(fs::exists(dir / "servo" / (std::string(name) + ".json"))) << name;
         }
-        EXPECT_TRUE(c[9] == "1" || c[9] == "2") << rows[k];
+        if (magnitude) {
+            EXPECT_GT(std::stod(c[9]), 0.0) << rows[k];
+        } else {
+            EXPECT_TRUE(c[9] == "1" || c[9] == "2") << rows[k];
+        }
+        if (c[4] == "quest") {
+            EXPECT_GT(std::stod(c[17]), 0.5) << "QUEST's estimate, above the reference: " << rows[k];
+        }
         EXPECT_GT(std::stod(c[13]), 0.05) << "the comparison was really pressed: " << rows[k];
     }
     EXPECT_EQ(done, r.done);
-    EXPECT_GE(done, 2 + 4 + 3);  // practice, constant stimuli, the staircase's first 3
+    EXPECT_GE(done, 2 + 4 + 3 + 3 + 2);  // practice, constant stimuli, the staircase's first 3, QUEST, magnitudes
     EXPECT_EQ(r.done + r.skipped, static_cast<int>(plan.trials.size()));
     // the events: a start, one line per trial run, a complete
     const std::vector<std::string> events = lines_of(dir / "events.jsonl");

@@ -30,7 +30,7 @@ const char* kPlanAbout =
     "one session: the seed (from the study id, the participant and the session), the block\n"
     "order (practice first; the others in the balanced Latin square row of the participant's\n"
     "index when the study counterbalances), and every trial: its block, its condition (for a\n"
-    "staircase: set when it runs), and for two intervals which comes first.\n"
+    "staircase or QUEST: set when it runs), and for two intervals which comes first.\n"
     "The participant index is the number the id ends with (P07: 7) unless\n"
     "--participant-index gives it.\n"
     "\n"
@@ -86,7 +86,7 @@ void print_plan(std::FILE* out, const trials::SessionPlan& p) {
     for (const std::string& b : p.block_order) std::fprintf(out, " %s", b.c_str());
     std::fprintf(out, "; %zu planned trials\n", p.trials.size());
     for (const trials::PlannedTrial& t : p.trials) {
-        const std::string comparison = t.adaptive ? "staircase level" : setting_text(t.comparison);
+        const std::string comparison = t.adaptive ? std::string(trials::to_string(t.procedure)) + " level" : setting_text(t.comparison);
         std::fprintf(out, "%4d  %-18s %3d  %s%s%s%s\n", t.index, t.block.c_str(), t.trial_in_block,
                      comparison.c_str(),
                      t.reference.empty() ? "" : ("  vs reference " + setting_text(t.reference)).c_str(),
@@ -122,7 +122,7 @@ const char* kRunAbout =
     "deflection, adds Weber noise W and answers. Writes DIR/<study>/sub-<ID>/ses-<N>/:\n"
     "session.json (the plan, seed and state, written before trial 1), events.jsonl,\n"
     "trials.csv (one row per planned trial, fsynced at each trial's end; status done, or\n"
-    "skipped for a staircase trial after it finished) and servo/ (a 1 kHz tick log with its\n"
+    "skipped for an adaptive trial after it finished) and servo/ (a 1 kHz tick log with its\n"
     "sidecar per interval). docs/trials.md describes every column.\n"
     "\n"
     "Exit status: 0 when the session is complete, 1 on an error (an unwritable DIR, a saved\n"
@@ -145,13 +145,14 @@ int run_run(const TrialsRunOptions& o) {
     std::fflush(stdout);
     const trials::SessionOutcome r = trials::run_session(protocol, plan, rs);
     if (r.resumed_at >= 0) std::printf("resumed at trial %d\n", r.resumed_at);
-    std::printf("%s: %d done, %d skipped (staircase finished), %s\n", r.dir.c_str(), r.done, r.skipped,
+    std::printf("%s: %d done, %d skipped (adaptive block finished), %s\n", r.dir.c_str(), r.done, r.skipped,
                 r.complete ? "complete" : "incomplete");
     return r.complete ? 0 : 1;
 }
 
 struct TrialsAnalyzeOptions {
     std::string dir;
+    std::string fit = "normal";
     bool json = false;
 };
 
@@ -159,20 +160,25 @@ const char* kAnalyzeAbout =
     "Analyses every session's trials.csv under DIR (a study's folder from 'trials run', or a\n"
     "session's). Per two-interval constant-stimuli block: the psychometric function over the\n"
     "comparison's felt stiffness (its peak force over its peak deflection, N/m), a cumulative\n"
-    "normal fitted by maximum likelihood; PSE, JND (PSE to the 75 % point) and the Weber\n"
-    "fraction JND / the reference's felt stiffness, each with a 95 % parametric-bootstrap\n"
-    "interval. Per staircase block and session: the mean of its reversal levels after the\n"
-    "first two. Writes DIR/analysis/BLOCK.png (the fit) and DIR/analysis/trials.tsv.gz (every\n"
+    "normal (or --fit logistic) fitted by maximum likelihood; PSE, JND (PSE to the 75 % point)\n"
+    "and the Weber fraction JND / the reference's felt stiffness, each with a 95 %\n"
+    "parametric-bootstrap interval. Per staircase block and session: the mean of its reversal\n"
+    "levels after the first two; per QUEST block and session: its final posterior mean. Per\n"
+    "magnitude-estimation block: Stevens' power law m = c K^a over the felt stiffness, by least\n"
+    "squares in log-log, the exponent with a 95 % bootstrap interval.\n"
+    "Writes DIR/analysis/BLOCK.png (the fit) and DIR/analysis/trials.tsv.gz (every\n"
     "row of every session, headerless, a session column first) with trials.json naming the\n"
     "columns.\n"
     "\n"
     "--json: one object: trials (done rows), sessions, pse, jnd, weber (the first fitted block;\n"
     "null when none), conditions (block, reference, reference_N_per_m, trials, pse_N_per_m,\n"
-    "pse_ci, jnd_N_per_m, jnd_ci, weber, weber_ci, converged, png, levels: x_N_per_m, n, k)\n"
-    "and staircases (block, session, trials, reversals, threshold).";
+    "pse_ci, jnd_N_per_m, jnd_ci, weber, weber_ci, converged, png, levels: x_N_per_m, n, k),\n"
+    "fit (normal or logistic), staircases (block, session, trials, reversals, threshold),\n"
+    "quests (block, session, trials, threshold) and magnitudes (block, trials, exponent,\n"
+    "exponent_ci, scale, r2, png, levels: condition, x_N_per_m, geometric_mean, n).";
 
 int run_analyze(const TrialsAnalyzeOptions& o) {
-    const trials::StudyAnalysis a = trials::analyze_study(o.dir);
+    const trials::StudyAnalysis a = trials::analyze_study(o.dir, trials::parse_psychometric_function(o.fit));
     std::FILE* text = o.json ? stderr : stdout;
     std::fprintf(text, "%d sessions, %d trials done\n", a.sessions, a.trials);
     Json j;
@@ -181,6 +187,7 @@ int run_analyze(const TrialsAnalyzeOptions& o) {
     j["pse"] = a.conditions.empty() ? Json(nullptr) : json_number(a.conditions.front().fit.pse);
     j["jnd"] = a.conditions.empty() ? Json(nullptr) : json_number(a.conditions.front().fit.jnd);
     j["weber"] = a.conditions.empty() ? Json(nullptr) : json_number(a.conditions.front().weber);
+    j["fit"] = trials::to_string(a.function);
     j["conditions"] = Json::array();
     for (const trials::ConditionResult& c : a.conditions) {
         std::fprintf(text, "%s: %d trials vs %s (%.4g N/m): PSE %.4g N/m [%.4g, %.4g], JND %.4g N/m [%.4g, %.4g], Weber %.3f [%.3f, %.3f]\n",
@@ -203,6 +210,26 @@ int run_analyze(const TrialsAnalyzeOptions& o) {
                      s.trials, s.reversal_levels.size(), s.threshold);
         j["staircases"].push_back({{"block", s.block}, {"session", s.session_dir}, {"trials", s.trials},
                                    {"reversals", s.reversal_levels}, {"threshold", json_number(s.threshold)}});
+    }
+    j["quests"] = Json::array();
+    for (const trials::QuestResult& q : a.quests) {
+        std::fprintf(text, "%s (%s): QUEST, %d trials, threshold %.4g\n", q.block.c_str(), q.session_dir.c_str(), q.trials,
+                     q.threshold);
+        j["quests"].push_back(
+            {{"block", q.block}, {"session", q.session_dir}, {"trials", q.trials}, {"threshold", json_number(q.threshold)}});
+    }
+    j["magnitudes"] = Json::array();
+    for (const trials::MagnitudeResult& m : a.magnitudes) {
+        std::fprintf(text, "%s: %d magnitude estimates: exponent %.3f [%.3f, %.3f], r2 %.3f\n", m.block.c_str(), m.trials,
+                     m.exponent, m.exponent_lo, m.exponent_hi, m.r2);
+        Json levels = Json::array();
+        for (const trials::MagnitudeLevel& l : m.levels)
+            levels.push_back({{"condition", l.condition}, {"x_N_per_m", json_number(l.x_N_per_m)},
+                              {"geometric_mean", json_number(l.geometric_mean)}, {"n", l.n}});
+        j["magnitudes"].push_back({{"block", m.block}, {"trials", m.trials}, {"exponent", json_number(m.exponent)},
+                                   {"exponent_ci", {json_number(m.exponent_lo), json_number(m.exponent_hi)}},
+                                   {"scale", json_number(m.scale)}, {"r2", json_number(m.r2)}, {"png", m.png},
+                                   {"levels", levels}});
     }
     std::fprintf(text, "wrote %s\n", a.table.c_str());
     if (o.json) print_json(j);
@@ -251,9 +278,10 @@ void add_trials(CLI::App& app, int& status) {
     add_session_options(run, *r);
     run->add_option("--out", r->out, "where the study's sessions go")->type_name("DIR")->required();
     run->add_option("--observer", r->observer,
-                    "the simulated participant: weber=W (its Weber fraction, 0 < W <= 2), seed=S (required: a person's "
-                    "sessions run in the app's study mode, not built yet)")
-        ->type_name("weber=W,seed=S")
+                    "the simulated participant: weber=W (its Weber fraction, 0 < W <= 2), exponent=A (its magnitude "
+                    "estimates are (perceived N/m)^A, 0 < A <= 5, default 1), seed=S (required: a person's sessions run "
+                    "in the app's study mode)")
+        ->type_name("weber=W,exponent=A,seed=S")
         ->required();
     run->add_option("--experimenter", r->experimenter, "recorded in session.json")->type_name("NAME");
     run->add_option("--log-rate", r->log_rate_hz, "rows per second of each interval's tick log (a 1 kHz log is ~0.5 MB a press)")
@@ -264,8 +292,12 @@ void add_trials(CLI::App& app, int& status) {
     run->callback([r, &status] { status = run_run(*r); });
 
     auto a = std::make_shared<TrialsAnalyzeOptions>();
-    CLI::App* analyze = t->add_subcommand("analyze", "fit the psychometric functions and staircases of a study's sessions");
+    CLI::App* analyze = t->add_subcommand("analyze", "fit the psychometric functions, staircases, QUEST and magnitudes of a study's sessions");
     analyze->add_option("dir", a->dir, "a study's folder (or a session's), as 'trials run --out' filled it")->type_name("DIR")->required();
+    analyze->add_option("--fit", a->fit, "the psychometric function fitted to two-interval blocks")
+        ->type_name("normal|logistic")
+        ->check(CLI::IsMember({"normal", "logistic"}))
+        ->capture_default_str();
     analyze->add_flag("--json", a->json, "one JSON object on stdout, the text on stderr (fields below)");
     analyze->footer(kAnalyzeAbout);
     analyze->callback([a, &status] { status = run_analyze(*a); });

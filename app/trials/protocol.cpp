@@ -126,18 +126,73 @@ StaircaseSettings read_staircase(TableReader& r, const ParameterInfo& p) {
     return s;
 }
 
+/// [block.quest]: the prior, the Weibull and the bounds; `offset` is the reference's value.
+QuestSettings read_quest(TableReader& r, const ParameterInfo& p, double offset) {
+    const toml::table* t = r.table("quest");
+    if (!t) r.fail("quest", "a quest block needs a [block.quest] table");
+    TableReader qr(*t, r.prefix() + ".quest", r.file());
+    QuestSettings q;
+    q.offset = offset;
+    q.max = qr.number("max").value_or(p.max);
+    q.min = qr.number("min").value_or(offset + 0.01 * (q.max - offset));
+    q.start = qr.number("start").value_or(0.5 * (q.min + q.max));
+    q.start_sd = qr.number("start_sd").value_or(q.start_sd);
+    q.p_threshold = qr.number("p_threshold").value_or(q.p_threshold);
+    q.beta = qr.number("beta").value_or(q.beta);
+    q.delta = qr.number("delta").value_or(q.delta);
+    q.gamma = qr.number("gamma").value_or(q.gamma);
+    q.grain = qr.number("grain").value_or(q.grain);
+    q.range = qr.number("range").value_or(q.range);
+    q.n_trials = static_cast<int>(qr.require_range("n_trials", qr.integer("n_trials").value_or(40), 1, 100000));
+    if (q.min < p.min || q.max > p.max) {
+        std::ostringstream m;
+        m << "min = " << q.min << ", max = " << q.max << ": " << p.key << " must stay in [" << p.min << ", " << p.max
+          << "] " << p.unit;
+        qr.fail("min", m.str());
+    }
+    if (const std::string e = quest_problem(q); !e.empty()) {
+        const std::string field = e.substr(0, e.find(' '));
+        qr.fail(qr.has(field) ? field : "start", e);
+    }
+    qr.finish();
+    return q;
+}
+
+/// The reference's value of `name`, if it has one.
+std::optional<double> reference_value(const Block& b, const std::string& name) {
+    for (const auto& [k, v] : b.reference)
+        if (k == name) return v.number;
+    return std::nullopt;
+}
+
+/// Each procedure's number of intervals, factors and tables.
+void check_procedure_shape(const Block& b, TableReader& r) {
+    const bool crossed = b.procedure == Procedure::ConstantStimuli || b.procedure == Procedure::MagnitudeEstimation;
+    if (crossed && b.factors.empty()) r.fail("factors", std::string("a ") + to_string(b.procedure) + " block needs [block.factors]");
+    if (!crossed && !b.factors.empty()) r.fail("factors", "an adaptive block steps its parameter: it takes no factors");
+    if (b.procedure != Procedure::Staircase && r.has("staircase")) r.fail("staircase", "only a staircase block takes [block.staircase]");
+    if (b.procedure != Procedure::Quest && r.has("quest")) r.fail("quest", "only a quest block takes [block.quest]");
+    if (b.procedure == Procedure::MagnitudeEstimation && b.intervals != 1)
+        r.fail("intervals", "magnitude estimation presents one interval and asks for a number: expected intervals = 1");
+    if (b.procedure != Procedure::MagnitudeEstimation && b.intervals != 2)
+        r.fail("intervals", std::string("a ") + to_string(b.procedure) +
+                                " block asks which of two intervals was stiffer: expected intervals = 2 "
+                                "(for one interval and a number, use procedure = \"magnitude-estimation\")");
+}
+
 Block read_block(TableReader& r) {
     Block b;
     b.name = r.string("name").value_or("");
     if (b.name.empty()) r.fail("name", "every block needs a name");
     b.practice = r.boolean("practice").value_or(false);
     const std::string procedure = r.string("procedure").value_or("constant-stimuli");
-    if (procedure == "constant-stimuli")
-        b.procedure = Procedure::ConstantStimuli;
-    else if (procedure == "staircase")
-        b.procedure = Procedure::Staircase;
-    else
-        r.fail("procedure", "expected constant-stimuli or staircase");
+    bool known = false;
+    for (Procedure p : {Procedure::ConstantStimuli, Procedure::Staircase, Procedure::Quest, Procedure::MagnitudeEstimation})
+        if (procedure == to_string(p)) {
+            b.procedure = p;
+            known = true;
+        }
+    if (!known) r.fail("procedure", "expected constant-stimuli, staircase, quest or magnitude-estimation");
     if (const auto v = r.string("order")) {
         try {
             b.order = parse_order(*v);
@@ -147,18 +202,22 @@ Block read_block(TableReader& r) {
     }
     b.repeats = static_cast<int>(r.require_range("repeats", r.integer("repeats").value_or(1), 1, 10000));
     b.break_every = static_cast<int>(r.require_range("break_every", r.integer("break_every").value_or(0), 0, 100000));
-    b.intervals = static_cast<int>(r.require_range("intervals", r.integer("intervals").value_or(1), 1, 2));
+    const int default_intervals = b.procedure == Procedure::MagnitudeEstimation ? 1 : 2;
+    b.intervals = static_cast<int>(r.require_range("intervals", r.integer("intervals").value_or(default_intervals), 1, 2));
     read_factors(b, r);
     read_reference(b, r);
-    if (b.procedure == Procedure::ConstantStimuli) {
-        if (b.factors.empty()) r.fail("factors", "a constant-stimuli block needs [block.factors]");
-        if (r.has("staircase")) r.fail("staircase", "only a staircase block takes [block.staircase]");
-    } else {
-        b.staircase_parameter = r.string("parameter").value_or("");
-        const ParameterInfo& p = parameter_or_fail(r, "parameter", b.staircase_parameter);
-        if (p.text) r.fail("parameter", "a staircase steps a number: coupling cannot be its parameter");
-        if (!b.factors.empty()) r.fail("factors", "a staircase block steps its parameter: it takes no factors");
-        b.staircase = read_staircase(r, p);
+    check_procedure_shape(b, r);
+    if (is_adaptive(b.procedure)) {
+        b.adaptive_parameter = r.string("parameter").value_or("");
+        const ParameterInfo& p = parameter_or_fail(r, "parameter", b.adaptive_parameter);
+        if (p.text) r.fail("parameter", std::string("a ") + to_string(b.procedure) + " steps a number: coupling cannot be its parameter");
+        if (b.procedure == Procedure::Staircase) {
+            b.staircase = read_staircase(r, p);
+        } else {
+            const std::optional<double> ref = reference_value(b, b.adaptive_parameter);
+            if (!ref) r.fail("reference", "two intervals: the reference needs a value for '" + b.adaptive_parameter + "'");
+            b.quest = read_quest(r, p, *ref);
+        }
     }
     if (b.intervals == 2) {
         // the reference gives a value to every parameter the comparison varies
@@ -169,8 +228,8 @@ Block read_block(TableReader& r) {
         };
         for (const auto& [name, levels] : b.factors)
             if (!has_reference(name)) r.fail("reference", "two intervals: the reference needs a value for '" + name + "'");
-        if (b.procedure == Procedure::Staircase && !has_reference(b.staircase_parameter))
-            r.fail("reference", "two intervals: the reference needs a value for '" + b.staircase_parameter + "'");
+        if (is_adaptive(b.procedure) && !has_reference(b.adaptive_parameter))
+            r.fail("reference", "two intervals: the reference needs a value for '" + b.adaptive_parameter + "'");
     } else if (!b.reference.empty()) {
         r.fail("reference", "only a two-interval block (intervals = 2) has a reference");
     }
@@ -211,7 +270,15 @@ std::string Level::str() const {
     return s.str();
 }
 
-const char* to_string(Procedure p) { return p == Procedure::Staircase ? "staircase" : "constant-stimuli"; }
+const char* to_string(Procedure p) {
+    switch (p) {
+        case Procedure::ConstantStimuli: return "constant-stimuli";
+        case Procedure::Staircase: return "staircase";
+        case Procedure::Quest: return "quest";
+        case Procedure::MagnitudeEstimation: return "magnitude-estimation";
+    }
+    return "?";
+}
 
 std::vector<Setting> Block::conditions() const {
     std::vector<Setting> out{Setting{}};

@@ -1,8 +1,10 @@
 // A study protocol, read from TOML (docs/trials.md): the study's identity, its scene and
 // coupling, and its blocks. Each block varies scene or coupling parameters (its factors,
 // crossed) by a procedure: the method of constant stimuli (every condition, `repeats` times,
-// in an order) or an n-up/m-down staircase on one parameter; trials have one interval, or
-// two (a reference and a comparison, in a random order that is logged). Counterbalancing
+// in an order, two intervals: which was stiffer?), an n-up/m-down staircase or QUEST on one
+// parameter (two intervals), or magnitude estimation (every condition, one interval, a
+// number for how stiff it felt). Two intervals are a reference and a comparison, in a
+// random order that is logged. Counterbalancing
 // orders the non-practice blocks by a balanced Latin square row chosen by participant index.
 // Every error is "FILE:LINE: KEY = VALUE: what was expected".
 #pragma once
@@ -14,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "app/trials/quest.hpp"
 #include "app/trials/staircase.hpp"
 #include "app/trials/trial_order.hpp"
 
@@ -43,8 +46,11 @@ using Setting = std::vector<std::pair<std::string, Level>>;
 /// "stiffness 0.5, k_f 300" ("" for none).
 std::string setting_text(const Setting& setting);
 
-enum class Procedure { ConstantStimuli, Staircase };
+enum class Procedure { ConstantStimuli, Staircase, Quest, MagnitudeEstimation };
+/// "constant-stimuli", "staircase", "quest", "magnitude-estimation".
 const char* to_string(Procedure p);
+/// A staircase or QUEST: the level of each trial is set when it runs.
+inline bool is_adaptive(Procedure p) { return p == Procedure::Staircase || p == Procedure::Quest; }
 
 struct Block {
     std::string name;
@@ -54,10 +60,11 @@ struct Block {
     int repeats = 1;
     int break_every = 0;           ///< a break after every N trials (0: none)
     int intervals = 1;             ///< 1, or 2: reference and comparison in a random order
-    std::vector<std::pair<std::string, std::vector<Level>>> factors;  ///< constant stimuli: crossed
+    std::vector<std::pair<std::string, std::vector<Level>>> factors;  ///< constant stimuli, magnitudes: crossed
     Setting reference;             ///< two intervals: the reference's values
-    std::string staircase_parameter;  ///< staircase: the parameter its level sets
+    std::string adaptive_parameter;  ///< staircase, QUEST: the parameter its level sets
     StaircaseSettings staircase;
+    QuestSettings quest;             ///< offset: the reference's value of adaptive_parameter
     /// The conditions: every combination of the factors' levels, the first factor slowest.
     std::vector<Setting> conditions() const;
 };

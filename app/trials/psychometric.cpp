@@ -10,26 +10,49 @@ namespace oph::trials {
 
 double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
 
+PsychometricFunction parse_psychometric_function(const std::string& name) {
+    if (name == "normal") return PsychometricFunction::CumulativeNormal;
+    if (name == "logistic") return PsychometricFunction::Logistic;
+    throw std::invalid_argument("'" + name + "': expected normal or logistic");
+}
+
+const char* to_string(PsychometricFunction f) {
+    return f == PsychometricFunction::Logistic ? "logistic" : "normal";
+}
+
 namespace {
 
 double normal_pdf(double z) { return std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI); }
+double logistic_cdf(double z) { return 1.0 / (1.0 + std::exp(-z)); }
 
-double log_likelihood(const std::vector<LevelCount>& L, double mu, double sigma) {
+/// F(z) and its derivative f(z).
+double cdf(PsychometricFunction F, double z) {
+    return F == PsychometricFunction::Logistic ? logistic_cdf(z) : normal_cdf(z);
+}
+double pdf(PsychometricFunction F, double z) {
+    if (F == PsychometricFunction::Logistic) {
+        const double p = logistic_cdf(z);
+        return p * (1.0 - p);
+    }
+    return normal_pdf(z);
+}
+
+double log_likelihood(const std::vector<LevelCount>& L, PsychometricFunction F, double mu, double sigma) {
     double ll = 0.0;
     for (const LevelCount& l : L) {
-        const double p = std::clamp(normal_cdf((l.x - mu) / sigma), 1e-12, 1.0 - 1e-12);
+        const double p = std::clamp(cdf(F, (l.x - mu) / sigma), 1e-12, 1.0 - 1e-12);
         ll += l.k * std::log(p) + (l.n - l.k) * std::log(1.0 - p);
     }
     return ll;
 }
 
 /// Gradient and Fisher information of the log-likelihood in (mu, s = log sigma).
-void score(const std::vector<LevelCount>& L, double mu, double sigma, double g[2], double H[3]) {
+void score(const std::vector<LevelCount>& L, PsychometricFunction F, double mu, double sigma, double g[2], double H[3]) {
     g[0] = g[1] = H[0] = H[1] = H[2] = 0.0;
     for (const LevelCount& l : L) {
         const double z = (l.x - mu) / sigma;
-        const double p = std::clamp(normal_cdf(z), 1e-12, 1.0 - 1e-12);
-        const double f = normal_pdf(z);
+        const double p = std::clamp(cdf(F, z), 1e-12, 1.0 - 1e-12);
+        const double f = pdf(F, z);
         const double w = (l.k - l.n * p) / (p * (1.0 - p));  // dLL/dp
         const double dp_dmu = -f / sigma, dp_ds = -f * z;   // d p / d mu, d p / d log sigma
         g[0] += w * dp_dmu;
@@ -41,7 +64,7 @@ void score(const std::vector<LevelCount>& L, double mu, double sigma, double g[2
     }
 }
 
-PsychometricFit ml_fit(const std::vector<LevelCount>& L) {
+PsychometricFit ml_fit(const std::vector<LevelCount>& L, PsychometricFunction F) {
     // start: the level nearest 50 % for mu, a quarter of the span for sigma
     double lo = 1e300, hi = -1e300, best = 1e300, mu = 0.0;
     int trials = 0;
@@ -57,18 +80,19 @@ PsychometricFit ml_fit(const std::vector<LevelCount>& L) {
     }
     double s = std::log(std::max(0.25 * (hi - lo), 1e-12));
     PsychometricFit f;
+    f.function = F;
     f.trials = trials;
-    double ll = log_likelihood(L, mu, std::exp(s));
+    double ll = log_likelihood(L, F, mu, std::exp(s));
     for (int it = 0; it < 100; ++it) {  // Fisher scoring with step halving: a fixed bound
         double g[2], H[3];
-        score(L, mu, std::exp(s), g, H);
+        score(L, F, mu, std::exp(s), g, H);
         const double det = H[0] * H[2] - H[1] * H[1];
         if (!(det > 0.0)) break;
         double dmu = (H[2] * g[0] - H[1] * g[1]) / det, ds = (H[0] * g[1] - H[1] * g[0]) / det;
         ds = std::clamp(ds, -1.0, 1.0);
         bool improved = false;
         for (int h = 0; h < 30; ++h, dmu *= 0.5, ds *= 0.5) {
-            const double next = log_likelihood(L, mu + dmu, std::exp(s + ds));
+            const double next = log_likelihood(L, F, mu + dmu, std::exp(s + ds));
             if (next >= ll) {
                 mu += dmu;
                 s += ds;
@@ -84,7 +108,7 @@ PsychometricFit ml_fit(const std::vector<LevelCount>& L) {
     }
     f.pse = mu;
     f.sigma = std::exp(s);
-    f.jnd = kJndPerSigma * f.sigma;
+    f.jnd = (F == PsychometricFunction::Logistic ? kJndPerLogisticScale : kJndPerSigma) * f.sigma;
     f.log_likelihood = ll;
     return f;
 }
@@ -98,13 +122,16 @@ double percentile(std::vector<double> v, double q) {
 
 }  // namespace
 
-PsychometricFit fit_cumulative_normal(const std::vector<LevelCount>& levels, int bootstrap, std::uint64_t seed) {
+double PsychometricFit::p(double x) const { return cdf(function, (x - pse) / sigma); }
+
+PsychometricFit fit_psychometric(const std::vector<LevelCount>& levels, PsychometricFunction function, int bootstrap,
+                                 std::uint64_t seed) {
     int trials = 0;
     for (const LevelCount& l : levels) trials += l.n;
     if (levels.size() < 2 || trials == 0)
         throw std::invalid_argument("psychometric fit: needs at least two stimulus levels with trials (have " +
                                     std::to_string(levels.size()) + " levels, " + std::to_string(trials) + " trials)");
-    PsychometricFit f = ml_fit(levels);
+    PsychometricFit f = ml_fit(levels, function);
     f.pse_lo = f.pse_hi = f.pse;
     f.jnd_lo = f.jnd_hi = f.jnd;
     if (bootstrap <= 0) return f;
@@ -113,12 +140,12 @@ PsychometricFit fit_cumulative_normal(const std::vector<LevelCount>& levels, int
     std::vector<LevelCount> sample = levels;
     for (int b = 0; b < bootstrap; ++b) {
         for (std::size_t i = 0; i < levels.size(); ++i) {
-            const double p = normal_cdf((levels[i].x - f.pse) / f.sigma);
+            const double p = f.p(levels[i].x);
             int k = 0;
             for (int t = 0; t < levels[i].n; ++t) k += rng.unit() < p;
             sample[i].k = k;
         }
-        const PsychometricFit r = ml_fit(sample);
+        const PsychometricFit r = ml_fit(sample, function);
         pses.push_back(r.pse);
         jnds.push_back(r.jnd);
     }

@@ -40,11 +40,12 @@ std::vector<int> block_order(const Protocol& p, int participant_index) {
 void plan_block(const Block& b, int position, SeededRng& rng, SessionPlan& plan) {
     std::vector<Setting> conditions;
     std::vector<int> sequence;
-    if (b.procedure == Procedure::ConstantStimuli) {
+    if (!is_adaptive(b.procedure)) {
         conditions = b.conditions();
         sequence = order_trials(static_cast<int>(conditions.size()), b.repeats, b.order, rng);
     } else {
-        sequence.assign(static_cast<std::size_t>(b.staircase.max_trials), -1);
+        const int bound = b.procedure == Procedure::Staircase ? b.staircase.max_trials : b.quest.n_trials;
+        sequence.assign(static_cast<std::size_t>(bound), -1);
     }
     for (std::size_t t = 0; t < sequence.size(); ++t) {
         PlannedTrial pt;
@@ -54,7 +55,7 @@ void plan_block(const Block& b, int position, SeededRng& rng, SessionPlan& plan)
         pt.trial_in_block = static_cast<int>(t);
         pt.practice = b.practice;
         pt.procedure = b.procedure;
-        pt.adaptive = b.procedure == Procedure::Staircase;
+        pt.adaptive = is_adaptive(b.procedure);
         if (!pt.adaptive) pt.comparison = conditions[static_cast<std::size_t>(sequence[t])];
         if (b.intervals == 2) {
             pt.reference = b.reference;

@@ -25,6 +25,9 @@ ObserverParams parse_observer(const std::string& text) {
             if (key == "weber") {
                 p.weber = std::stod(value, &used);
                 if (used != value.size() || !(p.weber > 0.0 && p.weber <= 2.0)) throw std::invalid_argument("range");
+            } else if (key == "exponent") {
+                p.exponent = std::stod(value, &used);
+                if (used != value.size() || !(p.exponent > 0.0 && p.exponent <= 5.0)) throw std::invalid_argument("range");
             } else if (key == "seed") {
                 p.seed = std::stoull(value, &used);
                 if (used != value.size()) throw std::invalid_argument("digits");
@@ -33,7 +36,7 @@ ObserverParams parse_observer(const std::string& text) {
             }
         } catch (const std::exception&) {
             throw std::invalid_argument("--observer '" + text + "': '" + part +
-                                        "': expected weber=W (0 < W <= 2) or seed=S (a whole number)");
+                                        "': expected weber=W (0 < W <= 2), exponent=A (0 < A <= 5) or seed=S (a whole number)");
         }
     }
     return p;
@@ -143,7 +146,10 @@ int SimulatedObserver::choose_stiffer(const Felt& first, const Felt& second, int
 
 double SimulatedObserver::magnitude(const Felt& felt, int trial) const {
     SeededRng rng = trial_rng(p_.seed, trial);
-    return felt.stiffness_N_per_m * (1.0 + p_.weber * normal(rng));
+    const double perceived = felt.stiffness_N_per_m * (1.0 + p_.weber * normal(rng));
+    // Stevens' power law on the perceived stiffness; a noise draw below -1/W would make it
+    // negative, which no one answers: floor it at 1 % of the felt stiffness
+    return std::pow(std::max(perceived, 0.01 * felt.stiffness_N_per_m), p_.exponent);
 }
 
 }  // namespace oph::trials

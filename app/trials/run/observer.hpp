@@ -20,9 +20,10 @@ namespace oph::trials {
 
 struct ObserverParams {
     double weber = 0.15;      ///< W: the relative noise of a stiffness estimate (> 0, <= 2)
+    double exponent = 1.0;    ///< a: magnitude estimation answers (perceived N/m)^a (Stevens), (0, 5]
     std::uint64_t seed = 1;
 };
-/// "weber=0.15,seed=3" (either part optional); std::invalid_argument naming the part.
+/// "weber=0.15,exponent=0.8,seed=3" (each part optional); std::invalid_argument naming the part.
 ObserverParams parse_observer(const std::string& text);
 
 /// What one interval felt like.
@@ -55,7 +56,7 @@ public:
     explicit SimulatedObserver(const ObserverParams& p) : p_(p) {}
     /// Two intervals: 1 or 2, the one perceived stiffer.
     int choose_stiffer(const Felt& first, const Felt& second, int trial) const;
-    /// One interval: a magnitude estimate of its stiffness (N/m, with the Weber noise).
+    /// One interval: a magnitude estimate of its stiffness, (K (1 + W z))^exponent with K in N/m.
     double magnitude(const Felt& felt, int trial) const;
     const ObserverParams& params() const { return p_; }
 

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/trials/adaptive.hpp"
 #include "app/trials/run/session_files.hpp"
 
 namespace oph::trials {
@@ -23,8 +24,8 @@ const std::vector<std::string>& trial_columns() {
     static const std::vector<std::string> columns{
         "trial_index", "block", "trial_in_block", "practice", "procedure", "comparison", "reference",
         "comparison_first", "level", "response", "chose_comparison", "correct", "rt_s", "peak_force_N",
-        "peak_deflection_m", "reference_peak_force_N", "reference_peak_deflection_m", "dropped_ticks", "overruns",
-        "status", "finished_at"};
+        "peak_deflection_m", "reference_peak_force_N", "reference_peak_deflection_m", "estimate", "dropped_ticks",
+        "overruns", "status", "finished_at"};
     return columns;
 }
 
@@ -78,7 +79,7 @@ Json plan_json(const Protocol& protocol, const SessionPlan& plan, const RunSetti
     j["scene"] = protocol.scene;
     j["coupling"] = protocol.coupling;
     j["device"] = "simulated observer";
-    j["observer"] = {{"weber", rs.observer.weber}, {"seed", rs.observer.seed}};
+    j["observer"] = {{"weber", rs.observer.weber}, {"exponent", rs.observer.exponent}, {"seed", rs.observer.seed}};
     j["haptic_rate_hz"] = 1000.0;
     j["log_rate_hz"] = rs.log_rate_hz;
     j["block_order"] = plan.block_order;
@@ -88,7 +89,7 @@ Json plan_json(const Protocol& protocol, const SessionPlan& plan, const RunSetti
     for (const PlannedTrial& t : plan.trials)
         trials.push_back({{"index", t.index}, {"block", t.block}, {"trial_in_block", t.trial_in_block},
                           {"practice", t.practice}, {"adaptive", t.adaptive},
-                          {"comparison", t.adaptive ? "staircase level" : csv_setting(t.comparison)},
+                          {"comparison", t.adaptive ? std::string(to_string(t.procedure)) + " level" : csv_setting(t.comparison)},
                           {"reference", csv_setting(t.reference)}, {"comparison_first", t.comparison_first}});
     j["trials"] = trials;
     return j;
@@ -123,6 +124,7 @@ std::string check_saved_session(const std::string& path, const Protocol& protoco
 struct Row {
     std::string status = "done";
     double level = std::nan("");
+    double estimate = std::nan("");  ///< an adaptive block's threshold estimate after this trial
     std::string response, chose_comparison, correct;
     Felt comparison, reference;
 };
@@ -134,7 +136,7 @@ std::string row_line(const PlannedTrial& t, const Setting& comparison, const Row
                                      std::isnan(r.level) ? "" : num(r.level), r.response, r.chose_comparison, r.correct,
                                      num(r.comparison.duration_s + r.reference.duration_s), num(r.comparison.peak_force_N),
                                      num(r.comparison.peak_deflection_m), num(r.reference.peak_force_N),
-                                     num(r.reference.peak_deflection_m),
+                                     num(r.reference.peak_deflection_m), std::isnan(r.estimate) ? "" : num(r.estimate),
                                      std::to_string(r.comparison.dropped_ticks + r.reference.dropped_ticks), "0", r.status,
                                      now_iso()};
     std::string line;
@@ -155,11 +157,11 @@ Setting comparison_of(const PlannedTrial& t, const Block& b, double level) {
     Setting s = t.reference;
     bool set = false;
     for (auto& [k, v] : s)
-        if (k == b.staircase_parameter) {
+        if (k == b.adaptive_parameter) {
             v.number = level;
             set = true;
         }
-    if (!set) s.push_back({b.staircase_parameter, Level{level, ""}});
+    if (!set) s.push_back({b.adaptive_parameter, Level{level, ""}});
     return s;
 }
 
@@ -183,7 +185,7 @@ public:
         : p_(p), plan_(plan), rs_(rs), observer_(session_observer(rs.observer, plan)),
           scene_(haptics::find_haptic_scene(p.scene)) {
         for (const Block& b : p.blocks)
-            if (b.procedure == Procedure::Staircase) stairs_.emplace(b.name, Staircase(b.staircase));
+            if (is_adaptive(b.procedure)) tracks_.emplace(b.name, AdaptiveTrack(b));
     }
 
     /// Checks a saved row against the plan and replays it into the staircases.
@@ -209,9 +211,9 @@ public:
                                          csv_setting(t.comparison));
             return;
         }
-        Staircase& s = stairs_.at(t.block);
+        AdaptiveTrack& s = tracks_.at(t.block);
         if (status == "skipped") {
-            if (!s.finished()) throw std::runtime_error(where + ": status = skipped, but the staircase had not finished");
+            if (!s.finished()) throw std::runtime_error(where + ": status = skipped, but the " + std::string(to_string(t.procedure)) + " had not finished");
             return;
         }
         double level = 0.0;
@@ -223,9 +225,9 @@ public:
             throw std::runtime_error(where + ": level = '" + col("level") + "': expected a number");
         }
         if (std::abs(level - s.level()) > 1e-9 * std::max(1.0, std::abs(level)))
-            throw std::runtime_error(where + ": level = " + col("level") + ": the staircase rebuilt from the rows before is at " +
-                                     num(s.level()));
-        s.respond(col("correct") == "1");
+            throw std::runtime_error(where + ": level = " + col("level") + ": the " + std::string(to_string(t.procedure)) +
+                                     " rebuilt from the rows before is at " + num(s.level()));
+        s.respond(level, col("correct") == "1");
     }
 
     Row run(const PlannedTrial& t, const fs::path& servo) {
@@ -233,7 +235,7 @@ public:
         Row r;
         double level = std::nan("");
         if (t.adaptive) {
-            Staircase& s = stairs_.at(t.block);
+            AdaptiveTrack& s = tracks_.at(t.block);
             if (s.finished()) {
                 r.status = "skipped";
                 comparison_ = comparison_of(t, b, s.level());
@@ -259,12 +261,16 @@ public:
             r.reference = t.comparison_first ? f2 : f1;
             r.response = std::to_string(chosen);
             r.chose_comparison = chose_comparison ? "1" : "0";
-            const std::string key = comparison_.empty() ? "" : comparison_.front().first;
+            const std::string key = t.adaptive ? b.adaptive_parameter : comparison_.empty() ? "" : comparison_.front().first;
             const double c = compared_value(comparison_, key), ref = compared_value(t.reference, key);
             // "which was stiffer?": correct names the stiffer; a tie counts choosing the comparison
             const bool correct = c >= ref ? chose_comparison : !chose_comparison;
             r.correct = correct ? "1" : "0";
-            if (t.adaptive) stairs_.at(t.block).respond(correct);
+            if (t.adaptive) {
+                AdaptiveTrack& s = tracks_.at(t.block);
+                s.respond(level, correct);
+                r.estimate = s.estimate();
+            }
         } else {
             r.comparison = feel_interval(haptics_scene(comparison_), log(1), rs_.log_rate_hz);
             r.response = num(observer_.magnitude(r.comparison, t.index));  // a magnitude estimate (N/m)
@@ -282,7 +288,7 @@ private:
     const RunSettings& rs_;
     SimulatedObserver observer_;
     haptics::HapticScene scene_;
-    std::map<std::string, Staircase> stairs_;
+    std::map<std::string, AdaptiveTrack> tracks_;
     Setting comparison_;
 };
 
