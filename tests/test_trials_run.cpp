@@ -246,6 +246,47 @@ TEST(TrialsRun, ResumesAfterACrashAtEveryStageWithTheSameRows) {
     }
 }
 
+// A trial's tick log replays to the newton: its sidecar holds the interval's solver (the
+// stiffness of the setting, not the scene file's), so `replay` steps what was felt. With the
+// solvers taken out of the sidecar the same log replays with the scene's own stiffness, and
+// its forces differ: the check has teeth.
+TEST(TrialsRun, AReplayOfATrialsLogRendersItsLoggedForcesExactly) {
+    Dir d("replay");
+    const Protocol p = small_protocol(d);
+    RunSettings rs = settings_for(d.path / "out");
+    ASSERT_TRUE(run_session(p, plan_session(p, "P01", 1, 1), rs).complete);
+    const fs::path servo = fs::path(session_dir(rs.out_dir, "small", "P01", 1)) / "servo";
+    for (const char* name : {"trial-0000-int1", "trial-0000-int2", "trial-0005-int1"}) {
+        const test::CliResult r = test::run_cli("replay " + (servo / (std::string(name) + ".csv")).string() + " --json");
+        ASSERT_EQ(r.status, 0) << r.out;
+        const nlohmann::json j = nlohmann::json::parse(r.out.substr(r.out.find("\n{") + 1));
+        EXPECT_GT(j.at("ticks").get<int>(), 1000) << name;
+        EXPECT_EQ(j.at("max_force_diff_N").get<double>(), 0.0) << name << ": " << r.out;
+        EXPECT_EQ(j.at("mode"), "lockstep");
+    }
+    // the practice trial's interval whose stiffness (0.3, 0.5 or 0.7) is not the scene's own,
+    // without its recorded solver
+    const double own = haptics::find_haptic_scene("paper-box").objects.front().solver.stiffness;
+    fs::path sidecar;
+    nlohmann::json side;
+    for (const char* name : {"trial-0000-int1.json", "trial-0000-int2.json"}) {
+        nlohmann::json j = nlohmann::json::parse(std::ifstream(servo / name));
+        ASSERT_EQ(j.at("oph").at("solvers").size(), 1u);
+        if (j.at("oph").at("solvers")[0].at("stiffness").get<double>() != own) {
+            sidecar = servo / name;
+            side = j;
+        }
+    }
+    ASSERT_FALSE(sidecar.empty()) << "the practice pair is 0.3 or 0.7 against 0.5: one differs from " << own;
+    side["oph"].erase("solvers");
+    std::ofstream(sidecar) << side.dump(2);
+    const std::string csv = sidecar.string().substr(0, sidecar.string().size() - 5) + ".csv";
+    const test::CliResult old = test::run_cli("replay " + csv + " --json");
+    ASSERT_EQ(old.status, 0) << old.out;
+    const nlohmann::json oj = nlohmann::json::parse(old.out.substr(old.out.find("\n{") + 1));
+    EXPECT_GT(oj.at("max_force_diff_N").get<double>(), 1e-3) << "the scene's own stiffness feels different";
+}
+
 TEST(TrialsRun, RefusesAnotherPlansSessionAndARowThatDisagrees) {
     Dir d("refuse");
     const Protocol p = small_protocol(d);

@@ -29,7 +29,8 @@ struct ReplayOptions {
 };
 
 const char* kReplayAbout =
-    "Reads LOG.csv and its sidecar (LOG.json: the scene, coupling and session settings),\n"
+    "Reads LOG.csv and its sidecar (LOG.json: the scene, coupling, each object's solver as it\n"
+    "ran and the session settings),\n"
     "feeds the logged device readings, tick by tick, to a new session of the same scene and\n"
     "settings in lockstep, and compares the forces it renders with the logged ones.\n"
     "A lockstep log (simulate --record without --realtime) replays exactly: a difference\n"
@@ -74,6 +75,7 @@ ReplayResult replay(const std::string& path) {
     const haptics::HapticScene scene = haptics::find_haptic_scene(m.scene);
     r.scene_changed = m.scene_hash != 0 && haptics::file_hash(scene.source_path) != m.scene_hash;
     World world = haptics::make_haptic_world(scene, true);
+    haptics::apply_solvers(m, world, haptics::tick_log_sidecar_path(path));  // what ran, not the file's defaults
     haptics::DeviceCapabilities caps;
     caps.name = "replay of " + path;
     caps.max_force_N = m.device_max_force_N;

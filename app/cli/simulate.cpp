@@ -192,13 +192,15 @@ haptics::RunMetrics measure(const std::vector<haptics::TickRecord>& ticks, const
 
 // A writer for the plan's log, or none; opened before the run, so an unwritable path fails
 // before the first tick
-std::unique_ptr<haptics::TickLogWriter> open_tick_log(const SimulatePlan& p, const haptics::SessionSettings& ss,
+std::unique_ptr<haptics::TickLogWriter> open_tick_log(const SimulatePlan& p, const World& world,
+                                                      const haptics::SessionSettings& ss,
                                                       const haptics::DeviceSample& first,
                                                       const haptics::DeviceCapabilities& device, bool lockstep) {
     if (p.record_path.empty()) return nullptr;
     haptics::TickLogMeta meta = haptics::tick_log_meta_of(ss, first, device);
     meta.scene = p.scene.source_path;
     meta.scene_hash = haptics::file_hash(p.scene.source_path);
+    haptics::record_solvers(meta, world);  // the command line's overrides included
     meta.device = p.device_kind;
     meta.mode = lockstep ? "lockstep" : "realtime";
     meta.rate_hz = std::min(p.scene.record.rate_hz, ss.haptic_rate_hz);
@@ -269,7 +271,7 @@ RunFigures run_offline(World& world, long long steps) {
 RunFigures run_lockstep(World& world, haptics::Device& device, const SimulatePlan& p, const Trajectory& path,
                         std::optional<long long> steps) {
     haptics::HapticSession session(world, device, session_settings(p));
-    auto log = open_tick_log(p, session.settings(), session.first_reading(), device.capabilities(), true);
+    auto log = open_tick_log(p, world, session.settings(), session.first_reading(), device.capabilities(), true);
     session.set_tick_sink(log.get());
     const double dt = world.objects.front().model.solver.dt_s;
     const double seconds = steps ? static_cast<double>(*steps) * dt : path.time_s.back() + 0.2;
@@ -314,7 +316,7 @@ RealtimeFigures run_realtime(World& world, haptics::Device& device, const Simula
     haptics::ThreadedSession rt(world, device, ss);
     const double run_s = path.time_s.back() + 0.2;
     rt.record_ticks(static_cast<std::size_t>(std::ceil(1.5 * run_s * ss.haptic_rate_hz)) + 64);
-    auto log = open_tick_log(p, ss, rt.first_reading(), device.capabilities(), false);
+    auto log = open_tick_log(p, world, ss, rt.first_reading(), device.capabilities(), false);  // before start(): world is still ours
     rt.set_tick_sink(log.get());
     rt.start();
     std::this_thread::sleep_for(std::chrono::duration<double>(run_s));

@@ -92,6 +92,19 @@ std::string tick_log_sidecar_path(const std::string& csv_path) {
     return csv_path + ".json";
 }
 
+namespace {
+Json solvers_json(const std::vector<SolverSettings>& solvers) {
+    Json out = Json::array();
+    for (const SolverSettings& v : solvers)
+        out.push_back({{"dt_s", v.dt_s},
+                       {"iterations", v.iterations},
+                       {"substeps", v.substeps},
+                       {"stiffness", v.stiffness},
+                       {"rotation_iterations", v.rotation_iterations}});
+    return out;
+}
+}  // namespace
+
 std::string tick_log_sidecar_json(const TickLogMeta& m) {
     Json columns = Json::array();
     for (const char* c : kTickLogColumns) columns.push_back(c);
@@ -119,6 +132,7 @@ std::string tick_log_sidecar_json(const TickLogMeta& m) {
          {m.first_orientation.w(), m.first_orientation.x(), m.first_orientation.y(), m.first_orientation.z()}},
         {"rows", m.rows},
         {"dropped_ticks", m.dropped_ticks},
+        {"solvers", solvers_json(m.solvers)},
         {"coupling",
          {{"kind", to_string(c.kind)},
           {"k_f_N_per_m", c.k_f_N_per_m},
@@ -206,6 +220,25 @@ TickLogMeta parse_tick_log_sidecar(std::string_view text, const std::string& pat
     m.first_orientation = Quat(q[0], q[1], q[2], q[3]);
     m.rows = count(o, "oph.", "rows");
     m.dropped_ticks = count(o, "oph.", "dropped_ticks");
+    if (o.contains("solvers")) {  // optional: older logs replay with their scene's own solvers
+        const Json& list = o.at("solvers");
+        if (!list.is_array()) throw std::runtime_error(path + ": oph.solvers = " + list.dump() + ": expected an array");
+        for (std::size_t k = 0; k < list.size(); ++k) {
+            const std::string prefix = "oph.solvers[" + std::to_string(k) + "].";
+            const Json& e = list[k];
+            SolverSettings v;
+            v.dt_s = number(e, prefix.c_str(), "dt_s");
+            v.iterations = static_cast<int>(count(e, prefix.c_str(), "iterations"));
+            v.substeps = static_cast<int>(count(e, prefix.c_str(), "substeps"));
+            v.stiffness = number(e, prefix.c_str(), "stiffness");
+            v.rotation_iterations = static_cast<int>(count(e, prefix.c_str(), "rotation_iterations"));
+            if (!(v.dt_s > 0.0) || v.iterations < 1 || v.substeps < 1 || v.rotation_iterations < 1 ||
+                !(v.stiffness >= 0.0 && v.stiffness <= 1.0))
+                throw std::runtime_error(path + ": " + prefix + " = " + e.dump() +
+                                         ": expected dt_s > 0, counts >= 1 and stiffness in [0, 1]");
+            m.solvers.push_back(v);
+        }
+    }
     const Json& c = field(o, "oph.", "coupling");
     m.coupling.kind = kind_of(string(c, "oph.coupling.", "kind"), path);
     m.coupling.k_f_N_per_m = number(c, "oph.coupling.", "k_f_N_per_m");
@@ -244,6 +277,20 @@ TickLogMeta tick_log_meta_of(const SessionSettings& s, const DeviceSample& first
     m.passivity_max_damping_Ns_per_m = s.passivity.max_damping_Ns_per_m;
     m.physics_guard = s.physics_guard;
     return m;
+}
+
+void record_solvers(TickLogMeta& meta, const World& world) {
+    meta.solvers.clear();
+    for (const WorldObject& o : world.objects) meta.solvers.push_back(o.model.solver);
+}
+
+void apply_solvers(const TickLogMeta& meta, World& world, const std::string& path) {
+    if (meta.solvers.empty()) return;
+    if (meta.solvers.size() != world.objects.size())
+        throw std::runtime_error(path + ": oph.solvers holds " + std::to_string(meta.solvers.size()) +
+                                 " objects, the scene has " + std::to_string(world.objects.size()) +
+                                 ": the log is of another scene");
+    for (std::size_t k = 0; k < meta.solvers.size(); ++k) world.objects[k].model.solver = meta.solvers[k];
 }
 
 std::uint64_t file_hash(const std::string& path) {

@@ -60,6 +60,10 @@ struct TickLogMeta {
     /// The reading the session started from (before its first tick): a replay starts there.
     Vec3 first_reading_m = Vec3::Zero();
     Quat first_orientation = Quat::Identity();
+    /// Each object's solver as it ran (stiffness, n_s, substeps, dt), in the scene's object
+    /// order: a run may differ from its scene file (a trial's setting, a panel change), and a
+    /// replay must step what ran. Empty in logs written before it was recorded: the scene's own.
+    std::vector<SolverSettings> solvers;
     std::uint64_t rows = 0;           ///< filled when the log is closed
     std::uint64_t dropped_ticks = 0;  ///< ticks the ring refused (full), filled when closed
 };
@@ -78,6 +82,12 @@ SessionSettings session_settings_of(const TickLogMeta& meta);
 /// The meta for a session's settings and the reading it started from (rows and drops 0).
 TickLogMeta tick_log_meta_of(const SessionSettings& settings, const DeviceSample& first_reading,
                              const DeviceCapabilities& device);
+
+/// `world`'s solvers into meta.solvers.
+void record_solvers(TickLogMeta& meta, const World& world);
+/// meta.solvers onto `world`'s objects (nothing when empty); std::runtime_error naming
+/// `path` when the counts differ (the log is of another scene).
+void apply_solvers(const TickLogMeta& meta, World& world, const std::string& path);
 
 /// FNV-1a 64 of a file's bytes, 0 when it cannot be read.
 std::uint64_t file_hash(const std::string& path);

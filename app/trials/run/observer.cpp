@@ -91,6 +91,7 @@ Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_pat
         haptics::TickLogMeta meta = haptics::tick_log_meta_of(session.settings(), session.first_reading(), caps);
         meta.scene = scene.source_path;
         meta.scene_hash = haptics::file_hash(scene.source_path);
+        haptics::record_solvers(meta, world);  // the interval's stiffness and n_s: replay steps what was felt
         meta.device = "trajectory";
         meta.rate_hz = std::min(log_rate_hz, ss.haptic_rate_hz);
         log = std::make_unique<haptics::TickLogWriter>(log_path, meta, true);
