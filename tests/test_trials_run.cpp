@@ -339,6 +339,52 @@ TEST(TrialsRun, AnUnwritableOutFailsBeforeTrialOne) {
     EXPECT_FALSE(ran);
 }
 
+/// The CLI with its file size limited to `blocks` x 512 bytes (the shell's ulimit -f) and
+/// SIGXFSZ ignored, so a write past the limit fails with EFBIG as a full disk fails with
+/// ENOSPC: a write that the kernel refuses.
+test::CliResult run_cli_with_file_limit(int blocks, const std::string& args) {
+    const std::string cmd = "ulimit -f " + std::to_string(blocks) + "; trap '' XFSZ; exec " + std::string(OPH_CLI_PATH) +
+                            " " + args + " 2>&1";
+    test::CliResult r;
+    FILE* pipe = popen(cmd.c_str(), "r");
+    if (!pipe) return r;
+    char buf[4096];
+    while (std::fgets(buf, sizeof buf, pipe)) r.out += buf;
+    const int status = pclose(pipe);
+    r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+// A disk that refuses writes: the session fails with the file and the system's reason
+// named, before the trial whose data it could not keep is counted, and loses nothing. With
+// room again, the same command runs every planned trial exactly once.
+TEST(TrialsRun, AFullDiskFailsLoudlyAndLosesNothing) {
+    Dir d("full");
+    small_protocol(d);
+    const std::string args = "trials run " + (d.path / "small.toml").string() +
+                             " --participant P06 --observer weber=0.15,seed=7 --out " + (d.path / "out").string();
+    const fs::path dir = fs::path(session_dir((d.path / "out").string(), "small", "P06", 1));
+    // 1 KB: session.json (the whole plan) does not fit; nothing runs
+    const test::CliResult tiny = run_cli_with_file_limit(2, args);
+    EXPECT_EQ(tiny.status, 1) << tiny.out;
+    EXPECT_NE(tiny.out.find("session.json"), std::string::npos) << tiny.out;
+    EXPECT_NE(tiny.out.find("File too large"), std::string::npos) << tiny.out;
+    EXPECT_FALSE(fs::exists(dir / "trials.csv")) << "no trial before the plan is safe";
+    // 100 KB: the plan fits, the first interval's 1 kHz log (about 0.5 MB) does not
+    const test::CliResult small = run_cli_with_file_limit(200, args);
+    EXPECT_EQ(small.status, 1) << small.out;
+    EXPECT_NE(small.out.find("trial-0000-int1.csv"), std::string::npos) << small.out;
+    EXPECT_NE(small.out.find("File too large"), std::string::npos) << small.out;
+    EXPECT_EQ(lines_of(dir / "trials.csv").size(), 1u) << "the trial whose log was lost has no row";
+    // room again: the plan resumes and every trial runs once
+    const test::CliResult room = test::run_cli(args);
+    ASSERT_EQ(room.status, 0) << room.out;
+    const std::vector<std::string> rows = lines_of(dir / "trials.csv");
+    const SessionPlan plan = plan_session(load_protocol((d.path / "small.toml").string()), "P06", 6, 1);
+    ASSERT_EQ(rows.size(), plan.trials.size() + 1);
+    for (std::size_t k = 1; k < rows.size(); ++k) EXPECT_EQ(split_csv(rows[k])[0], std::to_string(k - 1));
+}
+
 // The command killed with SIGKILL mid-session and run again: every planned trial in
 // trials.csv exactly once, the same rows as an uninterrupted session, every completed
 // trial's logs intact (each log ends with its sidecar written: closed whole).
