@@ -131,6 +131,28 @@ oph_module(oph_trials app/trials DEPS oph_engine)  # study protocols and session
 # running a session: the simulated observer, the session's files, resume (docs/trials.md)
 find_package(ZLIB REQUIRED)
 oph_module(oph_trials_run app/trials/run DEPS oph_trials oph_haptics oph_report PRIVATE_DEPS nlohmann_json::nlohmann_json ZLIB::ZLIB)
+# the commit a session's data was taken with (session.json's software_commit): read when
+# CMake configures, and CMake configures again when HEAD or its branch moves
+find_package(Git QUIET)
+set(OPH_GIT_COMMIT "unknown")
+if(GIT_FOUND AND EXISTS ${CMAKE_SOURCE_DIR}/.git)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --abbrev=40
+                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE OPH_GIT_COMMIT
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE git_rc)
+  if(NOT git_rc EQUAL 0 OR OPH_GIT_COMMIT STREQUAL "")
+    set(OPH_GIT_COMMIT "unknown")
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/.git/HEAD)
+  file(READ ${CMAKE_SOURCE_DIR}/.git/HEAD git_head)
+  if(git_head MATCHES "^ref: ([^\n]+)")
+    string(STRIP "${CMAKE_MATCH_1}" git_ref)
+    if(EXISTS ${CMAKE_SOURCE_DIR}/.git/${git_ref})
+      set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/.git/${git_ref})
+    endif()
+  endif()
+endif()
+set_source_files_properties(${CMAKE_SOURCE_DIR}/app/trials/run/study_session.cpp PROPERTIES
+                            COMPILE_DEFINITIONS "OPH_GIT_COMMIT=\"${OPH_GIT_COMMIT}\"")
 # render/: the GL 3.3 core renderer, compiled once; its gl* calls are direct prototypes
 # resolved by whichever GL library the executable links: libGL for the window
 # (op-haptics), libOSMesa for snapshots (op-haptics-cli, oph_tests). Never both in one

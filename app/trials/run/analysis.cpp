@@ -326,7 +326,13 @@ StudyAnalysis analyze_study(const std::string& dir, PsychometricFunction functio
         a.conditions.push_back(c);
     }
     for (const auto& [block, acc] : magnitudes) {
-        MagnitudeResult m = fit_power_law(acc.x, acc.m, 200, 1);
+        MagnitudeResult m;
+        if (*std::min_element(acc.x.begin(), acc.x.end()) < *std::max_element(acc.x.begin(), acc.x.end())) {
+            m = fit_power_law(acc.x, acc.m, 200, 1);
+        } else {  // every press felt the same: no slope to fit (the counts and means still stand)
+            m.trials = static_cast<int>(acc.x.size());
+            m.exponent = m.exponent_lo = m.exponent_hi = m.scale = m.r2 = std::nan("");
+        }
         m.block = block;
         for (const auto& [cond, xm] : acc.by_condition) {
             MagnitudeLevel l;
@@ -341,7 +347,7 @@ StudyAnalysis analyze_study(const std::string& dir, PsychometricFunction functio
         }
         std::sort(m.levels.begin(), m.levels.end(),
                   [](const MagnitudeLevel& p, const MagnitudeLevel& q) { return p.x_N_per_m < q.x_N_per_m; });
-        m.png = png_for(m, out);
+        if (std::isfinite(m.exponent)) m.png = png_for(m, out);
         a.magnitudes.push_back(m);
     }
     write_table(all, out);

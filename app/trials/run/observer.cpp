@@ -65,6 +65,30 @@ haptics::HapticScene scene_with(const haptics::HapticScene& base, const std::str
     return s;
 }
 
+Felt felt_from_ticks(const std::vector<haptics::TickRecord>& ticks) {
+    Felt felt;
+    felt.ticks = static_cast<long>(ticks.size());
+    std::size_t touch = ticks.size(), peak = ticks.size();
+    for (std::size_t k = 0; k < ticks.size(); ++k) {
+        const double f = ticks[k].force_N.norm();
+        if (!std::isfinite(f)) continue;  // never counted: a held reading's tick renders no force
+        if (f > 0.0 && touch == ticks.size()) touch = k;
+        if (f > felt.peak_force_N) {
+            felt.peak_force_N = f;
+            peak = k;
+        }
+    }
+    if (peak == ticks.size()) return felt;  // no contact: nothing felt
+    // the deflection along the push at the peak (the surface's outward normal, near enough):
+    // how far the proxy went into the object from where it first touched
+    const Vec3 n = ticks[peak].force_N.normalized();
+    for (std::size_t k = touch; k < ticks.size(); ++k)
+        if (ticks[k].proxy_m.allFinite())
+            felt.peak_deflection_m = std::max(felt.peak_deflection_m, (ticks[touch].proxy_m - ticks[k].proxy_m).dot(n));
+    felt.stiffness_N_per_m = felt.peak_deflection_m > 0.0 ? felt.peak_force_N / felt.peak_deflection_m : 0.0;
+    return felt;
+}
+
 haptics::PressTiming observer_press_timing() {
     haptics::PressTiming t;
     t.approach_s = 0.3;
@@ -103,20 +127,11 @@ Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_pat
     session.run_lockstep(felt.duration_s, &records, nullptr);
     session.set_tick_sink(nullptr);
     if (log) felt.dropped_ticks = log->close().dropped_ticks;
-    double touch_y = 0.0, lowest_y = 0.0;
-    bool touched = false;
-    for (const haptics::TickRecord& r : records) {
-        const double f = r.force_N.norm();
-        if (f > 0.0 && !touched) {
-            touched = true;
-            touch_y = lowest_y = r.proxy_m.y();
-        }
-        if (touched) lowest_y = std::min(lowest_y, r.proxy_m.y());
-        felt.peak_force_N = std::max(felt.peak_force_N, f);
-    }
     felt.ticks = static_cast<long>(records.size());
-    felt.peak_deflection_m = touched ? touch_y - lowest_y : 0.0;
-    felt.stiffness_N_per_m = felt.peak_deflection_m > 0.0 ? felt.peak_force_N / felt.peak_deflection_m : 0.0;
+    const Felt measured = felt_from_ticks(records);
+    felt.peak_force_N = measured.peak_force_N;
+    felt.peak_deflection_m = measured.peak_deflection_m;
+    felt.stiffness_N_per_m = measured.stiffness_N_per_m;
     return felt;
 }
 

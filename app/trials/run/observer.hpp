@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "app/trials/protocol.hpp"
 #include "app/trials/seeded_rng.hpp"
@@ -29,7 +30,7 @@ ObserverParams parse_observer(const std::string& text);
 /// What one interval felt like.
 struct Felt {
     double peak_force_N = 0.0;       ///< largest |F| rendered
-    double peak_deflection_m = 0.0;  ///< deepest the proxy went below where it first touched
+    double peak_deflection_m = 0.0;  ///< deepest the proxy went into the object from where it first touched
     double stiffness_N_per_m = 0.0;  ///< peak force / peak deflection (0 without contact)
     double duration_s = 0.0;         ///< the press's length (the interval's time)
     long ticks = 0;
@@ -39,6 +40,12 @@ struct Felt {
 /// The protocol's scene with a setting applied (stiffness, iterations on every object; k_f,
 /// k_c, b_f and coupling on the coupling). std::invalid_argument naming an unknown parameter.
 haptics::HapticScene scene_with(const haptics::HapticScene& base, const std::string& coupling, const Setting& setting);
+
+/// What a series of ticks felt like, for the observer and for a person alike: the peak |F|,
+/// and the deflection along the push at the peak (F_peak / |F_peak|, the surface's outward
+/// normal): the farthest the proxy went into the object from where it first touched. Ticks
+/// with a non-finite force or proxy are skipped.
+Felt felt_from_ticks(const std::vector<haptics::TickRecord>& ticks);
 
 /// The press an observer makes: straight down 5 mm into the object's top and back, short
 /// (0.3 s approach, 0.4 s press, 0.3 s hold, 0.3 s release).

@@ -1,14 +1,14 @@
-// Runs one study session (issue 14, `trials run`): the planned trials in order, each felt by
-// the simulated observer through the haptic loop, every result saved as it happens
-// (session_files.hpp), and resumed after a crash by running the same command again: the
-// saved rows are checked against the plan, staircases rebuilt from their responses, and the
-// interrupted trial run again. Nothing is lost or written twice.
+// Runs one study session with the simulated observer (issue 14, `trials run`): the planned
+// trials in order (study_session.hpp keeps the files and the plan's state), each felt by the
+// observer through the haptic loop, every result saved as it happens, and resumed after a
+// crash by running the same command again. Nothing is lost or written twice.
 #pragma once
 
 #include <functional>
 #include <string>
 
 #include "app/trials/run/observer.hpp"
+#include "app/trials/run/study_session.hpp"
 #include "app/trials/session_plan.hpp"
 
 namespace oph::trials {
@@ -29,8 +29,6 @@ struct SessionOutcome {
     bool complete = false;
 };
 
-/// The trials.csv columns, in order.
-const std::vector<std::string>& trial_columns();
 
 /// Runs (or resumes) the session of `plan` from `protocol`. `after_trial` (optional) is
 /// called after each trial's row is safe on disk, with its index. std::runtime_error naming
