@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/scene/haptic_scene.hpp"
@@ -130,7 +131,55 @@ void AppCore::build_session(World& world, const AppParams& p) {
 }
 
 void AppCore::start_session() {
+    if (!record_path_.empty()) {  // load_recorded(): the log's sink is set before the first tick
+        const std::string path = std::exchange(record_path_, std::string());
+        const haptics::SessionSettings& ss = threaded_ ? threaded_->settings() : lockstep_->settings();
+        const haptics::DeviceSample& first = threaded_ ? threaded_->first_reading() : lockstep_->first_reading();
+        haptics::TickLogMeta meta = haptics::tick_log_meta_of(ss, first, device_->capabilities());
+        meta.scene = scene_path_;
+        meta.scene_hash = haptics::file_hash(scene_path_);
+        haptics::record_solvers(meta, *world_);
+        meta.device = params_.device;
+        meta.mode = threaded_ ? "realtime" : "lockstep";
+        try {
+            log_ = std::make_unique<haptics::TickLogWriter>(path, meta, !threaded_);
+        } catch (...) {
+            if (threaded_) threaded_->start();  // the app goes on, unrecorded, and says why
+            throw;
+        }
+        if (threaded_)
+            threaded_->set_tick_sink(log_.get());
+        else
+            lockstep_->set_tick_sink(log_.get());
+    }
     if (threaded_) threaded_->start();
+}
+
+void AppCore::load_recorded(const AppParams& params, const std::string& log_path) {
+    if (log_) throw std::logic_error("load_recorded: a recording is running (end_recording() first)");
+    record_path_ = log_path;
+    try {
+        load(params);
+    } catch (...) {
+        record_path_.clear();
+        throw;
+    }
+}
+
+haptics::TickLogSummary AppCore::end_recording() {
+    if (!log_) throw std::logic_error("end_recording: nothing is being recorded");
+    threaded_.reset();  // the last tick is in the ring before the log closes
+    lockstep_.reset();
+    std::unique_ptr<haptics::TickLogWriter> log = std::move(log_);
+    haptics::TickLogSummary summary;
+    try {
+        summary = log->close();
+    } catch (...) {
+        load(params_);  // the app goes on (at rest, unrecorded) while the error is reported
+        throw;
+    }
+    load(params_);
+    return summary;
 }
 
 void AppCore::load(const AppParams& p) {
@@ -144,19 +193,23 @@ void AppCore::load(const AppParams& p) {
                              std::to_string(kMaxParticles) + "]");
         scene.objects.front().placement.particles = p.particles;
     }
+    scene_path_ = scene.source_path;
     auto world = std::make_unique<World>(haptics::make_haptic_world(scene, true));
     set_solver(world->objects.front(), p.solver);  // validated: ModelError names the field
     const Model& m = world->objects.front().model;
     const Vec3 home = haptics::top_of(m) + Vec3(0.0, kHomeClearance_m, 0.0);
-    // stop the old session before its world goes
+    // stop the old session before its world goes (and a recording with it: end_recording()
+    // closes it first; a load in the middle of one ends it, its errors unreported)
     threaded_.reset();
     lockstep_.reset();
+    log_.reset();
     const Vec3 old_mouse = mouse_.get();
     mouse_.set(home);
     try {
         build_session(*world, p);
     } catch (...) {
         mouse_.set(old_mouse);
+        record_path_.clear();  // the old session comes back unrecorded
         if (world_) {  // back to what ran before
             build_session(*world_, params_);
             start_session();

@@ -23,6 +23,7 @@
 #include "haptics/devices/device.hpp"
 #include "app/study/accuracy_probe.hpp"
 #include "haptics/devices/spidar/spidar_frame.hpp"
+#include "haptics/record/tick_log_writer.hpp"
 #include "render/draw_list.hpp"
 
 namespace oph::haptics {
@@ -118,6 +119,15 @@ public:
     Applied apply(const AppParams& params);
     /// Reloads the current parameters: the object back at rest.
     void reset();
+    /// load(), with every tick of the new session recorded to `log_path` (a 1 kHz tick log
+    /// and its sidecar, docs/recording.md): lossless in lockstep, through the real-time ring
+    /// (drops counted) when threaded. A study's interval. std::runtime_error naming the log
+    /// when it cannot be written (nothing is loaded then).
+    void load_recorded(const AppParams& params, const std::string& log_path);
+    /// Ends the recording: stops the session, closes the log (std::runtime_error naming it on
+    /// a write error), and loads the same parameters again, unrecorded (the object at rest).
+    haptics::TickLogSummary end_recording();
+    bool recording() const { return log_ != nullptr; }
     void set_paused(bool paused);
     bool paused() const { return paused_; }
     /// One physics step while paused (Lockstep: now; Threaded: at the physics thread's next
@@ -198,6 +208,9 @@ private:
     std::unique_ptr<haptics::Device> device_;
     std::unique_ptr<haptics::HapticSession> lockstep_;
     std::unique_ptr<haptics::ThreadedSession> threaded_;
+    std::unique_ptr<haptics::TickLogWriter> log_;  ///< load_recorded(): the session's ticks
+    std::string record_path_;                      ///< the log load() opens (then cleared)
+    std::string scene_path_;                       ///< the loaded scene's file
     Vec3 grip_home_m_ = Vec3::Zero();
     Aabb rest_bounds_m_;
     bool paused_ = false;

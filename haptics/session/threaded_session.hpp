@@ -58,6 +58,8 @@ public:
     void set_tick_sink(TickSink* sink);
     /// The device reading the haptic side started from (a recorder's sidecar keeps it).
     const DeviceSample& first_reading() const { return haptic_->first_reading(); }
+    /// The settings it was made with (a recorder's sidecar keeps them).
+    const SessionSettings& settings() const { return settings_; }
     /// Changes the coupling live (kind, k_f, k_c, proxy options) from one control thread:
     /// validated here, then picked up by each loop at its next tick through a triple buffer.
     void set_coupling(const CouplingDesc& coupling);

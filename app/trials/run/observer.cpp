@@ -71,7 +71,7 @@ Felt felt_from_ticks(const std::vector<haptics::TickRecord>& ticks) {
     std::size_t touch = ticks.size(), peak = ticks.size();
     for (std::size_t k = 0; k < ticks.size(); ++k) {
         const double f = ticks[k].force_N.norm();
-        if (!std::isfinite(f)) continue;  // never counted: a held reading's tick renders no force
+        if (!ticks[k].contact || !std::isfinite(f)) continue;  // only what the object pushed back
         if (f > 0.0 && touch == ticks.size()) touch = k;
         if (f > felt.peak_force_N) {
             felt.peak_force_N = f;

@@ -41,8 +41,8 @@ struct Felt {
 /// k_c, b_f and coupling on the coupling). std::invalid_argument naming an unknown parameter.
 haptics::HapticScene scene_with(const haptics::HapticScene& base, const std::string& coupling, const Setting& setting);
 
-/// What a series of ticks felt like, for the observer and for a person alike: the peak |F|,
-/// and the deflection along the push at the peak (F_peak / |F_peak|, the surface's outward
+/// What a series of ticks felt like, for the observer and for a person alike: over the ticks
+/// in contact, the peak |F|, and the deflection along the push at the peak (F_peak / |F_peak|, the surface's outward
 /// normal): the farthest the proxy went into the object from where it first touched. Ticks
 /// with a non-finite force or proxy are skipped.
 Felt felt_from_ticks(const std::vector<haptics::TickRecord>& ticks);

@@ -25,7 +25,7 @@ struct SessionOutcome {
     int planned = 0;
     int done = 0;                   ///< rows with status done (all attempts of this and earlier runs)
     int skipped = 0;                ///< staircase trials not needed (it had finished)
-    int resumed_at = -1;            ///< the first trial this run ran, when earlier rows existed
+    int resumed_at = -1;            ///< the first trial this run ran, when the session had been opened before
     bool complete = false;
 };
 

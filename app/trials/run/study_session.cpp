@@ -178,7 +178,7 @@ StudySession::StudySession(const Protocol& protocol, const SessionPlan& plan, co
         write_state("complete");  // a crash between the last row and the state: settle it
         return;
     }
-    if (next_ > 0 || aborted_ > 0) resumed_at_ = next_;
+    if (existed) resumed_at_ = next_;  // opened before: resumed, at its first trial without a row
     if (existed) write_state("running");  // a session aborted earlier runs again
     events_->append(Json{{"time", now_iso()}, {"event", resumed_at_ >= 0 ? "resume" : "start"}, {"trial", next_}}.dump());
 }

@@ -72,7 +72,7 @@ public:
     int done() const { return done_; }
     int skipped() const { return skipped_; }
     int aborted() const { return aborted_; }
-    /// The first trial this opening runs, when rows were saved before; else -1.
+    /// The first trial this opening runs, when the session had been opened before; else -1.
     int resumed_at() const { return resumed_at_; }
 
     /// An adaptive trial whose track has finished: writes its skipped row, moves on and
