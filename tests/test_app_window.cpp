@@ -141,4 +141,60 @@ TEST(AppWindow, UnderXvfbTheWindowRunsAndDrawsTheBunnyAndThePanel) {
     EXPECT_GT(panel, 1000) << "no panel in the window";
 }
 
+
+// The study mode's window: --start opens (or resumes) the session with the whole plan on
+// disk, shows the experimenter panel and the participant's prompt, and a saved session of
+// another version of the protocol is refused, naming the field, never overwritten.
+TEST(AppWindow, UnderXvfbTheStudyModeStartsASessionAndRefusesAnotherPlansSession) {
+    const std::string xvfb = find_xvfb();
+    if (xvfb.empty()) GTEST_SKIP() << "Xvfb is not installed (apt-get install xvfb; setup.sh installs it)";
+    Xvfb server(xvfb);
+    ASSERT_FALSE(server.display().empty()) << "Xvfb did not start";
+    const fs::path dir = fs::temp_directory_path() / with_number("oph_window_study_", ::getpid());
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string protocol = std::string(OPH_ASSET_DIR) + "/protocols/stiffness-jnd.toml";
+    const fs::path shot = dir / "study.png";
+    const std::string gui = "DISPLAY=" + server.display() + " " + std::string(OPH_GUI_PATH);
+    std::string out;
+    const int rc = run(gui + " --study " + protocol + " --out " + (dir / "data").string() +
+                           " --participant P07 --experimenter ED --start --frames 40 --screenshot " + shot.string(),
+                       &out);
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("study stiffness-jnd, participant P07, session 1: ready, 0 of 178 trials saved"), std::string::npos)
+        << out;
+    const fs::path ses = dir / "data" / "stiffness-jnd" / "sub-P07" / "ses-1";
+    std::ifstream in(ses / "session.json");
+    std::stringstream json;
+    json << in.rdbuf();
+    EXPECT_NE(json.str().find("\"planned_trials\": 178"), std::string::npos);
+    EXPECT_NE(json.str().find("\"experimenter\": \"ED\""), std::string::npos);
+    EXPECT_NE(json.str().find("\"device\": \"spidar-sim\""), std::string::npos);
+    const oph::report::Image img = oph::report::read_png(shot.string());
+    ASSERT_EQ(img.width, 1280);
+    // the prompt's box right of the experimenter panel: dark text on a light box near the top
+    long dark = 0;
+    for (int y = 20; y < 80; ++y)
+        for (int x = 500; x < 1200; ++x) {
+            const std::uint8_t* p = &img.rgb[3 * (static_cast<std::size_t>(y) * 1280 + static_cast<std::size_t>(x))];
+            if (p[0] < 80 && p[1] < 80 && p[2] < 80) ++dark;
+        }
+    EXPECT_GT(dark, 300) << "no prompt in the participant's view";
+    // the same study id from a changed protocol file: its plan's hash differs, so the saved
+    // session is refused and left as it was
+    const fs::path changed = dir / "stiffness-jnd.toml";
+    fs::copy_file(protocol, changed);
+    std::ofstream(changed, std::ios::app) << "\n# a changed copy\n";
+    const int refused = run(gui + " --study " + changed.string() + " --out " + (dir / "data").string() +
+                                " --participant P07 --start --frames 5",
+                            &out);
+    EXPECT_EQ(refused, 1) << out;
+    EXPECT_NE(out.find("cannot start"), std::string::npos) << out;
+    std::ifstream again(ses / "session.json");
+    std::stringstream json2;
+    json2 << again.rdbuf();
+    EXPECT_EQ(json2.str(), json.str()) << "never overwritten";
+    fs::remove_all(dir);
+}
+
 }  // namespace

@@ -46,7 +46,7 @@ procedure = "magnitude-estimation"
 
 /// The participant's hand: from the grip's home down 5 mm into the box's top and back up,
 /// 0.6 s in all, one physics step (10 ms) at a time.
-void press(AppCore& core) {
+void press(AppCore& core, StudyController& c) {
     const Vec3 home = core.grip_home_m();
     const double top = core.rest_bounds_m().hi.y();
     for (int k = 0; k <= 60; ++k) {
@@ -54,6 +54,7 @@ void press(AppCore& core) {
         const double y = home.y() + s * (top - 0.005 - home.y());
         core.mouse_target().set(Vec3(home.x(), y, home.z()));
         core.advance(1);
+        c.poll();
     }
 }
 
@@ -89,11 +90,15 @@ TEST(StudyMode, APersonsSessionThroughTheLiveLoop) {
     ASSERT_TRUE(c.press_space());
     EXPECT_EQ(c.stage(), StudyStage::Interval);
     EXPECT_TRUE(core.recording());
-    press(core);
+    core.advance(5);
+    c.poll();
+    EXPECT_FALSE(c.press_space()) << "nothing touched yet: the interval goes on";
+    EXPECT_NE(c.prompt().find("Press the object first"), std::string::npos) << c.prompt();
+    press(core, c);
     ASSERT_TRUE(c.press_space());
     EXPECT_EQ(c.interval(), 1);
     EXPECT_NE(c.prompt().find("Interval 2 of 2"), std::string::npos) << c.prompt();
-    press(core);
+    press(core, c);
     ASSERT_TRUE(c.press_space());
     EXPECT_EQ(c.stage(), StudyStage::Respond);
     EXPECT_FALSE(core.recording());
@@ -107,21 +112,21 @@ TEST(StudyMode, APersonsSessionThroughTheLiveLoop) {
     EXPECT_EQ(c.stage(), StudyStage::Ready);
     // trial 1: repeated by the experimenter in its first interval, then run again
     ASSERT_TRUE(c.press_space());
-    press(core);
+    press(core, c);
     c.repeat_trial();
     EXPECT_EQ(c.stage(), StudyStage::Ready);
     EXPECT_EQ(session.current(), 1);
     EXPECT_EQ(session.attempt(), 1);
     ASSERT_TRUE(c.press_space());
-    press(core);
+    press(core, c);
     ASSERT_TRUE(c.press_space());
-    press(core);
+    press(core, c);
     ASSERT_TRUE(c.press_space());
     c.note("pressed hard");
     ASSERT_TRUE(c.choose(1));
     // trial 2: one interval, a number
     ASSERT_TRUE(c.press_space());  // no break after the last of a block's trials (break_every: not after the last)
-    press(core);
+    press(core, c);
     ASSERT_TRUE(c.press_space());
     EXPECT_NE(c.prompt().find("Type a number"), std::string::npos) << c.prompt();
     EXPECT_FALSE(c.choose(1));
@@ -174,7 +179,7 @@ TEST(StudyMode, ResumesAnInterruptedSessionAtItsTrialAndTheExperimentersControls
         trials::StudySession session(p, plan, setup);
         StudyController c(core, session, base);
         c.press_space();
-        press(core);
+        press(core, c);
         c.set_paused(true);
         EXPECT_TRUE(c.paused());
         EXPECT_TRUE(core.paused());

@@ -156,6 +156,8 @@ public:
     const Plots& plots() const { return plots_; }
     HapticRate haptic_rate() const { return rate_; }
     const haptics::DeviceCapabilities& device_capabilities() const { return device_->capabilities(); }
+    /// Whether the latest tick (as poll() or advance() copied it) had the proxy in contact.
+    bool in_contact() const { return tick_.contact; }
     /// Simulated time (s): the latest tick's.
     double time_s() const { return tick_.time_s; }
     long physics_steps() const { return steps_; }

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@
 #include "app/report/png.hpp"
 #include "app/shell/frame.hpp"
 #include "app/shell/panel.hpp"
+#include "app/shell/study_panel.hpp"
 #include "render/gl.hpp"
 
 namespace {
@@ -33,6 +35,10 @@ using oph::Vec3;
 
 struct Options {
     std::string scene = "bunny";
+    std::string device;      ///< a device table kind ("" = the app's default, spidar-sim)
+    oph::app::StudyStart study;  ///< --study: a person's session (protocol_path set)
+    bool study_start = false;    ///< --start: skip the session dialog
+    bool participant_view = false;
     long frames = -1;        ///< exit after this many frames (-1: until closed)
     std::string screenshot;  ///< write the last frame here (PNG)
     std::string size = "1280x800";
@@ -42,7 +48,14 @@ struct Options {
 const char* kAbout =
     "op-haptics: the interactive app: the scene (default: bunny) with the live tuning panel.\n"
     "Mouse in the view: left drag moves the grip in the view plane, the wheel moves it in\n"
-    "depth, right drag orbits, ctrl+wheel zooms.";
+    "depth, right drag orbits, ctrl+wheel zooms.\n"
+    "\n"
+    "Study mode (--study PROTOCOL): a person's session of a protocol (docs/trials.md): the\n"
+    "session dialog (participant, session, experimenter; a saved session resumes, another\n"
+    "plan's is never overwritten), then the experimenter panel and the participant's prompt.\n"
+    "The participant: SPACE begins a trial, ends an interval and ends a break; 1 or 2 picks\n"
+    "the stiffer interval; a number and ENTER gives a magnitude. F2 toggles the participant\n"
+    "view (no experimenter panel). Data go to --out DIR/<study>/sub-<ID>/ses-<N>/.";
 
 const char* kFooter =
     "Needs a display: with none, run it under Xvfb (xvfb-run -a -s '-screen 0 1280x800x24'\n"
@@ -77,6 +90,25 @@ void add_options(CLI::App& app, Options& o) {
             },
             ""));
     app.add_option("--screenshot", o.screenshot, "write the last frame here (with --frames)")->type_name("FILE.png");
+    app.add_option("--device", o.device, "the device (a kind of the device table; default spidar-sim, the simulated "
+                                         "SPIDAR-G6 on the mouse)")
+        ->type_name("KIND");
+    app.add_option("--study", o.study.protocol_path, "run a study session of this protocol (the study mode)")
+        ->type_name("PROTOCOL.toml")
+        ->check(CLI::ExistingFile);
+    app.add_option("--out", o.study.out_dir, "study mode: the data folder")->type_name("DIR")->capture_default_str();
+    app.add_option("--participant", o.study.participant, "study mode: the pseudonymous participant id")->type_name("ID");
+    app.add_option("--session", o.study.session, "study mode: the session number")
+        ->type_name("N")
+        ->check(CLI::Range(1, 1000))
+        ->capture_default_str();
+    app.add_option("--participant-index", o.study.participant_index,
+                   "study mode: the counterbalancing row (default: the number the id ends with)")
+        ->type_name("N")
+        ->check(CLI::Range(0, 1000000));
+    app.add_option("--experimenter", o.study.experimenter, "study mode: recorded in session.json")->type_name("NAME");
+    app.add_flag("--start", o.study_start, "study mode: start (or resume) the session at once, without the dialog");
+    app.add_flag("--participant-view", o.participant_view, "study mode: start in the participant view (F2 toggles)");
 }
 
 // This program's wording of a CLI11 parse error: CLI11 words a refused value "--NAME:
@@ -148,9 +180,38 @@ void keep_libraries_for_leak_reports() {
 #endif
 }
 
+// Key presses for the study mode, from GLFW's callback to the next frame (one thread: the
+// window's, in glfwPollEvents).
+std::vector<oph::app::StudyKey> study_keys;
+void on_key(GLFWwindow*, int key, int, int action, int) {
+    if (action != GLFW_PRESS) return;
+    switch (key) {
+        case GLFW_KEY_SPACE: study_keys.push_back(oph::app::StudyKey::Space); break;
+        case GLFW_KEY_1: case GLFW_KEY_KP_1: study_keys.push_back(oph::app::StudyKey::One); break;
+        case GLFW_KEY_2: case GLFW_KEY_KP_2: study_keys.push_back(oph::app::StudyKey::Two); break;
+        case GLFW_KEY_F2: study_keys.push_back(oph::app::StudyKey::ToggleParticipantView); break;
+        default: break;
+    }
+}
+
 int run(const Options& opt) {
     oph::app::AppCore core(oph::app::Runtime::Threaded);
-    core.load(oph::app::AppCore::defaults_for(opt.scene));  // before the window: a bad scene fails fast
+    oph::app::AppParams params = oph::app::AppCore::defaults_for(opt.scene);
+    if (!opt.device.empty()) params.device = opt.device;
+    core.load(params);  // before the window: a bad scene or device fails fast
+    std::unique_ptr<oph::app::StudyUi> study;
+    if (!opt.study.protocol_path.empty()) {
+        oph::app::StudyStart start = opt.study;
+        start.device_detail = params.device == "spidar-sim" || params.device == "spidar-uart"
+                                  ? "SPIDAR-G6 frame " + params.spidar_frame
+                                  : "";
+        study = std::make_unique<oph::app::StudyUi>(core, start, params);  // a bad protocol fails here
+        study->set_participant_view(opt.participant_view);
+        if (opt.study_start && !study->start()) {
+            std::fprintf(stderr, "op-haptics: the study session cannot start: %s\n", study->status().c_str());
+            return 1;
+        }
+    }
 
     glfwSetErrorCallback(on_glfw_error);
     if (!glfwInit()) {
@@ -170,6 +231,8 @@ int run(const Options& opt) {
     }
     glfwMakeContextCurrent(window);
     glfwSwapInterval(1);
+    // the study mode's keys, queued as they come (ImGui's GLFW backend chains to this one)
+    glfwSetKeyCallback(window, on_key);
 
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
@@ -201,7 +264,13 @@ int run(const Options& opt) {
             ImGui_ImplOpenGL3_NewFrame();
             ImGui_ImplGlfw_NewFrame();
             ImGui::NewFrame();
-            oph::app::draw_panel(core, panel);
+            if (study) {
+                for (const oph::app::StudyKey k : study_keys) study->key(k);
+                study_keys.clear();
+                study->draw();
+            } else {
+                oph::app::draw_panel(core, panel);
+            }
 
             int ww = 1, wh = 1, fw = 1, fh = 1;
             glfwGetWindowSize(window, &ww, &wh);
@@ -228,7 +297,8 @@ int run(const Options& opt) {
             ImGui::Render();
 
             const float scale = static_cast<float>(fw) / static_cast<float>(std::max(ww, 1));
-            const oph::app::Viewport vp = oph::app::scene_viewport(fw, fh, true, panel.width_px * scale);
+            const float panel_px = study ? study->panel_width_px() : panel.width_px;
+            const oph::app::Viewport vp = oph::app::scene_viewport(fw, fh, panel_px > 0.0f, panel_px * scale);
             const auto t0 = clock::now();
             oph::app::draw_scene(core, panel.show, camera, vp, renderer, list);
             const auto t1 = clock::now();
@@ -254,6 +324,13 @@ int run(const Options& opt) {
             std::printf("; %ld frames: mean frame %.2f ms, scene draw mean %.2f ms, max %.2f ms", timed,
                         frame_sum_ms / static_cast<double>(timed), scene_sum_ms / static_cast<double>(timed), scene_max_ms);
         std::printf("\n");
+        if (study && study->controller()) {
+            const oph::trials::StudySession& s = study->controller()->session();
+            std::printf("op-haptics: study %s, participant %s, session %d: %s, %d of %d trials saved (%s)\n",
+                        s.plan().study.c_str(), s.plan().participant.c_str(), s.plan().session,
+                        oph::app::to_string(study->controller()->stage()), s.current(), s.planned(), s.dir().c_str());
+        }
+        study.reset();  // an interval running: its log closed before the window goes
     }
     ImGui_ImplOpenGL3_Shutdown();
     ImGui_ImplGlfw_Shutdown();

@@ -62,6 +62,7 @@ std::string StudyController::prompt() const {
                           session_.planned());
             return buf;
         case StudyStage::Interval:
+            if (untouched_warning_) return "Press the object first, then press SPACE.";
             if (specs_.size() == 1) return "Press the object to feel how stiff it is.\nPress SPACE when done.";
             std::snprintf(buf, sizeof buf, "Interval %d of %zu: press the object.\nPress SPACE when done.",
                           interval_ + 1, specs_.size());
@@ -89,6 +90,7 @@ void StudyController::start_interval() {
     core_.load_recorded(params_for(spec.setting), spec.log_path);
     core_.set_paused(paused_);
     stage_ = StudyStage::Interval;
+    touched_ = untouched_warning_ = false;
 }
 
 void StudyController::finish_interval() {
@@ -121,6 +123,10 @@ bool StudyController::press_space() {
             return true;
         }
         if (stage_ == StudyStage::Interval) {
+            if (!touched_) {  // nothing felt yet: an answer now would be a guess
+                untouched_warning_ = true;
+                return false;
+            }
             finish_interval();
             return true;
         }
@@ -144,6 +150,13 @@ bool StudyController::press_space() {
         return true;
     }
     return false;
+}
+
+void StudyController::poll() {
+    if (stage_ == StudyStage::Interval && core_.in_contact()) {
+        touched_ = true;
+        untouched_warning_ = false;
+    }
 }
 
 void StudyController::save(trials::TrialAnswer a) {

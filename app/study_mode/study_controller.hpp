@@ -7,7 +7,7 @@
 // long as they like and ends it (SPACE). After the last interval they answer: which was
 // stiffer (1 or 2), or a number for how stiff it felt. What each interval felt like (peak
 // force and the deflection along the push, the observer's measure) is read back from its
-// log. The answer goes to trials.csv at once (StudySession), and the next trial waits for
+// log; an interval ends only after it has touched the object. The answer goes to trials.csv at once (StudySession), and the next trial waits for
 // the participant (SPACE), after a break where the protocol puts one.
 // The experimenter may pause, repeat a trial (its attempt saved as aborted, its logs kept),
 // add notes and abort the session; every action is in events.jsonl.
@@ -58,6 +58,10 @@ public:
     /// (the choice), a number then ENTER (a magnitude). Each returns false, changing nothing,
     /// where the key means nothing now (a 3, a choice during an interval, ...).
     bool press_space();
+    /// Once per frame (or step), after AppCore::poll(): notes whether the running interval
+    /// has touched the object. An interval ends only once it has: SPACE before the first
+    /// touch is refused and the prompt says to press first.
+    void poll();
     bool choose(int interval);              ///< 1 or 2
     bool give_magnitude(double magnitude);  ///< > 0
     /// The experimenter's controls.
@@ -90,6 +94,8 @@ private:
     StudyStage stage_ = StudyStage::Ready;
     bool paused_ = false;
     int interval_ = 0;
+    bool touched_ = false;         ///< the running interval has been in contact
+    bool untouched_warning_ = false;  ///< SPACE came before the first touch
     std::vector<trials::IntervalSpec> specs_;
     std::vector<trials::Felt> felt_;
     double asked_at_s_ = 0.0;
