@@ -287,6 +287,30 @@ TEST(TrialsRun, AReplayOfATrialsLogRendersItsLoggedForcesExactly) {
     EXPECT_GT(oj.at("max_force_diff_N").get<double>(), 1e-3) << "the scene's own stiffness feels different";
 }
 
+// The observer pilots through the simulated SPIDAR-G6 in its simulated hand: every trial
+// runs, session.json names the device, and an interval's log (the hand's readings) replays
+// to 0 N. Real hardware is no observer's device.
+TEST(TrialsRun, TheObserverPressesThroughTheSimulatedSpidar) {
+    Dir d("spidar");
+    small_protocol(d);
+    const std::string args = "trials run " + (d.path / "small.toml").string() +
+                             " --participant P08 --observer weber=0.15,seed=7 --out " + (d.path / "out").string();
+    const test::CliResult r = test::run_cli(args + " --device spidar-sim");
+    ASSERT_EQ(r.status, 0) << r.out;
+    const fs::path dir = fs::path(session_dir((d.path / "out").string(), "small", "P08", 1));
+    const nlohmann::json j = nlohmann::json::parse(std::ifstream(dir / "session.json"));
+    EXPECT_EQ(j.at("device"), "simulated observer via spidar-sim");
+    EXPECT_EQ(j.at("state"), "complete");
+    const nlohmann::json side = nlohmann::json::parse(std::ifstream(dir / "servo" / "trial-0000-int1.json"));
+    EXPECT_EQ(side.at("oph").at("device"), "spidar-sim");
+    const test::CliResult replay = test::run_cli("replay " + (dir / "servo" / "trial-0000-int1.csv").string() + " --json");
+    ASSERT_EQ(replay.status, 0) << replay.out;
+    EXPECT_EQ(test::json_line(replay.out).at("max_force_diff_N").get<double>(), 0.0) << replay.out;
+    const test::CliResult hardware = test::run_cli(args + " --device spidar");
+    EXPECT_EQ(hardware.status, 2) << hardware.out;
+    EXPECT_NE(hardware.out.find("trajectory, hand, spidar-sim"), std::string::npos) << hardware.out;
+}
+
 TEST(TrialsRun, RefusesAnotherPlansSessionAndARowThatDisagrees) {
     Dir d("refuse");
     const Protocol p = small_protocol(d);

@@ -113,6 +113,7 @@ struct TrialsRunOptions : TrialsPlanOptions {
     double log_rate_hz = 1000.0;
     std::string observer;
     std::string experimenter;
+    std::string device = "trajectory";
 };
 
 const char* kRunAbout =
@@ -135,6 +136,12 @@ int run_run(const TrialsRunOptions& o) {
     rs.out_dir = o.out;
     rs.experimenter = o.experimenter;
     rs.log_rate_hz = o.log_rate_hz;
+    rs.device = o.device;
+    try {
+        trials::check_observer_device(o.device);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--") + e.what());
+    }
     try {
         rs.observer = trials::parse_observer(o.observer);
     } catch (const std::invalid_argument& e) {
@@ -277,6 +284,11 @@ void add_trials(CLI::App& app, int& status) {
     CLI::App* run = t->add_subcommand("run", "run or resume one session with the simulated observer");
     add_session_options(run, *r);
     run->add_option("--out", r->out, "where the study's sessions go")->type_name("DIR")->required();
+    run->add_option("--device", r->device,
+                    "the simulated device the observer presses through: trajectory (the press played exactly), "
+                    "hand (a simulated hand follows it), spidar-sim (that hand holds the simulated SPIDAR-G6)")
+        ->type_name("KIND")
+        ->capture_default_str();
     run->add_option("--observer", r->observer,
                     "the simulated participant: weber=W (its Weber fraction, 0 < W <= 2), exponent=A (its magnitude "
                     "estimates are (perceived N/m)^A, 0 < A <= 5, default 1), seed=S (required: a person's sessions run "

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "haptics/devices/trajectory_device.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/record/tick_log_writer.hpp"
 
 namespace oph::trials {
@@ -98,14 +99,37 @@ haptics::PressTiming observer_press_timing() {
     return t;
 }
 
-Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path, double log_rate_hz) {
+void check_observer_device(const std::string& kind) {
+    const haptics::DeviceKindInfo* row = haptics::find_device_kind(kind);
+    if (!row || row->drive == haptics::DeviceDrive::Hardware) {
+        std::string kinds;
+        for (const haptics::DeviceKindInfo& r : haptics::device_table())
+            if (r.drive != haptics::DeviceDrive::Hardware) kinds += (kinds.empty() ? "" : ", ") + r.key;
+        throw std::invalid_argument("device = '" + kind + "': the simulated observer presses through a simulated device: " +
+                                    kinds);
+    }
+}
+
+Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path, double log_rate_hz,
+                   const std::string& device_kind) {
+    check_observer_device(device_kind);
     World world = haptics::make_haptic_world(scene, true);
     const Vec3 top = haptics::top_of(world.objects.front().model);
     const haptics::PressTiming timing = observer_press_timing();
-    haptics::DeviceCapabilities caps;
-    caps.name = "observer's press";
-    caps.max_force_N = scene.coupling.max_force_N;
-    haptics::TrajectoryDevice device(haptics::make_press_trajectory(top, 0.005, timing), caps);
+    const Trajectory path = haptics::make_press_trajectory(top, 0.005, timing);
+    std::unique_ptr<haptics::Device> owned;
+    if (device_kind == "trajectory") {
+        haptics::DeviceCapabilities c;
+        c.name = "observer's press";
+        c.max_force_N = scene.coupling.max_force_N;
+        owned = std::make_unique<haptics::TrajectoryDevice>(path, c);
+    } else {  // the press through a simulated hand (and SPIDAR-G6): the scene's [device] frame and hand
+        haptics::DeviceRequest q = haptics::device_request(scene.device, path);
+        q.kind = device_kind;
+        owned = haptics::make_device(q);
+    }
+    haptics::Device& device = *owned;
+    const haptics::DeviceCapabilities caps = device.capabilities();
     haptics::SessionSettings ss;
     ss.coupling = scene.coupling;
     ss.haptic_rate_hz = scene.device.haptic_rate_hz;
@@ -116,7 +140,7 @@ Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_pat
         meta.scene = scene.source_path;
         meta.scene_hash = haptics::file_hash(scene.source_path);
         haptics::record_solvers(meta, world);  // the interval's stiffness and n_s: replay steps what was felt
-        meta.device = "trajectory";
+        meta.device = device_kind;
         meta.rate_hz = std::min(log_rate_hz, ss.haptic_rate_hz);
         log = std::make_unique<haptics::TickLogWriter>(log_path, meta, true);
         session.set_tick_sink(log.get());

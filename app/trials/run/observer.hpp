@@ -51,10 +51,15 @@ Felt felt_from_ticks(const std::vector<haptics::TickRecord>& ticks);
 /// (0.3 s approach, 0.4 s press, 0.3 s hold, 0.3 s release).
 haptics::PressTiming observer_press_timing();
 
-/// One interval: the press of `scene` in lockstep, logged to `log_path` (a tick log with its
+/// One interval: the press of `scene` in lockstep through `device_kind`, logged to `log_path` (a tick log with its
 /// sidecar at `log_rate_hz`, lossless; "" logs nothing). std::runtime_error naming the log
 /// when it cannot be written.
-Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path, double log_rate_hz = 1000.0);
+Felt feel_interval(const haptics::HapticScene& scene, const std::string& log_path, double log_rate_hz = 1000.0,
+                   const std::string& device_kind = "trajectory");
+/// `kind` is a simulated device of the device table (the observer's press is played exactly
+/// by `trajectory`, followed by a simulated hand in `hand`, holding the simulated SPIDAR-G6
+/// in `spidar-sim`); std::invalid_argument naming the kinds otherwise.
+void check_observer_device(const std::string& kind);
 
 /// Each trial's noise comes from a generator seeded by (observer seed, trial index), so a
 /// resumed session answers exactly as an uninterrupted one.

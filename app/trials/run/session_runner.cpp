@@ -13,10 +13,11 @@ ObserverParams session_observer(ObserverParams o, const SessionPlan& plan) {
 }
 
 /// The observer feels the current trial's intervals and answers.
-TrialAnswer observe(const StudySession& s, const SimulatedObserver& observer, double log_rate_hz) {
+TrialAnswer observe(const StudySession& s, const SimulatedObserver& observer, const RunSettings& rs) {
     const std::vector<IntervalSpec> intervals = s.intervals();
     std::vector<Felt> felt;
-    for (const IntervalSpec& i : intervals) felt.push_back(feel_interval(s.scene_for(i.setting), i.log_path, log_rate_hz));
+    for (const IntervalSpec& i : intervals)
+        felt.push_back(feel_interval(s.scene_for(i.setting), i.log_path, rs.log_rate_hz, rs.device));
     TrialAnswer a;
     const int trial = s.current();
     if (intervals.size() == 2) {
@@ -35,8 +36,10 @@ TrialAnswer observe(const StudySession& s, const SimulatedObserver& observer, do
 
 SessionOutcome run_session(const Protocol& protocol, const SessionPlan& plan, const RunSettings& rs,
                            const std::function<void(int)>& after_trial) {
+    check_observer_device(rs.device);  // before anything is written
     SessionSetup setup;
     setup.out_dir = rs.out_dir;
+    setup.device = "simulated observer via " + rs.device;
     setup.experimenter = rs.experimenter;
     setup.observer = rs.observer;
     setup.log_rate_hz = rs.log_rate_hz;
@@ -48,7 +51,7 @@ SessionOutcome run_session(const Protocol& protocol, const SessionPlan& plan, co
     const SimulatedObserver observer(session_observer(rs.observer, plan));
     while (!s.complete()) {
         const int i = s.current();
-        if (!s.skip_if_finished()) s.answer(observe(s, observer, rs.log_rate_hz));
+        if (!s.skip_if_finished()) s.answer(observe(s, observer, rs));
         if (after_trial) after_trial(i);
     }
     out.done = s.done();

@@ -18,6 +18,7 @@ struct RunSettings {
     ObserverParams observer;
     std::string experimenter;       ///< recorded in session.json
     double log_rate_hz = 1000.0;    ///< the servo logs' rows per second (the haptic rate, or fewer)
+    std::string device = "trajectory";  ///< the simulated device the observer presses through
 };
 
 struct SessionOutcome {
