@@ -104,7 +104,16 @@ TEST(StudyMode, APersonsSessionThroughTheLiveLoop) {
     EXPECT_FALSE(core.recording());
     EXPECT_FALSE(c.choose(3));
     EXPECT_FALSE(c.give_magnitude(2.0)) << "two intervals: a choice, not a number";
-    clock += 1.25;
+    // while the question is asked the object renders no force: nothing felt goes unrecorded
+    press(core, c);
+    EXPECT_LT(core.plots().force_N.max(), 1e-8f);
+    EXPECT_EQ(core.params().coupling.kind, CouplingDesc::Kind::None);
+    clock += 1.0;
+    c.set_paused(true);
+    clock += 30.0;  // a pause in the question does not count in the response time
+    EXPECT_FALSE(c.choose(2)) << "paused";
+    c.set_paused(false);
+    clock += 0.25;
     ASSERT_TRUE(c.choose(2));
     EXPECT_EQ(c.stage(), StudyStage::Break);
     EXPECT_FALSE(c.choose(1));
@@ -183,12 +192,14 @@ TEST(StudyMode, ResumesAnInterruptedSessionAtItsTrialAndTheExperimentersControls
         c.set_paused(true);
         EXPECT_TRUE(c.paused());
         EXPECT_TRUE(core.paused());
+        EXPECT_FALSE(c.press_space()) << "paused: the participant's keys do nothing";
         c.set_paused(false);
-        // the app closed mid-interval: the attempt has no row
+        // the app closes mid-interval: the attempt is saved as aborted, its log closed whole
     }
-    if (core.recording()) (void)core.end_recording();
+    EXPECT_FALSE(core.recording());
     trials::StudySession session(p, plan, setup);
     EXPECT_EQ(session.current(), 0);
+    EXPECT_EQ(session.attempt(), 1) << "the next attempt's logs get new names";
     EXPECT_EQ(session.resumed_at(), 0);
     StudyController c(core, session, base);
     EXPECT_EQ(c.stage(), StudyStage::Ready);
@@ -198,7 +209,7 @@ TEST(StudyMode, ResumesAnInterruptedSessionAtItsTrialAndTheExperimentersControls
     std::ifstream ev(fs::path(session.dir()) / "events.jsonl");
     std::vector<std::string> kinds;
     for (std::string line; std::getline(ev, line);) kinds.push_back(nlohmann::json::parse(line).at("event"));
-    const std::vector<std::string> expected{"start", "pause", "unpause", "resume", "session_aborted"};
+    const std::vector<std::string> expected{"start", "pause", "unpause", "trial_aborted", "resume", "session_aborted"};
     EXPECT_EQ(kinds, expected);
 }
 

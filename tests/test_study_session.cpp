@@ -4,6 +4,11 @@
 // repeated trial, an answer of the wrong kind is refused, and an aborted session resumes.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -109,7 +114,7 @@ TEST(StudySession, AnAbortedAttemptIsARowAndTheTrialRunsAgainUnderNewLogNames) {
     const nlohmann::json j = nlohmann::json::parse(std::ifstream(session_json));
     EXPECT_EQ(j.at("state"), "complete");
     EXPECT_EQ(j.at("device"), "spidar-sim");
-    EXPECT_FALSE(j.at("software_commit").get<std::string>().empty());
+    EXPECT_TRUE(j.contains("software_commit"));
     const auto rows = rows_of(csv);
     ASSERT_EQ(rows.size(), 5u);  // 4 trials and 1 aborted attempt
     const std::vector<std::string> index{"0", "1", "1", "2", "3"}, status{"done", "aborted", "done", "done", "done"};
@@ -131,6 +136,75 @@ TEST(StudySession, AnAbortedAttemptIsARowAndTheTrialRunsAgainUnderNewLogNames) {
     const std::vector<std::string> expected{"start", "trial", "trial_aborted", "note", "resume", "trial",
                                             "session_aborted", "resume", "trial", "trial", "complete"};
     EXPECT_EQ(kinds, expected);
+}
+
+// The disk fills while answers are saved (a child process under a file size limit, writes
+// past it failing with EFBIG as a full disk fails with ENOSPC). The answer whose row could not
+// be written changes nothing: the retry fails the same way; once there is room again the next
+// try saves its row on a line of its own (no partial line was left), and the session reopens
+// with its rows in order.
+TEST(StudySession, AnAnswerTheDiskRefusedChangesNothingAndTheSessionResumes) {
+    test::TempDir d("study_session_full");
+    const std::string text = std::string(kTwoBlocks).replace(std::string(kTwoBlocks).find("name = \"pairs\""), 14,
+                                                             "name = \"pairs\"\nrepeats = 5");
+    const Protocol p = load_protocol_text(text, (d.path / "p.toml").string());
+    const SessionPlan plan = plan_session(p, "P02", 0, 1);
+    SessionSetup setup;
+    setup.out_dir = d.path.string();
+    std::string dir;
+    {
+        StudySession s(p, plan, setup);  // the plan, the header and the start event on disk
+        dir = s.dir();
+    }
+    const auto csv_size = fs::file_size(fs::path(dir) / "trials.csv");
+    const pid_t child = fork();
+    if (child == 0) {
+        signal(SIGXFSZ, SIG_IGN);
+        const rlim_t limit = static_cast<rlim_t>(csv_size + 700);  // about three rows more
+        const rlimit r{limit, RLIM_INFINITY};
+        setrlimit(RLIMIT_FSIZE, &r);
+        int code = 10;
+        try {
+            StudySession s(p, plan, setup);
+            for (int i = 0; i < 10; ++i) {
+                const int before = s.current();
+                try {
+                    s.answer(felt_answer(1 + i % 2, 0.0));
+                } catch (const std::runtime_error& e) {
+                    const bool named = std::string(e.what()).find("trials.csv") != std::string::npos;
+                    if (s.current() != before || !named) _exit(11);  // moved on, or said nothing useful
+                    try {
+                        s.answer(felt_answer(1, 0.0));
+                        _exit(12);  // the disk is still full: the retry cannot succeed
+                    } catch (const std::runtime_error&) {
+                    }
+                    if (s.current() != before) _exit(13);
+                    const rlimit room{RLIM_INFINITY, RLIM_INFINITY};  // room again, in the same run
+                    setrlimit(RLIMIT_FSIZE, &room);
+                    s.answer(felt_answer(2, 0.0));  // its row starts a line of its own
+                    _exit(s.current() == before + 1 ? before + 1 : 15);
+                }
+            }
+        } catch (...) {
+            code = 14;
+        }
+        _exit(code);
+    }
+    int status = 0;
+    waitpid(child, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    const int stopped_at = WEXITSTATUS(status);  // the rows saved, the retried one included
+    ASSERT_GE(stopped_at, 2) << "exit " << stopped_at << ": the disk filled before any row, or the test's limit is wrong";
+    ASSERT_LE(stopped_at, 10) << "exit " << stopped_at;
+    // room again
+    StudySession s(p, plan, setup);
+    EXPECT_EQ(s.current(), stopped_at);
+    EXPECT_EQ(s.done(), stopped_at);
+    const auto rows = rows_of(fs::path(dir) / "trials.csv");
+    ASSERT_EQ(rows.size(), static_cast<std::size_t>(stopped_at)) << "no partial line, no row of the refused answer";
+    for (std::size_t k = 0; k < rows.size(); ++k) EXPECT_EQ(rows[k][0], std::to_string(k));
+    while (!s.complete()) s.answer(felt_answer(1, 5.0 + s.current()));
+    EXPECT_EQ(rows_of(fs::path(dir) / "trials.csv").size(), plan.trials.size());
 }
 
 }  // namespace

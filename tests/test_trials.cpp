@@ -327,6 +327,11 @@ TEST(Protocol, ErrorsNameTheFileLineAndKey) {
               std::string::npos);
     EXPECT_NE(error_of(with("procedure = \"quest\"", "procedure = \"qest\"")).find("quest or magnitude-estimation"),
               std::string::npos);
+    EXPECT_NE(error_of(with("parameter = \"stiffness\"\nreference = { stiffness = 0.5 }",
+                            "parameter = \"iterations\"\nreference = { iterations = 10 }"))
+                  .find("takes whole numbers"),
+              std::string::npos);
+    EXPECT_NE(error_of(with("name = \"d\"", "name = \"d,e\"")).find("block[4].name"), std::string::npos);
 }
 
 // ---- session plans -------------------------------------------------------------------------

@@ -14,6 +14,7 @@
 
 #include "app/trials/psychometric.hpp"
 #include "app/trials/run/analysis.hpp"
+#include "app/trials/run/session_files.hpp"
 #include "app/trials/run/session_runner.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "app/trials/seeded_rng.hpp"
@@ -93,6 +94,21 @@ TEST(StudyAnalysis, StaircaseThresholdIsTheMeanOfTheLateReversals) {
     EXPECT_TRUE(a.conditions.empty());
     EXPECT_TRUE(fs::exists(d.path / "analysis" / "trials.tsv.gz"));
     EXPECT_TRUE(fs::exists(d.path / "analysis" / "trials.json"));
+    // a trials.csv from before the estimate column reads the same, by its header's names
+    {
+        std::ifstream in(ses / "trials.csv");
+        std::string all, line;
+        while (std::getline(in, line)) {
+            std::vector<std::string> f = split_csv(line);
+            f.erase(f.begin() + 17);  // the estimate column
+            for (std::size_t k = 0; k < f.size(); ++k) all += (k ? "," : "") + f[k];
+            all += "\n";
+        }
+        std::ofstream(ses / "trials.csv") << all;
+    }
+    const StudyAnalysis old = analyze_study(d.path.string());
+    ASSERT_EQ(old.staircases.size(), 1u);
+    EXPECT_NEAR(old.staircases.front().threshold, (0.64 + 0.66 + 0.64) / 3.0, 1e-12);
     // a folder with no session is an error naming it
     Dir empty("empty");
     try {

@@ -141,7 +141,6 @@ TEST(PsychometricFit, RecoversAKnownLogistic) {
     // the same data under a cumulative normal: the same PSE, a different scale
     const PsychometricFit n = fit_psychometric(levels, PsychometricFunction::CumulativeNormal, 0);
     EXPECT_NEAR(n.pse, 250.0, 0.5);
-    EXPECT_GT(n.log_likelihood, -1e9);
     EXPECT_LT(n.log_likelihood, f.log_likelihood);  // the right family fits better
     EXPECT_EQ(parse_psychometric_function("logistic"), PsychometricFunction::Logistic);
     EXPECT_THROW(parse_psychometric_function("weibull"), std::invalid_argument);

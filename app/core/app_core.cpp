@@ -166,19 +166,21 @@ void AppCore::load_recorded(const AppParams& params, const std::string& log_path
     }
 }
 
-haptics::TickLogSummary AppCore::end_recording() {
+AppCore::RecordingSummary AppCore::end_recording(const AppParams* next) {
     if (!log_) throw std::logic_error("end_recording: nothing is being recorded");
+    RecordingSummary summary;
+    if (threaded_) summary.overruns = static_cast<unsigned long>(threaded_->haptic_stats().overruns);
     threaded_.reset();  // the last tick is in the ring before the log closes
     lockstep_.reset();
     std::unique_ptr<haptics::TickLogWriter> log = std::move(log_);
-    haptics::TickLogSummary summary;
+    const AppParams then = next ? *next : params_;
     try {
-        summary = log->close();
+        summary.log = log->close();
     } catch (...) {
-        load(params_);  // the app goes on (at rest, unrecorded) while the error is reported
+        load(then);  // the app goes on (at rest, unrecorded) while the error is reported
         throw;
     }
-    load(params_);
+    load(then);
     return summary;
 }
 

@@ -122,11 +122,17 @@ public:
     /// load(), with every tick of the new session recorded to `log_path` (a 1 kHz tick log
     /// and its sidecar, docs/recording.md): lossless in lockstep, through the real-time ring
     /// (drops counted) when threaded. A study's interval. std::runtime_error naming the log
-    /// when it cannot be written (nothing is loaded then).
+    /// when it cannot be written (the scene is then loaded and runs unrecorded).
     void load_recorded(const AppParams& params, const std::string& log_path);
+    /// What a recorded session ran: its log, and the haptic loop's overruns (0 in lockstep).
+    struct RecordingSummary {
+        haptics::TickLogSummary log;
+        unsigned long overruns = 0;
+    };
     /// Ends the recording: stops the session, closes the log (std::runtime_error naming it on
-    /// a write error), and loads the same parameters again, unrecorded (the object at rest).
-    haptics::TickLogSummary end_recording();
+    /// a write error), and loads `next` (or the same parameters again), unrecorded, the object
+    /// at rest.
+    RecordingSummary end_recording(const AppParams* next = nullptr);
     bool recording() const { return log_ != nullptr; }
     void set_paused(bool paused);
     bool paused() const { return paused_; }

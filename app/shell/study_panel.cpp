@@ -59,13 +59,7 @@ StudyUi::StudyUi(AppCore& core, const StudyStart& start, const AppParams& base)
 }
 
 StudyUi::~StudyUi() {
-    controller_.reset();
-    if (core_.recording()) {
-        try {
-            (void)core_.end_recording();  // the interrupted interval's log, closed whole
-        } catch (const std::exception&) {
-        }
-    }
+    controller_.reset();  // mid-trial: the attempt saved as aborted, its log closed whole
 }
 
 void StudyUi::check_dialog() {
@@ -139,9 +133,10 @@ void StudyUi::draw_dialog() {
         ImGui::TextWrapped("%s", dialog_status_.c_str());
     else
         ImGui::TextColored(kRed, "%s", dialog_status_.c_str());
-    if (!dialog_ok_) ImGui::BeginDisabled();
+    const bool can_start = dialog_ok_;  // start() may change dialog_ok_: Begin and End must pair
+    if (!can_start) ImGui::BeginDisabled();
     if (ImGui::Button("Start")) start();
-    if (!dialog_ok_) ImGui::EndDisabled();
+    if (!can_start) ImGui::EndDisabled();
     ImGui::PopItemWidth();
     ImGui::End();
 }
@@ -229,7 +224,7 @@ void StudyUi::draw_prompt() {
     ImGui::TextUnformatted(controller_->prompt().c_str());
     if (controller_->stage() == StudyStage::Respond && controller_->intervals() == 1) {
         ImGui::SetNextItemWidth(200.0f);
-        if (ImGui::IsWindowAppearing()) ImGui::SetKeyboardFocusHere();
+        if (shown_stage_ != StudyStage::Respond) ImGui::SetKeyboardFocusHere();  // the question has just come
         if (ImGui::InputText("##magnitude", magnitude_, sizeof magnitude_,
                              ImGuiInputTextFlags_CharsDecimal | ImGuiInputTextFlags_EnterReturnsTrue)) {
             char* end = nullptr;
@@ -240,6 +235,7 @@ void StudyUi::draw_prompt() {
         }
     }
     ImGui::End();
+    shown_stage_ = controller_->stage();
 }
 
 void StudyUi::handle_keys() {

@@ -80,6 +80,7 @@ private:
     bool dialog_ok_ = false;
     bool blind_ = false;
     bool participant_view_ = false;
+    StudyStage shown_stage_ = StudyStage::Ready;  ///< the stage the prompt last showed
     std::string error_;
     std::vector<StudyKey> keys_;
     std::unique_ptr<trials::StudySession> session_;

@@ -48,6 +48,22 @@ StudyController::StudyController(AppCore& core, trials::StudySession& session, A
     while (session_.skip_if_finished()) {
     }
     stage_ = session_.complete() ? StudyStage::Complete : StudyStage::Ready;
+    core_.load(between());
+}
+
+StudyController::~StudyController() {
+    try {
+        repeat_trial("the app closed during the trial");  // nothing when no trial is under way
+    } catch (const std::exception&) {
+        // the disk refuses: the attempt has no row and runs again on resume
+    }
+}
+
+AppParams StudyController::between() const {
+    AppParams p = base_;
+    p.coupling.kind = CouplingDesc::Kind::None;  // the object neither deforms under the grip
+    p.coupling.max_force_N = 1e-9;               // nor pushes back: 1 nN, below any sense
+    return p;
 }
 
 int StudyController::intervals() const {
@@ -94,30 +110,49 @@ void StudyController::start_interval() {
 }
 
 void StudyController::finish_interval() {
-    const unsigned long overruns = core_.haptic_rate().overruns;
-    const haptics::TickLogSummary summary = core_.end_recording();
-    const haptics::TickLog log = haptics::read_tick_log(summary.csv_path);
+    const AppParams rest = between();
+    const AppCore::RecordingSummary summary = core_.end_recording(&rest);
+    const haptics::TickLog log = haptics::read_tick_log(summary.log.csv_path);
     trials::Felt f = trials::felt_from_ticks(log.ticks);
-    f.dropped_ticks = summary.dropped_ticks;
+    f.dropped_ticks = summary.log.dropped_ticks;
     f.duration_s = static_cast<double>(f.ticks) / log.meta.rate_hz;
     felt_.push_back(f);
-    overruns_at_start_ += overruns;
+    overruns_ += summary.overruns;
     ++interval_;
     if (interval_ < static_cast<int>(specs_.size())) {
         start_interval();
     } else {
         stage_ = StudyStage::Respond;
         asked_at_s_ = now_s_();
+        paused_in_question_s_ = 0.0;
     }
 }
 
+void StudyController::lose_attempt(const std::exception& e) {
+    error_ = e.what();
+    if (core_.recording()) {
+        try {
+            const AppParams rest = between();
+            (void)core_.end_recording(&rest);
+        } catch (const std::exception&) {
+        }
+    }
+    try {
+        session_.abort_trial(std::string("the attempt could not be saved: ") + e.what());
+    } catch (const std::exception&) {
+        // the disk refuses even that: the attempt has no row, and runs again on resume
+    }
+    stage_ = StudyStage::Ready;
+}
+
 bool StudyController::press_space() {
+    if (paused_) return false;
     try {
         if (stage_ == StudyStage::Ready) {
             specs_ = session_.intervals();
             felt_.clear();
             interval_ = 0;
-            overruns_at_start_ = 0;
+            overruns_ = 0;
             error_.clear();
             start_interval();
             return true;
@@ -131,17 +166,7 @@ bool StudyController::press_space() {
             return true;
         }
     } catch (const std::exception& e) {
-        // a log that could not be written: this attempt is lost, so it is marked aborted
-        // (its reason in events.jsonl) and the trial waits to run again
-        error_ = e.what();
-        if (core_.recording()) {
-            try {
-                (void)core_.end_recording();
-            } catch (const std::exception&) {
-            }
-        }
-        session_.abort_trial(std::string("interval failed: ") + e.what());
-        stage_ = StudyStage::Ready;
+        lose_attempt(e);  // a log that could not be written: the attempt is lost, and says so
         return false;
     }
     if (stage_ == StudyStage::Break) {
@@ -160,13 +185,22 @@ void StudyController::poll() {
 }
 
 void StudyController::save(trials::TrialAnswer a) {
-    a.rt_s = now_s_() - asked_at_s_;
-    a.overruns = overruns_at_start_;
+    a.rt_s = now_s_() - asked_at_s_ - paused_in_question_s_;
+    a.overruns = overruns_;
     const bool two = specs_.size() == 2;
     a.comparison = two && !specs_[0].comparison ? felt_[1] : felt_[0];
     if (two) a.reference = specs_[0].comparison ? felt_[1] : felt_[0];
     const bool break_after = session_.trial().break_after;
-    session_.answer(a);
+    const int trial = session_.current();
+    try {
+        session_.answer(a);
+    } catch (const std::exception& e) {
+        if (session_.current() == trial) {  // no row: the answer is lost with its attempt
+            lose_attempt(e);
+            return;
+        }
+        error_ = e.what();  // the row is safe; an event after it was not written
+    }
     next_trial();
     if (break_after && stage_ == StudyStage::Ready) {
         session_.event("break_start");
@@ -175,7 +209,7 @@ void StudyController::save(trials::TrialAnswer a) {
 }
 
 bool StudyController::choose(int interval) {
-    if (stage_ != StudyStage::Respond || specs_.size() != 2 || (interval != 1 && interval != 2)) return false;
+    if (paused_ || stage_ != StudyStage::Respond || specs_.size() != 2 || (interval != 1 && interval != 2)) return false;
     trials::TrialAnswer a;
     a.chosen = interval;
     save(a);
@@ -183,7 +217,7 @@ bool StudyController::choose(int interval) {
 }
 
 bool StudyController::give_magnitude(double magnitude) {
-    if (stage_ != StudyStage::Respond || specs_.size() != 1 || !(magnitude > 0.0) || !std::isfinite(magnitude))
+    if (paused_ || stage_ != StudyStage::Respond || specs_.size() != 1 || !(magnitude > 0.0) || !std::isfinite(magnitude))
         return false;
     trials::TrialAnswer a;
     a.magnitude = magnitude;
@@ -201,6 +235,10 @@ void StudyController::set_paused(bool paused) {
     if (paused == paused_ || stage_ == StudyStage::Complete || stage_ == StudyStage::Aborted) return;
     paused_ = paused;
     core_.set_paused(paused);
+    if (paused)
+        paused_at_s_ = now_s_();
+    else if (stage_ == StudyStage::Respond)
+        paused_in_question_s_ += now_s_() - paused_at_s_;
     session_.event(paused ? "pause" : "unpause");
 }
 
@@ -208,13 +246,14 @@ void StudyController::repeat_trial(const std::string& reason) {
     if (stage_ != StudyStage::Interval && stage_ != StudyStage::Respond) return;  // nothing begun to repeat
     if (core_.recording()) {
         try {
-            (void)core_.end_recording();
+            const AppParams rest = between();
+            (void)core_.end_recording(&rest);
         } catch (const std::exception& e) {
             error_ = e.what();
         }
     }
-    session_.abort_trial(reason);
     stage_ = StudyStage::Ready;
+    session_.abort_trial(reason);
 }
 
 void StudyController::note(const std::string& text) {

@@ -8,7 +8,9 @@
 // stiffer (1 or 2), or a number for how stiff it felt. What each interval felt like (peak
 // force and the deflection along the push, the observer's measure) is read back from its
 // log; an interval ends only after it has touched the object. The answer goes to trials.csv at once (StudySession), and the next trial waits for
-// the participant (SPACE), after a break where the protocol puts one.
+// the participant (SPACE), after a break where the protocol puts one. Between intervals and
+// trials the object is shown but neither deforms nor pushes back (the coupling "none", the
+// force clamped to 1 nN): nothing is felt that is not recorded.
 // The experimenter may pause, repeat a trial (its attempt saved as aborted, its logs kept),
 // add notes and abort the session; every action is in events.jsonl.
 #pragma once
@@ -47,6 +49,11 @@ public:
     /// monotonic clock in seconds (the response time's), steady_clock when empty.
     StudyController(AppCore& core, trials::StudySession& session, AppParams base,
                     std::function<double()> now_s = {});
+    /// Closing mid-trial (the window closed, the app quit): the attempt is saved as aborted
+    /// and its log closed whole, so a resume runs the trial again under new log names.
+    ~StudyController();
+    StudyController(const StudyController&) = delete;
+    StudyController& operator=(const StudyController&) = delete;
 
     StudyStage stage() const { return stage_; }
     /// What the participant is asked to do now (one or two short lines).
@@ -64,7 +71,8 @@ public:
     void poll();
     bool choose(int interval);              ///< 1 or 2
     bool give_magnitude(double magnitude);  ///< > 0
-    /// The experimenter's controls.
+    /// The experimenter's controls. While paused the participant's keys do nothing, and a
+    /// pause during the question does not count in the response time.
     void set_paused(bool paused);
     bool paused() const { return paused_; }
     /// During an interval or the question: the attempt saved as aborted, the trial next again.
@@ -86,6 +94,10 @@ private:
     void next_trial();
     void save(trials::TrialAnswer answer);
     AppParams params_for(const trials::Setting& setting) const;
+    AppParams between() const;  ///< the object, felt as nothing
+    /// A trial that cannot go on (a log or a row that could not be written): its attempt
+    /// marked aborted where the disk allows, the error kept, the trial next again.
+    void lose_attempt(const std::exception& e);
 
     AppCore& core_;
     trials::StudySession& session_;
@@ -99,7 +111,9 @@ private:
     std::vector<trials::IntervalSpec> specs_;
     std::vector<trials::Felt> felt_;
     double asked_at_s_ = 0.0;
-    unsigned long overruns_at_start_ = 0;
+    double paused_at_s_ = 0.0;        ///< when the running pause began
+    double paused_in_question_s_ = 0.0;  ///< pauses while the question was asked
+    unsigned long overruns_ = 0;      ///< the trial's intervals' haptic overruns
     std::string error_;
 };
 

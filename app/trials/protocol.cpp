@@ -152,7 +152,9 @@ QuestSettings read_quest(TableReader& r, const ParameterInfo& p, double offset) 
     }
     if (const std::string e = quest_problem(q); !e.empty()) {
         const std::string field = e.substr(0, e.find(' '));
-        qr.fail(qr.has(field) ? field : "start", e);
+        if (qr.has(field)) qr.fail(field, e);
+        if (!(q.max > offset)) r.fail("reference", e + " (the reference is at or above the quest's max)");
+        qr.fail(qr.has("start") ? "start" : "max", e);
     }
     qr.finish();
     return q;
@@ -183,7 +185,10 @@ void check_procedure_shape(const Block& b, TableReader& r) {
 Block read_block(TableReader& r) {
     Block b;
     b.name = r.string("name").value_or("");
-    if (b.name.empty()) r.fail("name", "every block needs a name");
+    // it names a trials.csv field and a figure file: letters, digits, '-' and '_'
+    if (b.name.empty() || b.name.size() > 64 ||
+        b.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_") != std::string::npos)
+        r.fail("name", "expected 1 to 64 letters, digits, '-' or '_' (it names the block in trials.csv and its figure)");
     b.practice = r.boolean("practice").value_or(false);
     const std::string procedure = r.string("procedure").value_or("constant-stimuli");
     bool known = false;
@@ -211,6 +216,9 @@ Block read_block(TableReader& r) {
         b.adaptive_parameter = r.string("parameter").value_or("");
         const ParameterInfo& p = parameter_or_fail(r, "parameter", b.adaptive_parameter);
         if (p.text) r.fail("parameter", std::string("a ") + to_string(b.procedure) + " steps a number: coupling cannot be its parameter");
+        if (p.integer)  // a level between two integers would be presented rounded but logged as stepped
+            r.fail("parameter", std::string("a ") + to_string(b.procedure) + " steps a continuous level: '" +
+                                    b.adaptive_parameter + "' takes whole numbers (use constant stimuli)");
         if (b.procedure == Procedure::Staircase) {
             b.staircase = read_staircase(r, p);
         } else {

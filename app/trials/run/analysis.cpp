@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -22,14 +23,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// A trials.csv's columns by name, from its header: files written before a column was added
+/// (the `estimate` of 17 December) read the same.
+using Columns = std::map<std::string, std::size_t>;
+
 struct CsvRow {
     std::vector<std::string> f;
     std::string where;  ///< "FILE:LINE"
+    std::shared_ptr<const Columns> columns;
     const std::string& at(const char* name) const {
-        const auto& cols = trial_columns();
-        for (std::size_t k = 0; k < cols.size(); ++k)
-            if (cols[k] == name) return f[k];
-        throw std::logic_error(std::string("no column ") + name);
+        static const std::string none;
+        const auto it = columns->find(name);
+        if (it != columns->end()) return f[it->second];
+        if (std::string(name) == "estimate") return none;  // older files: no estimate
+        throw std::runtime_error(where.substr(0, where.rfind(':')) + ":1: no column '" + name + "' in the header");
     }
     double number(const char* name) const {
         const std::string& v = at(name);
@@ -48,13 +55,20 @@ std::vector<CsvRow> read_rows(const fs::path& csv) {
     std::vector<CsvRow> rows;
     std::string line;
     int n = 0;
+    auto columns = std::make_shared<Columns>();
+    std::size_t width = 0;
     while (std::getline(in, line)) {
         ++n;
-        if (n == 1) continue;  // the header
-        CsvRow r{split_csv(line), csv.string() + ":" + std::to_string(n)};
-        if (r.f.size() != trial_columns().size())
+        if (n == 1) {  // the header
+            const std::vector<std::string> names = split_csv(line);
+            for (std::size_t k = 0; k < names.size(); ++k) (*columns)[names[k]] = k;
+            width = names.size();
+            continue;
+        }
+        CsvRow r{split_csv(line), csv.string() + ":" + std::to_string(n), columns};
+        if (r.f.size() != width)
             throw std::runtime_error(csv.string() + ":" + std::to_string(n) + ": " + std::to_string(r.f.size()) +
-                                     " fields, expected " + std::to_string(trial_columns().size()));
+                                     " fields, the header has " + std::to_string(width));
         rows.push_back(std::move(r));
     }
     return rows;
@@ -160,7 +174,7 @@ void write_table(const std::vector<std::pair<std::string, CsvRow>>& rows, const 
     if (!gz) throw std::runtime_error("cannot write " + path);
     for (const auto& [session, r] : rows) {
         std::string line = session;
-        for (const std::string& f : r.f) line += "\t" + f;
+        for (const std::string& c : trial_columns()) line += "\t" + r.at(c.c_str());  // this version's order
         line += "\n";
         if (gzwrite(gz, line.data(), static_cast<unsigned>(line.size())) != static_cast<int>(line.size())) {
             gzclose(gz);

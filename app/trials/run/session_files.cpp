@@ -86,8 +86,15 @@ LineFile::~LineFile() {
 }
 
 void LineFile::append(const std::string& line) {
-    write_all(fd_, line + "\n", path_);
-    if (::fsync(fd_) != 0) fail("fsync", path_);
+    const off_t before = ::lseek(fd_, 0, SEEK_END);
+    try {
+        write_all(fd_, line + "\n", path_);
+        if (::fsync(fd_) != 0) fail("fsync", path_);
+    } catch (...) {
+        // no partial line stays behind for the next append to run into
+        if (before >= 0 && ::ftruncate(fd_, before) == 0) ::lseek(fd_, before, SEEK_SET);
+        throw;
+    }
 }
 
 std::vector<std::string> split_csv(const std::string& line) {

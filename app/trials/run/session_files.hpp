@@ -29,7 +29,8 @@ public:
     /// The complete lines found when it was opened (without their newlines).
     const std::vector<std::string>& existing() const { return existing_; }
     /// Appends `line` and a newline in one write, then fsyncs. std::runtime_error naming the
-    /// file and the reason (a full disk) when either fails.
+    /// file and the reason (a full disk) when either fails; the file is then cut back to
+    /// where it was, so no partial line is left.
     void append(const std::string& line);
 
 private:

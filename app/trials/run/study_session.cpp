@@ -85,8 +85,9 @@ Json plan_json(const Protocol& protocol, const SessionPlan& plan, const SessionS
     j["coupling"] = protocol.coupling;
     j["device"] = s.device;
     j["device_detail"] = s.device_detail;
-    if (s.observer)
-        j["observer"] = {{"weber", s.observer->weber}, {"exponent", s.observer->exponent}, {"seed", s.observer->seed}};
+    j["observer"] = s.observer ? Json({{"weber", s.observer->weber}, {"exponent", s.observer->exponent},
+                                       {"seed", s.observer->seed}})
+                               : Json();
     j["haptic_rate_hz"] = s.haptic_rate_hz;
     j["log_rate_hz"] = s.log_rate_hz;
     j["block_order"] = plan.block_order;
@@ -104,7 +105,8 @@ Json plan_json(const Protocol& protocol, const SessionPlan& plan, const SessionS
 
 /// An existing session.json must be this plan's: same study, participant, session, seed,
 /// protocol and trial count.
-void check_saved_session(const std::string& path, const Protocol& protocol, const SessionPlan& plan) {
+Json check_saved_session(const std::string& path, const Protocol& protocol, const SessionPlan& plan,
+                         const SessionSetup& setup) {
     std::ifstream in(path);
     Json j;
     try {
@@ -125,6 +127,13 @@ void check_saved_session(const std::string& path, const Protocol& protocol, cons
     expect("seed", hex(plan.seed));
     expect("protocol_hash", hex(protocol.hash));
     expect("planned_trials", plan.trials.size());
+    // one session, one kind of participant: a pilot's observer and a person never share one
+    expect("device", Json(setup.device));
+    expect("observer", setup.observer ? Json({{"weber", setup.observer->weber},
+                                              {"exponent", setup.observer->exponent},
+                                              {"seed", setup.observer->seed}})
+                                      : Json());
+    return j;
 }
 
 std::string header_line() {
@@ -159,7 +168,7 @@ StudySession::StudySession(const Protocol& protocol, const SessionPlan& plan, co
     const std::string session_json = (dir / "session.json").string();
     const bool existed = fs::exists(session_json);
     if (existed) {
-        check_saved_session(session_json, protocol_, plan_);
+        saved_ = std::make_unique<Json>(check_saved_session(session_json, protocol_, plan_, setup_));
     } else {
         // the whole plan is on disk before trial 1 (and an unwritable DIR fails here)
         write_state("running");
@@ -179,9 +188,17 @@ StudySession::StudySession(const Protocol& protocol, const SessionPlan& plan, co
         return;
     }
     if (existed) resumed_at_ = next_;  // opened before: resumed, at its first trial without a row
-    if (existed) write_state("running");  // a session aborted earlier runs again
-    events_->append(Json{{"time", now_iso()}, {"event", resumed_at_ >= 0 ? "resume" : "start"}, {"trial", next_}}.dump());
+    if (existed && saved_->value("state", std::string()) != "running") write_state("running");  // aborted earlier
+    // who and what runs this opening: a resume may come from another experimenter or build
+    events_->append(Json{{"time", now_iso()},
+                         {"event", resumed_at_ >= 0 ? "resume" : "start"},
+                         {"trial", next_},
+                         {"experimenter", setup_.experimenter},
+                         {"software_commit", OPH_GIT_COMMIT}}
+                        .dump());
 }
+
+StudySession::~StudySession() = default;
 
 const PlannedTrial& StudySession::trial() const {
     if (complete()) throw std::logic_error("the session is complete: no current trial");
@@ -312,6 +329,7 @@ void StudySession::answer(const TrialAnswer& a) {
     const double level = this->level();
     std::string chose, correct;
     double estimate = std::nan("");
+    std::optional<AdaptiveTrack> updated;
     if (b.intervals == 2) {
         if (a.chosen != 1 && a.chosen != 2)
             throw std::invalid_argument("answer: chosen = " + std::to_string(a.chosen) + ": expected 1 or 2 (two intervals)");
@@ -322,21 +340,24 @@ void StudySession::answer(const TrialAnswer& a) {
         // "which was stiffer?": correct names the stiffer; a tie counts choosing the comparison
         const bool right = c >= ref ? chose_comparison : !chose_comparison;
         correct = right ? "1" : "0";
-        if (t.adaptive) {
-            AdaptiveTrack& track = tracks_.at(t.block);
-            track.respond(level, right);
-            estimate = track.estimate();
+        if (t.adaptive) {  // on a copy: the track moves only once the row is safe
+            updated.emplace(tracks_.at(t.block));
+            updated->respond(level, right);
+            estimate = updated->estimate();
         }
     } else if (!(a.magnitude > 0.0) || !std::isfinite(a.magnitude)) {
         throw std::invalid_argument("answer: magnitude = " + num(a.magnitude) + ": expected a number above 0");
     }
-    write_row(t, comparison, "done", level, &a, chose, correct, estimate);
+    write_row(t, comparison, "done", level, &a, chose, correct, estimate);  // throws: nothing changed
+    if (updated) tracks_.at(t.block) = *updated;
     ++done_;
+    ++next_;
+    // the row is the record; the events and the state follow it (a failure here leaves a
+    // consistent session that resumes at the next trial)
     events_->append(Json{{"time", now_iso()}, {"event", "trial"}, {"trial", t.index},
                          {"response", b.intervals == 2 ? std::to_string(a.chosen) : num(a.magnitude)}}
                         .dump());
     if (t.break_after) events_->append(Json{{"time", now_iso()}, {"event", "break"}, {"after_trial", t.index}}.dump());
-    ++next_;
     if (complete()) {
         write_state("complete");
         events_->append(Json{{"time", now_iso()}, {"event", "complete"}}.dump());
@@ -346,9 +367,9 @@ void StudySession::answer(const TrialAnswer& a) {
 void StudySession::abort_trial(const std::string& reason) {
     const PlannedTrial& t = trial();
     write_row(t, comparison_now(), "aborted", level(), nullptr, "", "", std::nan(""));
-    events_->append(Json{{"time", now_iso()}, {"event", "trial_aborted"}, {"trial", t.index}, {"reason", reason}}.dump());
-    ++aborted_attempts_[next_];
+    ++aborted_attempts_[next_];  // the next attempt's logs get the next name, whatever follows
     ++aborted_;
+    events_->append(Json{{"time", now_iso()}, {"event", "trial_aborted"}, {"trial", t.index}, {"reason", reason}}.dump());
 }
 
 void StudySession::note(const std::string& text) {
@@ -365,8 +386,11 @@ void StudySession::abort_session(const std::string& reason) {
 }
 
 void StudySession::write_state(const std::string& state) {
-    write_file_atomically((fs::path(dir_) / "session.json").string(),
-                          plan_json(protocol_, plan_, setup_, state).dump(2) + "\n");
+    // a resumed session keeps what it was started with (experimenter, commit, ...): only its
+    // state changes
+    Json j = saved_ ? *saved_ : plan_json(protocol_, plan_, setup_, state);
+    j["state"] = state;
+    write_file_atomically((fs::path(dir_) / "session.json").string(), j.dump(2) + "\n");
 }
 
 void StudySession::write_row(const PlannedTrial& t, const Setting& comparison, const std::string& status, double level,

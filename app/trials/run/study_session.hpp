@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "app/trials/adaptive.hpp"
 #include "app/trials/run/observer.hpp"
 #include "app/trials/run/session_files.hpp"
@@ -56,8 +58,14 @@ struct TrialAnswer {
 class StudySession {
 public:
     /// Opens or resumes; std::runtime_error naming the file, line and field for an unwritable
-    /// DIR (before trial 1), a session.json of another plan, or a saved row that disagrees.
+    /// DIR (before trial 1), a session.json of another plan (or device, or observer: a pilot
+    /// and a person never share a session), or a saved row that disagrees. A resumed session
+    /// keeps session.json as it was started; each opening's experimenter and software commit
+    /// go to its start or resume event.
     StudySession(const Protocol& protocol, const SessionPlan& plan, const SessionSetup& setup);
+    ~StudySession();
+    StudySession(const StudySession&) = delete;
+    StudySession& operator=(const StudySession&) = delete;
 
     const std::string& dir() const { return dir_; }
     const Protocol& protocol() const { return protocol_; }
@@ -112,6 +120,7 @@ private:
     haptics::HapticScene scene_;
     std::map<std::string, AdaptiveTrack> tracks_;
     std::unique_ptr<LineFile> events_, trials_;
+    std::unique_ptr<nlohmann::ordered_json> saved_;  ///< a resumed session's session.json, as started
     std::map<int, int> aborted_attempts_;  ///< trial index -> aborted attempts
     int next_ = 0;
     int done_ = 0, skipped_ = 0, aborted_ = 0;
