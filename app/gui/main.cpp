@@ -25,6 +25,7 @@
 #include "app/core/app_core.hpp"
 #include "app/report/png.hpp"
 #include "app/shell/frame.hpp"
+#include "app/shell/app_keys.hpp"
 #include "app/shell/panel.hpp"
 #include "app/shell/study_panel.hpp"
 #include "render/gl.hpp"
@@ -48,7 +49,8 @@ struct Options {
 const char* kAbout =
     "op-haptics: the interactive app: the scene (default: bunny) with the live tuning panel.\n"
     "Mouse in the view: left drag moves the grip in the view plane, the wheel moves it in\n"
-    "depth, right drag orbits, ctrl+wheel zooms.\n"
+    "depth, right drag orbits, ctrl+wheel zooms. Keys: SPACE pauses or resumes, RIGHT steps\n"
+    "once while paused, BACKSPACE resets, F1 lists every key, F12 saves a screenshot.\n"
     "\n"
     "Study mode (--study PROTOCOL): a person's session of a protocol (docs/trials.md): the\n"
     "session dialog (participant, session, experimenter; a saved session resumes, another\n"
@@ -180,10 +182,24 @@ void keep_libraries_for_leak_reports() {
 #endif
 }
 
-// Key presses for the study mode, from GLFW's callback to the next frame (one thread: the
-// window's, in glfwPollEvents).
+// Key presses, from GLFW's callback to the next frame (one thread: the window's, in
+// glfwPollEvents): the study mode's, or the tuning mode's (app/shell/app_keys.hpp).
+bool study_mode = false;
 std::vector<oph::app::StudyKey> study_keys;
+std::vector<oph::app::AppKey> app_keys;
 void on_key(GLFWwindow*, int key, int, int action, int) {
+    if (action != GLFW_PRESS && !(action == GLFW_REPEAT && key == GLFW_KEY_RIGHT)) return;  // RIGHT repeats
+    if (!study_mode) {
+        switch (key) {
+            case GLFW_KEY_SPACE: app_keys.push_back(oph::app::AppKey::Space); break;
+            case GLFW_KEY_RIGHT: app_keys.push_back(oph::app::AppKey::Right); break;
+            case GLFW_KEY_BACKSPACE: app_keys.push_back(oph::app::AppKey::Backspace); break;
+            case GLFW_KEY_F1: app_keys.push_back(oph::app::AppKey::F1); break;
+            case GLFW_KEY_F12: app_keys.push_back(oph::app::AppKey::F12); break;
+            default: break;
+        }
+        return;
+    }
     if (action != GLFW_PRESS) return;
     switch (key) {
         case GLFW_KEY_SPACE: study_keys.push_back(oph::app::StudyKey::Space); break;
@@ -192,6 +208,20 @@ void on_key(GLFWwindow*, int key, int, int action, int) {
         case GLFW_KEY_F2: study_keys.push_back(oph::app::StudyKey::ToggleParticipantView); break;
         default: break;
     }
+}
+
+// F1: every key and mouse action, over the view
+void draw_help(bool& open) {
+    const ImGuiViewport* vp = ImGui::GetMainViewport();
+    ImGui::SetNextWindowPos(ImVec2(vp->Pos.x + vp->Size.x - 16.0f, vp->Pos.y + 16.0f), ImGuiCond_Always, ImVec2(1.0f, 0.0f));
+    ImGui::Begin("keys and mouse (F1)", &open,
+                 ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoMove);
+    for (const auto& [key, what] : oph::app::app_key_help()) {
+        ImGui::TextUnformatted(key.c_str());
+        ImGui::SameLine(130.0f);
+        ImGui::TextUnformatted(what.c_str());
+    }
+    ImGui::End();
 }
 
 int run(const Options& opt) {
@@ -206,6 +236,7 @@ int run(const Options& opt) {
                                   ? "SPIDAR-G6 frame " + params.spidar_frame
                                   : "";
         study = std::make_unique<oph::app::StudyUi>(core, start, params);  // a bad protocol fails here
+        study_mode = true;
         study->set_participant_view(opt.participant_view);
         if (opt.study_start && !study->start()) {
             std::fprintf(stderr, "op-haptics: the study session cannot start: %s\n", study->status().c_str());
@@ -254,6 +285,7 @@ int run(const Options& opt) {
         auto last = clock::now();
         double frame_sum_ms = 0.0, scene_sum_ms = 0.0, scene_max_ms = 0.0;
         long timed = 0;
+        bool show_help = false, save_screenshot = false;
         for (long frame = 0; !glfwWindowShouldClose(window) && (opt.frames < 0 || frame < opt.frames); ++frame) {
             glfwPollEvents();
             core.poll();
@@ -269,7 +301,19 @@ int run(const Options& opt) {
                 study_keys.clear();
                 study->draw();
             } else {
+                for (const oph::app::AppKey k : app_keys) {
+                    const bool field_has_keys = io.WantTextInput && (k == oph::app::AppKey::Space ||
+                                                                     k == oph::app::AppKey::Backspace ||
+                                                                     k == oph::app::AppKey::Right);
+                    if (field_has_keys) continue;  // typing into a field: the keys are the field's
+                    const oph::app::KeyOutcome out = oph::app::apply_app_key(core, k);
+                    show_help ^= out.toggle_help;
+                    save_screenshot |= out.screenshot;
+                    if (!out.error.empty()) panel.last_error = out.error;
+                }
+                app_keys.clear();
                 oph::app::draw_panel(core, panel);
+                if (show_help) draw_help(show_help);
             }
 
             int ww = 1, wh = 1, fw = 1, fh = 1;
@@ -305,6 +349,16 @@ int run(const Options& opt) {
             glViewport(0, 0, fw, fh);
             ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
             if (!opt.screenshot.empty() && opt.frames > 0 && frame == opt.frames - 1) write_screenshot(opt.screenshot, fw, fh);
+            if (save_screenshot) {  // F12
+                save_screenshot = false;
+                const std::string name = oph::app::screenshot_name();
+                try {
+                    write_screenshot(name, fw, fh);
+                    std::printf("op-haptics: saved %s\n", name.c_str());
+                } catch (const std::exception& e) {
+                    panel.last_error = e.what();
+                }
+            }
             glfwSwapBuffers(window);
             const auto now = clock::now();
             panel.frame_ms = std::chrono::duration<double, std::milli>(now - last).count();

@@ -1,0 +1,52 @@
+#include "app/shell/app_keys.hpp"
+
+#include <ctime>
+#include <exception>
+
+namespace oph::app {
+
+KeyOutcome apply_app_key(AppCore& core, AppKey key) {
+    KeyOutcome out;
+    switch (key) {
+        case AppKey::Space: core.set_paused(!core.paused()); break;
+        case AppKey::Right:
+            if (core.paused()) core.single_step();  // running: the physics steps by itself
+            break;
+        case AppKey::Backspace:
+            try {
+                core.reset();
+            } catch (const std::exception& e) {
+                out.error = e.what();
+            }
+            break;
+        case AppKey::F1: out.toggle_help = true; break;
+        case AppKey::F12: out.screenshot = true; break;
+    }
+    return out;
+}
+
+const std::vector<std::pair<std::string, std::string>>& app_key_help() {
+    static const std::vector<std::pair<std::string, std::string>> help{
+        {"SPACE", "pause or resume the physics (the haptic loop goes on)"},
+        {"RIGHT", "one physics step, while paused"},
+        {"BACKSPACE", "reset: the object back at rest"},
+        {"F1", "this help"},
+        {"F12", "save a screenshot (op-haptics-DATE-TIME.png, in the current folder)"},
+        {"left drag", "move the grip in the view plane"},
+        {"wheel", "move the grip in depth"},
+        {"right drag", "orbit the camera"},
+        {"ctrl + wheel", "zoom"},
+    };
+    return help;
+}
+
+std::string screenshot_name() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    localtime_r(&t, &tm);
+    char buf[64];
+    std::strftime(buf, sizeof buf, "op-haptics-%Y%m%d-%H%M%S.png", &tm);
+    return buf;
+}
+
+}  // namespace oph::app
