@@ -163,6 +163,8 @@ oph_module(oph_render render SOURCES ${CMAKE_SOURCE_DIR}/render/camera.cpp ${CMA
 oph_module(oph_app_core app/core DEPS oph_haptics oph_report oph_study oph_render)
 # the app's study mode: a person's session through the live loop (docs/trials.md)
 oph_module(oph_study_mode app/study_mode DEPS oph_app_core oph_trials_run)
+# lessons: guided tours as data files (docs/lessons.md)
+oph_module(oph_lessons app/lessons DEPS oph_app_core)
 
 # Debian's libimgui.a holds an OpenGL 3 backend whose loader dlopens libGL; this object
 # library compiles the shipped backend source with direct prototypes instead, and is linked
@@ -176,7 +178,7 @@ target_include_directories(oph_imgui_gl3 SYSTEM PUBLIC /usr/include/imgui/backen
 
 oph_module(oph_shell app/shell SOURCES ${CMAKE_SOURCE_DIR}/app/shell/panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/frame.cpp
   ${CMAKE_SOURCE_DIR}/app/shell/study_panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/app_keys.cpp
-  DEPS oph_app_core oph_study_mode oph_render PkgConfig::OPH_IMGUI)
+  DEPS oph_app_core oph_study_mode oph_lessons oph_render PkgConfig::OPH_IMGUI)
 target_include_directories(oph_shell SYSTEM PUBLIC /usr/include/imgui /usr/include/imgui/backends)
 add_library(oph_snapshot STATIC ${CMAKE_SOURCE_DIR}/render/offscreen.cpp ${CMAKE_SOURCE_DIR}/app/shell/snapshot_image.cpp)
 target_link_libraries(oph_snapshot PUBLIC oph_shell PkgConfig::OPH_OSMESA)

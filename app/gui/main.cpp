@@ -279,6 +279,11 @@ int run(const Options& opt) {
         oph::render::OrbitCamera camera = oph::app::default_camera(core);
         oph::app::PanelState panel;
         panel.scenes = oph::shipped_scene_names();
+        try {
+            panel.lessons = oph::app::shipped_lessons();
+        } catch (const std::exception& e) {
+            panel.last_error = e.what();  // a broken lesson file: named in the panel, the app runs
+        }
         oph::render::DrawList list;
         std::string shown_scene = core.params().scene;
         using clock = std::chrono::steady_clock;

@@ -1,5 +1,6 @@
 #include "app/shell/panel.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -277,6 +278,46 @@ void plots_section(AppCore& core) {
     }
 }
 
+// the "Lessons" header: a guided tour, one step at a time (docs/lessons.md)
+void lessons_section(AppCore& core, PanelState& st) {
+    if (st.lessons.empty() || !ImGui::CollapsingHeader("Lessons")) return;
+    st.lesson = std::clamp(st.lesson, 0, static_cast<int>(st.lessons.size()) - 1);
+    const Lesson& l = st.lessons[static_cast<std::size_t>(st.lesson)];
+    if (ImGui::BeginCombo("lesson", l.title.c_str())) {
+        for (std::size_t i = 0; i < st.lessons.size(); ++i)
+            if (ImGui::Selectable(st.lessons[i].title.c_str(), static_cast<int>(i) == st.lesson)) {
+                st.lesson = static_cast<int>(i);
+                st.step = -1;
+            }
+        ImGui::EndCombo();
+    }
+    const int n = static_cast<int>(st.lessons[static_cast<std::size_t>(st.lesson)].steps.size());
+    int go = st.step;
+    if (st.step < 0) {
+        if (ImGui::Button("begin")) go = 0;
+    } else {
+        if (ImGui::Button("back") && st.step > 0) go = st.step - 1;
+        ImGui::SameLine();
+        if (ImGui::Button("next") && st.step + 1 < n) go = st.step + 1;
+    }
+    ImGui::SameLine();
+    ImGui::Text("step %d of %d", std::max(st.step, 0) + 1, n);
+    if (go != st.step) {
+        st.step = go;
+        change(core, st, params_for_step(st.lessons[static_cast<std::size_t>(st.lesson)].steps[static_cast<std::size_t>(go)],
+                                         core.params()));
+    }
+    const Lesson& shown = st.lessons[static_cast<std::size_t>(st.lesson)];
+    if (st.step < 0) {
+        ImGui::TextWrapped("%s", shown.summary.c_str());
+        return;
+    }
+    const LessonStep& s = shown.steps[static_cast<std::size_t>(st.step)];
+    ImGui::TextUnformatted(s.title.c_str());
+    ImGui::TextWrapped("Try: %s", s.try_text.c_str());
+    ImGui::TextWrapped("Notice: %s", s.notice.c_str());
+}
+
 }  // namespace
 
 void draw_panel(AppCore& core, PanelState& st) {
@@ -290,6 +331,7 @@ void draw_panel(AppCore& core, PanelState& st) {
     // a tight layout so everything down to the haptic-rate plot fits 800 px (1280x800)
     ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(6.0f, 2.0f));
     ImGui::PushStyleVar(ImGuiStyleVar_FramePadding, ImVec2(4.0f, 1.0f));
+    lessons_section(core, st);
     scene_section(core, st);
     device_section(core, st);
     coupling_section(core, st);

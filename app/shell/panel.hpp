@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "app/core/app_core.hpp"
+#include "app/lessons/lesson.hpp"
 #include "render/draw_list.hpp"
 
 namespace oph::app {
@@ -18,6 +19,8 @@ struct PanelState {
     double frame_ms = 0.0;            ///< the window's frame time (0: not shown)
     double render_ms = 0.0;           ///< of which drawing the scene
     float width_px = 380.0f;          ///< the panel's width, docked at the left
+    std::vector<Lesson> lessons;      ///< the Lessons section's tours (shipped_lessons())
+    int lesson = 0, step = -1;        ///< the chosen lesson; its step shown (-1: not begun)
 };
 
 /// Builds the panel window (ImGui::NewFrame must have been called). Changes go to `core`.
