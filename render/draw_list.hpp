@@ -37,6 +37,10 @@ struct ShowFlags {
     /// The coupling spring k_f from the device end-point u to the proxy l, as a coil drawn
     /// over everything (u is inside the object while it presses), with u marked at its end.
     bool spring = false;
+    /// The surface coloured by each vertex's displacement from rest (the app fills
+    /// DrawList::surface_colors), from 0 to displacement_scale_m and the darkest beyond.
+    bool displacement = false;
+    float displacement_scale_m = 0.005f;
 };
 
 struct DrawList {

@@ -133,14 +133,7 @@ render::DrawList draw_list_of(const Model& model, const DemoRun& run, double sca
     app::fill_surface(list, model, run.frame.surface_m, run.frame.normals);
     const haptics::TickRecord& t = run.frame.tick;
     app::fill_haptic_marks(list, model, app::HapticMarks{t.proxy_m, proxy_radius_m, t.device_m, t.force_N, t.contact});
-    list.surface_colors.resize(list.surface_positions_m.size());
-    for (std::size_t i = 0; i < run.frame.surface_m.size(); ++i) {
-        const double d = (run.frame.surface_m[i] - model.rest_surface.positions[i]).norm();
-        const report::Color c = report::sequential_color(scale_m > 0.0 ? d / scale_m : 0.0);
-        list.surface_colors[3 * i] = static_cast<float>(c.r) / 255.0f;
-        list.surface_colors[3 * i + 1] = static_cast<float>(c.g) / 255.0f;
-        list.surface_colors[3 * i + 2] = static_cast<float>(c.b) / 255.0f;
-    }
+    app::color_by_displacement(list, model, run.frame.surface_m, scale_m);
     return list;
 }
 

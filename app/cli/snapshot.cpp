@@ -32,7 +32,8 @@ const char* kSnapshotAbout =
     "the diff image (differing pixels red) to --diff (default OUT-diff.png when it fails).\n"
     "Exit status: 0 written (and matching), 3 differs beyond the tolerance, 1 error, 2 usage.";
 
-const std::vector<std::string> kShowItems = {"surface", "particles", "groups", "proxy", "device", "force", "strings"};
+const std::vector<std::string> kShowItems = {"surface", "particles", "groups", "proxy", "device", "force", "strings",
+                                             "displacement"};
 
 struct SnapshotOptions {
     std::string out;
@@ -91,6 +92,7 @@ void set_flags(render::ShowFlags& f, const std::vector<std::string>& items, bool
         bool* b = item == "surface"     ? &f.surface
                   : item == "particles" ? &f.particles
                   : item == "groups"    ? &f.groups
+                  : item == "displacement" ? &f.displacement
                   : item == "proxy"     ? &f.proxy
                   : item == "device"    ? &f.device
                   : item == "force"     ? &f.force
@@ -136,7 +138,8 @@ void add_options(CLI::App& s, SnapshotOptions& o) {
         ->capture_default_str();
     s.add_flag("--panel", o.panel, "draw the tuning panel too (timings are not shown: deterministic)");
     s.add_option("--show", o.show,
-                 "comma list of surface,particles,groups,proxy,device,force,strings\n"
+                 "comma list of surface,particles,groups,proxy,device,force,strings,\n"
+                 "displacement (the surface coloured 0-5 mm from rest)\n"
                  "(shown by default: surface,proxy,device,force,strings)")
         ->type_name("LIST")
         ->delimiter(',')

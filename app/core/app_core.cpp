@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "app/report/plot.hpp"
 #include "haptics/devices/registry/device_registry.hpp"
 #include "haptics/scene/haptic_scene.hpp"
 #include "haptics/session/session.hpp"
@@ -457,6 +458,7 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
     const Model& m = object().model;
     out.show = show;
     fill_surface(out, m, surface_m_, normals_);
+    if (show.displacement) color_by_displacement(out, m, surface_m_, show.displacement_scale_m);
 
     out.particles.resize(particles_m_.size());
     for (std::size_t i = 0; i < particles_m_.size(); ++i) {
@@ -482,6 +484,18 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
     }
     fill_haptic_marks(out, m, HapticMarks{tick_.proxy_m, params_.coupling.proxy_radius_m, tick_.device_m, tick_.force_N,
                                           tick_.contact});
+}
+
+void color_by_displacement(render::DrawList& out, const Model& model, const std::vector<Vec3>& positions_m,
+                           double scale_m) {
+    out.surface_colors.resize(3 * positions_m.size());
+    for (std::size_t i = 0; i < positions_m.size() && i < model.rest_surface.positions.size(); ++i) {
+        const double d = (positions_m[i] - model.rest_surface.positions[i]).norm();
+        const report::Color c = report::sequential_color(scale_m > 0.0 ? d / scale_m : 0.0);
+        out.surface_colors[3 * i] = static_cast<float>(c.r) / 255.0f;
+        out.surface_colors[3 * i + 1] = static_cast<float>(c.g) / 255.0f;
+        out.surface_colors[3 * i + 2] = static_cast<float>(c.b) / 255.0f;
+    }
 }
 
 void fill_surface(render::DrawList& out, const Model& m, const std::vector<Vec3>& positions_m,

@@ -66,6 +66,12 @@ Vec3 press_point(const Model& model, const AppParams& params);
 void fill_surface(render::DrawList& out, const Model& model, const std::vector<Vec3>& positions_m,
                   const std::vector<Vec3>& normals);
 
+/// `out`'s surface colours from each vertex's displacement from `model`'s rest surface:
+/// report::sequential_color of d / scale_m (0 at rest, the darkest at scale_m and beyond).
+/// The one colouring the app's view, the snapshots and `demo` share.
+void color_by_displacement(render::DrawList& out, const Model& model, const std::vector<Vec3>& positions_m,
+                           double scale_m);
+
 /// What a haptic tick shows: the proxy, the device end-point and the rendered force (SI).
 struct HapticMarks {
     Vec3 proxy_m = Vec3::Zero();

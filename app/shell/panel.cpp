@@ -7,6 +7,7 @@
 
 #include <imgui.h>
 
+#include "app/report/plot.hpp"
 #include "haptics/coupling/coupling.hpp"
 #include "haptics/devices/registry/device_registry.hpp"
 
@@ -236,6 +237,12 @@ void view_section(PanelState& st) {
         ImGui::Checkbox("force", &s.force);
         ImGui::SameLine();
         ImGui::Checkbox("strings", &s.strings);
+        ImGui::Checkbox("displacement colours", &s.displacement);
+        if (s.displacement) {
+            float mm = 1e3f * s.displacement_scale_m;
+            if (ImGui::SliderFloat("colour scale (mm)", &mm, 0.5f, 50.0f, "%.1f", ImGuiSliderFlags_Logarithmic))
+                s.displacement_scale_m = 1e-3f * mm;
+        }
         if (st.frame_ms > 0.0) ImGui::Text("frame %.1f ms (scene %.2f ms)", st.frame_ms, st.render_ms);
     }
 }
@@ -318,6 +325,28 @@ void lessons_section(AppCore& core, PanelState& st) {
     ImGui::TextWrapped("Notice: %s", s.notice.c_str());
 }
 
+// The displacement colours' bar at the view's bottom right, in millimetres: the colours of
+// report::sequential_color from 0 (at rest) to the scale (and beyond it).
+void displacement_bar(const render::ShowFlags& show, float panel_width_px) {
+    const ImGuiViewport* vp = ImGui::GetMainViewport();
+    ImDrawList* d = ImGui::GetForegroundDrawList();
+    const float w = 18.0f, h = 160.0f;
+    const ImVec2 lo(vp->Pos.x + vp->Size.x - 90.0f, vp->Pos.y + vp->Size.y - h - 40.0f);
+    if (lo.x < vp->Pos.x + panel_width_px) return;  // no room beside the panel
+    const int bands = 32;
+    for (int i = 0; i < bands; ++i) {  // the top band is the scale's colour
+        const report::Color c = report::sequential_color(1.0 - (i + 0.5) / bands);
+        const float y0 = lo.y + h * static_cast<float>(i) / bands, y1 = lo.y + h * static_cast<float>(i + 1) / bands;
+        d->AddRectFilled(ImVec2(lo.x, y0), ImVec2(lo.x + w, y1), IM_COL32(c.r, c.g, c.b, 255));
+    }
+    d->AddRect(lo, ImVec2(lo.x + w, lo.y + h), IM_COL32(60, 60, 60, 255));
+    char top[32];
+    std::snprintf(top, sizeof top, "%.1f mm", 1e3 * static_cast<double>(show.displacement_scale_m));
+    d->AddText(ImVec2(lo.x + w + 4.0f, lo.y - 6.0f), IM_COL32(30, 30, 30, 255), top);
+    d->AddText(ImVec2(lo.x + w + 4.0f, lo.y + h - 8.0f), IM_COL32(30, 30, 30, 255), "0 mm");
+    d->AddText(ImVec2(lo.x - 30.0f, lo.y + h + 6.0f), IM_COL32(30, 30, 30, 255), "displacement");
+}
+
 }  // namespace
 
 void draw_panel(AppCore& core, PanelState& st) {
@@ -342,6 +371,7 @@ void draw_panel(AppCore& core, PanelState& st) {
     ImGui::PopStyleVar(2);
     ImGui::PopItemWidth();
     ImGui::End();
+    if (st.show.displacement) displacement_bar(st.show, st.width_px);
 }
 
 }  // namespace oph::app
