@@ -64,6 +64,8 @@ struct DrawList {
     float force_scale_m_per_N = 0.01f;
     bool contact = false;          ///< the proxy touches the surface (proxy drawn highlighted)
     float marker_m = 0.001f;       ///< size of the device point and the arrow's shaft (m)
+    /// The coupling spring's colour (ShowFlags::spring): the app's is its stretch's.
+    float spring_rgba[4] = {0.92f, 0.42f, 0.05f, 1.0f};
     ShowFlags show;
 
     /// Number of surface vertices.

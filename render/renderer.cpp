@@ -462,10 +462,9 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
 
     // the spring over everything, after the surface and the proxy: its coil a few pixels
     // wide whatever the zoom
-    static constexpr float kSpring[4] = {0.92f, 0.42f, 0.05f, 1.0f};
     if (show.spring && list.has_proxy && list.has_device)
         draw_spring(list, std::max(0.5f * list.marker_m, 4.0f * camera.metres_per_pixel(static_cast<float>(height_px))),
-                    kSpring, kDevice);
+                    list.spring_rgba, kDevice);
 
     if (show.surface && see_inside && !list.surface_triangles.empty()) {
         // translucent last, without writing depth, so what is inside shows through

@@ -133,6 +133,8 @@ render::DrawList draw_list_of(const Model& model, const DemoRun& run, double sca
     app::fill_surface(list, model, run.frame.surface_m, run.frame.normals);
     const haptics::TickRecord& t = run.frame.tick;
     app::fill_haptic_marks(list, model, app::HapticMarks{t.proxy_m, proxy_radius_m, t.device_m, t.force_N, t.contact});
+    const float orange[4] = {0.92f, 0.42f, 0.05f, 1.0f};  // demo.png's coil: one colour, over the coloured surface
+    std::copy(orange, orange + 4, list.spring_rgba);
     app::color_by_displacement(list, model, run.frame.surface_m, scale_m);
     return list;
 }

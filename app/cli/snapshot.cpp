@@ -33,7 +33,7 @@ const char* kSnapshotAbout =
     "Exit status: 0 written (and matching), 3 differs beyond the tolerance, 1 error, 2 usage.";
 
 const std::vector<std::string> kShowItems = {"surface", "particles", "groups", "proxy", "device", "force", "strings",
-                                             "displacement"};
+                                             "displacement", "spring"};
 
 struct SnapshotOptions {
     std::string out;
@@ -93,6 +93,7 @@ void set_flags(render::ShowFlags& f, const std::vector<std::string>& items, bool
                   : item == "particles" ? &f.particles
                   : item == "groups"    ? &f.groups
                   : item == "displacement" ? &f.displacement
+                  : item == "spring"    ? &f.spring
                   : item == "proxy"     ? &f.proxy
                   : item == "device"    ? &f.device
                   : item == "force"     ? &f.force
@@ -139,7 +140,8 @@ void add_options(CLI::App& s, SnapshotOptions& o) {
     s.add_flag("--panel", o.panel, "draw the tuning panel too (timings are not shown: deterministic)");
     s.add_option("--show", o.show,
                  "comma list of surface,particles,groups,proxy,device,force,strings,\n"
-                 "displacement (the surface coloured 0-5 mm from rest)\n"
+                 "displacement (the surface coloured 0-5 mm from rest), spring (the coupling\n"
+                 "spring, green slack to red at 5 mm)\n"
                  "(shown by default: surface,proxy,device,force,strings)")
         ->type_name("LIST")
         ->delimiter(',')

@@ -1,5 +1,6 @@
 #include "app/core/app_core.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -513,7 +514,7 @@ void fill_surface(render::DrawList& out, const Model& m, const std::vector<Vec3>
             out.surface_triangles[3 * t + static_cast<std::size_t>(k)] = static_cast<std::uint32_t>(m.rest_surface.triangles[t][static_cast<std::size_t>(k)]);
 }
 
-void fill_haptic_marks(render::DrawList& out, const Model& m, const HapticMarks& marks) {
+void fill_haptic_marks(render::DrawList& out, const Model& m, const HapticMarks& marks, double stretch_scale_m) {
     out.has_proxy = true;
     out.proxy_m = f3(marks.proxy_m);
     out.proxy_radius_m = static_cast<float>(marks.proxy_radius_m);
@@ -524,6 +525,11 @@ void fill_haptic_marks(render::DrawList& out, const Model& m, const HapticMarks&
     const double size = m.characteristic_length_m > 0.0 ? m.characteristic_length_m : 0.1;
     out.force_scale_m_per_N = static_cast<float>(0.1 * size);  // 1 N = a tenth of the object
     out.marker_m = static_cast<float>(0.012 * size);
+    // green when slack to red at the scale's stretch: apart from the surface's colours
+    const double t = stretch_scale_m > 0.0 ? std::clamp((marks.device_m - marks.proxy_m).norm() / stretch_scale_m, 0.0, 1.0) : 0.0;
+    const float slack[3] = {0.15f, 0.65f, 0.2f}, taut[3] = {0.9f, 0.1f, 0.1f};
+    for (int k = 0; k < 3; ++k) out.spring_rgba[k] = slack[k] + static_cast<float>(t) * (taut[k] - slack[k]);
+    out.spring_rgba[3] = 1.0f;
 }
 
 }  // namespace oph::app

@@ -81,8 +81,10 @@ struct HapticMarks {
     bool contact = false;
 };
 /// `marks` into `out`, with the marker size and force scale of `model` (1 N is drawn as a
-/// tenth of the object).
-void fill_haptic_marks(render::DrawList& out, const Model& model, const HapticMarks& marks);
+/// tenth of the object), and the coupling spring coloured by its stretch |u - l|: green when
+/// slack, red at stretch_scale_m and beyond.
+void fill_haptic_marks(render::DrawList& out, const Model& model, const HapticMarks& marks,
+                       double stretch_scale_m = 0.005);
 
 enum class Runtime { Lockstep, Threaded };
 

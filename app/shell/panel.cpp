@@ -237,6 +237,10 @@ void view_section(PanelState& st) {
         ImGui::Checkbox("force", &s.force);
         ImGui::SameLine();
         ImGui::Checkbox("strings", &s.strings);
+        ImGui::Checkbox("spring", &s.spring);
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("the coupling spring from the device point u to the proxy: green slack, red at 5 mm");
+        ImGui::SameLine();
         ImGui::Checkbox("displacement colours", &s.displacement);
         if (s.displacement) {
             float mm = 1e3f * s.displacement_scale_m;
@@ -347,6 +351,22 @@ void displacement_bar(const render::ShowFlags& show, float panel_width_px) {
     d->AddText(ImVec2(lo.x - 30.0f, lo.y + h + 6.0f), IM_COL32(30, 30, 30, 255), "displacement");
 }
 
+// What the marks' sizes and colours mean, at the view's bottom left (in newtons and mm).
+void view_legend(const AppCore& core, const PanelState& st) {
+    const ImGuiViewport* vp = ImGui::GetMainViewport();
+    ImDrawList* d = ImGui::GetForegroundDrawList();
+    const double size = core.object().model.characteristic_length_m > 0.0 ? core.object().model.characteristic_length_m : 0.1;
+    char line[96];
+    float y = vp->Pos.y + vp->Size.y - 20.0f;
+    const float x = vp->Pos.x + st.width_px + 12.0f;
+    if (st.show.force) {
+        std::snprintf(line, sizeof line, "force arrow: 1 N drawn %.1f mm long", 1e3 * 0.1 * size);
+        d->AddText(ImVec2(x, y), IM_COL32(30, 30, 30, 255), line);
+        y -= 16.0f;
+    }
+    if (st.show.spring) d->AddText(ImVec2(x, y), IM_COL32(30, 30, 30, 255), "spring u-l: green slack, red at 5 mm");
+}
+
 }  // namespace
 
 void draw_panel(AppCore& core, PanelState& st) {
@@ -372,6 +392,7 @@ void draw_panel(AppCore& core, PanelState& st) {
     ImGui::PopItemWidth();
     ImGui::End();
     if (st.show.displacement) displacement_bar(st.show, st.width_px);
+    view_legend(core, st);
 }
 
 }  // namespace oph::app
