@@ -19,6 +19,7 @@
 #include "haptics/scene/haptic_scene.hpp"
 #include "tests/support/cli_runner.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/trials_csv.hpp"
 
 namespace oph::app {
 namespace {
@@ -58,14 +59,6 @@ void press(AppCore& core, StudyController& c) {
     }
 }
 
-std::vector<std::vector<std::string>> rows_of(const fs::path& csv) {
-    std::ifstream in(csv);
-    std::vector<std::vector<std::string>> out;
-    std::string line;
-    std::getline(in, line);
-    while (std::getline(in, line)) out.push_back(trials::split_csv(line));
-    return out;
-}
 
 TEST(StudyMode, APersonsSessionThroughTheLiveLoop) {
     test::TempDir d("study_mode");
@@ -144,7 +137,7 @@ TEST(StudyMode, APersonsSessionThroughTheLiveLoop) {
     EXPECT_EQ(c.stage(), StudyStage::Complete);
 
     const fs::path dir = session.dir();
-    const auto rows = rows_of(dir / "trials.csv");
+    const auto rows = test::trial_rows(dir / "trials.csv");
     ASSERT_EQ(rows.size(), 4u);  // 3 trials and the aborted attempt
     EXPECT_EQ(rows[1][20], "aborted");
     EXPECT_EQ(rows[0][12], "1.25") << "the response time: from the question to the answer";

@@ -20,6 +20,7 @@
 #include "app/trials/run/analysis.hpp"
 #include "app/trials/run/study_session.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/trials_csv.hpp"
 
 namespace oph::trials {
 namespace {
@@ -44,14 +45,6 @@ procedure = "magnitude-estimation"
   stiffness = [0.4, 0.6]
 )";
 
-std::vector<std::vector<std::string>> rows_of(const fs::path& csv) {
-    std::ifstream in(csv);
-    std::vector<std::vector<std::string>> out;
-    std::string line;
-    std::getline(in, line);  // the header
-    while (std::getline(in, line)) out.push_back(split_csv(line));
-    return out;
-}
 
 TrialAnswer felt_answer(int chosen, double magnitude) {
     TrialAnswer a;
@@ -115,7 +108,7 @@ TEST(StudySession, AnAbortedAttemptIsARowAndTheTrialRunsAgainUnderNewLogNames) {
     EXPECT_EQ(j.at("state"), "complete");
     EXPECT_EQ(j.at("device"), "spidar-sim");
     EXPECT_TRUE(j.contains("software_commit"));
-    const auto rows = rows_of(csv);
+    const auto rows = test::trial_rows(csv);
     ASSERT_EQ(rows.size(), 5u);  // 4 trials and 1 aborted attempt
     const std::vector<std::string> index{"0", "1", "1", "2", "3"}, status{"done", "aborted", "done", "done", "done"};
     for (std::size_t k = 0; k < rows.size(); ++k) {
@@ -200,11 +193,11 @@ TEST(StudySession, AnAnswerTheDiskRefusedChangesNothingAndTheSessionResumes) {
     StudySession s(p, plan, setup);
     EXPECT_EQ(s.current(), stopped_at);
     EXPECT_EQ(s.done(), stopped_at);
-    const auto rows = rows_of(fs::path(dir) / "trials.csv");
+    const auto rows = test::trial_rows(fs::path(dir) / "trials.csv");
     ASSERT_EQ(rows.size(), static_cast<std::size_t>(stopped_at)) << "no partial line, no row of the refused answer";
     for (std::size_t k = 0; k < rows.size(); ++k) EXPECT_EQ(rows[k][0], std::to_string(k));
     while (!s.complete()) s.answer(felt_answer(1, 5.0 + s.current()));
-    EXPECT_EQ(rows_of(fs::path(dir) / "trials.csv").size(), plan.trials.size());
+    EXPECT_EQ(test::trial_rows(fs::path(dir) / "trials.csv").size(), plan.trials.size());
 }
 
 }  // namespace
