@@ -9,19 +9,12 @@
 
 #include "app/core/app_core.hpp"
 #include "app/shell/app_keys.hpp"
+#include "tests/support/bunny_press.hpp"
 
 namespace oph::app {
 namespace {
 
-AppParams bunny_press() {
-    AppParams p = AppCore::defaults_for("bunny");
-    p.device = "trajectory";
-    p.trajectory = "press";
-    p.press_depth_m = 0.015;
-    p.press_at = true;
-    p.press_at_xz_m[0] = 0.010;  // on the back, away from the ears
-    return p;
-}
+using test::bunny_press;
 
 TEST(AppKeys, SpacePausesRightStepsOnceBackspaceResets) {
     AppCore core(Runtime::Lockstep);

@@ -18,6 +18,7 @@
 #include "haptics/devices/simulated_hand.hpp"
 #include "haptics/session/threaded_session.hpp"
 #include "haptics/devices/trajectory_device.hpp"
+#include "tests/support/bunny_press.hpp"
 
 namespace {
 
@@ -27,15 +28,7 @@ using app::AppParams;
 using app::Applied;
 using app::Runtime;
 
-AppParams bunny_press() {
-    AppParams p = AppCore::defaults_for("bunny");
-    p.device = "trajectory";
-    p.trajectory = "press";
-    p.press_depth_m = 0.015;
-    p.press_at = true;
-    p.press_at_xz_m[0] = 0.010;  // on the back, away from the ears
-    return p;
-}
+using test::bunny_press;
 
 app::SnapshotView small_view() {
     app::SnapshotView v;

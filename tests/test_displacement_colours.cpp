@@ -9,6 +9,7 @@
 
 #include "app/core/app_core.hpp"
 #include "app/report/plot.hpp"
+#include "tests/support/bunny_press.hpp"
 
 namespace oph::app {
 namespace {
@@ -38,13 +39,7 @@ TEST(DisplacementColours, FollowTheDistanceFromRestOnTheScale) {
 
 TEST(DisplacementColours, TheCoreColoursWhatThePressMovedOnlyWhenAsked) {
     AppCore core(Runtime::Lockstep);
-    AppParams p = AppCore::defaults_for("bunny");
-    p.device = "trajectory";
-    p.trajectory = "press";
-    p.press_depth_m = 0.015;
-    p.press_at = true;
-    p.press_at_xz_m[0] = 0.010;
-    core.load(p);
+    core.load(test::bunny_press());
     core.advance(150);
     render::ShowFlags show;
     render::DrawList plain, coloured;
