@@ -178,6 +178,7 @@ target_include_directories(oph_imgui_gl3 SYSTEM PUBLIC /usr/include/imgui/backen
 
 oph_module(oph_shell app/shell SOURCES ${CMAKE_SOURCE_DIR}/app/shell/panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/frame.cpp
   ${CMAKE_SOURCE_DIR}/app/shell/study_panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/app_keys.cpp
+  ${CMAKE_SOURCE_DIR}/app/shell/recent_scenes.cpp
   DEPS oph_app_core oph_study_mode oph_lessons oph_render PkgConfig::OPH_IMGUI)
 target_include_directories(oph_shell SYSTEM PUBLIC /usr/include/imgui /usr/include/imgui/backends)
 add_library(oph_snapshot STATIC ${CMAKE_SOURCE_DIR}/render/offscreen.cpp ${CMAKE_SOURCE_DIR}/app/shell/snapshot_image.cpp)

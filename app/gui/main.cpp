@@ -27,6 +27,7 @@
 #include "app/shell/frame.hpp"
 #include "app/shell/app_keys.hpp"
 #include "app/shell/panel.hpp"
+#include "app/shell/recent_scenes.hpp"
 #include "app/shell/study_panel.hpp"
 #include "render/gl.hpp"
 
@@ -185,6 +186,10 @@ void keep_libraries_for_leak_reports() {
 // Key presses, from GLFW's callback to the next frame (one thread: the window's, in
 // glfwPollEvents): the study mode's, or the tuning mode's (app/shell/app_keys.hpp).
 bool study_mode = false;
+std::vector<std::string> dropped;  ///< files dropped on the window (GLFW's drop callback)
+void on_drop(GLFWwindow*, int count, const char** paths) {
+    for (int i = 0; i < count; ++i) dropped.emplace_back(paths[i]);
+}
 std::vector<oph::app::StudyKey> study_keys;
 std::vector<oph::app::AppKey> app_keys;
 void on_key(GLFWwindow*, int key, int, int action, int) {
@@ -264,6 +269,7 @@ int run(const Options& opt) {
     glfwSwapInterval(1);
     // the study mode's keys, queued as they come (ImGui's GLFW backend chains to this one)
     glfwSetKeyCallback(window, on_key);
+    glfwSetDropCallback(window, on_drop);
 
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
@@ -279,6 +285,8 @@ int run(const Options& opt) {
         oph::render::OrbitCamera camera = oph::app::default_camera(core);
         oph::app::PanelState panel;
         panel.scenes = oph::shipped_scene_names();
+        oph::app::RecentScenes recent;
+        panel.recent = recent.list();
         try {
             panel.lessons = oph::app::shipped_lessons();
         } catch (const std::exception& e) {
@@ -294,9 +302,19 @@ int run(const Options& opt) {
         for (long frame = 0; !glfwWindowShouldClose(window) && (opt.frames < 0 || frame < opt.frames); ++frame) {
             glfwPollEvents();
             core.poll();
-            if (core.params().scene != shown_scene) {  // a new scene: frame it
+            if (!study) {
+                for (const std::string& path : dropped) oph::app::load_dropped(core, panel, path);
+            } else if (!dropped.empty()) {
+                std::fprintf(stderr, "op-haptics: a study runs: dropped files are not loaded\n");
+            }
+            dropped.clear();
+            if (core.params().scene != shown_scene) {  // a new scene: frame it, and remember it
                 shown_scene = core.params().scene;
                 camera = oph::app::default_camera(core);
+                if (!study) {
+                    if (const std::string e = recent.add(shown_scene); !e.empty()) panel.last_error = e;
+                    panel.recent = recent.list();
+                }
             }
             ImGui_ImplOpenGL3_NewFrame();
             ImGui_ImplGlfw_NewFrame();

@@ -70,6 +70,16 @@ void scene_section(AppCore& core, PanelState& st) {
                     q.scene = st.scenes[i];
                     change(core, st, q);
                 }
+            if (!st.recent.empty()) {
+                ImGui::Separator();
+                ImGui::TextDisabled("recent");
+                for (const std::string& r : st.recent)
+                    if (ImGui::Selectable(("  " + r).c_str(), r == p.scene)) {
+                        AppParams q = p;
+                        q.scene = r;
+                        change(core, st, q);
+                    }
+            }
             ImGui::EndCombo();
         }
         if (ImGui::Button("reset")) {
@@ -368,6 +378,18 @@ void view_legend(const AppCore& core, const PanelState& st) {
 }
 
 }  // namespace
+
+bool load_dropped(AppCore& core, PanelState& st, const std::string& path) {
+    const std::string ext = path.size() >= 5 ? path.substr(path.size() - 5) : "";
+    if (ext != ".toml") {
+        st.last_error = "dropped '" + path + "': not a scene file (.toml); a mesh needs a scene that names it (docs/scenes.md)";
+        return false;
+    }
+    AppParams q = core.params();
+    q.scene = path;
+    change(core, st, q);
+    return core.params().scene == path;
+}
 
 void draw_panel(AppCore& core, PanelState& st) {
     const ImGuiViewport* vp = ImGui::GetMainViewport();

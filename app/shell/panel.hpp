@@ -15,6 +15,7 @@ namespace oph::app {
 struct PanelState {
     render::ShowFlags show;
     std::vector<std::string> scenes;  ///< the scene picker's entries (shipped scenes)
+    std::vector<std::string> recent;  ///< the scenes last loaded, newest first (RecentScenes)
     std::string last_error;           ///< the last rejected change, shown in red
     double frame_ms = 0.0;            ///< the window's frame time (0: not shown)
     double render_ms = 0.0;           ///< of which drawing the scene
@@ -25,5 +26,9 @@ struct PanelState {
 
 /// Builds the panel window (ImGui::NewFrame must have been called). Changes go to `core`.
 void draw_panel(AppCore& core, PanelState& state);
+
+/// A file dropped on the window: a scene (.toml) loads through the change path (a refusal
+/// is shown in the panel); anything else is named and refused. True when it loaded.
+bool load_dropped(AppCore& core, PanelState& state, const std::string& path);
 
 }  // namespace oph::app
