@@ -239,14 +239,7 @@ Applied AppCore::apply(const AppParams& p) {
         return Applied::Rebuilt;
     }
     if (p.scene != params_.scene) {
-        AppParams d = defaults_for(p.scene);
-        d.device = p.device;
-        d.trajectory = p.trajectory;
-        d.press_depth_m = p.press_depth_m;
-        d.press_at = p.press_at;
-        d.press_at_xz_m[0] = p.press_at_xz_m[0];
-        d.press_at_xz_m[1] = p.press_at_xz_m[1];
-        load(d);
+        load(with_device_of(defaults_for(p.scene), p));
         return Applied::Rebuilt;
     }
     if (p.particles != params_.particles) {
@@ -485,6 +478,18 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
     }
     fill_haptic_marks(out, m, HapticMarks{tick_.proxy_m, params_.coupling.proxy_radius_m, tick_.device_m, tick_.force_N,
                                           tick_.contact});
+}
+
+AppParams with_device_of(AppParams to, const AppParams& from) {
+    to.device = from.device;
+    to.trajectory = from.trajectory;
+    to.press_depth_m = from.press_depth_m;
+    to.press_at = from.press_at;
+    to.press_at_xz_m[0] = from.press_at_xz_m[0];
+    to.press_at_xz_m[1] = from.press_at_xz_m[1];
+    to.spidar_frame = from.spidar_frame;
+    to.spidar_port = from.spidar_port;
+    return to;
 }
 
 void color_by_displacement(render::DrawList& out, const Model& model, const std::vector<Vec3>& positions_m,

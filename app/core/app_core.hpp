@@ -57,6 +57,10 @@ struct AppParams {
     std::string spidar_port;           ///< real SPIDAR-G6 serial port ("" = probe)
 };
 
+/// `to` with `from`'s device and press options (device, trajectory, press depth and point,
+/// SPIDAR-G6 frame and port): what stays the user's when a new scene's defaults come in.
+AppParams with_device_of(AppParams to, const AppParams& from);
+
 /// The surface point the built-in press starts over (see AppParams::press_at).
 Vec3 press_point(const Model& model, const AppParams& params);
 

@@ -76,15 +76,7 @@ std::vector<Lesson> shipped_lessons() {
 }
 
 AppParams params_for_step(const LessonStep& step, const AppParams& current) {
-    AppParams p = AppCore::defaults_for(step.scene);
-    p.device = current.device;
-    p.trajectory = current.trajectory;
-    p.press_depth_m = current.press_depth_m;
-    p.press_at = current.press_at;
-    p.press_at_xz_m[0] = current.press_at_xz_m[0];
-    p.press_at_xz_m[1] = current.press_at_xz_m[1];
-    p.spidar_frame = current.spidar_frame;
-    p.spidar_port = current.spidar_port;
+    AppParams p = with_device_of(AppCore::defaults_for(step.scene), current);
     if (step.coupling) p.coupling.kind = haptics::coupling_kind_of(*step.coupling);
     if (step.k_f_N_per_m) p.coupling.k_f_N_per_m = *step.k_f_N_per_m;
     if (step.k_c) p.coupling.k_c = *step.k_c;

@@ -47,11 +47,7 @@ int saved_rows(const fs::path& csv) {
 
 StudyUi::StudyUi(AppCore& core, const StudyStart& start, const AppParams& base)
     : core_(core), base_(base), protocol_(trials::load_protocol(start.protocol_path)), fields_(start) {
-    const std::string device = base_.device, frame = base_.spidar_frame, port = base_.spidar_port;
-    base_ = AppCore::defaults_for(protocol_.scene);
-    base_.device = device;
-    base_.spidar_frame = frame;
-    base_.spidar_port = port;
+    base_ = with_device_of(AppCore::defaults_for(protocol_.scene), base);
     core_.load(base_);
     copy_into(participant_, sizeof participant_, start.participant);
     copy_into(experimenter_, sizeof experimenter_, start.experimenter);
