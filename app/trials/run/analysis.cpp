@@ -16,6 +16,7 @@
 #include "app/trials/run/session_files.hpp"
 #include "app/trials/run/session_runner.hpp"
 #include "app/trials/seeded_rng.hpp"
+#include "haptics/rt/stats.hpp"
 
 namespace oph::trials {
 
@@ -147,13 +148,6 @@ void least_squares(const std::vector<double>& x, const std::vector<double>& y, d
     r2 = sxx > 0.0 && syy > 0.0 ? sxy * sxy / (sxx * syy) : 1.0;
 }
 
-double percentile(std::vector<double> v, double q) {
-    std::sort(v.begin(), v.end());
-    const double at = q * static_cast<double>(v.size() - 1);
-    const std::size_t i = static_cast<std::size_t>(at);
-    return i + 1 < v.size() ? v[i] + (at - static_cast<double>(i)) * (v[i + 1] - v[i]) : v.back();
-}
-
 /// Reversals of a staircase's level sequence: where the direction of change flips.
 std::vector<double> reversals_of(const std::vector<double>& levels) {
     std::vector<double> out;
@@ -226,8 +220,8 @@ MagnitudeResult fit_power_law(const std::vector<double>& stimulus, const std::ve
         if (std::isfinite(slope)) slopes.push_back(slope);  // a resample of one stimulus has none
     }
     if (!slopes.empty()) {
-        m.exponent_lo = percentile(slopes, 0.025);
-        m.exponent_hi = percentile(slopes, 0.975);
+        m.exponent_lo = haptics::percentile(slopes, 0.025);
+        m.exponent_hi = haptics::percentile(slopes, 0.975);
     }
     return m;
 }

@@ -69,6 +69,12 @@ const Block& block_named(const Protocol& p, const std::string& name) {
     throw std::runtime_error(p.path + ": no block named '" + name + "'");
 }
 
+/// A simulated observer's parameters, or null for a person.
+Json observer_json(const SessionSetup& s) {
+    if (!s.observer) return Json();
+    return {{"weber", s.observer->weber}, {"exponent", s.observer->exponent}, {"seed", s.observer->seed}};
+}
+
 Json plan_json(const Protocol& protocol, const SessionPlan& plan, const SessionSetup& s, const std::string& state) {
     Json j;
     j["study"] = plan.study;
@@ -85,9 +91,7 @@ Json plan_json(const Protocol& protocol, const SessionPlan& plan, const SessionS
     j["coupling"] = protocol.coupling;
     j["device"] = s.device;
     j["device_detail"] = s.device_detail;
-    j["observer"] = s.observer ? Json({{"weber", s.observer->weber}, {"exponent", s.observer->exponent},
-                                       {"seed", s.observer->seed}})
-                               : Json();
+    j["observer"] = observer_json(s);
     j["haptic_rate_hz"] = s.haptic_rate_hz;
     j["log_rate_hz"] = s.log_rate_hz;
     j["block_order"] = plan.block_order;
@@ -129,10 +133,7 @@ Json check_saved_session(const std::string& path, const Protocol& protocol, cons
     expect("planned_trials", plan.trials.size());
     // one session, one kind of participant: a pilot's observer and a person never share one
     expect("device", Json(setup.device));
-    expect("observer", setup.observer ? Json({{"weber", setup.observer->weber},
-                                              {"exponent", setup.observer->exponent},
-                                              {"seed", setup.observer->seed}})
-                                      : Json());
+    expect("observer", observer_json(setup));
     return j;
 }
 
