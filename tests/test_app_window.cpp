@@ -70,7 +70,10 @@ TEST(AppWindow, BadOptionsAndScenesAreNamed) {
 class Xvfb {
 public:
     explicit Xvfb(const std::string& binary) {
-        for (int n = 91; n < 120 && display_.empty(); ++n) {
+        // from a number of this process's own, so two window tests run side by side (ctest -j)
+        // do not both take the first free display before either server has made its socket
+        const int first = 91 + static_cast<int>(::getpid() % 60) * 3;
+        for (int n = first; n < first + 30 && display_.empty(); ++n) {
             if (fs::exists(with_number("/tmp/.X11-unix/X", n)) || fs::exists(with_number("/tmp/.X", n, "-lock")))
                 continue;
             const pid_t pid = ::fork();
