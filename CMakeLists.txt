@@ -158,6 +158,7 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/app/trials/run/study_session.cpp
 # (op-haptics), libOSMesa for snapshots (op-haptics-cli, oph_tests). Never both in one
 # process: they export the same gl* symbols.
 oph_module(oph_render render SOURCES ${CMAKE_SOURCE_DIR}/render/camera.cpp ${CMAKE_SOURCE_DIR}/render/renderer.cpp
+  ${CMAKE_SOURCE_DIR}/render/shader.cpp ${CMAKE_SOURCE_DIR}/render/ground.cpp
   DEPS Eigen3::Eigen)
 # app/core: scene load, the parameter-change path, stepping, the draw list (no GL, no ImGui)
 oph_module(oph_app_core app/core DEPS oph_haptics oph_report oph_study oph_render)
@@ -178,7 +179,8 @@ target_include_directories(oph_imgui_gl3 SYSTEM PUBLIC /usr/include/imgui/backen
 
 oph_module(oph_shell app/shell SOURCES ${CMAKE_SOURCE_DIR}/app/shell/panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/frame.cpp
   ${CMAKE_SOURCE_DIR}/app/shell/study_panel.cpp ${CMAKE_SOURCE_DIR}/app/shell/app_keys.cpp
-  ${CMAKE_SOURCE_DIR}/app/shell/recent_scenes.cpp
+  ${CMAKE_SOURCE_DIR}/app/shell/recent_scenes.cpp ${CMAKE_SOURCE_DIR}/app/shell/axis_plot.cpp
+  ${CMAKE_SOURCE_DIR}/app/shell/plot_strip.cpp ${CMAKE_SOURCE_DIR}/app/shell/dropped_mesh.cpp
   DEPS oph_app_core oph_study_mode oph_lessons oph_render PkgConfig::OPH_IMGUI)
 target_include_directories(oph_shell SYSTEM PUBLIC /usr/include/imgui /usr/include/imgui/backends)
 add_library(oph_snapshot STATIC ${CMAKE_SOURCE_DIR}/render/offscreen.cpp ${CMAKE_SOURCE_DIR}/app/shell/snapshot_image.cpp)

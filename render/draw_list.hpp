@@ -41,7 +41,16 @@ struct ShowFlags {
     /// DrawList::surface_colors), from 0 to displacement_scale_m and the darkest beyond.
     bool displacement = false;
     float displacement_scale_m = 0.005f;
+    /// The contact normal: an arrow from the contact point along the surface's push.
+    bool normal = true;
+    /// Each group's goal positions g_i = R_G (x̄_i - c̄) + c (shape matching, method.md
+    /// section 1), with a line from each member particle to its goal.
+    bool goals = false;
+    /// A ground plane under the object in its soft shadow from a light above
+    /// (render/ground.hpp), and a drop line from the proxy to the ground: depth cues.
+    bool ground = true;
 };
+
 
 struct DrawList {
     // the blended surface: xyz per vertex, unit normals per vertex, three indices per triangle
@@ -55,6 +64,18 @@ struct DrawList {
     std::vector<Ellipsoid> particles;
     std::vector<Segment> group_links;
     std::vector<Segment> strings;  ///< SPIDAR strings, motor eyelet -> grip attachment
+    std::vector<Segment> goal_links;  ///< member particle -> its goal (ShowFlags::goals)
+    std::vector<F3> goals;            ///< the goal positions themselves
+    bool has_contact_normal = false;  ///< in contact: contact_point_m and contact_normal are set
+    F3 contact_point_m{};
+    F3 contact_normal{};              ///< unit
+    float normal_length_m = 0.01f;    ///< the normal arrow's length
+    bool has_ground = false;
+    float ground_y_m = 0.0f;          ///< the plane y = ground_y_m
+    F3 ground_center_m{};             ///< the square's centre (on the plane)
+    float ground_half_m = 0.1f;       ///< its half side
+    float ground_grid_m = 0.01f;      ///< grid line spacing (m)
+
     bool has_proxy = false;
     F3 proxy_m{};
     float proxy_radius_m = 0.0f;

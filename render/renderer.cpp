@@ -9,6 +9,8 @@
 #include <Eigen/Geometry>
 
 #include "render/gl.hpp"
+#include "render/ground.hpp"
+#include "render/shader.hpp"
 
 namespace oph::render {
 
@@ -96,41 +98,6 @@ out vec4 o_color;
 void main() { o_color = u_color; }
 )";
 
-unsigned compile(GLenum type, const char* source, const char* name) {
-    const GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &source, nullptr);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048] = {};
-        glGetShaderInfoLog(s, sizeof log, nullptr, log);
-        glDeleteShader(s);
-        throw std::runtime_error(std::string("renderer: shader '") + name + "' does not compile: " + log);
-    }
-    return s;
-}
-
-unsigned link(const char* vertex, const char* fragment, const char* name) {
-    const GLuint vs = compile(GL_VERTEX_SHADER, vertex, name);
-    const GLuint fs = compile(GL_FRAGMENT_SHADER, fragment, name);
-    const GLuint p = glCreateProgram();
-    glAttachShader(p, vs);
-    glAttachShader(p, fs);
-    glLinkProgram(p);
-    glDeleteShader(vs);
-    glDeleteShader(fs);
-    GLint ok = 0;
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) {
-        char log[2048] = {};
-        glGetProgramInfoLog(p, sizeof log, nullptr, log);
-        glDeleteProgram(p);
-        throw std::runtime_error(std::string("renderer: program '") + name + "' does not link: " + log);
-    }
-    return p;
-}
-
 // interleaved position + normal
 struct MeshData {
     std::vector<float> vertices;
@@ -192,9 +159,9 @@ void set_color(int location, const float rgba[4]) { glUniform4f(location, rgba[0
 }  // namespace
 
 Renderer::Renderer() {
-    lit_program_ = link(kLitVertex, kLitFragment.c_str(), "lit");
-    colored_program_ = link(kColoredVertex, kColoredFragment.c_str(), "colored");
-    line_program_ = link(kLineVertex, kLineFragment, "line");
+    lit_program_ = link_program(kLitVertex, kLitFragment.c_str(), "lit");
+    colored_program_ = link_program(kColoredVertex, kColoredFragment.c_str(), "colored");
+    line_program_ = link_program(kLineVertex, kLineFragment, "line");
     lit_view_projection_ = glGetUniformLocation(lit_program_, "u_view_projection");
     lit_model_ = glGetUniformLocation(lit_program_, "u_model");
     lit_normal_ = glGetUniformLocation(lit_program_, "u_normal_matrix");
@@ -229,6 +196,7 @@ Renderer::Renderer() {
     };
     sphere_ = upload(make_sphere(16, 24));
     arrow_ = upload(make_arrow(20));
+    ground_ = std::make_unique<GroundPass>();
 
     glGenVertexArrays(1, &surface_vao_);
     glBindVertexArray(surface_vao_);
@@ -350,6 +318,41 @@ void Renderer::draw_spring(const DrawList& list, float coil_radius_m, const floa
     glEnable(GL_DEPTH_TEST);
 }
 
+void Renderer::draw_arrow(const F3& from, const Eigen::Vector3f& vector, float shaft, const float rgba[4]) {
+    const float length = vector.norm();
+    if (!(length > 0.0f)) return;
+    const Eigen::Vector3f z = vector / length;
+    const Eigen::Vector3f helper = std::abs(z.y()) < 0.9f ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitX();
+    const Eigen::Vector3f x = helper.cross(z).normalized(), y = z.cross(x);
+    Eigen::Matrix3f r;
+    r << x, y, z;
+    Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+    m.topLeftCorner<3, 3>() = r * Eigen::Vector3f(shaft, shaft, length).asDiagonal();
+    m.block<3, 1>(0, 3) = Eigen::Vector3f(from[0], from[1], from[2]);
+    const Eigen::Matrix3f nm = r * Eigen::Vector3f(1.0f / shaft, 1.0f / shaft, 1.0f / length).asDiagonal();
+    draw_lit(arrow_, m, nm, rgba);
+}
+
+void Renderer::draw_teaching_marks(const DrawList& list) {
+    static constexpr float kGoal[4] = {0.80f, 0.10f, 0.65f, 1.0f};
+    static constexpr float kNormal[4] = {0.10f, 0.62f, 0.25f, 1.0f};
+    static constexpr float kDrop[4] = {0.35f, 0.35f, 0.38f, 1.0f};
+    const ShowFlags& show = list.show;
+    if (show.goals) {
+        draw_segments(list.goal_links, kGoal);
+        for (const F3& g : list.goals) draw_sphere(g, 0.3f * list.marker_m, kGoal);
+    }
+    if (show.normal && list.has_contact_normal) {
+        const Eigen::Vector3f n(list.contact_normal[0], list.contact_normal[1], list.contact_normal[2]);
+        draw_arrow(list.contact_point_m, n * list.normal_length_m, 0.18f * list.marker_m, kNormal);
+    }
+    if (show.ground && list.has_ground && list.has_proxy && list.proxy_m[1] > list.ground_y_m) {
+        const F3 foot{list.proxy_m[0], list.ground_y_m, list.proxy_m[2]};
+        draw_segments({{list.proxy_m, foot}}, kDrop);
+        draw_sphere(foot, 0.35f * list.marker_m, kDrop);
+    }
+}
+
 void Renderer::draw_segments(const std::vector<Segment>& segments, const float rgba[4]) {
     if (segments.empty()) return;
     glUseProgram(line_program_);
@@ -364,6 +367,14 @@ void Renderer::draw_segments(const std::vector<Segment>& segments, const float r
     glUseProgram(lit_program_);
 }
 
+void Renderer::clear(int width_px, int height_px) {
+    glDisable(GL_SCISSOR_TEST);
+    glViewport(0, 0, width_px, height_px);
+    glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.0f);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+}
+
 void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px, int y_px, int width_px,
                     int height_px) {
     OrbitCamera camera = camera_in;
@@ -371,10 +382,13 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
     const Eigen::Matrix4f vp = camera.projection() * camera.view();
     const Eigen::Vector3f eye = camera.eye();
 
-    glDisable(GL_SCISSOR_TEST);
+    // the viewport only: two views share a framebuffer in the compare view
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(x_px, y_px, width_px, height_px);
     glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.0f);
     glClearDepth(1.0);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glDisable(GL_SCISSOR_TEST);
     glViewport(x_px, y_px, width_px, height_px);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
@@ -392,7 +406,11 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
     glUniform3f(lit_eye_, eye.x(), eye.y(), eye.z());
 
     const ShowFlags& show = list.show;
-    const bool see_inside = show.particles || show.groups;
+    const bool see_inside = show.particles || show.groups || show.goals;
+    if (show.ground) {
+        ground_->draw(list, vp.data());
+        glUseProgram(lit_program_);
+    }
     static constexpr float kSurface[4] = {0.86f, 0.62f, 0.45f, 1.0f};
     static constexpr float kSurfaceSeeThrough[4] = {0.86f, 0.62f, 0.45f, 0.32f};
     static constexpr float kParticle[4] = {0.30f, 0.50f, 0.90f, 1.0f};
@@ -425,21 +443,10 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
     if (show.device && list.has_device) draw_sphere(list.device_m, 0.7f * list.marker_m, kDevice);
     if (show.force && list.has_proxy) {
         const Eigen::Vector3f f(list.force_N[0], list.force_N[1], list.force_N[2]);
-        const float length = f.norm() * list.force_scale_m_per_N;
-        if (length > 0.5f * list.marker_m) {
-            const Eigen::Vector3f z = f.normalized();
-            const Eigen::Vector3f helper = std::abs(z.y()) < 0.9f ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitX();
-            const Eigen::Vector3f x = helper.cross(z).normalized(), y = z.cross(x);
-            const float shaft = 0.25f * list.marker_m;
-            Eigen::Matrix3f r;
-            r << x, y, z;
-            Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
-            m.topLeftCorner<3, 3>() = r * Eigen::Vector3f(shaft, shaft, length).asDiagonal();
-            m.block<3, 1>(0, 3) = Eigen::Vector3f(list.proxy_m[0], list.proxy_m[1], list.proxy_m[2]);
-            const Eigen::Matrix3f nm = r * Eigen::Vector3f(1.0f / shaft, 1.0f / shaft, 1.0f / length).asDiagonal();
-            draw_lit(arrow_, m, nm, kForce);
-        }
+        if (f.norm() * list.force_scale_m_per_N > 0.5f * list.marker_m)
+            draw_arrow(list.proxy_m, f * list.force_scale_m_per_N, 0.25f * list.marker_m, kForce);
     }
+    draw_teaching_marks(list);
 
     // The proxy's true radius (1 mm on the bunny) is about a pixel: a translucent shell of at
     // least kProxyShellMarkers * marker_m and kProxyShellPx pixels (in the camera plane through

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "app/core/app_core.hpp"
+#include "app/shell/dropped_mesh.hpp"
 #include "app/shell/panel.hpp"
 #include "app/shell/recent_scenes.hpp"
 #include "engine/scenes.hpp"
@@ -44,19 +45,44 @@ TEST(RecentScenes, NewestFirstEachOnceAtMostEightKeptAcrossRuns) {
 }
 
 TEST(DroppedFiles, ASceneFileLoadsAndAnythingElseIsNamedAndRefused) {
+    test::TempDir d("dropped_scene");
     AppCore core(Runtime::Lockstep);
     core.load(AppCore::defaults_for("bunny"));
     PanelState st;
+    st.dropped_dir = d.path.string();
     const std::string box = find_asset_toml("paper-box", "scenes", "scene");
     EXPECT_TRUE(load_dropped(core, st, box));
     EXPECT_EQ(core.params().scene, box);
     EXPECT_TRUE(st.last_error.empty()) << st.last_error;
-    EXPECT_FALSE(load_dropped(core, st, "/tmp/bunny.obj"));
-    EXPECT_NE(st.last_error.find("bunny.obj"), std::string::npos) << st.last_error;
+    EXPECT_FALSE(load_dropped(core, st, "/tmp/notes.txt"));
+    EXPECT_NE(st.last_error.find("notes.txt"), std::string::npos) << st.last_error;
     EXPECT_EQ(core.params().scene, box) << "nothing changed";
     EXPECT_FALSE(load_dropped(core, st, "/no/such/scene.toml"));
     EXPECT_NE(st.last_error.find("/no/such/scene.toml"), std::string::npos) << st.last_error;
     EXPECT_EQ(core.params().scene, box);
+}
+
+// A mesh dropped on the window loads as a scene of its own (the bunny's settings on it); a
+// mesh that is not there is named and nothing changes.
+TEST(DroppedFiles, AMeshLoadsAsASceneOfItsOwnAndAMissingOneIsNamed) {
+    test::TempDir d("dropped_mesh");
+    AppCore core(Runtime::Lockstep);
+    core.load(AppCore::defaults_for("paper-box"));
+    PanelState st;
+    st.dropped_dir = (d.path / "scenes").string();
+    const std::string mesh = std::string(OPH_ASSET_DIR) + "/meshes/bunny-458.obj";
+    ASSERT_TRUE(load_dropped(core, st, mesh)) << st.last_error;
+    EXPECT_EQ(core.params().scene, (d.path / "scenes" / "bunny-458.toml").string());
+    EXPECT_EQ(core.object().model.num_vertices(), 458);
+    EXPECT_EQ(core.object().model.num_particles(), 80);
+    EXPECT_NEAR(core.rest_bounds_m().size().y(), 0.08, 1e-9) << "fitted to 8 cm";
+    EXPECT_TRUE(is_mesh_file("a/B.PLY"));
+    EXPECT_FALSE(is_mesh_file("a/b.toml"));
+
+    const std::string before = core.params().scene;
+    EXPECT_FALSE(load_dropped(core, st, (d.path / "gone.stl").string()));
+    EXPECT_NE(st.last_error.find("gone.stl"), std::string::npos) << st.last_error;
+    EXPECT_EQ(core.params().scene, before) << "nothing changed";
 }
 
 }  // namespace

@@ -30,10 +30,11 @@ const char* kSnapshotAbout =
     "--compare: a pixel differs when a channel differs by more than --tolerance; the\n"
     "command fails when more than --max-differing-share of the pixels differ, and writes\n"
     "the diff image (differing pixels red) to --diff (default OUT-diff.png when it fails).\n"
+    "--compare-view A,B: the app's compare view, both sessions driven by the same device.\n"
     "Exit status: 0 written (and matching), 3 differs beyond the tolerance, 1 error, 2 usage.";
 
 const std::vector<std::string> kShowItems = {"surface", "particles", "groups", "proxy", "device", "force", "strings",
-                                             "displacement", "spring"};
+                                             "displacement", "spring", "normal", "goals", "ground"};
 
 struct SnapshotOptions {
     std::string out;
@@ -50,6 +51,7 @@ struct SnapshotOptions {
     std::optional<double> k_c, k_f, stiffness;
     std::optional<long long> iterations, substeps;
     std::optional<std::string> compare, diff;
+    std::optional<std::string> compare_view;  ///< two sides (app/core/compare_view.hpp)
     std::optional<long long> tolerance;
     std::optional<double> max_differing_share;
 };
@@ -94,6 +96,9 @@ void set_flags(render::ShowFlags& f, const std::vector<std::string>& items, bool
                   : item == "groups"    ? &f.groups
                   : item == "displacement" ? &f.displacement
                   : item == "spring"    ? &f.spring
+                  : item == "normal"    ? &f.normal
+                  : item == "goals"     ? &f.goals
+                  : item == "ground"    ? &f.ground
                   : item == "proxy"     ? &f.proxy
                   : item == "device"    ? &f.device
                   : item == "force"     ? &f.force
@@ -141,8 +146,9 @@ void add_options(CLI::App& s, SnapshotOptions& o) {
     s.add_option("--show", o.show,
                  "comma list of surface,particles,groups,proxy,device,force,strings,\n"
                  "displacement (the surface coloured 0-5 mm from rest), spring (the coupling\n"
-                 "spring, green slack to red at 5 mm)\n"
-                 "(shown by default: surface,proxy,device,force,strings)")
+                 "spring, green slack to red at 5 mm), normal (the contact normal), goals\n"
+                 "(each group's goal positions), ground (the plane and its soft shadows)\n"
+                 "(shown by default: surface,proxy,device,force,strings,normal,ground)")
         ->type_name("LIST")
         ->delimiter(',')
         ->check(one_of(kShowItems));
@@ -157,6 +163,11 @@ void add_options(CLI::App& s, SnapshotOptions& o) {
     s.add_option("--stiffness", o.stiffness, "model stiffness k")->type_name("K")->check(number_in(0.0, 1.0));
     s.add_option("--iterations", o.iterations, "n_s, constraint projections per step")->type_name("N")->check(integer_in(1, 10000));
     s.add_option("--substeps", o.substeps, "substeps per step")->type_name("N")->check(integer_in(1, 10000));
+    s.add_option("--compare-view", o.compare_view,
+                 "the app's compare view: two sessions of the same input side by side with\n"
+                 "their shared plots, for example force,constraint or stiffness=0.5,stiffness=0.3\n"
+                 "(sides split by ',', items by '+'; docs/app.md)")
+        ->type_name("A,B");
     CLI::Option* compare = s.add_option("--compare", o.compare, "compare with this golden image")->type_name("GOLDEN.png");
     s.add_option("--tolerance", o.tolerance, "per-channel difference allowed (of 255, default 8)")
         ->type_name("T")
@@ -219,11 +230,20 @@ int run_snapshot(const SnapshotOptions& o) {
     app::AppCore core(app::Runtime::Lockstep);
     core.set_measure_timing(false);  // the panel shows no timing: the image is deterministic
     core.load(p);
+    std::unique_ptr<app::CompareView> both;
+    if (o.compare_view) {
+        try {
+            both = std::make_unique<app::CompareView>(core, *o.compare_view);
+        } catch (const std::invalid_argument& e) {
+            throw UsageError(e.what());
+        }
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    core.advance(steps);
+    if (both) both->advance(steps);
+    else core.advance(steps);
     if (view.panel) core.measure_accuracy();  // the panel shows residual and force error
     const auto t1 = std::chrono::steady_clock::now();
-    const report::Image img = app::render_snapshot(core, view);
+    const report::Image img = app::render_snapshot(core, view, std::move(both));
     const auto t2 = std::chrono::steady_clock::now();
     report::write_png(img, out);
     std::printf("snapshot: %s (%dx%d), scene '%s', %d steps (%.0f ms), rendered in %.0f ms, max surface displacement %.3f mm\n",

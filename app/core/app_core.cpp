@@ -1,5 +1,7 @@
 #include "app/core/app_core.hpp"
 
+#include "app/core/scene_marks.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -32,7 +34,21 @@ bool same(const SolverSettings& a, const SolverSettings& b) {
 
 render::F3 f3(const Vec3& v) { return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())}; }
 
-constexpr double kHomeClearance_m = 0.01;  // the grip starts this far above the object's top
+constexpr double kHomeClearance_m = 0.01;
+
+// The solver and coupling settings a session can run: ModelError naming the field otherwise.
+void validate_settings(const AppParams& p) {
+    if (const std::string e = solver_problem(p.solver); !e.empty()) throw ModelError(e);
+    if (const std::string e = haptics::proxy_settings_problem(haptics::proxy_settings_of(p.coupling, 1000.0)); !e.empty())
+        throw ModelError("proxy: " + e);
+    if (!(p.coupling.k_f_N_per_m > 0.0)) throw ModelError("coupling.k_f_N_per_m must be > 0");
+    if (!(p.coupling.k_c >= 0.0 && p.coupling.k_c <= 1.0)) throw ModelError("coupling.k_c must be in [0, 1]");
+    if (!(p.coupling.b_f_Ns_per_m >= 0.0)) throw ModelError("coupling.b_f_Ns_per_m must be >= 0");
+    const double ratio = p.solver.dt_s * 1000.0;  // ticks per step at the 1 kHz haptic rate
+    if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1.0)
+        throw ModelError("solver.dt_s = " + std::to_string(p.solver.dt_s) +
+                         ": the physics rate must divide the 1000 Hz haptic rate");
+}  // the grip starts this far above the object's top
 
 }  // namespace
 
@@ -187,6 +203,7 @@ AppCore::RecordingSummary AppCore::end_recording(const AppParams* next) {
 }
 
 void AppCore::load(const AppParams& p) {
+    validate_settings(p);
     haptics::HapticScene scene = haptics::find_haptic_scene(p.scene);
     if (scene.objects.empty()) throw SceneError(scene.source_path + ": the scene has no object to touch");
     if (p.particles != 0) {
@@ -253,19 +270,7 @@ Applied AppCore::apply(const AppParams& p) {
                          p.press_depth_m != params_.press_depth_m || p.press_at != params_.press_at ||
                          p.press_at_xz_m[0] != params_.press_at_xz_m[0] || p.press_at_xz_m[1] != params_.press_at_xz_m[1] || p.solver.dt_s != params_.solver.dt_s;
     if (!coupling_changed && !solver_changed && !rebuild) return Applied::Nothing;
-    // validate everything before changing anything
-    if (const std::string e = solver_problem(p.solver); !e.empty()) throw ModelError(e);
-    {
-        if (const std::string e = haptics::proxy_settings_problem(haptics::proxy_settings_of(p.coupling, 1000.0)); !e.empty())
-            throw ModelError("proxy: " + e);
-        if (!(p.coupling.k_f_N_per_m > 0.0)) throw ModelError("coupling.k_f_N_per_m must be > 0");
-        if (!(p.coupling.k_c >= 0.0 && p.coupling.k_c <= 1.0)) throw ModelError("coupling.k_c must be in [0, 1]");
-        if (!(p.coupling.b_f_Ns_per_m >= 0.0)) throw ModelError("coupling.b_f_Ns_per_m must be >= 0");
-        const double ratio = p.solver.dt_s * 1000.0;  // ticks per step at the 1 kHz haptic rate
-        if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1.0)
-            throw ModelError("solver.dt_s = " + std::to_string(p.solver.dt_s) +
-                             ": the physics rate must divide the 1000 Hz haptic rate");
-    }
+    validate_settings(p);  // everything before changing anything
     if (rebuild) {
         threaded_.reset();
         lockstep_.reset();
@@ -322,22 +327,24 @@ void AppCore::take_tick(const haptics::TickRecord& r) {
     tick_.force_N = r.force_N;
     tick_.device_orientation = r.device_orientation;
     tick_.contact = r.contact;
+    tick_.contact_point_m = r.contact_point_m;
+    tick_.contact_normal = r.contact_normal;
 }
 
 void AppCore::record_tick() {
-    plots_.force_y_N.push(static_cast<float>(tick_.force_N.y()));
-    plots_.force_N.push(static_cast<float>(tick_.force_N.norm()));
-    plots_.device_y_mm.push(static_cast<float>(1e3 * tick_.device_m.y()));
-    plots_.proxy_y_mm.push(static_cast<float>(1e3 * tick_.proxy_m.y()));
-    plots_.particle_y_mm.push(static_cast<float>(1e3 * tick_.particle_m.y()));
+    plots_.force_y_N.push(tick_.time_s, static_cast<float>(tick_.force_N.y()));
+    plots_.force_N.push(tick_.time_s, static_cast<float>(tick_.force_N.norm()));
+    plots_.device_y_mm.push(tick_.time_s, static_cast<float>(1e3 * tick_.device_m.y()));
+    plots_.proxy_y_mm.push(tick_.time_s, static_cast<float>(1e3 * tick_.proxy_m.y()));
+    plots_.particle_y_mm.push(tick_.time_s, static_cast<float>(1e3 * tick_.particle_m.y()));
 }
 
 void AppCore::record_step(double deform_us, double blend_us, double haptic_us) {
     if (!measure_timing_) deform_us = blend_us = haptic_us = 0.0;
-    plots_.haptic_us.push(static_cast<float>(haptic_us));
-    plots_.deform_us.push(static_cast<float>(deform_us));
-    plots_.blend_us.push(static_cast<float>(blend_us));
-    plots_.total_us.push(static_cast<float>(haptic_us + deform_us + blend_us));
+    plots_.haptic_us.push(tick_.time_s, static_cast<float>(haptic_us));
+    plots_.deform_us.push(tick_.time_s, static_cast<float>(deform_us));
+    plots_.blend_us.push(tick_.time_s, static_cast<float>(blend_us));
+    plots_.total_us.push(tick_.time_s, static_cast<float>(haptic_us + deform_us + blend_us));
     // a running mean over about 30 steps, shown next to the n_s and substeps controls
     step_time_us_ = step_time_us_ == 0.0 ? deform_us + blend_us : 0.97 * step_time_us_ + 0.03 * (deform_us + blend_us);
 }
@@ -372,6 +379,7 @@ void AppCore::take_view_from_world() {
     if (lockstep_) probe_contact_ = lockstep_->last_contact();
     particles_m_ = o.state.position_m;
     orientations_ = o.state.orientation;
+    group_rotations_ = o.state.group_rotation;
     surface_m_ = o.surface.positions_m;
     normals_ = o.surface.normals;
 }
@@ -387,6 +395,7 @@ void AppCore::poll() {
         probe_contact_ = v.contact;
         particles_m_ = v.state.position_m;
         orientations_ = v.state.orientation;
+        group_rotations_ = v.state.group_rotation;
         surface_m_ = v.surface_m;
         normals_ = v.normals;
         steps_ = threaded_->physics_steps();
@@ -403,8 +412,8 @@ void AppCore::poll() {
             rate_.p99_jitter_us = 1e6 * (st.period_p99_s - st.nominal_period_s);
             rate_.tick_compute_us = 1e6 * st.compute_mean_s;
             rate_.overruns = static_cast<unsigned long>(st.overruns);
-            plots_.rate_hz.push(static_cast<float>(rate_.rate_hz));
-            plots_.p99_jitter_us.push(static_cast<float>(rate_.p99_jitter_us));
+            plots_.rate_hz.push(tick_.time_s, static_cast<float>(rate_.rate_hz));
+            plots_.p99_jitter_us.push(tick_.time_s, static_cast<float>(rate_.p99_jitter_us));
         }
     }
     if (now - last_probe_s_ >= 1.0 &&  // once a second, on the worker (tens of ms on the bunny)
@@ -476,8 +485,14 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
         for (const haptics::SpidarMotor& motor : spidar_frame_.motors)
             out.strings.push_back({f3(spidar_centre_m_ + motor.position_m), f3(tick_.device_m + r * motor.grip_point_m)});
     }
-    fill_haptic_marks(out, m, HapticMarks{tick_.proxy_m, params_.coupling.proxy_radius_m, tick_.device_m, tick_.force_N,
-                                          tick_.contact});
+    HapticMarks marks{tick_.proxy_m, params_.coupling.proxy_radius_m, tick_.device_m, tick_.force_N, tick_.contact};
+    marks.contact_point_m = tick_.contact_point_m;
+    marks.contact_normal = tick_.contact_normal;
+    fill_haptic_marks(out, m, marks);
+    if (show.goals) fill_group_goals(out, m, particles_m_, group_rotations_);
+    else out.goals.clear(), out.goal_links.clear();
+    out.has_ground = false;
+    if (show.ground) fill_ground(out, m, rest_bounds_m_);
 }
 
 AppParams with_device_of(AppParams to, const AppParams& from) {
@@ -528,6 +543,10 @@ void fill_haptic_marks(render::DrawList& out, const Model& m, const HapticMarks&
     out.force_N = f3(marks.force_N);
     out.contact = marks.contact;
     const double size = m.characteristic_length_m > 0.0 ? m.characteristic_length_m : 0.1;
+    out.has_contact_normal = marks.contact && marks.contact_normal.squaredNorm() > 0.25;
+    out.contact_point_m = f3(marks.contact_point_m);
+    out.contact_normal = f3(marks.contact_normal.normalized());
+    out.normal_length_m = static_cast<float>(0.08 * size);
     out.force_scale_m_per_N = static_cast<float>(0.1 * size);  // 1 N = a tenth of the object
     out.marker_m = static_cast<float>(0.012 * size);
     // green when slack to red at the scale's stretch: apart from the surface's colours

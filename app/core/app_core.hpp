@@ -83,10 +83,12 @@ struct HapticMarks {
     Vec3 device_m = Vec3::Zero();
     Vec3 force_N = Vec3::Zero();
     bool contact = false;
+    Vec3 contact_point_m = Vec3::Zero();  ///< in contact: the primary contact's point and
+    Vec3 contact_normal = Vec3::Zero();   ///< unit normal (drawn as an arrow when set)
 };
 /// `marks` into `out`, with the marker size and force scale of `model` (1 N is drawn as a
-/// tenth of the object), and the coupling spring coloured by its stretch |u - l|: green when
-/// slack, red at stretch_scale_m and beyond.
+/// tenth of the object), the contact normal 0.08 object sizes long, and the coupling spring
+/// coloured by its stretch |u - l|: green when slack, red at stretch_scale_m and beyond.
 void fill_haptic_marks(render::DrawList& out, const Model& model, const HapticMarks& marks,
                        double stretch_scale_m = 0.005);
 
@@ -171,6 +173,8 @@ public:
 
     const AppParams& params() const { return params_; }
     Runtime runtime() const { return runtime_; }
+    /// Sessions built so far (each load, reset and session rebuild adds one).
+    long generation() const { return generation_; }
     const Plots& plots() const { return plots_; }
     HapticRate haptic_rate() const { return rate_; }
     const haptics::DeviceCapabilities& device_capabilities() const { return device_->capabilities(); }
@@ -207,6 +211,7 @@ private:
         Vec3 device_m = Vec3::Zero(), proxy_m = Vec3::Zero(), particle_m = Vec3::Zero(), force_N = Vec3::Zero();
         Quat device_orientation = Quat::Identity();
         bool contact = false;
+        Vec3 contact_point_m = Vec3::Zero(), contact_normal = Vec3::Zero();
     };
     /// Makes the device and the session on `world`; a threaded session is made but not
     /// started, so the caller may still read the world (start_session() then starts it).
@@ -260,6 +265,7 @@ private:
     TickView tick_;
     std::vector<Vec3> particles_m_, surface_m_, normals_;
     std::vector<Quat> orientations_;
+    std::vector<Quat> group_rotations_;  ///< R_G of the latest step (the goals' rotation)
 };
 
 

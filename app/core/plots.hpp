@@ -1,5 +1,7 @@
-// The app's live plot data: fixed-size rings of samples, filled by the UI thread from the
-// latest tick and physics step (never by the haptic loop).
+// The app's live plot data: fixed-size rings of (time, value) samples, filled by the UI
+// thread from the latest tick and physics step (never by the haptic loop). Each series keeps
+// its own times: the force and heights are sampled once a frame, the Fig. 8 breakdown once
+// a physics step, the loop's rate four times a second.
 #pragma once
 
 #include <algorithm>
@@ -9,23 +11,41 @@ namespace oph::app {
 
 class Series {
 public:
-    static constexpr int kCapacity = 600;  ///< samples kept (10 s at 60 frames/s)
-    Series() : values_(kCapacity, 0.0f) {}
-    void push(float v) {
+    static constexpr int kCapacity = 1200;  ///< samples kept (20 s at 60 frames/s, 12 s of 100 Hz steps)
+    Series() : times_s_(kCapacity, 0.0), values_(kCapacity, 0.0f) {}
+    /// A sample at simulated time t_s (s); times must not decrease (an older one is dropped).
+    void push(double t_s, float v) {
+        if (count_ > 0 && t_s < time(count_ - 1)) return;
+        times_s_[static_cast<std::size_t>(head_)] = t_s;
         values_[static_cast<std::size_t>(head_)] = v;
         head_ = (head_ + 1) % kCapacity;
         count_ = std::min(count_ + 1, kCapacity);
     }
     void clear() { head_ = count_ = 0; }
-    const float* data() const { return values_.data(); }
     int count() const { return count_; }
-    /// Index of the oldest sample in data() (ImGui's values_offset).
-    int offset() const { return count_ < kCapacity ? 0 : head_; }
-    float latest() const { return count_ ? values_[static_cast<std::size_t>((head_ + kCapacity - 1) % kCapacity)] : 0.0f; }
+    /// The i-th sample from the oldest (0 <= i < count()).
+    double time(int i) const { return times_s_[index(i)]; }
+    float value(int i) const { return values_[index(i)]; }
+    float latest() const { return count_ ? value(count_ - 1) : 0.0f; }
+    double latest_time() const { return count_ ? time(count_ - 1) : 0.0; }
     float min() const { return count_ ? *std::min_element(values_.begin(), values_.begin() + count_) : 0.0f; }
     float max() const { return count_ ? *std::max_element(values_.begin(), values_.begin() + count_) : 0.0f; }
+    /// The first sample at or after t_s (count() when none): a binary search, O(log n).
+    int first_at_or_after(double t_s) const {
+        int lo = 0, hi = count_;
+        while (lo < hi) {
+            const int mid = (lo + hi) / 2;
+            if (time(mid) < t_s) lo = mid + 1; else hi = mid;
+        }
+        return lo;
+    }
 
 private:
+    std::size_t index(int i) const {
+        const int oldest = count_ < kCapacity ? 0 : head_;
+        return static_cast<std::size_t>((oldest + i) % kCapacity);
+    }
+    std::vector<double> times_s_;
     std::vector<float> values_;
     int head_ = 0;
     int count_ = 0;

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -41,6 +42,8 @@ struct Options {
     oph::app::StudyStart study;  ///< --study: a person's session (protocol_path set)
     bool study_start = false;    ///< --start: skip the session dialog
     bool participant_view = false;
+    std::string compare;     ///< --compare A,B: the compare view (app/core/compare_view.hpp)
+    double ui_scale = 0.0;   ///< --ui-scale: the UI's scale (0: the monitor's content scale)
     long frames = -1;        ///< exit after this many frames (-1: until closed)
     std::string screenshot;  ///< write the last frame here (PNG)
     std::string size = "1280x800";
@@ -110,6 +113,16 @@ void add_options(CLI::App& app, Options& o) {
         ->type_name("N")
         ->check(CLI::Range(0, 1000000));
     app.add_option("--experimenter", o.study.experimenter, "study mode: recorded in session.json")->type_name("NAME");
+    app.add_option("--compare", o.compare,
+                   "open the compare view: two sessions side by side on one grip, their forces on\n"
+                   "one plot, e.g. force,constraint or stiffness=0.5,stiffness=0.3 or\n"
+                   "iterations=2,iterations=20 (sides split by ',', items by '+'; docs/app.md)")
+        ->type_name("A,B");
+    app.add_option("--ui-scale", o.ui_scale,
+                   "scale of the panel, plots and text (default: the monitor's content scale,\n"
+                   "followed when the window moves to another monitor)")
+        ->type_name("S")
+        ->check(CLI::Range(0.5, 4.0));
     app.add_flag("--start", o.study_start, "study mode: start (or resume) the session at once, without the dialog");
     app.add_flag("--participant-view", o.participant_view, "study mode: start in the participant view (F2 toggles)");
 }
@@ -215,6 +228,18 @@ void on_key(GLFWwindow*, int key, int, int action, int) {
     }
 }
 
+// High-DPI: the UI's sizes and font at `scale` (1: ImGui's own, 13 px text). The font is
+// rasterised at the first scale; later changes scale it (FontGlobalScale).
+float content_scale_now = 1.0f;  ///< from GLFW's content-scale callback
+void on_content_scale(GLFWwindow*, float x, float) { content_scale_now = x; }
+void apply_ui_scale(float scale, float font_built_at) {
+    ImGuiStyle& style = ImGui::GetStyle();
+    style = ImGuiStyle();
+    ImGui::StyleColorsLight();
+    style.ScaleAllSizes(scale);
+    ImGui::GetIO().FontGlobalScale = scale / font_built_at;
+}
+
 // F1: every key and mouse action, over the view
 void draw_help(bool& open) {
     const ImGuiViewport* vp = ImGui::GetMainViewport();
@@ -234,6 +259,12 @@ int run(const Options& opt) {
     oph::app::AppParams params = oph::app::AppCore::defaults_for(opt.scene);
     if (!opt.device.empty()) params.device = opt.device;
     core.load(params);  // before the window: a bad scene or device fails fast
+    if (!opt.compare.empty() && !opt.study.protocol_path.empty()) {
+        std::fprintf(stderr, "op-haptics: --compare and --study do not go together (a study shows one session)\n");
+        return 2;
+    }
+    std::unique_ptr<oph::app::CompareView> compare;
+    if (!opt.compare.empty()) compare = std::make_unique<oph::app::CompareView>(core, opt.compare);  // fails fast too
     std::unique_ptr<oph::app::StudyUi> study;
     if (!opt.study.protocol_path.empty()) {
         oph::app::StudyStart start = opt.study;
@@ -276,6 +307,21 @@ int run(const Options& opt) {
     ImGuiIO& io = ImGui::GetIO();
     io.IniFilename = nullptr;
     ImGui::StyleColorsLight();
+    float ui_scale = static_cast<float>(opt.ui_scale);
+    if (ui_scale <= 0.0f) {
+        float sx = 1.0f, sy = 1.0f;
+        glfwGetWindowContentScale(window, &sx, &sy);
+        ui_scale = std::clamp(sx, 0.5f, 4.0f);
+        glfwSetWindowContentScaleCallback(window, on_content_scale);
+    }
+    content_scale_now = ui_scale;
+    const float font_scale = ui_scale;
+    {
+        ImFontConfig font;
+        font.SizePixels = std::round(13.0f * font_scale);
+        io.Fonts->AddFontDefault(&font);
+    }
+    apply_ui_scale(ui_scale, font_scale);
     ImGui_ImplGlfw_InitForOpenGL(window, true);
     ImGui_ImplOpenGL3_Init("#version 330 core");
 
@@ -284,7 +330,19 @@ int run(const Options& opt) {
         oph::render::Renderer renderer;
         oph::render::OrbitCamera camera = oph::app::default_camera(core);
         oph::app::PanelState panel;
+        const float panel_w = panel.width_px, strip_h = panel.strip.height_px;
+        const auto scale_panel = [&](float s) {
+            panel.width_px = panel_w * s;
+            panel.strip.height_px = strip_h * s;
+            if (study) study->set_ui_scale(s);
+        };
+        scale_panel(ui_scale);
         panel.scenes = oph::shipped_scene_names();
+        if (compare) {
+            panel.compare = std::move(compare);
+            panel.compare_spec = opt.compare;
+            panel.show.spring = true;
+        }
         oph::app::RecentScenes recent;
         panel.recent = recent.list();
         try {
@@ -301,6 +359,11 @@ int run(const Options& opt) {
         bool show_help = false, save_screenshot = false;
         for (long frame = 0; !glfwWindowShouldClose(window) && (opt.frames < 0 || frame < opt.frames); ++frame) {
             glfwPollEvents();
+            if (opt.ui_scale <= 0.0 && std::abs(content_scale_now - ui_scale) > 1e-3f) {  // another monitor
+                ui_scale = std::clamp(content_scale_now, 0.5f, 4.0f);
+                apply_ui_scale(ui_scale, font_scale);
+                scale_panel(ui_scale);
+            }
             core.poll();
             if (!study) {
                 for (const std::string& path : dropped) oph::app::load_dropped(core, panel, path);
@@ -330,12 +393,16 @@ int run(const Options& opt) {
                                                                      k == oph::app::AppKey::Right);
                     if (field_has_keys) continue;  // typing into a field: the keys are the field's
                     const oph::app::KeyOutcome out = oph::app::apply_app_key(core, k);
+                    // the compare view's right session: its pause and resets follow the left's
+                    if (panel.compare && k == oph::app::AppKey::Right) panel.compare->right().single_step();
                     show_help ^= out.toggle_help;
                     save_screenshot |= out.screenshot;
                     if (!out.error.empty()) panel.last_error = out.error;
                 }
                 app_keys.clear();
                 oph::app::draw_panel(core, panel);
+                if (panel.compare)
+                    if (const std::string e = panel.compare->follow(); !e.empty()) panel.last_error = e;
                 if (show_help) draw_help(show_help);
             }
 
@@ -359,15 +426,23 @@ int run(const Options& opt) {
                         moved = true;
                     }
                 }
-                if (moved) core.mouse_target().set(clamp_target(target, core.rest_bounds_m()));
+                if (moved) {
+                    const Vec3 t = clamp_target(target, core.rest_bounds_m());
+                    if (panel.compare) panel.compare->set_target(t);  // one grip drives both sessions
+                    else core.mouse_target().set(t);
+                }
             }
             ImGui::Render();
 
             const float scale = static_cast<float>(fw) / static_cast<float>(std::max(ww, 1));
             const float panel_px = study ? study->panel_width_px() : panel.width_px;
-            const oph::app::Viewport vp = oph::app::scene_viewport(fw, fh, panel_px > 0.0f, panel_px * scale);
+            const float strip_px = study ? 0.0f : panel.strip_px();
+            const oph::app::Viewport vp = oph::app::scene_viewport(fw, fh, panel_px > 0.0f, panel_px * scale, strip_px * scale);
             const auto t0 = clock::now();
-            oph::app::draw_scene(core, panel.show, camera, vp, renderer, list);
+            if (panel.compare && !study)
+                oph::app::draw_compare_scene(*panel.compare, panel.show, camera, vp, renderer, list, fw, fh);
+            else
+                oph::app::draw_scene(core, panel.show, camera, vp, renderer, list, fw, fh);
             const auto t1 = clock::now();
             glViewport(0, 0, fw, fh);
             ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
@@ -407,6 +482,13 @@ int run(const Options& opt) {
                         s.plan().study.c_str(), s.plan().participant.c_str(), s.plan().session,
                         oph::app::to_string(study->controller()->stage()), s.current(), s.planned(), s.dir().c_str());
         }
+        if (panel.compare) {
+            const oph::app::HapticRate rb = panel.compare->right().haptic_rate();
+            std::printf("op-haptics: compare %s | %s: right session %ld physics steps; haptic %.1f Hz, p99 period %.0f us, %lu overruns\n",
+                        panel.compare->left_label().c_str(), panel.compare->right_label().c_str(),
+                        panel.compare->right().physics_steps(), rb.rate_hz, rb.p99_period_us, rb.overruns);
+        }
+        panel.compare.reset();
         study.reset();  // an interval running: its log closed before the window goes
     }
     ImGui_ImplOpenGL3_Shutdown();

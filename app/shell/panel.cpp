@@ -8,6 +8,8 @@
 #include <imgui.h>
 
 #include "app/report/plot.hpp"
+#include "app/shell/dropped_mesh.hpp"
+#include "app/shell/plot_strip.hpp"
 #include "haptics/coupling/coupling.hpp"
 #include "haptics/devices/registry/device_registry.hpp"
 
@@ -31,27 +33,6 @@ bool slider(const char* label, double& v, double lo, double hi, const char* form
                                             log ? ImGuiSliderFlags_Logarithmic : ImGuiSliderFlags_None);
     if (changed) v = f;
     return changed;
-}
-
-void plot(const char* label, const Series& s, float lo, float hi, float height = 48.0f) {
-    char overlay[64];
-    std::snprintf(overlay, sizeof overlay, "%.3g", static_cast<double>(s.latest()));
-    ImGui::PlotLines(label, s.data(), s.count(), s.offset(), overlay, lo, hi, ImVec2(0.0f, height));
-}
-
-// a common vertical range for series shown together (so heights compare)
-void range_of(std::initializer_list<const Series*> series, float& lo, float& hi) {
-    lo = 1e30f;
-    hi = -1e30f;
-    for (const Series* s : series) {
-        if (!s->count()) continue;
-        lo = std::min(lo, s->min());
-        hi = std::max(hi, s->max());
-    }
-    if (lo > hi) lo = hi = 0.0f;
-    const float pad = std::max(0.05f * (hi - lo), 1e-3f);
-    lo -= pad;
-    hi += pad;
 }
 
 const int kRates[] = {50, 100, 200, 500, 1000};
@@ -233,13 +214,17 @@ void model_section(AppCore& core, PanelState& st) {
 
 // the "View" header
 void view_section(PanelState& st) {
-    if (ImGui::CollapsingHeader("View")) {  // closed at start: room for the plots
+    if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) {
         render::ShowFlags& s = st.show;
         ImGui::Checkbox("surface", &s.surface);
         ImGui::SameLine();
         ImGui::Checkbox("particles", &s.particles);
         ImGui::SameLine();
         ImGui::Checkbox("groups", &s.groups);
+        ImGui::SameLine();
+        ImGui::Checkbox("goals", &s.goals);
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("each group's goal positions R (x0_i - c0) + c, a line from each particle to its goal");
         ImGui::Checkbox("proxy", &s.proxy);
         ImGui::SameLine();
         ImGui::Checkbox("device", &s.device);
@@ -251,6 +236,10 @@ void view_section(PanelState& st) {
         if (ImGui::IsItemHovered())
             ImGui::SetTooltip("the coupling spring from the device point u to the proxy: green slack, red at 5 mm");
         ImGui::SameLine();
+        ImGui::Checkbox("normal", &s.normal);
+        ImGui::SameLine();
+        ImGui::Checkbox("ground", &s.ground);
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("a ground plane with soft shadows, and the proxy's drop line to it");
         ImGui::Checkbox("displacement colours", &s.displacement);
         if (s.displacement) {
             float mm = 1e3f * s.displacement_scale_m;
@@ -261,42 +250,9 @@ void view_section(PanelState& st) {
     }
 }
 
-// the "Plots" header
-void plots_section(AppCore& core) {
-    if (ImGui::CollapsingHeader("Plots", ImGuiTreeNodeFlags_DefaultOpen)) {
-        const Plots& pl = core.plots();
-        float lo, hi;
-        range_of({&pl.force_y_N, &pl.force_N}, lo, hi);
-        ImGui::TextUnformatted("force (N)");
-        plot("F_y", pl.force_y_N, lo, hi, 20.0f);
-        plot("|F|", pl.force_N, lo, hi, 20.0f);
-        range_of({&pl.device_y_mm, &pl.proxy_y_mm, &pl.particle_y_mm}, lo, hi);
-        ImGui::TextUnformatted("height (mm), as in Fig. 7");
-        plot("device", pl.device_y_mm, lo, hi, 20.0f);
-        plot("proxy", pl.proxy_y_mm, lo, hi, 20.0f);
-        plot("particle", pl.particle_y_mm, lo, hi, 20.0f);
-        if (core.measure_timing()) {
-            range_of({&pl.haptic_us, &pl.deform_us, &pl.blend_us, &pl.total_us}, lo, hi);
-            lo = 0.0f;
-            ImGui::TextUnformatted("time per step (us), as in Fig. 8");
-            plot("haptic", pl.haptic_us, lo, hi, 18.0f);
-            plot("deform", pl.deform_us, lo, hi, 18.0f);
-            plot("blend", pl.blend_us, lo, hi, 18.0f);
-            plot("total", pl.total_us, lo, hi, 18.0f);
-        }
-        const HapticRate r = core.haptic_rate();
-        if (r.measured) {
-            ImGui::Text("haptic %.1f Hz, p99 %.0f us (+%.0f), %lu overruns", r.rate_hz, r.p99_period_us,
-                        r.p99_jitter_us, r.overruns);
-            range_of({&pl.rate_hz}, lo, hi);
-            plot("rate (Hz)", pl.rate_hz, lo, hi, 18.0f);
-            range_of({&pl.p99_jitter_us}, lo, hi);
-            lo = std::min(lo, 0.0f);
-            plot("p99 jitter (us)", pl.p99_jitter_us, lo, hi, 18.0f);
-        }
-        else if (core.runtime() == Runtime::Lockstep)
-            ImGui::TextDisabled("haptic: lockstep (1 kHz simulated)");
-    }
+// the "Plots" header: the strip's controls (the plots are in the strip below the view)
+void plots_section(PanelState& st) {
+    if (ImGui::CollapsingHeader("Plots", ImGuiTreeNodeFlags_DefaultOpen)) plot_strip_controls(st.strip);
 }
 
 // the "Lessons" header: a guided tour, one step at a time (docs/lessons.md)
@@ -341,11 +297,11 @@ void lessons_section(AppCore& core, PanelState& st) {
 
 // The displacement colours' bar at the view's bottom right, in millimetres: the colours of
 // report::sequential_color from 0 (at rest) to the scale (and beyond it).
-void displacement_bar(const render::ShowFlags& show, float panel_width_px) {
+void displacement_bar(const render::ShowFlags& show, float panel_width_px, float bottom_px) {
     const ImGuiViewport* vp = ImGui::GetMainViewport();
     ImDrawList* d = ImGui::GetForegroundDrawList();
     const float w = 18.0f, h = 160.0f;
-    const ImVec2 lo(vp->Pos.x + vp->Size.x - 90.0f, vp->Pos.y + vp->Size.y - h - 40.0f);
+    const ImVec2 lo(vp->Pos.x + vp->Size.x - 90.0f, vp->Pos.y + vp->Size.y - bottom_px - h - 40.0f);
     if (lo.x < vp->Pos.x + panel_width_px) return;  // no room beside the panel
     const int bands = 32;
     for (int i = 0; i < bands; ++i) {  // the top band is the scale's colour
@@ -367,7 +323,7 @@ void view_legend(const AppCore& core, const PanelState& st) {
     ImDrawList* d = ImGui::GetForegroundDrawList();
     const double size = core.object().model.characteristic_length_m > 0.0 ? core.object().model.characteristic_length_m : 0.1;
     char line[96];
-    float y = vp->Pos.y + vp->Size.y - 20.0f;
+    float y = vp->Pos.y + vp->Size.y - st.strip_px() - 20.0f;
     const float x = vp->Pos.x + st.width_px + 12.0f;
     if (st.show.force) {
         std::snprintf(line, sizeof line, "force arrow: 1 N drawn %.1f mm long", 1e3 * 0.1 * size);
@@ -377,18 +333,82 @@ void view_legend(const AppCore& core, const PanelState& st) {
     if (st.show.spring) d->AddText(ImVec2(x, y), IM_COL32(30, 30, 30, 255), "spring u-l: green slack, red at 5 mm");
 }
 
+// the "Compare" header: the compare view on and off, and its two sides
+void compare_section(AppCore& core, PanelState& st) {
+    if (!ImGui::CollapsingHeader("Compare")) return;
+    char spec[128];
+    std::snprintf(spec, sizeof spec, "%s", st.compare_spec.c_str());
+    ImGui::BeginDisabled(st.compare != nullptr);
+    if (ImGui::InputText("sides", spec, sizeof spec)) st.compare_spec = spec;
+    ImGui::EndDisabled();
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("two sides split by ',', items by '+': a coupling (force, constraint, xpbd, none) or\n"
+                          "stiffness=, iterations=, substeps=, k_f=, k_c=, b_f=, proxy_mm=, particles=, rate_hz=");
+    bool on = st.compare != nullptr;
+    if (ImGui::Checkbox("compare view", &on)) {
+        if (on) open_compare(core, st, st.compare_spec);
+        else st.compare.reset();
+    }
+    if (st.compare) {
+        ImGui::SameLine();
+        ImGui::TextDisabled("the panel sets the left");
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("the right session is the left's settings with its own side's items; one grip drives both");
+    }
+}
+
+// each half's name at its top
+void compare_labels(const CompareView& c, const PanelState& st) {
+    const ImGuiViewport* vp = ImGui::GetMainViewport();
+    ImDrawList* d = ImGui::GetForegroundDrawList();
+    const float x0 = vp->Pos.x + st.width_px, w = vp->Size.x - st.width_px;
+    const AppCore* cores[2] = {&c.left(), &c.right()};
+    const std::string* labels[2] = {&c.left_label(), &c.right_label()};
+    for (int k = 0; k < 2; ++k) {
+        char line[160];
+        std::snprintf(line, sizeof line, "%s: %s, stiffness %.2f, n_s %d", labels[k]->c_str(),
+                      haptics::coupling_info(cores[k]->params().coupling.kind).label, cores[k]->params().solver.stiffness,
+                      cores[k]->params().solver.iterations);
+        d->AddText(ImVec2(x0 + 0.5f * w * static_cast<float>(k) + 10.0f, vp->Pos.y + 8.0f), IM_COL32(20, 20, 20, 255), line);
+    }
+    d->AddLine(ImVec2(x0 + 0.5f * w, vp->Pos.y), ImVec2(x0 + 0.5f * w, vp->Pos.y + vp->Size.y - st.strip_px()),
+               IM_COL32(150, 150, 150, 255), 2.0f);
+}
+
 }  // namespace
+
+bool open_compare(AppCore& core, PanelState& st, const std::string& spec) {
+    try {
+        st.compare.reset();
+        st.compare = std::make_unique<CompareView>(core, spec);
+        st.compare_spec = spec;
+        st.show.spring = true;
+        st.last_error.clear();
+        return true;
+    } catch (const std::exception& e) {
+        st.last_error = e.what();
+        return false;
+    }
+}
 
 bool load_dropped(AppCore& core, PanelState& st, const std::string& path) {
     const std::string ext = path.size() >= 5 ? path.substr(path.size() - 5) : "";
-    if (ext != ".toml") {
-        st.last_error = "dropped '" + path + "': not a scene file (.toml); a mesh needs a scene that names it (docs/scenes.md)";
+    std::string scene = path;
+    if (is_mesh_file(path)) {
+        try {
+            scene = write_mesh_scene(path, st.dropped_dir);
+        } catch (const std::exception& e) {
+            st.last_error = e.what();
+            return false;
+        }
+    } else if (ext != ".toml") {
+        st.last_error = "dropped '" + path + "': neither a scene file (.toml) nor a mesh (.obj, .ply, .stl, .off, .gltf, .glb, ...)";
         return false;
     }
     AppParams q = core.params();
-    q.scene = path;
+    q.scene = scene;
     change(core, st, q);
-    return core.params().scene == path;
+    return core.params().scene == scene;
 }
 
 void draw_panel(AppCore& core, PanelState& st) {
@@ -398,22 +418,35 @@ void draw_panel(AppCore& core, PanelState& st) {
     ImGui::Begin("op-haptics", nullptr,
                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
                      ImGuiWindowFlags_NoSavedSettings);
-    ImGui::PushItemWidth(-150.0f);
-    // a tight layout so everything down to the haptic-rate plot fits 800 px (1280x800)
-    ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(6.0f, 2.0f));
-    ImGui::PushStyleVar(ImGuiStyleVar_FramePadding, ImVec2(4.0f, 1.0f));
+    const float ui = ImGui::GetFontSize() / 13.0f;  // the UI's scale (high-DPI): 13 px text at 1
+    ImGui::PushItemWidth(-150.0f * ui);
+    // a tight layout so every section fits 800 px (1280x800)
+    ImGui::PushStyleVar(ImGuiStyleVar_ItemSpacing, ImVec2(6.0f * ui, 2.0f * ui));
+    ImGui::PushStyleVar(ImGuiStyleVar_FramePadding, ImVec2(4.0f * ui, 1.0f * ui));
     lessons_section(core, st);
     scene_section(core, st);
     device_section(core, st);
     coupling_section(core, st);
     model_section(core, st);
     view_section(st);
-    plots_section(core);
+    compare_section(core, st);
+    plots_section(st);
     if (!st.last_error.empty()) ImGui::TextColored(ImVec4(0.85f, 0.1f, 0.1f, 1.0f), "%s", st.last_error.c_str());
     ImGui::PopStyleVar(2);
     ImGui::PopItemWidth();
     ImGui::End();
-    if (st.show.displacement) displacement_bar(st.show, st.width_px);
+    draw_overlays(core, st);
+}
+
+void draw_overlays(const AppCore& core, PanelState& st) {
+    if (st.compare) {
+        draw_compare_strip(st.compare->left(), st.compare->right(), st.compare->left_label(), st.compare->right_label(),
+                           st.strip, st.width_px);
+        compare_labels(*st.compare, st);
+    } else {
+        draw_plot_strip(core, st.strip, st.width_px);
+    }
+    if (st.show.displacement) displacement_bar(st.show, st.width_px, st.strip_px());
     view_legend(core, st);
 }
 

@@ -35,7 +35,7 @@ struct BackendScope {
 
 }  // namespace
 
-report::Image render_snapshot(AppCore& core, const SnapshotView& view) {
+report::Image render_snapshot(AppCore& core, const SnapshotView& view, std::unique_ptr<CompareView> compare) {
     render::OffscreenContext gl(view.width_px, view.height_px);
     render::Renderer renderer;
     render::OrbitCamera camera = default_camera(core);
@@ -44,14 +44,24 @@ report::Image render_snapshot(AppCore& core, const SnapshotView& view) {
     PanelState panel;
     panel.show = view.show;
     panel.scenes = shipped_scene_names();
-    const Viewport vp = scene_viewport(view.width_px, view.height_px, view.panel, panel.width_px);
+    panel.compare = std::move(compare);
+    if (!view.panel) panel.width_px = 0.0f;
+    const bool imgui = view.panel || panel.compare;  // the compare view's plots are ImGui's
+    const Viewport vp = scene_viewport(view.width_px, view.height_px, view.panel, panel.width_px,
+                                       imgui ? panel.strip_px() : 0.0f);
     render::DrawList list;
+    const auto scene = [&] {
+        if (panel.compare)
+            draw_compare_scene(*panel.compare, view.show, camera, vp, renderer, list, view.width_px, view.height_px);
+        else
+            draw_scene(core, view.show, camera, vp, renderer, list, view.width_px, view.height_px);
+    };
 
     gl.begin_frame();
-    if (!view.panel) {
-        draw_scene(core, view.show, camera, vp, renderer, list);
+    if (!imgui) {
+        scene();
     } else {
-        ImGuiScope imgui;
+        ImGuiScope imgui_context;
         BackendScope backend;
         ImGuiIO& io = ImGui::GetIO();
         io.DisplaySize = ImVec2(static_cast<float>(view.width_px), static_cast<float>(view.height_px));
@@ -61,10 +71,11 @@ report::Image render_snapshot(AppCore& core, const SnapshotView& view) {
         for (int f = 0; f < 3; ++f) {
             ImGui_ImplOpenGL3_NewFrame();
             ImGui::NewFrame();
-            draw_panel(core, panel);
+            if (view.panel) draw_panel(core, panel);
+            else draw_overlays(core, panel);
             ImGui::Render();
         }
-        draw_scene(core, view.show, camera, vp, renderer, list);
+        scene();
         glViewport(0, 0, view.width_px, view.height_px);
         ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     }
@@ -81,6 +92,7 @@ std::vector<report::Image> render_shots(const std::vector<SceneShot>& shots, int
     std::vector<report::Image> images;
     for (const SceneShot& shot : shots) {
         gl.begin_frame();
+        renderer.clear(width_px, height_px);
         renderer.draw(shot.list, shot.camera, 0, 0, width_px, height_px);
         report::Image img;
         img.width = width_px;

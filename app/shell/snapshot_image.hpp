@@ -2,9 +2,11 @@
 // OSMesa into an RGB image. Deterministic: the same core state gives the same bytes.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "app/core/app_core.hpp"
+#include "app/core/compare_view.hpp"
 #include "app/report/png.hpp"
 #include "render/camera.hpp"
 #include "render/draw_list.hpp"
@@ -20,9 +22,10 @@ struct SnapshotView {
     float pitch_rad = 0.45f;
 };
 
-/// Renders `core`'s current state. Throws std::runtime_error when no offscreen context can
-/// be made or the shaders do not build.
-report::Image render_snapshot(AppCore& core, const SnapshotView& view);
+/// Renders `core`'s current state; with `compare` (open on `core`), the compare view: both
+/// sessions side by side and their shared plots. Throws std::runtime_error when no offscreen
+/// context can be made or the shaders do not build.
+report::Image render_snapshot(AppCore& core, const SnapshotView& view, std::unique_ptr<CompareView> compare = nullptr);
 
 /// A command's own scene to render: what to draw and from where.
 struct SceneShot {

@@ -101,7 +101,7 @@ bool StudyUi::start() {
     }
 }
 
-float StudyUi::panel_width_px() const { return started() && !participant_view_ ? 380.0f : 0.0f; }
+float StudyUi::panel_width_px() const { return started() && !participant_view_ ? 380.0f * ui_scale_ : 0.0f; }
 
 void StudyUi::draw_dialog() {
     const ImGuiViewport* vp = ImGui::GetMainViewport();

@@ -58,6 +58,8 @@ public:
     /// dialog floats over the view).
     float panel_width_px() const;
     void set_participant_view(bool on) { participant_view_ = on; }
+    /// The UI's scale (high-DPI): the panel's width scales with it.
+    void set_ui_scale(float scale) { ui_scale_ = scale; }
     bool participant_view() const { return participant_view_; }
     const StudyController* controller() const { return controller_.get(); }
 
@@ -80,6 +82,7 @@ private:
     bool dialog_ok_ = false;
     bool blind_ = false;
     bool participant_view_ = false;
+    float ui_scale_ = 1.0f;
     StudyStage shown_stage_ = StudyStage::Ready;  ///< the stage the prompt last showed
     std::string error_;
     std::vector<StudyKey> keys_;

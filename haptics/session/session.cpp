@@ -182,6 +182,8 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
         msg.triangle = pc.triangle;
         msg.barycentric = pc.barycentric;
         msg.point_m = pc.point;
+        r.contact_point_m = pc.point;
+        r.contact_normal = pc.normal;
         const ContactBinding b = bind_contact(model_, pc.triangle, pc.barycentric);
         double best = -1.0;
         for (int k = 0; k < b.count; ++k)

@@ -34,6 +34,10 @@ struct TickRecord {
     Vec3 force_N = Vec3::Zero();      ///< rendered to the user, after the clamp
     double penetration_m = 0.0;       ///< proxy's signed distance to the surface minus radius
     bool contact = false;
+    /// In contact: the primary contact's point on the surface (m) and its unit constraint
+    /// normal (the direction the surface pushes the proxy); zero out of contact.
+    Vec3 contact_point_m = Vec3::Zero();
+    Vec3 contact_normal = Vec3::Zero();
     double compute_us = 0.0;          ///< this tick's compute time
     Quat device_orientation = Quat::Identity();  ///< the grip's pose (6-DOF devices; the app draws strings)
     double force_gain = 1.0;          ///< the physics watchdog's gain on the force (haptics/session/watchdog.hpp)
