@@ -43,10 +43,41 @@ TEST(AppKeys, SpacePausesRightStepsOnceBackspaceResets) {
     EXPECT_FALSE(apply_app_key(core, AppKey::F12).toggle_help);
     std::set<std::string> keys;
     for (const auto& [key, what] : app_key_help()) keys.insert(key);
-    for (const char* k : {"SPACE", "RIGHT", "BACKSPACE", "F1", "F12", "left drag", "wheel", "right drag"})
+    for (const char* k : {"SPACE", "RIGHT", "BACKSPACE", "G", "F1", "F12", "left drag", "wheel", "right drag"})
         EXPECT_TRUE(keys.count(k)) << k;
     EXPECT_EQ(screenshot_name().rfind("op-haptics-", 0), 0u);
     EXPECT_EQ(screenshot_name().size(), std::string("op-haptics-20261217-120000.png").size());
+}
+
+// G: the grip let go lifts off the bunny (no force, the dent relaxes) and drags are the
+// window's to ignore; taken again it goes back where it was and presses as before.
+TEST(AppKeys, GLetsGoOfTheGripAndTakesItBackWhereItWas) {
+    AppCore core(Runtime::Lockstep);
+    core.set_measure_timing(false);
+    AppParams p = AppCore::defaults_for("bunny");
+    p.device = "hand";  // the simulated hand follows the mouse's target
+    core.load(p);
+    const Vec3 pressed = core.grip_home_m() - Vec3(0.0, 0.016, 0.0);  // 6 mm into the top
+    core.mouse_target().set(pressed);
+    core.advance(100);
+    const double held_force = core.plots().force_N.latest();
+    ASSERT_GT(held_force, 0.1) << "pressing";
+    GripClutch grip;
+    AppCore other(Runtime::Lockstep);
+    other.load(p);
+    EXPECT_TRUE(apply_app_key(core, AppKey::G).toggle_grip);
+    grip.toggle(core, &other);
+    EXPECT_FALSE(grip.held());
+    EXPECT_EQ(core.mouse_target().get(), core.grip_home_m());
+    EXPECT_EQ(other.mouse_target().get(), core.grip_home_m()) << "both sessions of a compare view";
+    core.advance(100);
+    EXPECT_LT(core.plots().force_N.latest(), 1e-9) << "let go: no force";
+    EXPECT_LT(core.max_surface_displacement_m(), 0.5e-3) << "the dent relaxed";
+    grip.toggle(core, &other);
+    EXPECT_TRUE(grip.held());
+    EXPECT_EQ(core.mouse_target().get(), pressed);
+    core.advance(100);
+    EXPECT_NEAR(core.plots().force_N.latest(), held_force, 0.1 * held_force) << "pressing again as before";
 }
 
 }  // namespace

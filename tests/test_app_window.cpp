@@ -64,6 +64,10 @@ TEST(AppWindow, BadOptionsAndScenesAreNamed) {
     EXPECT_NE(out.find("--frames"), std::string::npos) << out;
     EXPECT_EQ(run("DISPLAY=:9999 " + std::string(OPH_GUI_PATH) + " --scene no-such-scene --frames 1", &out), 1);
     EXPECT_NE(out.find("no-such-scene"), std::string::npos) << out;
+    EXPECT_EQ(run("DISPLAY=:9999 " + std::string(OPH_GUI_PATH) + " --compare force,springy --frames 1", &out), 2);
+    EXPECT_NE(out.find("'springy'"), std::string::npos) << out;
+    EXPECT_EQ(run(std::string(OPH_GUI_PATH) + " --ui-scale 9 --frames 1", &out), 2);
+    EXPECT_NE(out.find("--ui-scale"), std::string::npos) << out;
 }
 
 // Starts Xvfb on a free display number; stops it (by its own pid) on destruction.
@@ -144,6 +148,51 @@ TEST(AppWindow, UnderXvfbTheWindowRunsAndDrawsTheBunnyAndThePanel) {
     EXPECT_GT(panel, 1000) << "no panel in the window";
 }
 
+
+// The compare view's window: two bunnies side by side, each its own threaded session (both
+// report their haptic loops), and the shared plots along the bottom; at --ui-scale 2 the
+// panel is twice as wide.
+TEST(AppWindow, UnderXvfbTheCompareViewDrawsTwoSessionsAndTheUiScales) {
+    const std::string xvfb = find_xvfb();
+    if (xvfb.empty()) GTEST_SKIP() << "Xvfb is not installed: the window path is not tested here";
+    Xvfb server(xvfb);
+    ASSERT_FALSE(server.display().empty()) << "Xvfb did not start";
+    const fs::path shot = fs::temp_directory_path() / with_number("oph_compare_", ::getpid(), ".png");
+    std::string out;
+    const int rc = run("DISPLAY=" + server.display() + " " + std::string(OPH_GUI_PATH) +
+                           " --compare force,constraint --size 1000x700 --frames 60 --screenshot " + shot.string(),
+                       &out);
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("compare force | constraint: right session"), std::string::npos) << out;
+    const oph::report::Image img = oph::report::read_png(shot.string());
+    ASSERT_EQ(img.width, 1000);
+    long left = 0, right = 0, plot_white = 0;
+    const int view_x = 380, half = view_x + (1000 - view_x) / 2;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = view_x; x < img.width; ++x) {
+            const std::uint8_t* p = &img.rgb[3 * (static_cast<std::size_t>(y) * 1000 + static_cast<std::size_t>(x))];
+            if (p[0] > p[2] + 40) ++(x < half ? left : right);
+            if (y > 700 - 240 && p[0] == 255 && p[1] == 255 && p[2] == 255) ++plot_white;
+        }
+    EXPECT_GT(left, 3000) << "no bunny on the left";
+    EXPECT_GT(right, 3000) << "no bunny on the right";
+    EXPECT_GT(plot_white, 30000) << "no plots along the bottom";
+
+    ASSERT_EQ(run("DISPLAY=" + server.display() + " " + std::string(OPH_GUI_PATH) +
+                      " --ui-scale 2 --size 1000x700 --frames 20 --screenshot " + shot.string(),
+                  &out),
+              0)
+        << out;
+    const oph::report::Image big = oph::report::read_png(shot.string());
+    fs::remove(shot);
+    long panel_beyond_380 = 0;  // the panel's light grey background at x in (400, 700)
+    for (int y = 100; y < 600; ++y)
+        for (int x = 400; x < 700; ++x) {
+            const std::uint8_t* p = &big.rgb[3 * (static_cast<std::size_t>(y) * 1000 + static_cast<std::size_t>(x))];
+            if (p[0] == p[1] && p[1] == p[2] && p[0] >= 235 && p[0] <= 245) ++panel_beyond_380;
+        }
+    EXPECT_GT(panel_beyond_380, 80000) << "the panel is 760 px wide at scale 2 (at 1: about 22,000, the plot strip)";
+}
 
 // The study mode's window: --start opens (or resumes) the session with the whole plan on
 // disk, shows the experimenter panel and the participant's prompt, and a saved session of

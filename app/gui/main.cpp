@@ -14,6 +14,7 @@
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -54,7 +55,8 @@ const char* kAbout =
     "op-haptics: the interactive app: the scene (default: bunny) with the live tuning panel.\n"
     "Mouse in the view: left drag moves the grip in the view plane, the wheel moves it in\n"
     "depth, right drag orbits, ctrl+wheel zooms. Keys: SPACE pauses or resumes, RIGHT steps\n"
-    "once while paused, BACKSPACE resets, F1 lists every key, F12 saves a screenshot.\n"
+    "once while paused, BACKSPACE resets, G lets go of the grip or takes it again, F1 lists\n"
+    "every key, F12 saves a screenshot.\n"
     "\n"
     "Study mode (--study PROTOCOL): a person's session of a protocol (docs/trials.md): the\n"
     "session dialog (participant, session, experimenter; a saved session resumes, another\n"
@@ -212,6 +214,7 @@ void on_key(GLFWwindow*, int key, int, int action, int) {
             case GLFW_KEY_SPACE: app_keys.push_back(oph::app::AppKey::Space); break;
             case GLFW_KEY_RIGHT: app_keys.push_back(oph::app::AppKey::Right); break;
             case GLFW_KEY_BACKSPACE: app_keys.push_back(oph::app::AppKey::Backspace); break;
+            case GLFW_KEY_G: app_keys.push_back(oph::app::AppKey::G); break;
             case GLFW_KEY_F1: app_keys.push_back(oph::app::AppKey::F1); break;
             case GLFW_KEY_F12: app_keys.push_back(oph::app::AppKey::F12); break;
             default: break;
@@ -264,7 +267,14 @@ int run(const Options& opt) {
         return 2;
     }
     std::unique_ptr<oph::app::CompareView> compare;
-    if (!opt.compare.empty()) compare = std::make_unique<oph::app::CompareView>(core, opt.compare);  // fails fast too
+    if (!opt.compare.empty()) {  // fails fast too: a bad spec is a usage error
+        try {
+            compare = std::make_unique<oph::app::CompareView>(core, opt.compare);
+        } catch (const std::invalid_argument& e) {
+            std::fprintf(stderr, "op-haptics: %s\n", e.what());
+            return 2;
+        }
+    }
     std::unique_ptr<oph::app::StudyUi> study;
     if (!opt.study.protocol_path.empty()) {
         oph::app::StudyStart start = opt.study;
@@ -357,6 +367,7 @@ int run(const Options& opt) {
         double frame_sum_ms = 0.0, scene_sum_ms = 0.0, scene_max_ms = 0.0;
         long timed = 0;
         bool show_help = false, save_screenshot = false;
+        oph::app::GripClutch grip;  // G
         for (long frame = 0; !glfwWindowShouldClose(window) && (opt.frames < 0 || frame < opt.frames); ++frame) {
             glfwPollEvents();
             if (opt.ui_scale <= 0.0 && std::abs(content_scale_now - ui_scale) > 1e-3f) {  // another monitor
@@ -388,7 +399,7 @@ int run(const Options& opt) {
                 study->draw();
             } else {
                 for (const oph::app::AppKey k : app_keys) {
-                    const bool field_has_keys = io.WantTextInput && (k == oph::app::AppKey::Space ||
+                    const bool field_has_keys = io.WantTextInput && (k == oph::app::AppKey::Space || k == oph::app::AppKey::G ||
                                                                      k == oph::app::AppKey::Backspace ||
                                                                      k == oph::app::AppKey::Right);
                     if (field_has_keys) continue;  // typing into a field: the keys are the field's
@@ -396,6 +407,7 @@ int run(const Options& opt) {
                     // the compare view's right session: its pause and resets follow the left's
                     if (panel.compare && k == oph::app::AppKey::Right) panel.compare->right().single_step();
                     show_help ^= out.toggle_help;
+                    if (out.toggle_grip) grip.toggle(core, panel.compare ? &panel.compare->right() : nullptr);
                     save_screenshot |= out.screenshot;
                     if (!out.error.empty()) panel.last_error = out.error;
                 }
@@ -409,11 +421,12 @@ int run(const Options& opt) {
             int ww = 1, wh = 1, fw = 1, fh = 1;
             glfwGetWindowSize(window, &ww, &wh);
             glfwGetFramebufferSize(window, &fw, &fh);
+            panel.grip_let_go = !grip.held();
             if (!io.WantCaptureMouse) {
                 const float dx = io.MouseDelta.x, dy = io.MouseDelta.y;
                 Vec3 target = core.mouse_target().get();
                 bool moved = false;
-                if (ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && (dx != 0.0f || dy != 0.0f)) {
+                if (grip.held() && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && (dx != 0.0f || dy != 0.0f)) {
                     target += camera.drag_displacement(dx, dy, static_cast<float>(wh)).cast<double>();
                     moved = true;
                 }
@@ -421,7 +434,7 @@ int run(const Options& opt) {
                 if (io.MouseWheel != 0.0f) {
                     if (io.KeyCtrl) {
                         camera.zoom(io.MouseWheel);
-                    } else {
+                    } else if (grip.held()) {
                         target += camera.wheel_displacement(io.MouseWheel).cast<double>();
                         moved = true;
                     }

@@ -19,6 +19,7 @@ KeyOutcome apply_app_key(AppCore& core, AppKey key) {
                 out.error = e.what();
             }
             break;
+        case AppKey::G: out.toggle_grip = true; break;
         case AppKey::F1: out.toggle_help = true; break;
         case AppKey::F12: out.screenshot = true; break;
     }
@@ -30,6 +31,7 @@ const std::vector<std::pair<std::string, std::string>>& app_key_help() {
         {"SPACE", "pause or resume the physics (the haptic loop goes on)"},
         {"RIGHT", "one physics step, while paused"},
         {"BACKSPACE", "reset: the object back at rest"},
+        {"G", "let go of the grip (it lifts off: no force) or take it again where it was"},
         {"F1", "this help"},
         {"F12", "save a screenshot (op-haptics-DATE-TIME.png, in the current folder)"},
         {"left drag", "move the grip in the view plane"},
@@ -38,6 +40,17 @@ const std::vector<std::pair<std::string, std::string>>& app_key_help() {
         {"ctrl + wheel", "zoom"},
     };
     return help;
+}
+
+void GripClutch::toggle(AppCore& core, AppCore* also) {
+    held_ = !held_;
+    Vec3 to = held_at_m_;
+    if (!held_) {
+        held_at_m_ = core.mouse_target().get();
+        to = core.grip_home_m();
+    }
+    core.mouse_target().set(to);
+    if (also) also->mouse_target().set(to);
 }
 
 std::string screenshot_name() {

@@ -1,7 +1,7 @@
 // The window's keys in its tuning mode, with the habits of MuJoCo's `simulate` and Box2D's
 // samples: SPACE pauses or resumes the physics, RIGHT single-steps it while paused,
-// BACKSPACE resets the object to rest, F1 shows every key and mouse action, F12 saves a
-// screenshot. GUI-free: the window queues the keys from GLFW's callback, the tests call it.
+// BACKSPACE resets the object to rest, G lets go of the grip and takes it again (a clutch),
+// F1 shows every key and mouse action, F12 saves a screenshot. GUI-free: the window queues the keys from GLFW's callback, the tests call it.
 // (In the study mode the keys are the participant's: app/shell/study_panel.hpp.)
 #pragma once
 
@@ -13,10 +13,11 @@
 
 namespace oph::app {
 
-enum class AppKey { Space, Right, Backspace, F1, F12 };
+enum class AppKey { Space, Right, Backspace, G, F1, F12 };
 
-/// What the window does beyond the core: F1 and F12.
+/// What the window does beyond the core: G, F1 and F12.
 struct KeyOutcome {
+    bool toggle_grip = false;
     bool toggle_help = false;
     bool screenshot = false;
     std::string error;  ///< a reset the core refused (shown in the panel)
@@ -24,6 +25,20 @@ struct KeyOutcome {
 
 /// Applies `key` to `core` (pause, step, reset) or says what the window should do.
 KeyOutcome apply_app_key(AppCore& core, AppKey key);
+
+/// The mouse's hold on the grip (G): let go, the grip goes up to its home above the object
+/// (no contact, no force: the object relaxes) and drags do not move it; taken again, it goes
+/// back where it was let go.
+class GripClutch {
+public:
+    bool held() const { return held_; }
+    /// Lets go or takes the grip of `core` (and of `also`, the compare view's other session).
+    void toggle(AppCore& core, AppCore* also = nullptr);
+
+private:
+    bool held_ = true;
+    Vec3 held_at_m_ = Vec3::Zero();
+};
 
 /// Every key and mouse action with what it does, for the F1 window.
 const std::vector<std::pair<std::string, std::string>>& app_key_help();

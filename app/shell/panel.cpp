@@ -330,7 +330,11 @@ void view_legend(const AppCore& core, const PanelState& st) {
         d->AddText(ImVec2(x, y), IM_COL32(30, 30, 30, 255), line);
         y -= 16.0f;
     }
-    if (st.show.spring) d->AddText(ImVec2(x, y), IM_COL32(30, 30, 30, 255), "spring u-l: green slack, red at 5 mm");
+    if (st.show.spring) {
+        d->AddText(ImVec2(x, y), IM_COL32(30, 30, 30, 255), "spring u-l: green slack, red at 5 mm");
+        y -= 16.0f;
+    }
+    if (st.grip_let_go) d->AddText(ImVec2(x, y), IM_COL32(200, 40, 20, 255), "grip let go: G takes it again");
 }
 
 // the "Compare" header: the compare view on and off, and its two sides

@@ -31,6 +31,7 @@ struct PanelState {
     std::unique_ptr<CompareView> compare;
     std::string compare_spec = "force,constraint";  ///< the panel's field (compare_view.hpp)
     std::string dropped_dir;          ///< where a dropped mesh's scene goes ("" = the default)
+    bool grip_let_go = false;         ///< G let go of the grip (said over the view)
     /// The height the strip takes from the view (0 when hidden).
     float strip_px() const { return strip.shown ? strip.height_px : 0.0f; }
 };
