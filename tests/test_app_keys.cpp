@@ -78,6 +78,11 @@ TEST(AppKeys, GLetsGoOfTheGripAndTakesItBackWhereItWas) {
     EXPECT_EQ(core.mouse_target().get(), pressed);
     core.advance(100);
     EXPECT_NEAR(core.plots().force_N.latest(), held_force, 0.1 * held_force) << "pressing again as before";
+    // let go, reset (the object loaded again), take: the grip stays at home, not in the object
+    grip.toggle(core);
+    core.reset();
+    grip.toggle(core);
+    EXPECT_EQ(core.mouse_target().get(), core.grip_home_m());
 }
 
 }  // namespace

@@ -13,10 +13,29 @@
 #include "app/core/compare_view.hpp"
 #include "app/shell/snapshot_image.hpp"
 #include "haptics/coupling/coupling.hpp"
+#include "haptics/devices/device_request.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
 #include "tests/support/bunny_press.hpp"
 
 namespace oph::app {
 namespace {
+
+// a device held still 1 m away: the test double behind a Hardware row
+class StillDevice final : public haptics::Device {
+public:
+    StillDevice() : caps_(haptics::virtual_capabilities("test: still")) {}
+    const haptics::DeviceCapabilities& capabilities() const override { return caps_; }
+    haptics::DeviceSample read(double time_s) override {
+        haptics::DeviceSample s;
+        s.time_s = time_s;
+        s.position_m = Vec3(0.0, 1.0, 0.0);
+        return s;
+    }
+    void set_force(const Vec3&) override {}
+
+private:
+    haptics::DeviceCapabilities caps_;
+};
 
 TEST(CompareView, SidesAndItemsAreReadAndABadItemIsNamed) {
     const std::vector<CompareSide> s = parse_compare("force+k_f=1000, constraint+stiffness=0.3+n_s=20");
@@ -107,20 +126,65 @@ TEST(CompareView, TheRightFollowsTheLeftsChangesResetsAndPauseAndKeepsItsOwnItem
     view.advance(10);
     EXPECT_DOUBLE_EQ(view.right().time_s(), 0.0) << "paused";
 
-    // a change the right refuses is said, and the left keeps it
-    CompareView odd(left, "iterations=2,k_c=0.5");
-    p = left.params();
-    p.coupling.k_c = 0.9;
+}
+
+// A change the right session cannot take (its own items on the left's new scene) is said,
+// naming its side and the field, each frame until it can; the left keeps the change.
+TEST(CompareView, AChangeTheRightRefusesIsSaidAndTheLeftKeepsIt) {
+    AppCore left(Runtime::Lockstep);
+    left.load(test::bunny_press());
+    CompareView view(left, "force,particles=400");
+    ASSERT_EQ(view.right().object().model.num_particles(), 400);
+    AppParams p = left.params();
+    p.scene = "paper-box";
     left.apply(p);
-    EXPECT_EQ(odd.follow(), "");
-    EXPECT_DOUBLE_EQ(odd.right().params().coupling.k_c, 0.5);
+    view.follow();  // a new scene: the right loads the scene's own defaults
+    const std::string e = view.follow();  // then its own item: 400 particles in the box
+    EXPECT_NE(e.find("right side 'particles=400'"), std::string::npos) << e;
+    EXPECT_NE(e.find("placement.particles"), std::string::npos) << e;
+    EXPECT_NE(left.params().scene.find("paper-box"), std::string::npos);
+}
+
+// One real device cannot drive two sessions: a hardware kind (here a test double of one,
+// a still point under a Hardware row) is refused when the view opens, and a left that
+// changes to one leaves the right on its own device, said each frame.
+TEST(CompareView, ARealDeviceIsNeverSharedByTwoSessions) {
+    const char* kind = "test-hardware-double";
+    if (!haptics::find_device_kind(kind)) {
+        haptics::DeviceKindInfo row;
+        row.key = kind;
+        row.label = row.app_label = "test: a hardware row";
+        row.drive = haptics::DeviceDrive::Hardware;
+        row.make = [](const haptics::DeviceRequest&) -> std::unique_ptr<haptics::Device> {
+            return std::make_unique<StillDevice>();
+        };
+        haptics::register_device_kind(row);
+    }
+    AppCore left(Runtime::Lockstep);
+    AppParams p = test::bunny_press();
+    p.device = kind;
+    left.load(p);
+    try {
+        CompareView view(left, "force,constraint");
+        ADD_FAILURE() << "a hardware device was shared";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("real hardware"), std::string::npos) << e.what();
+    }
+    left.load(test::bunny_press());
+    CompareView view(left, "force,constraint");
+    left.apply(p);  // the panel picks the hardware row
+    const std::string e = view.follow();
+    EXPECT_NE(e.find("keeps its device"), std::string::npos) << e;
+    EXPECT_EQ(view.right().params().device, "trajectory") << "the press it had";
 }
 
 TEST(CompareView, ARefusedSideLeavesTheLeftAsItWas) {
     AppCore left(Runtime::Lockstep);
     left.load(test::bunny_press());
     const AppParams before = left.params();
-    EXPECT_THROW(CompareView(left, "force,rate_hz=300"), std::exception) << "300 Hz does not divide 1 kHz";
+    EXPECT_THROW(CompareView(left, "force,rate_hz=300"), ModelError) << "300 Hz does not divide 1 kHz";
+    EXPECT_THROW(CompareView(left, "force,k_f=1e300"), ModelError) << "beyond the scene reader's 1e6 N/m";
+    EXPECT_THROW(CompareView(left, "force,proxy_mm=1e9"), ModelError);
     EXPECT_EQ(left.params().coupling.kind, before.coupling.kind);
 }
 

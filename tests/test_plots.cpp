@@ -1,5 +1,6 @@
 // The live plots with axes (app/core/plots.hpp, app/shell/axis_plot.hpp, plot_strip.hpp):
-// each series keeps its own times in a ring, oldest first; the value axis covers what the
+// each series keeps its own times in a ring, oldest first, and starts again when time goes
+// back (a new session); the value axis covers what the
 // window shows (stacked lines by their sums); a pause or "freeze" holds a copy while the
 // live plots go on; the panel, every section open, still fits a 1280x800 window.
 #include <gtest/gtest.h>
@@ -25,9 +26,10 @@ TEST(Plots, ASeriesKeepsItsTimesOldestFirstInARing) {
     EXPECT_EQ(s.first_at_or_after(0.105), 1);
     EXPECT_EQ(s.first_at_or_after(-1.0), 0);
     EXPECT_EQ(s.first_at_or_after(1e9), s.count());
-    s.push(0.0, -5.0f);  // older than the newest: dropped
-    EXPECT_EQ(s.latest(), static_cast<float>(Series::kCapacity + 9));
     EXPECT_EQ(s.min(), 10.0f);
+    s.push(0.0, -5.0f);  // time went back: a new session, the series starts again
+    EXPECT_EQ(s.count(), 1);
+    EXPECT_EQ(s.latest(), -5.0f);
 }
 
 TEST(Plots, TheValueAxisCoversTheWindowAndStackedLinesBySum) {

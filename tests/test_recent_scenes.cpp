@@ -72,7 +72,7 @@ TEST(DroppedFiles, AMeshLoadsAsASceneOfItsOwnAndAMissingOneIsNamed) {
     st.dropped_dir = (d.path / "scenes").string();
     const std::string mesh = std::string(OPH_ASSET_DIR) + "/meshes/bunny-458.obj";
     ASSERT_TRUE(load_dropped(core, st, mesh)) << st.last_error;
-    EXPECT_EQ(core.params().scene, (d.path / "scenes" / "bunny-458.toml").string());
+    EXPECT_EQ(core.params().scene.rfind((d.path / "scenes" / "bunny-458-").string(), 0), 0u) << core.params().scene;
     EXPECT_EQ(core.object().model.num_vertices(), 458);
     EXPECT_EQ(core.object().model.num_particles(), 80);
     EXPECT_NEAR(core.rest_bounds_m().size().y(), 0.08, 1e-9) << "fitted to 8 cm";
@@ -83,6 +83,9 @@ TEST(DroppedFiles, AMeshLoadsAsASceneOfItsOwnAndAMissingOneIsNamed) {
     EXPECT_FALSE(load_dropped(core, st, (d.path / "gone.stl").string()));
     EXPECT_NE(st.last_error.find("gone.stl"), std::string::npos) << st.last_error;
     EXPECT_EQ(core.params().scene, before) << "nothing changed";
+    std::size_t files = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(d.path / "scenes")) ++files;
+    EXPECT_EQ(files, 1u) << "nothing written for the missing mesh";
 }
 
 }  // namespace

@@ -41,9 +41,15 @@ void validate_settings(const AppParams& p) {
     if (const std::string e = solver_problem(p.solver); !e.empty()) throw ModelError(e);
     if (const std::string e = haptics::proxy_settings_problem(haptics::proxy_settings_of(p.coupling, 1000.0)); !e.empty())
         throw ModelError("proxy: " + e);
-    if (!(p.coupling.k_f_N_per_m > 0.0)) throw ModelError("coupling.k_f_N_per_m must be > 0");
-    if (!(p.coupling.k_c >= 0.0 && p.coupling.k_c <= 1.0)) throw ModelError("coupling.k_c must be in [0, 1]");
-    if (!(p.coupling.b_f_Ns_per_m >= 0.0)) throw ModelError("coupling.b_f_Ns_per_m must be >= 0");
+    // the scene reader's ranges (haptics/coupling/coupling_scene.cpp)
+    const auto in = [](double v, double lo, double hi) { return v >= lo && v <= hi; };
+    if (!(p.coupling.k_f_N_per_m > 0.0 && p.coupling.k_f_N_per_m <= 1e6))
+        throw ModelError("coupling.k_f_N_per_m = " + std::to_string(p.coupling.k_f_N_per_m) + ": must be in (0, 1e6] N/m");
+    if (!in(p.coupling.k_c, 0.0, 1.0)) throw ModelError("coupling.k_c = " + std::to_string(p.coupling.k_c) + ": must be in [0, 1]");
+    if (!in(p.coupling.b_f_Ns_per_m, 0.0, 1e4))
+        throw ModelError("coupling.b_f_Ns_per_m = " + std::to_string(p.coupling.b_f_Ns_per_m) + ": must be in [0, 1e4] N s/m");
+    if (!(p.coupling.proxy_radius_m > 0.0 && p.coupling.proxy_radius_m <= 0.1))
+        throw ModelError("coupling.proxy_radius_m = " + std::to_string(p.coupling.proxy_radius_m) + ": must be in (0, 0.1] m");
     const double ratio = p.solver.dt_s * 1000.0;  // ticks per step at the 1 kHz haptic rate
     if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1.0)
         throw ModelError("solver.dt_s = " + std::to_string(p.solver.dt_s) +
@@ -239,6 +245,7 @@ void AppCore::load(const AppParams& p) {
     }
     world_ = std::move(world);
     params_ = p;
+    ++loads_;
     grip_home_m_ = home;
     rest_bounds_m_ = bounds(m.rest_surface.positions);
     steps_ = 0;

@@ -175,6 +175,9 @@ public:
     Runtime runtime() const { return runtime_; }
     /// Sessions built so far (each load, reset and session rebuild adds one).
     long generation() const { return generation_; }
+    /// Loads so far (load(), reset(), a new scene or particle count: the object at rest);
+    /// a rebuild on the same world state (a new rate or device) adds none.
+    long loads() const { return loads_; }
     const Plots& plots() const { return plots_; }
     HapticRate haptic_rate() const { return rate_; }
     const haptics::DeviceCapabilities& device_capabilities() const { return device_->capabilities(); }
@@ -254,6 +257,7 @@ private:
     std::unique_ptr<ProbeWorker> probe_worker_; ///< threaded: its own thread
     ProbeJob probe_job_;                        ///< reused: the copy handed to the worker
     long generation_ = 0;                       ///< loads and session rebuilds so far
+    long loads_ = 0;                            ///< loads that succeeded so far
     study::ProbeSettings accuracy_reference_;
     study::AccuracyEstimate accuracy_;
     bool accuracy_valid_ = false;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "haptics/coupling/coupling.hpp"
+#include "haptics/devices/registry/device_registry.hpp"
 
 namespace oph::app {
 
@@ -83,12 +84,27 @@ AppParams apply_side(AppParams p, const CompareSide& side) {
     return p;
 }
 
+namespace {
+
+// "" or why the right session cannot share the left's device: one real device cannot drive
+// two sessions (two 1 kHz loops commanding one SPIDAR-G6)
+std::string device_problem(const AppParams& p) {
+    const haptics::DeviceKindInfo* kind = haptics::find_device_kind(p.device);
+    if (kind && kind->drive == haptics::DeviceDrive::Hardware)
+        return "the compare view needs a simulated device ('" + p.device + "' is real hardware, and one device "
+               "cannot drive two sessions): choose a mouse or scripted device";
+    return "";
+}
+
+}  // namespace
+
 CompareView::CompareView(AppCore& left, const std::string& spec) : left_(left), sides_(parse_compare(spec)), spec_(spec) {
+    if (const std::string e = device_problem(left.params()); !e.empty()) throw std::invalid_argument(e);
     right_ = std::make_unique<AppCore>(left.runtime());
     right_->set_measure_timing(left.measure_timing());
     right_->load(apply_side(left.params(), sides_[1]));  // a refusal throws before the left changes
     left_.apply(apply_side(left.params(), sides_[0]));
-    left_generation_ = left_.generation();
+    left_loads_ = left_.loads();
     right_->mouse_target().set(left_.mouse_target().get());
     right_->set_paused(left_.paused());
 }
@@ -96,16 +112,23 @@ CompareView::CompareView(AppCore& left, const std::string& spec) : left_(left), 
 CompareView::~CompareView() = default;
 
 std::string CompareView::follow() {
-    std::string refused;
-    try {
-        const Applied a = right_->apply(apply_side(left_.params(), sides_[1]));
-        // the left reset (a new session at rest, same settings): the right too
-        if (left_.generation() != left_generation_ && a == Applied::Nothing) right_->reset();
-    } catch (const std::exception& e) {
-        refused = std::string("compare, right side '") + sides_[1].label + "': " + e.what();
+    std::string refused = device_problem(left_.params());
+    if (refused.empty()) {
+        try {
+            const long right_loads = right_->loads();
+            right_->apply(apply_side(left_.params(), sides_[1]));
+            // the left loaded again (a reset, a new scene: at rest): the right too, unless
+            // its own change just loaded it
+            if (left_.loads() != left_loads_ && right_->loads() == right_loads) right_->reset();
+        } catch (const std::exception& e) {
+            refused = std::string("compare, right side '") + sides_[1].label + "': " + e.what();
+        }
+    } else {
+        refused = "compare, right side '" + sides_[1].label + "' keeps its device: " + refused;
     }
-    left_generation_ = left_.generation();
+    left_loads_ = left_.loads();
     if (right_->paused() != left_.paused()) right_->set_paused(left_.paused());
+    right_->mouse_target().set(left_.mouse_target().get());  // one grip (a load homes the left's)
     right_->poll();
     return refused;
 }
@@ -121,6 +144,7 @@ void CompareView::advance(int physics_steps) {
 }
 
 void CompareView::single_step() {
+    if (!left_.paused()) return;  // running: the physics steps by itself
     left_.single_step();
     right_->single_step();
 }

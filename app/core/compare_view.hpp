@@ -42,22 +42,23 @@ class CompareView {
 public:
     /// Opens the view on `left` (it gets the left side's items; kept by reference, must
     /// outlive the view) and builds the right session. Throws std::invalid_argument (a bad
-    /// spec) or what AppCore::load throws (a setting the model refuses); `left` then keeps
-    /// its settings.
+    /// spec, or a real device: one device cannot drive two sessions) or what AppCore::load
+    /// throws (a setting the model refuses); `left` then keeps its settings.
     CompareView(AppCore& left, const std::string& spec);
     ~CompareView();
     CompareView(const CompareView&) = delete;
     CompareView& operator=(const CompareView&) = delete;
 
     /// Once a frame, after the left core's changes: the right session takes the left's
-    /// settings with its own items, its pause state and its resets; then it is polled
+    /// settings with its own items (never a real device: it keeps its own and says so), its
+    /// pause state, its loads (a reset, a new scene) and its grip target; then it is polled
     /// (threaded). Returns the right core's refusal of a change ("" when none).
     std::string follow();
     /// The grip target, to both sessions at once.
     void set_target(const Vec3& target_m);
     /// Lockstep: both sessions, `physics_steps` steps.
     void advance(int physics_steps);
-    /// One physics step of both while paused.
+    /// One physics step of both while paused (nothing while running).
     void single_step();
 
     AppCore& left() { return left_; }
@@ -73,7 +74,7 @@ private:
     std::unique_ptr<AppCore> right_;
     std::vector<CompareSide> sides_;
     std::string spec_;
-    long left_generation_ = 0;
+    long left_loads_ = 0;
 };
 
 }  // namespace oph::app

@@ -13,9 +13,10 @@ class Series {
 public:
     static constexpr int kCapacity = 1200;  ///< samples kept (20 s at 60 frames/s, 12 s of 100 Hz steps)
     Series() : times_s_(kCapacity, 0.0), values_(kCapacity, 0.0f) {}
-    /// A sample at simulated time t_s (s); times must not decrease (an older one is dropped).
+    /// A sample at simulated time t_s (s). A time before the newest sample's starts the series
+    /// again: a new session (a rebuild, a reset) counts its time from 0.
     void push(double t_s, float v) {
-        if (count_ > 0 && t_s < time(count_ - 1)) return;
+        if (count_ > 0 && t_s < time(count_ - 1)) clear();
         times_s_[static_cast<std::size_t>(head_)] = t_s;
         values_[static_cast<std::size_t>(head_)] = v;
         head_ = (head_ + 1) % kCapacity;

@@ -405,7 +405,7 @@ int run(const Options& opt) {
                     if (field_has_keys) continue;  // typing into a field: the keys are the field's
                     const oph::app::KeyOutcome out = oph::app::apply_app_key(core, k);
                     // the compare view's right session: its pause and resets follow the left's
-                    if (panel.compare && k == oph::app::AppKey::Right) panel.compare->right().single_step();
+                    if (panel.compare && k == oph::app::AppKey::Right && core.paused()) panel.compare->right().single_step();
                     show_help ^= out.toggle_help;
                     if (out.toggle_grip) grip.toggle(core, panel.compare ? &panel.compare->right() : nullptr);
                     save_screenshot |= out.screenshot;
@@ -427,7 +427,9 @@ int run(const Options& opt) {
                 Vec3 target = core.mouse_target().get();
                 bool moved = false;
                 if (grip.held() && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && (dx != 0.0f || dy != 0.0f)) {
-                    target += camera.drag_displacement(dx, dy, static_cast<float>(wh)).cast<double>();
+                    // the view's height (window pixels): the window less the plot strip
+                    const float view_h = std::max(1.0f, static_cast<float>(wh) - (study ? 0.0f : panel.strip_px()));
+                    target += camera.drag_displacement(dx, dy, view_h).cast<double>();
                     moved = true;
                 }
                 if (ImGui::IsMouseDragging(ImGuiMouseButton_Right, 0.0f)) camera.orbit(dx, dy);

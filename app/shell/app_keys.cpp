@@ -47,7 +47,10 @@ void GripClutch::toggle(AppCore& core, AppCore* also) {
     Vec3 to = held_at_m_;
     if (!held_) {
         held_at_m_ = core.mouse_target().get();
+        loads_at_let_go_ = core.loads();
         to = core.grip_home_m();
+    } else if (core.loads() != loads_at_let_go_) {
+        to = core.grip_home_m();  // loaded again: the old place belongs to the old object
     }
     core.mouse_target().set(to);
     if (also) also->mouse_target().set(to);

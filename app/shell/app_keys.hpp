@@ -28,7 +28,8 @@ KeyOutcome apply_app_key(AppCore& core, AppKey key);
 
 /// The mouse's hold on the grip (G): let go, the grip goes up to its home above the object
 /// (no contact, no force: the object relaxes) and drags do not move it; taken again, it goes
-/// back where it was let go.
+/// back where it was let go, or stays at home when the object was loaded again meanwhile (a
+/// reset, a new scene: the old place may lie inside the new object).
 class GripClutch {
 public:
     bool held() const { return held_; }
@@ -38,6 +39,7 @@ public:
 private:
     bool held_ = true;
     Vec3 held_at_m_ = Vec3::Zero();
+    long loads_at_let_go_ = 0;
 };
 
 /// Every key and mouse action with what it does, for the F1 window.

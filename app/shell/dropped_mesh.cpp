@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -49,12 +51,18 @@ std::string write_mesh_scene(const std::string& mesh_path, const std::string& di
         if (c == '\n' || c == '\r') throw std::runtime_error("dropped '" + mesh_path + "': a path with a line break");
     std::error_code ec;
     const fs::path mesh = fs::absolute(mesh_path, ec);
+    if (!fs::is_regular_file(mesh, ec))
+        throw std::runtime_error("dropped '" + mesh_path + "': no such mesh file (nothing was written or loaded)");
     fs::create_directories(dir, ec);
     std::string stem = mesh.stem().string();
     for (char& c : stem)
         if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
-    const fs::path scene = fs::path(dir) / (stem.empty() ? "mesh.toml" : stem + ".toml");
-    std::ofstream out(scene, std::ios::trunc);
+    // one scene per mesh path: two meshes of one name never share (or overwrite) a scene
+    char tag[16];
+    std::snprintf(tag, sizeof tag, "%08x", static_cast<unsigned>(std::hash<std::string>{}(mesh.string()) & 0xffffffffu));
+    const fs::path scene = fs::path(dir) / ((stem.empty() ? std::string("mesh") : stem) + "-" + tag + ".toml");
+    const fs::path tmp = scene.string() + ".tmp";
+    std::ofstream out(tmp, std::ios::trunc);
     out << "# Written by op-haptics for a mesh dropped on its window: the default bunny's settings\n"
            "# on this mesh. Edit and drop it again (docs/scenes.md).\n\n"
            "[scene]\nname = " << quoted(stem) << "\ndescription = " << quoted("dropped mesh " + mesh.filename().string())
@@ -62,7 +70,10 @@ std::string write_mesh_scene(const std::string& mesh_path, const std::string& di
         << "\nmesh = " << quoted(mesh.string())
         << "\nfit_height_m = 0.08\nmass_kg = 0.05\nstiffness = 0.5\nparticles = 80\n"
            "  [[object.fixed]]\n  axis = \"y\"\n  below_m = 0.004\n";
-    if (!out.flush()) throw std::runtime_error("dropped '" + mesh_path + "': cannot write " + scene.string() + ": " + std::strerror(errno));
+    if (!out.flush()) throw std::runtime_error("dropped '" + mesh_path + "': cannot write " + tmp.string() + ": " + std::strerror(errno));
+    out.close();
+    fs::rename(tmp, scene, ec);
+    if (ec) throw std::runtime_error("dropped '" + mesh_path + "': cannot write " + scene.string() + ": " + ec.message());
     return scene.string();
 }
 

@@ -383,8 +383,8 @@ void compare_labels(const CompareView& c, const PanelState& st) {
 
 bool open_compare(AppCore& core, PanelState& st, const std::string& spec) {
     try {
-        st.compare.reset();
-        st.compare = std::make_unique<CompareView>(core, spec);
+        auto view = std::make_unique<CompareView>(core, spec);
+        st.compare = std::move(view);
         st.compare_spec = spec;
         st.show.spring = true;
         st.last_error.clear();
