@@ -52,17 +52,6 @@ void main() {
 }
 )";
 
-const char* kCoverVertex = R"(#version 330 core
-layout(location = 0) in vec3 a_position;
-uniform mat4 u_light_vp;
-void main() { gl_Position = u_light_vp * vec4(a_position, 1.0); }
-)";
-
-const char* kCoverFragment = R"(#version 330 core
-out vec4 o_cover;
-void main() { o_cover = vec4(1.0); }
-)";
-
 // The key light of the lit shading (renderer.cpp's kShade): the shadow falls away from it.
 constexpr float kLightX = 0.35f, kLightZ = 0.45f;  // per unit of height (y = 1)
 
@@ -93,8 +82,9 @@ GroundPass::GroundPass() {
     grid_ = glGetUniformLocation(program_, "u_grid");
     center_ = glGetUniformLocation(program_, "u_center");
     half_ = glGetUniformLocation(program_, "u_half");
-    cover_program_ = link_program(kCoverVertex, kCoverFragment, "ground footprint");
-    cover_light_vp_ = glGetUniformLocation(cover_program_, "u_light_vp");
+    cover_program_ = link_program(kFlatVertex, kFlatFragment, "ground footprint");
+    cover_light_vp_ = glGetUniformLocation(cover_program_, "u_view_projection");
+    cover_color_ = glGetUniformLocation(cover_program_, "u_color");
     for (auto [vao, vbo] : {std::pair{&vao_, &vbo_}, std::pair{&cover_vao_, &cover_vbo_}}) {
         glGenVertexArrays(1, vao);
         glBindVertexArray(*vao);
@@ -153,6 +143,7 @@ void GroundPass::render_footprint(const DrawList& list, const float* light_vp) {
     if (!list.surface_triangles.empty()) {
         glUseProgram(cover_program_);
         glUniformMatrix4fv(cover_light_vp_, 1, GL_FALSE, light_vp);
+        glUniform4f(cover_color_, 1.0f, 1.0f, 1.0f, 1.0f);  // covered
         glBindVertexArray(cover_vao_);
         glBindBuffer(GL_ARRAY_BUFFER, cover_vbo_);
         glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(list.surface_positions_m.size() * sizeof(float)),

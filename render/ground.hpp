@@ -29,7 +29,7 @@ private:
     unsigned cover_program_ = 0, cover_vao_ = 0, cover_vbo_ = 0, cover_ebo_ = 0;
     unsigned fbo_ = 0, footprint_ = 0;
     int view_projection_ = -1, light_vp_ = -1, map_ = -1, soft_lod_ = -1, grid_ = -1, center_ = -1, half_ = -1;
-    int cover_light_vp_ = -1;
+    int cover_light_vp_ = -1, cover_color_ = -1;
 };
 
 }  // namespace oph::render

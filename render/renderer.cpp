@@ -86,18 +86,6 @@ out vec4 o_color;
 void main() { o_color = shade(v_color, u_color.a, v_normal, v_world, u_eye); }
 )";
 
-const char* kLineVertex = R"(#version 330 core
-layout(location = 0) in vec3 a_position;
-uniform mat4 u_view_projection;
-void main() { gl_Position = u_view_projection * vec4(a_position, 1.0); }
-)";
-
-const char* kLineFragment = R"(#version 330 core
-uniform vec4 u_color;
-out vec4 o_color;
-void main() { o_color = u_color; }
-)";
-
 // interleaved position + normal
 struct MeshData {
     std::vector<float> vertices;
@@ -161,7 +149,7 @@ void set_color(int location, const float rgba[4]) { glUniform4f(location, rgba[0
 Renderer::Renderer() {
     lit_program_ = link_program(kLitVertex, kLitFragment.c_str(), "lit");
     colored_program_ = link_program(kColoredVertex, kColoredFragment.c_str(), "colored");
-    line_program_ = link_program(kLineVertex, kLineFragment, "line");
+    line_program_ = link_program(kFlatVertex, kFlatFragment, "line");
     lit_view_projection_ = glGetUniformLocation(lit_program_, "u_view_projection");
     lit_model_ = glGetUniformLocation(lit_program_, "u_model");
     lit_normal_ = glGetUniformLocation(lit_program_, "u_normal_matrix");

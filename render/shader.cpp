@@ -7,6 +7,18 @@
 
 namespace oph::render {
 
+const char* const kFlatVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_view_projection;
+void main() { gl_Position = u_view_projection * vec4(a_position, 1.0); }
+)";
+
+const char* const kFlatFragment = R"(#version 330 core
+uniform vec4 u_color;
+out vec4 o_color;
+void main() { o_color = u_color; }
+)";
+
 static unsigned compile(GLenum type, const char* source, const char* name) {
     const GLuint s = glCreateShader(type);
     glShaderSource(s, 1, &source, nullptr);
