@@ -39,8 +39,9 @@ void draw_axes(ImDrawList* d, const Frame& f) {
         const float y = f.y(v);
         d->AddLine(ImVec2(f.lo.x, y), ImVec2(f.hi.x, y), kGrid);
         std::snprintf(label, sizeof label, "%s", report::format_tick(v, vstep).c_str());
-        const float w = ImGui::CalcTextSize(label).x;
-        d->AddText(ImVec2(f.lo.x - w - 4.0f, y - 0.5f * ImGui::GetFontSize()), kText, label);
+        const float w = ImGui::CalcTextSize(label).x, top = y - 0.5f * ImGui::GetFontSize();
+        if (top < f.lo.y - 1.0f) continue;  // would run into the title above the frame
+        d->AddText(ImVec2(f.lo.x - w - 4.0f, top), kText, label);
     }
     const char* unit = "t (s)";
     const float unit_x = f.hi.x - ImGui::CalcTextSize(unit).x;

@@ -124,7 +124,13 @@ void draw_compare_strip(const AppCore& a, const AppCore& b, const std::string& l
     const Plots& pa = plots_to_show(a, st, 0, hold, end_a);
     const Plots& pb = plots_to_show(b, st, 1, hold, end_b);
     if (!begin_strip(st, x0_px, "compare plots")) return;
-    header("both sessions, one input: simulated time (s); hover for values", hold);
+    header("both sessions, one input; hover for values", hold);
+    const HapticRate ra = a.haptic_rate(), rb = b.haptic_rate();
+    if (ra.measured && rb.measured) {  // each half's own 1 kHz loop
+        ImGui::SameLine();
+        ImGui::TextDisabled("| 1 kHz loops: %s %.0f Hz, p99 %.0f us; %s %.0f Hz, p99 %.0f us", label_a.c_str(), ra.rate_hz,
+                            ra.p99_period_us, label_b.c_str(), rb.rate_hz, rb.p99_period_us);
+    }
     const ImVec2 c = cell(2, 1);
     const double end_s = std::max(end_a, end_b);
     axis_plot("force", spec_for(st, "force |F| (N)", end_s, c, true),
