@@ -126,7 +126,8 @@ target_link_libraries(oph_haptics INTERFACE oph_session oph_haptic_scene oph_dev
 oph_module(oph_report app/report)
 oph_module(oph_experiment app/experiment DEPS oph_haptics)
 oph_module(oph_study app/study DEPS oph_haptics oph_report)
-oph_module(oph_hardcases app/hardcases DEPS oph_haptics)  # the hard-case catalogue (docs/hardcases.md)
+oph_module(oph_hardcases app/hardcases DEPS oph_haptics)
+oph_module(oph_bench_cases app/bench DEPS oph_haptics)  # the benchmark report's cases (op-haptics-cli bench)  # the hard-case catalogue (docs/hardcases.md)
 oph_module(oph_trials app/trials DEPS oph_engine)  # study protocols and session plans (docs/trials.md)
 # running a session: the simulated observer, the session's files, resume (docs/trials.md)
 find_package(ZLIB REQUIRED)
@@ -192,7 +193,7 @@ find_package(CLI11 CONFIG REQUIRED)
 oph_module(oph_cli app/cli HEADERS_ONLY)
 file(GLOB OPH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/cli/*.cpp)
 add_executable(op-haptics-cli ${OPH_CLI_SOURCES})
-target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_trials oph_trials_run
+target_link_libraries(op-haptics-cli PRIVATE oph_cli oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_bench_cases oph_trials oph_trials_run
   oph_snapshot oph_imgui_gl3 CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # op-haptics: the GLFW + Dear ImGui window (links libGL, never libOSMesa)

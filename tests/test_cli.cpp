@@ -165,7 +165,7 @@ TEST(Cli, EveryCommandHasGeneratedHelp) {
         const Result r = run(args);
         EXPECT_EQ(r.status, 0) << args << ": " << r.out;
         for (const char* cmd : {"demo", "simulate", "validate", "experiment", "snapshot", "study", "hardcases", "replay",
-                                "trials", "device"})
+                                "trials", "device", "bench"})
             EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd << " in " << args << ": " << r.out;
     }
     const std::pair<const char*, const char*> cases[] = {
@@ -174,12 +174,38 @@ TEST(Cli, EveryCommandHasGeneratedHelp) {
         {"snapshot --help", "--max-differing-share"}, {"study --help", "--rounds"},
         {"device list --help", "--timeout-ms"},     {"hardcases --help", "--filter"},
         {"demo --help", "forces.png"},             {"replay --help", "max_force_diff_N"},
-        {"trials plan --help", "--participant-index"}, {"simulate --help", "--record"}};
+        {"trials plan --help", "--participant-index"}, {"simulate --help", "--record"},
+        {"bench --help", "target_ratio"}};
     for (const auto& [args, option] : cases) {
         const Result r = run(args);
         EXPECT_EQ(r.status, 0) << args << ": " << r.out;
         EXPECT_NE(r.out.find(option), std::string::npos) << args << ": " << r.out;
     }
+}
+
+// The benchmark report: one JSON object with every headline case, its path and its
+// figures; every call timed (rounds x calls), the median never above the p99, the ratio the
+// targeted figure over the target. (Its timings themselves are not asserted: noisy.)
+TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
+    const Split r = run_split("bench --quick --rounds 2 --json");
+    ASSERT_EQ(r.status, 0) << r.out << r.err;
+    const json j = stdout_object(r);
+    const std::string simd = j.at("simd");
+    EXPECT_TRUE(simd == "avx512" || simd == "avx2" || simd == "sse2" || simd == "scalar") << simd;
+    EXPECT_EQ(j.at("rounds"), 2);
+    std::vector<std::string> names;
+    for (const json& e : j.at("results")) {
+        names.push_back(e.at("case"));
+        EXPECT_EQ(e.at("path"), "default");
+        const double median = e.at("median_us"), p99 = e.at("p99_us"), target = e.at("target_us");
+        EXPECT_GT(median, 0.0);
+        EXPECT_LE(median, p99);
+        EXPECT_GE(e.at("samples").get<long>(), 2);
+        EXPECT_EQ(e.at("samples").get<long>() % 2, 0) << "rounds x calls";
+        const double on = e.at("target_on") == "p99" ? p99 : median;
+        EXPECT_NEAR(e.at("target_ratio").get<double>(), on / target, 1e-9 * on / target);
+    }
+    EXPECT_EQ(names, (std::vector<std::string>{"bunny_step", "particles_10000", "tick_full_bunny", "refit_full_bunny"}));
 }
 
 TEST(Cli, HardcasesPrintsItsRowsAsOneJsonObject) {

@@ -38,6 +38,9 @@ void add_replay(CLI::App& app, int& status);
 /// `trials plan PROTOCOL --participant ID`: a study session's planned trials.
 void add_trials(CLI::App& app, int& status);
 
+/// `bench [--quick] [--json]`: the benchmark report, the headline cases in one run.
+void add_bench(CLI::App& app, int& status);
+
 /// `device list`: SPIDAR-G6 motor boards on serial ports.
 void add_device(CLI::App& app, int& status);
 

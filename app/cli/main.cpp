@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
     oph::cli::add_replay(app, status);
     oph::cli::add_trials(app, status);
     oph::cli::add_device(app, status);
+    oph::cli::add_bench(app, status);
     add_help(app);
     try {
         if (argc > 1) {

@@ -1,0 +1,185 @@
+#include "app/bench/bench_cases.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "engine/blend.hpp"
+#include "engine/mesh.hpp"
+#include "engine/scenes.hpp"
+#include "engine/step.hpp"
+#include "haptics/proxy/bvh.hpp"
+#include "haptics/proxy/proxy.hpp"
+#include "haptics/rt/stats.hpp"
+
+namespace oph::bench {
+
+namespace {
+
+// Plain OP (no gravity, no anchors) on a scene object, squashed to 0.8 of its height every
+// 100 steps so the solver always has work (the engine benchmarks' workload).
+struct Deforming {
+    Model model;
+    State state;
+    Workspace workspace;
+    Surface surface;
+    long steps = 0;
+    bool blend_too = false;
+    static ObjectDesc plain(ObjectDesc d) {
+        d.effects = {};
+        d.fixed_regions.clear();
+        return d;
+    }
+    Deforming(const ObjectDesc& d, bool blend) : model(build_model(plain(d))), blend_too(blend) {
+        state = make_rest_state(model);
+        workspace.resize_for(model);
+        surface = make_surface(model);
+    }
+    void operator()() {
+        if (steps++ % 100 == 0)
+            for (std::size_t i = 0; i < state.position_m.size(); ++i)
+                state.position_m[i].y() = model.rest_position_m[i].y() * 0.8;
+        step(model, state, workspace);
+        if (blend_too) blend(model, state, surface);
+    }
+};
+
+ObjectDesc bunny_with(int particles) {
+    ObjectDesc d = builtin_scene("bunny").objects.at(0);
+    d.placement.particles = particles;
+    if (particles > 400) {  // the full-resolution bunny with an interior lattice offers enough candidates
+        d.surface = load_asset_mesh("meshes/bunny.obj");
+        fit_mesh(d.surface, 0.08, Vec3::Zero());
+        d.placement.interior_cells = particles > 2000 ? 42 : 18;
+    }
+    return d;
+}
+
+TriMesh full_bunny_8cm() {
+    TriMesh m = load_asset_mesh("meshes/bunny.obj");
+    fit_mesh(m, 0.08, Vec3::Zero());
+    return m;
+}
+
+// the surface a physics step later: every vertex moved by up to about 1 mm
+std::vector<Vec3> moved(const std::vector<Vec3>& p) {
+    std::vector<Vec3> out = p;
+    for (Vec3& v : out) v += Vec3(0.001 * std::sin(90 * v.y()), -0.0005, 0.001 * std::cos(70 * v.x()));
+    return out;
+}
+
+// A 1 mm proxy on the full bunny's back, the device 2 mm below the surface going round a
+// 5 mm circle once per 2000 ticks: in contact, sliding over many triangles; every 10 ticks
+// the surface moves (a 100 Hz physics step: the other of two surfaces, the BVH refitted
+// outside the timed tick).
+struct TickOnDeformingBunny {
+    TriMesh mesh;
+    std::vector<Vec3> surfaces[2];
+    haptics::Bvh bvh;
+    haptics::Proxy proxy;
+    std::vector<Vec3> path;
+    std::size_t k = 0;
+    int which = 0;
+    TickOnDeformingBunny() : mesh(full_bunny_8cm()) {
+        surfaces[0] = mesh.positions;
+        surfaces[1] = moved(mesh.positions);
+        bvh.build(surfaces[0], mesh.triangles);
+        const int n = 2000;
+        for (int i = 0; i < n; ++i) {
+            const double a = 2.0 * M_PI * i / n;
+            const double px = 0.012 + 0.005 * std::cos(a), pz = 0.005 * std::sin(a);
+            const haptics::SweepHit top = bvh.sweep_sphere(surfaces[0], Vec3(px, 0.2, pz), Vec3(px, -0.1, pz), 0.001);
+            path.emplace_back(px, (top.hit ? top.center.y() : 0.04) - 0.002, pz);
+        }
+        proxy.reset(path[0] + Vec3(0.0, 0.01, 0.0));
+        for (std::size_t i = 0; i < path.size(); ++i) tick();  // settle into contact
+    }
+    void tick() {
+        proxy.update(surfaces[which], mesh.normals, mesh.triangles, bvh, path[k]);
+        k = k + 1 == path.size() ? 0 : k + 1;
+    }
+    void step_surface() {
+        which = 1 - which;
+        bvh.refit(surfaces[which]);
+    }
+};
+
+}  // namespace
+
+std::vector<BenchCase> headline_cases(bool quick) {
+    const int scale = quick ? 1 : 4;
+    std::vector<BenchCase> cases;
+    {
+        auto s = std::make_shared<Deforming>(builtin_scene("bunny").objects.at(0), true);
+        cases.push_back({"bunny_step", "default", "Deform + Blend of the default bunny (80 particles, 458 vertices, n_s 10)",
+                         40.0, false, 50 * scale, [s] { (*s)(); }});
+    }
+    {
+        auto s = std::make_shared<Deforming>(bunny_with(10000), false);
+        cases.push_back({"particles_10000", "default", "Deform of the full bunny with 10,000 particles (n_s 10)", 5000.0,
+                         false, 2 * scale, [s] { (*s)(); }});
+    }
+    {
+        auto s = std::make_shared<TickOnDeformingBunny>();
+        auto n = std::make_shared<long>(0);
+        cases.push_back({"tick_full_bunny", "default",
+                         "a proxy tick on the full bunny (3,674 triangles, 1 mm proxy) in contact, the surface moving every 10 ticks",
+                         5.0, true, 500 * scale, [s, n] {
+                             if (++*n % 10 == 0) s->step_surface();  // between ticks: a new step's surface
+                             s->tick();
+                         }});
+    }
+    {
+        const TriMesh m = full_bunny_8cm();
+        auto bvh = std::make_shared<haptics::Bvh>();
+        bvh->build(m.positions, m.triangles);
+        auto surfaces = std::make_shared<std::vector<std::vector<Vec3>>>(
+            std::vector<std::vector<Vec3>>{m.positions, moved(m.positions)});
+        auto which = std::make_shared<int>(0);
+        cases.push_back({"refit_full_bunny", "default", "the BVH refit of the full bunny after every vertex moved", 15.0,
+                         false, 50 * scale, [bvh, surfaces, which] {
+                             *which = 1 - *which;
+                             bvh->refit((*surfaces)[static_cast<std::size_t>(*which)]);
+                         }});
+    }
+    return cases;
+}
+
+std::vector<BenchResult> run_cases(std::vector<BenchCase>& cases, int rounds) {
+    using clock = std::chrono::steady_clock;
+    std::vector<std::vector<double>> us(cases.size());
+    for (std::size_t c = 0; c < cases.size(); ++c) us[c].reserve(static_cast<std::size_t>(rounds * cases[c].calls_per_round));
+    for (int r = 0; r < rounds; ++r)
+        for (std::size_t c = 0; c < cases.size(); ++c)
+            for (int k = 0; k < cases[c].calls_per_round; ++k) {
+                const auto t0 = clock::now();
+                cases[c].call();
+                us[c].push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count());
+            }
+    std::vector<BenchResult> out;
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+        BenchResult r;
+        r.name = cases[c].name;
+        r.path = cases[c].path;
+        r.what = cases[c].what;
+        r.target_us = cases[c].target_us;
+        r.target_is_p99 = cases[c].target_is_p99;
+        r.samples = static_cast<long>(us[c].size());
+        r.median_us = haptics::percentile(us[c], 0.5);
+        r.p99_us = haptics::percentile(us[c], 0.99);
+        out.push_back(r);
+    }
+    return out;
+}
+
+std::string widest_simd() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl")) return "avx512";
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return "avx2";
+    if (__builtin_cpu_supports("sse2")) return "sse2";
+#endif
+    return "scalar";
+}
+
+}  // namespace oph::bench
