@@ -61,17 +61,19 @@ TriMesh full_bunny_8cm() {
     return m;
 }
 
-// the surface a physics step later: every vertex moved by up to about 1 mm
-std::vector<Vec3> moved(const std::vector<Vec3>& p) {
+// the surface a physics step later: every vertex moved by up to about `amplitude_m` (a
+// smooth field of its position, so neighbours move alike)
+std::vector<Vec3> moved(const std::vector<Vec3>& p, double amplitude_m) {
     std::vector<Vec3> out = p;
-    for (Vec3& v : out) v += Vec3(0.001 * std::sin(90 * v.y()), -0.0005, 0.001 * std::cos(70 * v.x()));
+    for (Vec3& v : out)
+        v += amplitude_m * Vec3(std::sin(90 * v.y()), -0.5, std::cos(70 * v.x()));
     return out;
 }
 
 // A 1 mm proxy on the full bunny's back, the device 2 mm below the surface going round a
 // 5 mm circle once per 2000 ticks: in contact, sliding over many triangles; every 10 ticks
-// the surface moves (a 100 Hz physics step: the other of two surfaces, the BVH refitted
-// outside the timed tick).
+// the surface moves by up to 0.15 mm (a 100 Hz physics step of a 15 mm/s press: the other
+// of two surfaces, the BVH refitted outside the timed tick).
 struct TickOnDeformingBunny {
     TriMesh mesh;
     std::vector<Vec3> surfaces[2];
@@ -82,7 +84,7 @@ struct TickOnDeformingBunny {
     int which = 0;
     TickOnDeformingBunny() : mesh(full_bunny_8cm()) {
         surfaces[0] = mesh.positions;
-        surfaces[1] = moved(mesh.positions);
+        surfaces[1] = moved(mesh.positions, 0.15e-3);
         bvh.build(surfaces[0], mesh.triangles);
         const int n = 2000;
         for (int i = 0; i < n; ++i) {
@@ -123,7 +125,7 @@ std::vector<BenchCase> headline_cases(bool quick) {
         auto s = std::make_shared<TickOnDeformingBunny>();
         auto n = std::make_shared<long>(0);
         cases.push_back({"tick_full_bunny", "default",
-                         "a proxy tick on the full bunny (3,674 triangles, 1 mm proxy) in contact, the surface moving every 10 ticks",
+                         "a proxy tick on the full bunny (3,674 triangles, 1 mm proxy) in contact, the surface moving 0.15 mm every 10 ticks",
                          5.0, true, 500 * scale, [s, n] {
                              if (++*n % 10 == 0) s->step_surface();  // between ticks: a new step's surface
                              s->tick();
@@ -134,7 +136,7 @@ std::vector<BenchCase> headline_cases(bool quick) {
         auto bvh = std::make_shared<haptics::Bvh>();
         bvh->build(m.positions, m.triangles);
         auto surfaces = std::make_shared<std::vector<std::vector<Vec3>>>(
-            std::vector<std::vector<Vec3>>{m.positions, moved(m.positions)});
+            std::vector<std::vector<Vec3>>{m.positions, moved(m.positions, 1e-3)});
         auto which = std::make_shared<int>(0);
         cases.push_back({"refit_full_bunny", "default", "the BVH refit of the full bunny after every vertex moved", 15.0,
                          false, 50 * scale, [bvh, surfaces, which] {
