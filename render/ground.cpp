@@ -52,10 +52,12 @@ void main() {
 }
 )";
 
-// The key light of the lit shading (renderer.cpp's kShade): the shadow falls away from it.
-constexpr float kLightX = 0.35f, kLightZ = 0.45f;  // per unit of height (y = 1)
+// The shadow's light: nearly overhead, leaning as the shading's key light does (renderer.cpp's
+// kShade, (0.35, 1, 0.45)) but a third as far, so the shadow lies about the object's foot
+// where the default camera sees it, a little away from the key light.
+constexpr float kLightX = 0.12f, kLightZ = 0.16f;  // per unit of height (y = 1)
 
-// Column-major: an oblique projection along the key light onto the ground plane y = y0 over
+// Column-major: an oblique projection along that light onto the ground plane y = y0 over
 // x, z in c ± half (a point at height t above the ground lands t (kLightX, kLightZ) away
 // from its foot), depth 0 at y = top to 1 at y = top - range.
 void light_view_projection(float cx, float cz, float half, float y0, float top, float range, float out[16]) {

@@ -1,6 +1,7 @@
 // The ground plane under the object (DrawList::has_ground): a square with a grid, fading at
-// its edges, in the object's soft shadow: the surface's footprint along the key light (the
-// lit shading's, from above and in front) into a 512² coverage texture, blurred by its mipmaps:
+// its edges, in the object's soft shadow: the surface's footprint along a light nearly
+// overhead (leaning as the shading's key light does) into a 512² coverage texture, blurred by
+// its mipmaps:
 // a dark core (the footprint averaged over kSoftReach / 2 of the half side) under a faint
 // skirt (over 1.4 kSoftReach). A part higher up casts its shadow farther from its foot; with
 // the proxy's drop line it tells where the grip is over the object and how high.
@@ -21,7 +22,7 @@ public:
     void draw(const DrawList& list, const float* view_projection);
 
     static constexpr int kFootprintPx = 512;
-    static constexpr float kSoftReach = 0.16f;  ///< the skirt's reach, in half sides of the square
+    static constexpr float kSoftReach = 0.22f;  ///< the skirt's reach, in half sides of the square
 
 private:
     void render_footprint(const DrawList& list, const float* light_view_projection);
