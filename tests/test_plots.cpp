@@ -88,20 +88,27 @@ TEST(Plots, ThePanelWithEverySectionOpenFits1280x800) {
     PanelState st;
     st.scenes = shipped_scene_names();
     st.lessons = shipped_lessons();
-    float content = 0.0f;
-    for (int frame = 0; frame < 3; ++frame) {
-        ImGui::NewFrame();
-        ImGui::GetStateStorage();  // open every collapsing header of the panel window
-        for (const char* header : {"Lessons", "Scene", "Device", "Coupling", "Model", "View", "Compare", "Plots"}) {
-            ImGuiWindow* win = ImGui::FindWindowByName("op-haptics");
-            if (win) win->StateStorage.SetInt(win->GetID(header), 1);
+    // the panel's height after a few frames: as it opens, or with every header forced open
+    const auto height_px = [&](bool open_all) {
+        float content = 0.0f;
+        for (int frame = 0; frame < 3; ++frame) {
+            ImGui::NewFrame();
+            for (const char* header : {"Lessons", "Scene", "Device", "Coupling", "Model", "View", "Compare", "Plots"}) {
+                ImGuiWindow* win = ImGui::FindWindowByName("op-haptics");
+                if (win && open_all) win->StateStorage.SetInt(win->GetID(header), 1);
+            }
+            draw_panel(core, st);
+            ImGui::Render();
+            if (ImGuiWindow* win = ImGui::FindWindowByName("op-haptics"))
+                content = win->ContentSize.y + win->TitleBarHeight() + 2.0f * ImGui::GetStyle().WindowPadding.y;
         }
-        draw_panel(core, st);
-        ImGui::Render();
-        if (ImGuiWindow* win = ImGui::FindWindowByName("op-haptics")) content = win->ContentSize.y + win->TitleBarHeight() + 2.0f * ImGui::GetStyle().WindowPadding.y;
-    }
+        return content;
+    };
+    const float as_opened = height_px(false);
+    const float content = height_px(true);
     ImGui::DestroyContext();
     EXPECT_GT(content, 400.0f) << "every section drawn";
+    EXPECT_GT(content, as_opened + 50.0f) << "the closed headers (Lessons, Compare) were opened: " << as_opened << " px closed";
     EXPECT_LE(content, 800.0f) << "the panel scrolls at 1280x800";
 }
 

@@ -496,8 +496,12 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
     marks.contact_point_m = tick_.contact_point_m;
     marks.contact_normal = tick_.contact_normal;
     fill_haptic_marks(out, m, marks);
-    if (show.goals) fill_group_goals(out, m, particles_m_, group_rotations_);
-    else out.goals.clear(), out.goal_links.clear();
+    if (show.goals) {
+        fill_group_goals(out, m, particles_m_, group_rotations_);
+    } else {
+        out.goals.clear();
+        out.goal_links.clear();
+    }
     out.has_ground = false;
     if (show.ground) fill_ground(out, m, rest_bounds_m_);
 }
