@@ -104,6 +104,19 @@ endfunction()
 # no couplings, no GL)
 oph_module(oph_engine engine DEPS Eigen3::Eigen tomlplusplus::tomlplusplus PRIVATE_DEPS assimp::assimp)
 target_compile_definitions(oph_engine PRIVATE OPH_SOURCE_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets")
+# The group solve's wider SIMD paths (engine/group_kernel.hpp): only these two files are
+# built for AVX2 / AVX-512, and the engine picks a path at run time from CPUID
+# (engine/simd_path.hpp); everything else targets the x86-64 baseline. No FMA contraction:
+# every path must perform the scalar path's roundings.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_avx2.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-ffp-contract=off")
+endif()
+set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_scalar.cpp
+                            ${CMAKE_SOURCE_DIR}/engine/group_kernel_sse2.cpp PROPERTIES
+                            COMPILE_OPTIONS "-ffp-contract=off")
 
 # haptics: one module per role (docs/architecture.md)
 oph_module(oph_rt haptics/rt DEPS Threads::Threads)

@@ -26,16 +26,8 @@ struct RotationExtraction {
 RotationExtraction extract_rotation_iterative(const Mat3& A, Quat& q, int max_iterations,
                                               double tolerance_rad = kRotationTolerance_rad);
 
-/// Four independent extract_rotation_iterative calls at once (SIMD lanes across groups),
-/// each lane bit-identical to the scalar call on its own matrix and quaternion.
-/// A[j][l]: entry j (column-major) of lane l's A; q[c][l]: coefficient c = x, y, z, w of
-/// lane l's quaternion, updated in place. On return R[j][l] is entry j (column-major) of
-/// R(q_l), the updated rotation (so the caller need not form it again), and iterations and
-/// converged are what the scalar call would return. Unused lanes may hold any values (a
-/// zero A is skipped cheaply). Allocates nothing.
-void extract_rotation_iterative_x4(const double (&A)[9][4], double (&q)[4][4], int max_iterations,
-                                   double (&R)[9][4], int (&iterations)[4], bool (&converged)[4],
-                                   double tolerance_rad = kRotationTolerance_rad);
+/// The same extraction on many matrices at once, on every SIMD path (lanes across
+/// matrices, each bit-identical to this call): group_kernel(path).extract, engine/group_kernel.hpp.
 
 /// Polar rotation through a 3x3 SVD with the reflection fix R = U diag(1,1,det(U V^T)) V^T:
 /// the proper rotation closest to A for any A, including rank-deficient and inverted ones.

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace oph {
 
@@ -19,8 +21,14 @@ State make_rest_state(const Model& model) {
     return s;
 }
 
-void Workspace::resize_for(const Model& model) {
+void Workspace::resize_for(const Model& model, SimdPath simd) {
+    if (!simd_path_supported(simd))
+        throw std::invalid_argument(std::string("Workspace: the SIMD path '") + simd_path_name(simd) +
+                                    "' cannot run on this CPU or build");
     const auto n = static_cast<std::size_t>(model.num_particles());
+    path = simd;
+    groups = make_group_layout(model, group_kernel(simd).lanes);
+    group_scratch.assign(static_cast<std::size_t>(groups.max_slots) * 3 * static_cast<std::size_t>(groups.lanes), 0.0);
     predicted.position_m = model.rest_position_m;
     predicted.orientation = model.rest_orientation;
     goal_sum_m.assign(n, Vec3::Zero());

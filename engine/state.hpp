@@ -6,7 +6,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "engine/group_layout.hpp"
 #include "engine/model.hpp"
+#include "engine/simd_path.hpp"
 
 namespace oph {
 
@@ -36,8 +38,13 @@ struct Predicted {
 struct Workspace {
     Predicted predicted;           ///< p_i and q_i* (at rest after resize_for)
     std::vector<Vec3> goal_sum_m;  ///< Σ over groups of each particle's goal
-    std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration
-    void resize_for(const Model& model);
+    std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration (paths that gather it)
+    SimdPath path = SimdPath::Scalar;   ///< the group solve's kernels (engine/simd_path.hpp)
+    GroupLayout groups;                 ///< the model's groups laid out for path's lanes
+    std::vector<double> group_scratch;  ///< the group solve's goals of one batch
+    /// Sizes everything for the model, the group solve on `path` (throws
+    /// std::invalid_argument naming it when this CPU or build cannot run it).
+    void resize_for(const Model& model, SimdPath path = default_simd_path());
 };
 
 /// FNV-1a hash of every byte of the state's arrays and counters (for determinism tests).

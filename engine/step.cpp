@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/group_kernel.hpp"
 #include "engine/rotation.hpp"
 #include "engine/simd.hpp"
 
@@ -63,148 +64,20 @@ Quat toward(const Quat& a, Quat b, double t) {
 // ---- 2a. generalized shape matching, Jacobi over overlapping groups ----------------------
 //
 // Groups are independent within one projection (Jacobi: every group reads the same p_i and
-// A_i, and only adds into its members' goal sums), so they are taken four at a time: the
-// four A matrices are accumulated one group after another, their rotations extracted
-// together in SIMD lanes (extract_rotation_iterative_x4, the long divide/square-root chain
-// of one group overlapping the others'), and the goals then added group by group in group
-// order, so every sum is formed in the same order as one group at a time would form it.
+// A_i, and only adds into its members' goal sums). The group solve (c, A, R_G and the
+// goals, engine/group_kernel.hpp) runs on the Workspace's SIMD path, L groups at a time;
+// every path adds the goals in group order and gives bit-identical sums. The centres are
+// then turned toward their groups' rotations, four at a time.
 
 constexpr int kLanes = 4;
 
-/// A rotation matrix held in registers: rows 0-1 of column j as one SSE2 pair xy[j], row 2
-/// as the scalar z[j]. Products with it sum in the order of the Eigen Mat3 * Vec3 they
-/// replace (rows 0-1 column by column, left to right; row 2 as Eigen's scalar reduction
-/// x + (y + z)), so the results are bit-identical to that Eigen code, without building a
-/// Mat3 on the stack (its 8-byte stores read back as 16-byte loads stall on forwarding).
-struct RotationRegs {
-    simd::D2 xy[3];
-    double z[3];
+// The group solve reads the particle arrays as plain doubles.
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Mat3) == 9 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
 
-    /// R v
-    void apply(const double* v, simd::D2& out_xy, double& out_z) const {
-        using simd::splat2;
-        out_xy = (xy[0] * splat2(v[0]) + xy[1] * splat2(v[1])) + xy[2] * splat2(v[2]);
-        out_z = z[0] * v[0] + (z[1] * v[1] + z[2] * v[2]);
-    }
-};
-
-/// R(q) of a unit quaternion, term by term as Eigen's toRotationMatrix forms it.
-RotationRegs rotation_regs(const Quat& q) {
-    const double tx = 2.0 * q.x(), ty = 2.0 * q.y(), tz = 2.0 * q.z();
-    const double twx = tx * q.w(), twy = ty * q.w(), twz = tz * q.w();
-    const double txx = tx * q.x(), txy = ty * q.x(), txz = tz * q.x();
-    const double tyy = ty * q.y(), tyz = tz * q.y(), tzz = tz * q.z();
-    RotationRegs R;
-    R.xy[0] = simd::D2{1.0 - (tyy + tzz), txy + twz};
-    R.xy[1] = simd::D2{txy - twz, 1.0 - (txx + tzz)};
-    R.xy[2] = simd::D2{txz + twy, tyz - twx};
-    R.z[0] = txz - twy;
-    R.z[1] = tyz + twx;
-    R.z[2] = 1.0 - (txx + tyy);
-    return R;
-}
-
-/// One batch of up to kLanes groups, lane l = group g0 + l.
+/// The group rotations R_G of a batch of four, as (x, y, z, w) lanes.
 struct GroupBatch {
-    double A[9][kLanes];   ///< shape-matching matrix, column-major entry j (kg m²)
-    double q[4][kLanes];   ///< R_G as (x, y, z, w): warm start in, extracted rotation out
-    double R[9][kLanes];   ///< R(q) of the extracted rotation, column-major
-    double c[3][kLanes];   ///< centre of mass c of the predicted positions (m)
-    int iterations[kLanes];
-    bool converged[kLanes];
+    double q[4][kLanes];
 };
-
-/// c = Σ w_i p_i / M and A = Σ (A_i + w_i (p_i - c)(x̄_i - c̄)ᵀ) of group g into lane l
-/// (method.md section 1, with w_i = m_i / n_i so momentum is conserved across groups).
-///
-/// Rows 0-1 of every vector and of every column of A go through one SSE2 pair, row 2 as a
-/// scalar; each entry is still summed member by member in order, exactly as the Eigen
-/// expressions this replaced did. The accumulators stay in registers (a Mat3 accumulator
-/// round-trips through the stack and stalls on store forwarding).
-void accumulate_group(const Model& m, const State& s, const Workspace& w, int g, int l,
-                      GroupBatch& b) {
-    using simd::D2;
-    using simd::load2;
-    using simd::splat2;
-    const int begin = m.group_offsets[g];
-    const int end = m.group_offsets[g + 1];
-    const int* member = m.group_members.data();
-    const double* weight = m.member_weight_kg.data();
-    const Vec3* p = w.predicted.position_m.data();
-    // c = Σ w_i p_i / M (m)
-    D2 cxy = splat2(0.0);
-    double cz = 0.0;
-    for (int k = begin; k < end; ++k) {
-        const double* pi = p[member[k]].data();
-        cxy += splat2(weight[k]) * load2(pi);
-        cz += weight[k] * pi[2];
-    }
-    const double M_kg = m.group_mass_kg[g];
-    cxy /= splat2(M_kg);
-    cz /= M_kg;
-    // A, column j = (a_j01, a_j2): Σ A_i[:, j] + d r_j with d = w_i (p_i - c), r = x̄_i - c̄
-    D2 a001 = splat2(0.0), a101 = splat2(0.0), a201 = splat2(0.0);
-    double a02 = 0.0, a12 = 0.0, a22 = 0.0;
-    for (int k = begin; k < end; ++k) {
-        const int i = member[k];
-        const double* Ai = w.moment[i].data();  // column-major
-        const double* pi = p[i].data();
-        const double* r = m.member_rest_offset_m[k].data();
-        const D2 dxy = splat2(weight[k]) * (load2(pi) - cxy);
-        const double dz = weight[k] * (pi[2] - cz);
-        a001 += load2(Ai + 0) + dxy * splat2(r[0]);
-        a02 += Ai[2] + dz * r[0];
-        a101 += load2(Ai + 3) + dxy * splat2(r[1]);
-        a12 += Ai[5] + dz * r[1];
-        a201 += load2(Ai + 6) + dxy * splat2(r[2]);
-        a22 += Ai[8] + dz * r[2];
-    }
-    b.A[0][l] = a001[0];
-    b.A[1][l] = a001[1];
-    b.A[2][l] = a02;
-    b.A[3][l] = a101[0];
-    b.A[4][l] = a101[1];
-    b.A[5][l] = a12;
-    b.A[6][l] = a201[0];
-    b.A[7][l] = a201[1];
-    b.A[8][l] = a22;
-    b.c[0][l] = cxy[0];
-    b.c[1][l] = cxy[1];
-    b.c[2][l] = cz;
-    const Quat& qg = s.group_rotation[g];
-    b.q[0][l] = qg.x();
-    b.q[1][l] = qg.y();
-    b.q[2][l] = qg.z();
-    b.q[3][l] = qg.w();
-}
-
-/// Lane l's results back into group g: R_G, and the goals g_i = R (x̄_i - c̄) + c added
-/// to the members' sums.
-void apply_group(const Model& m, State& s, Workspace& w, int g, int l, const GroupBatch& b) {
-    using simd::D2;
-    using simd::load2;
-    using simd::splat2;
-    Quat& qg = s.group_rotation[g];
-    qg = Quat(b.q[3][l], b.q[0][l], b.q[1][l], b.q[2][l]);
-    RotationRegs R;
-    for (int j = 0; j < 3; ++j) {
-        R.xy[j] = D2{b.R[3 * j][l], b.R[3 * j + 1][l]};
-        R.z[j] = b.R[3 * j + 2][l];
-    }
-    const D2 cxy = D2{b.c[0][l], b.c[1][l]};
-    const double cz = b.c[2][l];
-    const int begin = m.group_offsets[g];
-    const int end = m.group_offsets[g + 1];
-    for (int k = begin; k < end; ++k) {
-        const double* r = m.member_rest_offset_m[k].data();
-        double* sum = w.goal_sum_m[m.group_members[k]].data();
-        D2 gxy;
-        double gz;
-        R.apply(r, gxy, gz);
-        simd::store2(sum, load2(sum) + (gxy + cxy));
-        sum[2] += gz + cz;
-    }
-}
 
 /// The centre particles of groups g0 .. g0+lanes-1 turned toward their goal orientations
 /// R_G R̄_c by k' (method.md section 1), the four lanes at once: q_c <- toward(q_c, goal, k').
@@ -280,47 +153,30 @@ void turn_centres(const Model& m, Predicted& p, double k_lin, int g0, int lanes,
 void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin,
                             StepStats& stats) {
     const int n = m.num_particles();
-    // A_i = (w_i/5) R_i diag(a², b², c²) R̄_iᵀ = R_i * moment_rest_i, column by column
-    for (int i = 0; i < n; ++i) {
-        const RotationRegs R = rotation_regs(w.predicted.orientation[i]);
-        const double* rest = m.moment_rest[i].data();  // column-major
-        double* Ai = w.moment[i].data();
-        for (int j = 0; j < 3; ++j) {
-            simd::D2 xy;
-            R.apply(rest + 3 * j, xy, Ai[3 * j + 2]);
-            simd::store2(Ai + 3 * j, xy);
-        }
-        w.goal_sum_m[i].setZero();
-    }
+    for (int i = 0; i < n; ++i) w.goal_sum_m[i].setZero();
+    const GroupKernel& kernel = group_kernel(w.path);
+    // A_i = (w_i/5) R_i diag(a², b², c²) R̄_iᵀ = R_i * moment_rest_i, once per particle, for
+    // the paths that gather it (the wide paths form it in each member's lane instead)
+    if (!kernel.in_lane_moments)
+        kernel.moments(n, w.predicted.orientation.data()->coeffs().data(), m.moment_rest.data()->data(),
+                       w.moment.data()->data());
+    GroupSolveArgs args;
+    args.p = w.predicted.position_m.data()->data();
+    args.orientation = w.predicted.orientation.data()->coeffs().data();
+    args.moment = w.moment.data()->data();
+    args.goal_sum = w.goal_sum_m.data()->data();
+    args.group_q = s.group_rotation.data()->coeffs().data();
+    args.scratch = w.group_scratch.data();
+    args.rotation_iterations = m.solver.rotation_iterations;
+    args.tolerance_rad = kRotationTolerance_rad;
+    stats.rotation_iterations += static_cast<int>(kernel.solve(w.groups.view(), args));
     const int groups = m.num_groups();
-    // Large models: members are scattered over arrays larger than the caches, so the next
-    // batch's particle data is requested one batch ahead (a hint only; results unchanged).
-    // Small models stay in L1/L2 and skip it.
-    const bool prefetch = static_cast<std::size_t>(n) * (sizeof(Mat3) + 2 * sizeof(Vec3)) > (256u << 10);
     GroupBatch b;
     for (int g0 = 0; g0 < groups; g0 += kLanes) {
         const int lanes = std::min(kLanes, groups - g0);
-        if (prefetch && g0 + kLanes < groups) {
-            const int end = m.group_offsets[std::min(groups, g0 + 2 * kLanes)];
-            for (int k = m.group_offsets[g0 + kLanes]; k < end; ++k) {
-                const int i = m.group_members[k];
-                const char* Ai = reinterpret_cast<const char*>(w.moment[i].data());
-                __builtin_prefetch(Ai);
-                __builtin_prefetch(Ai + sizeof(Mat3) - 1);
-                __builtin_prefetch(w.predicted.position_m[i].data());
-                __builtin_prefetch(w.goal_sum_m[i].data(), 1);
-            }
-        }
-        for (int l = 0; l < lanes; ++l) accumulate_group(m, s, w, g0 + l, l, b);
-        for (int l = lanes; l < kLanes; ++l) {  // unused lanes: a zero A is skipped
-            for (int j = 0; j < 9; ++j) b.A[j][l] = 0.0;
-            for (int j = 0; j < 4; ++j) b.q[j][l] = j == 3 ? 1.0 : 0.0;
-        }
-        extract_rotation_iterative_x4(b.A, b.q, m.solver.rotation_iterations, b.R, b.iterations,
-                                      b.converged);
-        for (int l = 0; l < lanes; ++l) {
-            stats.rotation_iterations += b.iterations[l];
-            apply_group(m, s, w, g0 + l, l, b);
+        for (int l = 0; l < kLanes; ++l) {
+            const double* q = s.group_rotation[static_cast<std::size_t>(g0 + std::min(l, lanes - 1))].coeffs().data();
+            for (int c = 0; c < 4; ++c) b.q[c][l] = q[c];
         }
         turn_centres(m, w.predicted, k_lin, g0, lanes, b);
     }

@@ -13,12 +13,14 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "app/cli/json_output.hpp"
+#include "engine/simd_path.hpp"
 #include "tests/support/cli_runner.hpp"
 
 namespace {
@@ -26,6 +28,13 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using Result = oph::test::CliResult;
+using oph::default_simd_path;
+using oph::kSimdPaths;
+using oph::simd_env_problem_of;
+using oph::simd_path_name;
+using oph::simd_path_supported;
+using oph::SimdPath;
+using oph::widest_simd_path;
 
 Result run(const std::string& args) { return oph::test::run_cli(args); }
 
@@ -35,10 +44,12 @@ struct Split {
     std::string out, err;
 };
 
-Split run_split(const std::string& args) {
+/// env: "NAME=value" set for the child only (empty: none).
+Split run_split(const std::string& args, const std::string& env = "") {
     const fs::path err = fs::temp_directory_path() / ("oph_test_cli_err_" + std::to_string(::getpid()) + ".txt");
     Split r;
-    FILE* p = popen((std::string(OPH_CLI_PATH) + " " + args + " 2>" + err.string()).c_str(), "r");
+    const std::string prefix = env.empty() ? std::string() : "env " + env + " ";
+    FILE* p = popen((prefix + std::string(OPH_CLI_PATH) + " " + args + " 2>" + err.string()).c_str(), "r");
     if (!p) return r;
     std::array<char, 4096> buf;
     while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
@@ -190,13 +201,38 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
     const Split r = run_split("bench --quick --rounds 2 --json");
     ASSERT_EQ(r.status, 0) << r.out << r.err;
     const json j = stdout_object(r);
-    const std::string simd = j.at("simd");
-    EXPECT_TRUE(simd == "avx512" || simd == "avx2" || simd == "sse2" || simd == "scalar") << simd;
+    EXPECT_EQ(j.at("simd"), simd_path_name(default_simd_path()));
+    EXPECT_EQ(j.at("widest_simd"), simd_path_name(widest_simd_path()));
     EXPECT_EQ(j.at("rounds"), 2);
-    std::vector<std::string> names;
+    // the physics cases once per supported path, narrowest first; the haptic ones once
+    std::vector<std::string> paths;
+    for (SimdPath p : kSimdPaths)
+        if (simd_path_supported(p)) paths.push_back(simd_path_name(p));
+    ASSERT_GE(paths.size(), 2u) << "x86-64 has scalar and sse2 at least";
+    std::vector<std::string> want_names;
+    std::vector<std::string> want_paths;
+    for (const char* c : {"bunny_step", "particles_10000"})
+        for (const std::string& p : paths) {
+            want_names.push_back(c);
+            want_paths.push_back(p);
+        }
+    for (const char* c : {"tick_full_bunny", "refit_full_bunny"}) {
+        want_names.push_back(c);
+        want_paths.push_back("default");
+    }
+    std::vector<std::string> names, got_paths;
+    std::map<std::string, double> sse2_median;
+    for (const json& e : j.at("results"))
+        if (e.at("path") == "sse2") sse2_median[e.at("case")] = e.at("median_us");
     for (const json& e : j.at("results")) {
         names.push_back(e.at("case"));
-        EXPECT_EQ(e.at("path"), "default");
+        got_paths.push_back(e.at("path"));
+        if (e.at("path") == "default") {
+            EXPECT_FALSE(e.contains("speedup_vs_sse2"));
+        } else {  // the speed-up is the sse2 median over this one, of the same case
+            EXPECT_NEAR(e.at("speedup_vs_sse2").get<double>(), sse2_median.at(e.at("case")) / e.at("median_us").get<double>(),
+                        1e-9);
+        }
         const double median = e.at("median_us"), p99 = e.at("p99_us"), target = e.at("target_us");
         EXPECT_GT(median, 0.0);
         EXPECT_LE(median, p99);
@@ -205,7 +241,27 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
         const double on = e.at("target_on") == "p99" ? p99 : median;
         EXPECT_NEAR(e.at("target_ratio").get<double>(), on / target, 1e-9 * on / target);
     }
-    EXPECT_EQ(names, (std::vector<std::string>{"bunny_step", "particles_10000", "tick_full_bunny", "refit_full_bunny"}));
+    EXPECT_EQ(names, want_names);
+    EXPECT_EQ(got_paths, want_paths);
+}
+
+// OPH_SIMD: a name this CPU cannot run, or no path at all, stops the program with the
+// variable and its value named, before anything is measured under the wrong name.
+TEST(Cli, AnUnrunnableOrUnknownSimdPathIsRefusedAtStart) {
+    const Split bad = run_split("hardcases --help", "OPH_SIMD=avx1024");
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find("OPH_SIMD = 'avx1024': not a path"), std::string::npos) << bad.err;
+    const Split scalar = run_split("hardcases --help", "OPH_SIMD=scalar");
+    EXPECT_EQ(scalar.status, 0) << scalar.err;
+    if (!simd_path_supported(SimdPath::Avx512)) {
+        const Split wide = run_split("hardcases --help", "OPH_SIMD=avx512");
+        EXPECT_EQ(wide.status, 2);
+        EXPECT_NE(wide.err.find("cannot run it (supported: scalar, sse2"), std::string::npos) << wide.err;
+    }
+    EXPECT_EQ(simd_env_problem_of("avx512").empty(), simd_path_supported(SimdPath::Avx512));
+    EXPECT_NE(simd_env_problem_of("AVX2").find("not a path"), std::string::npos) << "names are lower case";
+    EXPECT_TRUE(simd_env_problem_of(nullptr).empty());
+    EXPECT_TRUE(simd_env_problem_of("").empty());
 }
 
 TEST(Cli, HardcasesPrintsItsRowsAsOneJsonObject) {

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/group_layout.hpp"
+#include "engine/simd_path.hpp"
 #include "haptics/coupling/haptic_constraint.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -24,6 +26,7 @@ void poison(Workspace& w) {
     for (Vec3& p : w.predicted.position_m) p.setConstant(nan);
     for (Quat& q : w.predicted.orientation) q.coeffs().setConstant(nan);
     for (Vec3& g : w.goal_sum_m) g.setConstant(nan);
+    for (double& x : w.group_scratch) x = nan;
     for (Mat3& a : w.moment) a.setConstant(nan);
 }
 
@@ -62,6 +65,9 @@ TEST(StepDeterminism, AStateStepsAloneTheWorkspaceIsScratch) {
 
 constexpr int kSteps = 300;
 
+/// The SIMD path the cases below step on (each supported one in turn).
+SimdPath g_path = default_simd_path();
+
 /// The first object of a shipped scene, compiled by the scene library, at rest.
 struct SceneObject {
     Model model;
@@ -69,7 +75,7 @@ struct SceneObject {
     Workspace workspace;
     explicit SceneObject(const std::string& scene) : model(build_models(find_scene(scene)).at(0)) {
         state = make_rest_state(model);
-        workspace.resize_for(model);
+        workspace.resize_for(model, g_path);
     }
 };
 
@@ -191,7 +197,13 @@ TEST(StepDeterminism, FixedRunsOfTheShippedScenesEndOnTheCommittedHashes) {
         {"box-drop, gravity onto the ball and the floor",
          [] { return scene_effects_only("box-drop"); }, 0x852f20d4bc92c833ull},
     };
-    for (const HashCase& c : cases) {
+    // every path this CPU has ends on the same committed hashes (engine/simd_path.hpp: each
+    // lane performs the scalar path's operations in its order)
+    for (SimdPath path : kSimdPaths) {
+      if (!simd_path_supported(path)) continue;
+      g_path = path;
+      SCOPED_TRACE(simd_path_name(path));
+      for (const HashCase& c : cases) {
         const Outcome first = c.run(), second = c.run();
         EXPECT_TRUE(first.finite) << c.name;
         EXPECT_GT(first.max_displacement_m, 1e-4) << c.name << ": the run moved nothing";
@@ -199,7 +211,22 @@ TEST(StepDeterminism, FixedRunsOfTheShippedScenesEndOnTheCommittedHashes) {
                                            << hex(first.hash) << " then " << hex(second.hash) << ")";
         EXPECT_EQ(first.hash, c.expected) << c.name << ": state_hash after " << kSteps << " steps is "
                                           << hex(first.hash) << ", committed " << hex(c.expected);
+      }
     }
+    g_path = default_simd_path();
+}
+
+// The cases above include groups of unequal size, so the wide paths' padded slots (a
+// lane past its group's last member) are exercised, not only full batches.
+TEST(StepDeterminism, TheHashCasesIncludePaddedBatches) {
+    double least_filled = 1.0;
+    for (const char* scene : {"paper-box", "bunny", "box-drop"}) {
+        const Model m = build_models(find_scene(scene)).at(0);
+        const GroupLayout G = make_group_layout(m, 8);
+        const double members = static_cast<double>(m.group_members.size());
+        least_filled = std::min(least_filled, members / (G.batch_slots.back() * 8.0));
+    }
+    EXPECT_LT(least_filled, 0.95) << "every batch full: padding untested";
 }
 
 }  // namespace

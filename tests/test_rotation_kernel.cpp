@@ -1,5 +1,5 @@
-// The rotation extraction the physics step actually runs: extract_rotation_iterative_x4
-// (engine/step.cpp, project_shape_matching: four groups a call, solver.rotation_iterations
+// The rotation extraction the physics step actually runs: group_kernel(path).extract's lanes
+// (engine/group_kernel_impl.hpp, inside the group solve: L groups a call on each SIMD path, solver.rotation_iterations
 // iterations warm-started from last step's R_G) and its one-lane twin
 // extract_rotation_iterative, which engine/rotation.hpp promises it matches bit for bit.
 // The reference is an independent polar decomposition through Eigen's JacobiSVD,
@@ -10,12 +10,15 @@
 #include <bit>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <random>
 #include <vector>
 
 #include <Eigen/SVD>
 
+#include "engine/group_kernel.hpp"
 #include "engine/rotation.hpp"
+#include "engine/simd_path.hpp"
 
 namespace oph {
 namespace {
@@ -53,28 +56,33 @@ Result scalar(const Mat3& A, const Quat& start, int max_iterations) {
     return r;
 }
 
-/// The step's call: four lanes at once. R_out[l] is the kernel's own R(q_l).
-std::array<Result, 4> batched(const std::array<Mat3, 4>& A, const std::array<Quat, 4>& start, int max_iterations,
-                              std::array<Mat3, 4>* R_out = nullptr) {
-    double a[9][4], q[4][4], R[9][4];
-    int iterations[4];
-    bool converged[4];
-    for (int l = 0; l < 4; ++l) {
-        for (int j = 0; j < 9; ++j) a[j][l] = A[l].data()[j];  // column-major, as the step fills it
-        q[0][l] = start[l].x();
-        q[1][l] = start[l].y();
-        q[2][l] = start[l].z();
-        q[3][l] = start[l].w();
+/// The step's call on one SIMD path: the matrices extracted lanes at a time
+/// (engine/group_kernel.hpp), so neighbours share registers.
+std::vector<Result> batched(SimdPath path, const std::vector<Mat3>& A, const std::vector<Quat>& start,
+                            int max_iterations) {
+    const int n = static_cast<int>(A.size());
+    std::vector<double> a(static_cast<std::size_t>(9 * n)), q(static_cast<std::size_t>(4 * n));
+    std::vector<int> iterations(static_cast<std::size_t>(n));
+    std::unique_ptr<bool[]> converged(new bool[static_cast<std::size_t>(n)]);
+    for (int l = 0; l < n; ++l) {
+        for (int j = 0; j < 9; ++j) a[static_cast<std::size_t>(9 * l + j)] = A[l].data()[j];  // column-major
+        for (int c = 0; c < 4; ++c) q[static_cast<std::size_t>(4 * l + c)] = start[l].coeffs()(c);  // x, y, z, w
     }
-    extract_rotation_iterative_x4(a, q, max_iterations, R, iterations, converged);
-    std::array<Result, 4> out;
-    for (int l = 0; l < 4; ++l) {
-        out[l].q = Quat(q[3][l], q[0][l], q[1][l], q[2][l]);
+    group_kernel(path).extract(n, a.data(), q.data(), max_iterations, kRotationTolerance_rad, iterations.data(),
+                               converged.get());
+    std::vector<Result> out(static_cast<std::size_t>(n));
+    for (int l = 0; l < n; ++l) {
+        out[l].q = Quat(q[4 * l + 3], q[4 * l], q[4 * l + 1], q[4 * l + 2]);
         out[l].iterations = iterations[l];
         out[l].converged = converged[l];
-        if (R_out)
-            for (int j = 0; j < 9; ++j) (*R_out)[l].data()[j] = R[j][l];
     }
+    return out;
+}
+
+std::vector<SimdPath> supported_paths() {
+    std::vector<SimdPath> out;
+    for (SimdPath p : kSimdPaths)
+        if (simd_path_supported(p)) out.push_back(p);
     return out;
 }
 
@@ -320,52 +328,58 @@ std::vector<std::pair<Mat3, Quat>> all_inputs() {
 TEST(StepRotationKernel, BatchedLanesAreBitIdenticalToTheScalarCall) {
     const std::vector<std::pair<Mat3, Quat>> in = all_inputs();
     const int n = static_cast<int>(in.size());
-    int mismatches = 0, checked = 0;
-    for (int max_iterations : {1, 3, 40})
-        for (int shift = 0; shift < 4; ++shift)
-            for (int g0 = -shift; g0 < n; g0 += 4) {
-                std::array<Mat3, 4> A;
-                std::array<Quat, 4> q;
-                std::array<int, 4> index;
-                for (int l = 0; l < 4; ++l) {
-                    index[l] = ((g0 + l) % n + n) % n;
-                    A[l] = in[index[l]].first;
-                    q[l] = in[index[l]].second;
+    constexpr int kBatch = 8;  // the widest path's lanes
+    for (SimdPath path : supported_paths()) {
+        SCOPED_TRACE(simd_path_name(path));
+        int mismatches = 0, checked = 0;
+        for (int max_iterations : {1, 3, 40})
+            for (int shift = 0; shift < kBatch; ++shift)
+                for (int g0 = -shift; g0 < n; g0 += kBatch) {
+                    std::vector<Mat3> A;
+                    std::vector<Quat> q;
+                    std::vector<int> index;
+                    for (int l = 0; l < kBatch; ++l) {
+                        index.push_back(((g0 + l) % n + n) % n);
+                        A.push_back(in[index.back()].first);
+                        q.push_back(in[index.back()].second);
+                    }
+                    const std::vector<Result> got = batched(path, A, q, max_iterations);
+                    for (int l = 0; l < kBatch; ++l) {
+                        const Result want = scalar(A[l], q[l], max_iterations);
+                        ++checked;
+                        const bool same = same_bits(got[l].q, want.q) && got[l].iterations == want.iterations &&
+                                          got[l].converged == want.converged;
+                        if (!same) ++mismatches;
+                        EXPECT_TRUE(same) << "input " << index[l] << " lane " << l << " at " << max_iterations;
+                    }
                 }
-                std::array<Mat3, 4> R;
-                const std::array<Result, 4> got = batched(A, q, max_iterations, &R);
-                for (int l = 0; l < 4; ++l) {
-                    const Result want = scalar(A[l], q[l], max_iterations);
-                    ++checked;
-                    const bool same = same_bits(got[l].q, want.q) && got[l].iterations == want.iterations &&
-                                      got[l].converged == want.converged;
-                    if (!same) ++mismatches;
-                    EXPECT_TRUE(same) << "input " << index[l] << " lane " << l << " at " << max_iterations;
-                    // R is R(q) of the returned q exactly as Eigen forms it ("term by term")
-                    EXPECT_EQ((R[l] - got[l].q.toRotationMatrix()).cwiseAbs().maxCoeff(), 0.0);
-                }
-            }
-    EXPECT_EQ(mismatches, 0) << "of " << checked;
+        EXPECT_EQ(mismatches, 0) << "of " << checked;
+    }
 }
 
 // A lane is not disturbed by its neighbours: the same lane input gives the same bits
-// whatever sits in the other three (here every other input in turn).
+// whatever sits in the others (here every other input in turn), on every path.
 TEST(StepRotationKernel, BatchedLaneDoesNotDependOnItsNeighbours) {
     const std::vector<std::pair<Mat3, Quat>> in = all_inputs();
     const Mat3 A = rotation(2.0, kAxes[5]) * stretch();
-    const Result alone = batched({A, Mat3::Zero(), Mat3::Zero(), Mat3::Zero()},
-                                 {Quat::Identity(), Quat::Identity(), Quat::Identity(), Quat::Identity()}, 40)[0];
-    expect_proper_rotation(alone.q);
-    for (const auto& [B, qb] : in)
-        for (int l = 0; l < 4; ++l) {
-            std::array<Mat3, 4> As = {B, B, B, B};
-            std::array<Quat, 4> qs = {qb, qb, qb, qb};
-            As[l] = A;
-            qs[l] = Quat::Identity();
-            const Result r = batched(As, qs, 40)[l];
-            EXPECT_TRUE(same_bits(r.q, alone.q));
-            EXPECT_EQ(r.iterations, alone.iterations);
-        }
+    constexpr int kBatch = 8;
+    for (SimdPath path : supported_paths()) {
+        SCOPED_TRACE(simd_path_name(path));
+        std::vector<Mat3> zeros(kBatch, Mat3::Zero());
+        zeros[0] = A;
+        const Result alone = batched(path, zeros, std::vector<Quat>(kBatch, Quat::Identity()), 40)[0];
+        expect_proper_rotation(alone.q);
+        for (const auto& [B, qb] : in)
+            for (int l = 0; l < kBatch; ++l) {
+                std::vector<Mat3> As(kBatch, B);
+                std::vector<Quat> qs(kBatch, qb);
+                As[l] = A;
+                qs[l] = Quat::Identity();
+                const Result r = batched(path, As, qs, 40)[l];
+                EXPECT_TRUE(same_bits(r.q, alone.q));
+                EXPECT_EQ(r.iterations, alone.iterations);
+            }
+    }
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include "engine/blend.hpp"
 #include "engine/mesh.hpp"
 #include "engine/scenes.hpp"
+#include "engine/simd_path.hpp"
 #include "engine/step.hpp"
 #include "haptics/proxy/bvh.hpp"
 #include "haptics/proxy/proxy.hpp"
@@ -30,9 +31,9 @@ struct Deforming {
         d.fixed_regions.clear();
         return d;
     }
-    Deforming(const ObjectDesc& d, bool blend) : model(build_model(plain(d))), blend_too(blend) {
+    Deforming(const Model& m, bool blend, SimdPath path) : model(m), blend_too(blend) {
         state = make_rest_state(model);
-        workspace.resize_for(model);
+        workspace.resize_for(model, path);
         surface = make_surface(model);
     }
     void operator()() {
@@ -111,15 +112,22 @@ struct TickOnDeformingBunny {
 std::vector<BenchCase> headline_cases(bool quick) {
     const int scale = quick ? 1 : 4;
     std::vector<BenchCase> cases;
-    {
-        auto s = std::make_shared<Deforming>(builtin_scene("bunny").objects.at(0), true);
-        cases.push_back({"bunny_step", "default", "Deform + Blend of the default bunny (80 particles, 458 vertices, n_s 10)",
-                         40.0, false, 50 * scale, [s] { (*s)(); }});
+    // the physics cases once per SIMD path this CPU runs, interleaved in the same rounds
+    // (each model placed once: a 10,000-particle placement takes seconds)
+    const Model bunny = build_model(Deforming::plain(builtin_scene("bunny").objects.at(0)));
+    const Model bunny10k = build_model(Deforming::plain(bunny_with(10000)));
+    for (SimdPath path : kSimdPaths) {
+        if (!simd_path_supported(path)) continue;
+        auto s = std::make_shared<Deforming>(bunny, true, path);
+        cases.push_back({"bunny_step", simd_path_name(path),
+                         "Deform + Blend of the default bunny (80 particles, 458 vertices, n_s 10)", 40.0, false,
+                         50 * scale, [s] { (*s)(); }});
     }
-    {
-        auto s = std::make_shared<Deforming>(bunny_with(10000), false);
-        cases.push_back({"particles_10000", "default", "Deform of the full bunny with 10,000 particles (n_s 10)", 5000.0,
-                         false, 2 * scale, [s] { (*s)(); }});
+    for (SimdPath path : kSimdPaths) {
+        if (!simd_path_supported(path)) continue;
+        auto s = std::make_shared<Deforming>(bunny10k, false, path);
+        cases.push_back({"particles_10000", simd_path_name(path), "Deform of the full bunny with 10,000 particles (n_s 10)",
+                         5000.0, false, 2 * scale, [s] { (*s)(); }});
     }
     {
         auto s = std::make_shared<TickOnDeformingBunny>();
@@ -174,14 +182,10 @@ std::vector<BenchResult> run_cases(std::vector<BenchCase>& cases, int rounds) {
     return out;
 }
 
-std::string widest_simd() {
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_cpu_init();
-    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl")) return "avx512";
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return "avx2";
-    if (__builtin_cpu_supports("sse2")) return "sse2";
-#endif
-    return "scalar";
+double speedup_over(const std::vector<BenchResult>& results, const BenchResult& r, const std::string& base_path) {
+    for (const BenchResult& b : results)
+        if (b.name == r.name && b.path == base_path && r.median_us > 0.0) return b.median_us / r.median_us;
+    return 0.0;
 }
 
 }  // namespace oph::bench

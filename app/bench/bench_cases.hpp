@@ -2,8 +2,9 @@
 // workloads, each one unit of work a call, timed call by call and interleaved in rounds in
 // one process, so their medians and tails compare within one run on a noisy machine.
 //
-// Each case names its path: today every case runs the one kernel the build has (`default`:
-// the x86-64 baseline, SSE2 pairs; issue 16 adds AVX2 and AVX-512 paths beside it).
+// The physics cases run once per SIMD path this CPU supports (scalar, sse2, avx2, avx512:
+// engine/simd_path.hpp), interleaved in the same rounds, so the paths' speed-ups are measured
+// side by side; the haptic cases have one path (`default`).
 #pragma once
 
 #include <functional>
@@ -15,7 +16,7 @@ namespace oph::bench {
 
 struct BenchCase {
     std::string name;         ///< bunny_step, particles_10000, tick_full_bunny, refit_full_bunny
-    std::string path = "default";
+    std::string path = "default";  ///< a SIMD path's name, or default
     std::string what;         ///< one line: the workload
     double target_us = 0.0;   ///< the issue's target (0: none)
     bool target_is_p99 = false;  ///< the target bounds the p99 (else the median)
@@ -39,8 +40,8 @@ struct BenchResult {
 /// (steady_clock). Then each case's median and p99 over all its calls.
 std::vector<BenchResult> run_cases(std::vector<BenchCase>& cases, int rounds);
 
-/// What this CPU offers for the kernels (from CPUID through the compiler's builtins):
-/// "avx512" (AVX-512 F and VL), "avx2" (AVX2 and FMA), "sse2", or "scalar".
-std::string widest_simd();
+/// r's median speed-up over the same case on base_path (base median / r's median), or 0
+/// where the case has no such path.
+double speedup_over(const std::vector<BenchResult>& results, const BenchResult& r, const std::string& base_path);
 
 }  // namespace oph::bench

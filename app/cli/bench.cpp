@@ -10,6 +10,7 @@
 #include "app/cli/commands.hpp"
 #include "app/cli/json_output.hpp"
 #include "app/cli/options.hpp"
+#include "engine/simd_path.hpp"
 
 namespace oph::cli {
 
@@ -20,11 +21,12 @@ const char* kBenchAbout =
     "tick_full_bunny: a proxy tick on the full bunny in contact on a moving surface;\n"
     "refit_full_bunny) in one process: in each round every case runs its calls, each timed\n"
     "alone, so the cases see the same machine. Prints each case's median and p99 (us), its\n"
-    "target (median, or p99 for the tick) and the ratio to it (<= 1 meets it). Each case\n"
-    "names its kernel path: today one per case ('default', the x86-64 baseline's SSE2\n"
-    "pairs); 'simd' says the widest this CPU offers. Timings are noisy: compare within a run.\n"
-    "--json: one object {simd, rounds, results: [{case, path, median_us, p99_us, target_us,\n"
-    "target_on, target_ratio, samples}]}. docs/benchmarks.md.";
+    "target (median, or p99 for the tick) and the ratio to it (<= 1 meets it). The physics\n"
+    "cases run once per SIMD path this CPU supports (scalar, sse2, avx2, avx512), interleaved,\n"
+    "with each path's median speed-up over sse2; the haptic cases have one path ('default').\n"
+    "'simd' is the path the step uses (OPH_SIMD forces one). Timings are noisy: compare within\n"
+    "a run. --json: one object {simd, widest_simd, rounds, results: [{case, path, median_us,\n"
+    "p99_us, target_us, target_on, target_ratio, samples, speedup_vs_sse2?}]}. docs/benchmarks.md.";
 
 struct BenchOptions {
     bool quick = false;
@@ -36,10 +38,12 @@ int run_bench(const BenchOptions& o) {
     std::vector<bench::BenchCase> cases = bench::headline_cases(o.quick);
     const int rounds = o.rounds > 0 ? static_cast<int>(o.rounds) : (o.quick ? 5 : 20);
     const std::vector<bench::BenchResult> results = bench::run_cases(cases, rounds);
-    const std::string simd = bench::widest_simd();
+    const std::string simd = simd_path_name(default_simd_path());
+    const std::string widest = simd_path_name(widest_simd_path());
     if (o.json) {
         Json j;
         j["simd"] = simd;
+        j["widest_simd"] = widest;
         j["rounds"] = rounds;
         Json list = Json::array();
         for (const bench::BenchResult& r : results) {
@@ -52,18 +56,28 @@ int run_bench(const BenchOptions& o) {
             e["target_on"] = r.target_is_p99 ? "p99" : "median";
             e["target_ratio"] = json_number(r.target_ratio());
             e["samples"] = r.samples;
+            const double speedup = bench::speedup_over(results, r, "sse2");
+            if (speedup > 0.0) e["speedup_vs_sse2"] = json_number(speedup);
             list.push_back(e);
         }
         j["results"] = list;
         print_json(j);
         return 0;
     }
-    std::printf("bench: %d rounds; simd: %s (this CPU's widest); every case on its one path\n", rounds, simd.c_str());
-    std::printf("%-18s %-8s %12s %12s %14s %7s %8s\n", "case", "path", "median us", "p99 us", "target us", "ratio", "samples");
-    for (const bench::BenchResult& r : results)
-        std::printf("%-18s %-8s %12.2f %12.2f %9.0f %-4s %7.2f %8ld\n", r.name.c_str(), r.path.c_str(), r.median_us, r.p99_us,
-                    r.target_us, r.target_is_p99 ? "p99" : "med", r.target_ratio(), r.samples);
-    for (const bench::BenchResult& r : results) std::printf("  %s: %s\n", r.name.c_str(), r.what.c_str());
+    std::printf("bench: %d rounds; simd: %s (the app's and the step's default; this CPU's widest: %s)\n", rounds,
+                simd.c_str(), widest.c_str());
+    std::printf("%-18s %-8s %12s %12s %14s %7s %10s %8s\n", "case", "path", "median us", "p99 us", "target us", "ratio",
+                "vs sse2", "samples");
+    for (const bench::BenchResult& r : results) {
+        const double speedup = bench::speedup_over(results, r, "sse2");
+        char vs[16] = "-";
+        if (speedup > 0.0) std::snprintf(vs, sizeof vs, "%.2fx", speedup);
+        std::printf("%-18s %-8s %12.2f %12.2f %9.0f %-4s %7.2f %10s %8ld\n", r.name.c_str(), r.path.c_str(), r.median_us,
+                    r.p99_us, r.target_us, r.target_is_p99 ? "p99" : "med", r.target_ratio(), vs, r.samples);
+    }
+    for (std::size_t i = 0; i < results.size(); ++i)  // each case's workload once
+        if (i == 0 || results[i].name != results[i - 1].name)
+            std::printf("  %s: %s\n", results[i].name.c_str(), results[i].what.c_str());
     return 0;
 }
 

@@ -9,6 +9,7 @@
 
 #include "app/cli/commands.hpp"
 #include "app/cli/options.hpp"
+#include "engine/simd_path.hpp"
 
 namespace {
 
@@ -33,6 +34,12 @@ std::string prefix(const CLI::App& app) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // OPH_SIMD forces the step's SIMD path (engine/simd_path.hpp): a value this CPU cannot
+    // run stops here rather than measuring another path under its name
+    if (const std::string problem = oph::simd_env_problem(); !problem.empty()) {
+        std::fprintf(stderr, "op-haptics-cli: error: %s\n", problem.c_str());
+        return 2;
+    }
     CLI::App app(kAbout, "op-haptics-cli");
     app.get_formatter()->column_width(28);
     app.require_subcommand(0, 1);

@@ -29,6 +29,7 @@
 #include "app/shell/frame.hpp"
 #include "app/shell/app_keys.hpp"
 #include "app/shell/panel.hpp"
+#include "engine/simd_path.hpp"
 #include "app/shell/recent_scenes.hpp"
 #include "app/shell/study_panel.hpp"
 #include "render/gl.hpp"
@@ -530,6 +531,10 @@ int main(int argc, char** argv) {
         return 2;
     }
     read_size(opt.size, opt.width, opt.height);
+    if (const std::string problem = oph::simd_env_problem(); !problem.empty()) {
+        std::fprintf(stderr, "op-haptics: error: %s\n", problem.c_str());
+        return 2;
+    }
     const char* x11 = std::getenv("DISPLAY");
     const char* wayland = std::getenv("WAYLAND_DISPLAY");
     if ((!x11 || !*x11) && (!wayland || !*wayland)) {

@@ -10,6 +10,7 @@
 #include "app/report/plot.hpp"
 #include "app/shell/dropped_mesh.hpp"
 #include "app/shell/plot_strip.hpp"
+#include "engine/simd_path.hpp"
 #include "haptics/coupling/coupling.hpp"
 #include "haptics/devices/registry/device_registry.hpp"
 
@@ -78,6 +79,10 @@ void scene_section(AppCore& core, PanelState& st) {
         if (ImGui::Button("step")) core.single_step();
         ImGui::EndDisabled();
         ImGui::Text("t = %.2f s, %ld physics steps", core.time_s(), core.physics_steps());
+        // (a tooltip, not a line: the path differs from machine to machine, the goldens must not)
+        if (ImGui::IsItemHovered())
+            ImGui::SetTooltip("simd: %s (this CPU's widest: %s; OPH_SIMD forces one)", simd_path_name(default_simd_path()),
+                              simd_path_name(widest_simd_path()));
     }
 }
 

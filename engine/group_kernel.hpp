@@ -1,0 +1,84 @@
+// The shape-matching group solve of one projection (method.md §1), the hot loop of the
+// step: for every group g, its centre of mass c = Σ w_i p_i / M, its moment matrix
+// A = Σ (A_i + w_i (p_i - c)(x̄_i - c̄)ᵀ), the rotation R_G extracted from A (warm-started,
+// bounded: engine/rotation.hpp), and the goals R_G (x̄_i - c̄) + c added into the members'
+// goal sums.
+//
+// It is written once (engine/group_kernel_impl.hpp) over a lane type and compiled once per
+// SimdPath, each in its own translation unit with that path's flags (engine/CMakeLists
+// rules in the top-level CMakeLists.txt): groups run L at a time, one per lane, members
+// slot by slot from a structure-of-arrays layout padded to L (GroupLayoutView). Every lane
+// performs exactly the scalar path's IEEE operations in the same order (no FMA:
+// -ffp-contract=off), and the goals are added into the sums group by group in group order,
+// so every path gives bit-identical results.
+//
+// Only plain data crosses this header: the kernel units include nothing else of the
+// engine (an inline function compiled with -mavx2 must never be linked into the baseline).
+#pragma once
+
+#include <cstdint>
+
+namespace oph {
+
+enum class SimdPath;
+
+/// Groups laid out for L lanes: batch b holds groups b L .. b L + L - 1 (lanes past the
+/// last group are empty) and slots batch_slots[b] .. batch_slots[b + 1]; slot s holds, in
+/// lane l, the s-th member of that lane's group, or padding (valid 0) past its end.
+/// Arrays indexed [s L + l] unless noted.
+struct GroupLayoutView {
+    int lanes = 1;
+    int groups = 0;
+    int batches = 0;
+    const int* batch_slots = nullptr;       ///< batches + 1 entries
+    const int* member = nullptr;            ///< particle index (0 in padding)
+    const std::int32_t* index3 = nullptr;   ///< 3 member: p's first double
+    const std::int32_t* index4 = nullptr;   ///< 4 member: q_i's first double
+    const std::int32_t* index9 = nullptr;   ///< 9 member: A_i's first double
+    const std::int64_t* valid = nullptr;    ///< ~0 for a member, 0 for padding
+    const double* weight = nullptr;         ///< w_i = m_i / n_i (kg), 0 in padding
+    const double* rest = nullptr;           ///< x̄_i - c̄ (m), [(s 3 + d) L + l], 0 in padding
+    const double* moment_rest = nullptr;    ///< the member's Model::moment_rest, [(s 9 + j) L + l]
+    const double* group_mass = nullptr;     ///< M (kg), [b L + l], 1 in empty lanes
+};
+
+/// The particle data one projection's group solve reads and writes. Each member's ellipsoid
+/// moment A_i = R(q_i) moment_rest_i is either formed in its lane from q_i (in_lane_moments)
+/// or gathered from `moment`, which moments() fills for every particle first; both give
+/// the same bits.
+struct GroupSolveArgs {
+    const double* p = nullptr;       ///< n x 3 predicted positions p_i (m)
+    const double* orientation = nullptr;  ///< n x 4 predicted orientations q_i* (x, y, z, w)
+    const double* moment = nullptr;       ///< n x 9 A_i, column-major (kg m²), where !in_lane_moments
+    double* goal_sum = nullptr;      ///< n x 3 Σ goals (m), added into
+    double* group_q = nullptr;       ///< groups x 4 R_G as (x, y, z, w): warm start in, R_G out
+    double* scratch = nullptr;            ///< max slots of a batch x 3 x L doubles
+    int rotation_iterations = 1;     ///< bound per group
+    double tolerance_rad = 1e-13;
+};
+
+/// One path's kernels. solve returns the extraction iterations summed over the groups.
+/// extract: count independent warm-started extractions (extract_rotation_iterative's
+/// contract), A count x 9 column-major, q count x 4 in place, lanes at a time.
+/// moments: A_i of n particles from q (n x 4) and moment_rest (n x 9) into moment (n x 9).
+struct GroupKernel {
+    int lanes = 1;
+    bool in_lane_moments = false;
+    long (*solve)(const GroupLayoutView&, const GroupSolveArgs&) = nullptr;
+    void (*extract)(int count, const double* A, double* q, int max_iterations, double tolerance_rad,
+                    int* iterations, bool* converged) = nullptr;
+    void (*moments)(int n, const double* q, const double* moment_rest, double* moment) = nullptr;
+};
+
+/// The kernels of a path; solve == nullptr where this build did not compile it.
+const GroupKernel& group_kernel(SimdPath path);
+
+namespace kernels {
+// Defined by engine/group_kernel_{scalar,sse2,avx2,avx512}.cpp (empty where not built).
+extern const GroupKernel scalar_kernel;
+extern const GroupKernel sse2_kernel;
+extern const GroupKernel avx2_kernel;
+extern const GroupKernel avx512_kernel;
+}  // namespace kernels
+
+}  // namespace oph

@@ -1,0 +1,581 @@
+// The group solve and the rotation extraction written once over a lane type T: double
+// (one group) or Pack<D, K> (K registers of W doubles, L = K W groups). Included by exactly
+// one translation unit per SIMD path, after it defines OPH_KERNEL_NS, so each path's
+// functions live in their own namespace (never merged by the linker with another path's).
+// Nothing from the standard library or Eigen is called here: all of it is compiled with the
+// path's flags. Each lane performs the scalar code's IEEE operations (+ - * / sqrt,
+// correctly rounded) in its order, so a lane is bit-identical to the scalar path.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
+// GCC 12's AVX-512 intrinsics start some results from an undefined register and then flag
+// it as maybe uninitialised where they inline; every lane used here is written first.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+#include "engine/group_kernel.hpp"
+
+#ifndef OPH_KERNEL_NS
+#error "define OPH_KERNEL_NS (the path's namespace) before including group_kernel_impl.hpp"
+#endif
+
+namespace oph::kernels::OPH_KERNEL_NS {
+
+// ---- lanes ----------------------------------------------------------------------------------
+
+using I64 = std::int64_t;
+using D2 = double __attribute__((vector_size(16)));
+using I2 = I64 __attribute__((vector_size(16)));
+#if defined(__AVX__)
+using D4 = double __attribute__((vector_size(32)));
+using I4 = I64 __attribute__((vector_size(32)));
+#endif
+#if defined(__AVX512F__)
+using D8 = double __attribute__((vector_size(64)));
+using I8 = I64 __attribute__((vector_size(64)));
+#endif
+
+template <class D> struct Reg;
+// Members are gathered lane by lane with plain loads: on the Zen 4/5 machines here the
+// vgatherdpd forms ran the bunny step 1.6x slower (104 against 66 us).
+template <> struct Reg<D2> {
+    using I = I2;
+    static constexpr int W = 2;
+    static D2 splat(double x) { return D2{x, x}; }
+    static D2 sqrt(D2 a) {
+#if defined(__SSE2__)
+        return reinterpret_cast<D2>(_mm_sqrt_pd(reinterpret_cast<__m128d>(a)));
+#else
+        return D2{__builtin_sqrt(a[0]), __builtin_sqrt(a[1])};
+#endif
+    }
+    static D2 gather(const double* base, const std::int32_t* idx) { return D2{base[idx[0]], base[idx[1]]}; }
+    /// out[c] = lanes' base[idx + c], c < C: a member's C consecutive doubles, transposed
+    template <int C>
+    static void gather_rows(const double* base, const std::int32_t* idx, D2 (&out)[C]) {
+        for (int c = 0; c < C; ++c) out[c] = gather(base + c, idx);
+    }
+};
+#if defined(__AVX__)
+template <> struct Reg<D4> {
+    using I = I4;
+    static constexpr int W = 4;
+    static D4 splat(double x) { return D4{x, x, x, x}; }
+    static D4 sqrt(D4 a) { return reinterpret_cast<D4>(_mm256_sqrt_pd(reinterpret_cast<__m256d>(a))); }
+    static D4 gather(const double* base, const std::int32_t* idx) {
+        return D4{base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]]};
+    }
+    /// out[c] = lanes' base[idx + c], c < C <= 4: one 4-double load per lane (masked to C,
+    /// so nothing past a member's C doubles is touched), then a 4x4 transpose
+    template <int C>
+    static void gather_rows(const double* base, const std::int32_t* idx, D4 (&out)[C]) {
+        static_assert(C == 3 || C == 4);
+        const __m256i mask = _mm256_set_epi64x(C == 4 ? -1 : 0, -1, -1, -1);
+        __m256d r[4];
+        for (int l = 0; l < 4; ++l) r[l] = _mm256_maskload_pd(base + idx[l], mask);
+        const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]);  // x0 x1 z0 z1
+        const __m256d t1 = _mm256_unpackhi_pd(r[0], r[1]);  // y0 y1 w0 w1
+        const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]);  // x2 x3 z2 z3
+        const __m256d t3 = _mm256_unpackhi_pd(r[2], r[3]);  // y2 y3 w2 w3
+        out[0] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t0, t2, 0x20));
+        out[1] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t1, t3, 0x20));
+        out[2] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t0, t2, 0x31));
+        if constexpr (C == 4) out[3] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t1, t3, 0x31));
+    }
+};
+#endif
+#if defined(__AVX512F__)
+template <> struct Reg<D8> {
+    using I = I8;
+    static constexpr int W = 8;
+    static D8 splat(double x) { return D8{x, x, x, x, x, x, x, x}; }
+    static D8 sqrt(D8 a) {  // masked form: the plain one reads an undefined register (GCC 12 warns)
+        const __m512d x = reinterpret_cast<__m512d>(a);
+        return reinterpret_cast<D8>(_mm512_mask_sqrt_pd(x, static_cast<__mmask8>(0xff), x));
+    }
+    static D8 gather(const double* base, const std::int32_t* idx) {
+        return D8{base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]],
+                  base[idx[4]], base[idx[5]], base[idx[6]], base[idx[7]]};
+    }
+    /// out[c] = lanes' base[idx + c], c < C <= 4: one masked 4-double load per lane (nothing
+    /// past a member's C doubles is touched), two lanes a register, then two rounds of
+    /// two-source permutes (an 8x4 transpose)
+    template <int C>
+    static void gather_rows(const double* base, const std::int32_t* idx, D8 (&out)[C]) {
+        static_assert(C == 3 || C == 4);
+        const __mmask8 mask = C == 4 ? 0x0f : 0x07;
+        __m512d z[4];
+        for (int k = 0; k < 4; ++k) {
+            const __m256d lo = _mm256_maskz_loadu_pd(mask, base + idx[2 * k]);
+            const __m256d hi = _mm256_maskz_loadu_pd(mask, base + idx[2 * k + 1]);
+            z[k] = _mm512_mask_broadcast_f64x4(_mm512_zextpd256_pd512(lo), 0xf0, hi);  // (insertf64x4 reads an undefined register)
+        }
+        // z[k] = lane 2k's (x y z w), lane 2k+1's (x y z w)
+        const __m512i xy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);
+        const __m512i zw = _mm512_set_epi64(15, 11, 7, 3, 14, 10, 6, 2);
+        const __m512d u0 = _mm512_permutex2var_pd(z[0], xy, z[1]);  // x0..x3 y0..y3
+        const __m512d u1 = _mm512_permutex2var_pd(z[0], zw, z[1]);  // z0..z3 w0..w3
+        const __m512d u2 = _mm512_permutex2var_pd(z[2], xy, z[3]);  // x4..x7 y4..y7
+        const __m512d u3 = _mm512_permutex2var_pd(z[2], zw, z[3]);  // z4..z7 w4..w7
+        const __m512i low = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0);
+        const __m512i high = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
+        out[0] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u0, low, u2));
+        out[1] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u0, high, u2));
+        out[2] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u1, low, u3));
+        if constexpr (C == 4) out[3] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u1, high, u3));
+    }
+};
+#endif
+
+/// K registers of W doubles: L = K W lanes (K > 1 issues independent instructions, which
+/// hides the latency of the extraction's divide and square-root chain).
+template <class D, int K>
+struct Pack {
+    D v[K];
+    static constexpr int L = K * Reg<D>::W;
+    Pack() = default;
+    Pack(double x) {  // NOLINT: a broadcast, implicit on purpose (scalar constants mix in)
+        for (int k = 0; k < K; ++k) v[k] = Reg<D>::splat(x);
+    }
+};
+template <class D, int K>
+struct PMask {
+    typename Reg<D>::I v[K];
+};
+
+#define OPH_PACK_BINARY(op)                                           \
+    template <class D, int K>                                         \
+    inline Pack<D, K> operator op(const Pack<D, K>& a, const Pack<D, K>& b) { \
+        Pack<D, K> r;                                                 \
+        for (int k = 0; k < K; ++k) r.v[k] = a.v[k] op b.v[k];        \
+        return r;                                                     \
+    }
+OPH_PACK_BINARY(+)
+OPH_PACK_BINARY(-)
+OPH_PACK_BINARY(*)
+OPH_PACK_BINARY(/)
+#undef OPH_PACK_BINARY
+
+// comparisons give lane masks; like the scalar ones they are false where a lane is NaN
+#define OPH_PACK_COMPARE(op)                                                \
+    template <class D, int K>                                               \
+    inline PMask<D, K> operator op(const Pack<D, K>& a, const Pack<D, K>& b) { \
+        PMask<D, K> r;                                                      \
+        for (int k = 0; k < K; ++k) r.v[k] = a.v[k] op b.v[k];              \
+        return r;                                                           \
+    }
+OPH_PACK_COMPARE(<)
+OPH_PACK_COMPARE(>)
+OPH_PACK_COMPARE(<=)
+OPH_PACK_COMPARE(>=)
+#undef OPH_PACK_COMPARE
+
+template <class D, int K>
+inline Pack<D, K> operator-(const Pack<D, K>& a) {
+    Pack<D, K> r;
+    for (int k = 0; k < K; ++k) r.v[k] = -a.v[k];
+    return r;
+}
+template <class D, int K>
+inline PMask<D, K> operator&(const PMask<D, K>& a, const PMask<D, K>& b) {
+    PMask<D, K> r;
+    for (int k = 0; k < K; ++k) r.v[k] = a.v[k] & b.v[k];
+    return r;
+}
+template <class D, int K>
+inline PMask<D, K> operator|(const PMask<D, K>& a, const PMask<D, K>& b) {
+    PMask<D, K> r;
+    for (int k = 0; k < K; ++k) r.v[k] = a.v[k] | b.v[k];
+    return r;
+}
+template <class D, int K>
+inline PMask<D, K> operator!(const PMask<D, K>& a) {
+    PMask<D, K> r;
+    for (int k = 0; k < K; ++k) r.v[k] = ~a.v[k];
+    return r;
+}
+
+/// Lane-wise m ? a : b, bitwise (NaN payloads pass through unchanged).
+template <class D, int K>
+inline Pack<D, K> select(const PMask<D, K>& m, const Pack<D, K>& a, const Pack<D, K>& b) {
+    using I = typename Reg<D>::I;
+    Pack<D, K> r;
+    for (int k = 0; k < K; ++k)
+        r.v[k] = reinterpret_cast<D>((m.v[k] & reinterpret_cast<I>(a.v[k])) | (~m.v[k] & reinterpret_cast<I>(b.v[k])));
+    return r;
+}
+template <class D, int K>
+inline PMask<D, K> select(const PMask<D, K>& m, const PMask<D, K>& a, const PMask<D, K>& b) {
+    return (m & a) | ((!m) & b);
+}
+template <class D, int K>
+inline bool any(const PMask<D, K>& m) {
+    typename Reg<D>::I o = m.v[0];
+    for (int k = 1; k < K; ++k) o |= m.v[k];
+    I64 r = 0;
+    for (int l = 0; l < Reg<D>::W; ++l) r |= o[l];
+    return r != 0;
+}
+template <class D, int K>
+inline Pack<D, K> sqrt_lanes(const Pack<D, K>& a) {
+    Pack<D, K> r;
+    for (int k = 0; k < K; ++k) r.v[k] = Reg<D>::sqrt(a.v[k]);
+    return r;
+}
+/// |a|: clears the sign bit.
+template <class D, int K>
+inline Pack<D, K> abs_lanes(const Pack<D, K>& a) {
+    using I = typename Reg<D>::I;
+    Pack<D, K> r;
+    for (int k = 0; k < K; ++k) r.v[k] = reinterpret_cast<D>(reinterpret_cast<I>(a.v[k]) & static_cast<I64>(0x7fffffffffffffffLL));
+    return r;
+}
+
+// masks and values in memory (L consecutive lanes)
+template <class T> struct Io;
+template <class D, int K>
+struct Io<Pack<D, K>> {
+    using T = Pack<D, K>;
+    using M = PMask<D, K>;
+    static constexpr int L = T::L;
+    static T load(const double* p) {
+        T r;
+        std::memcpy(r.v, p, sizeof r.v);
+        return r;
+    }
+    static void store(double* p, const T& a) { std::memcpy(p, a.v, sizeof a.v); }
+    static M load_mask(const I64* p) {
+        M r;
+        std::memcpy(r.v, p, sizeof r.v);
+        return r;
+    }
+    static T gather(const double* base, const std::int32_t* idx) {
+        T r;
+        for (int k = 0; k < K; ++k) r.v[k] = Reg<D>::gather(base, idx + k * Reg<D>::W);
+        return r;
+    }
+    template <int C>
+    static void gather_rows(const double* base, const std::int32_t* idx, T (&out)[C]) {
+        for (int k = 0; k < K; ++k) {
+            D rows[C];
+            Reg<D>::template gather_rows<C>(base, idx + k * Reg<D>::W, rows);
+            for (int c = 0; c < C; ++c) out[c].v[k] = rows[c];
+        }
+    }
+    static bool lane(const M& m, int l) { return m.v[l / Reg<D>::W][l % Reg<D>::W] != 0; }
+};
+
+// ---- the same vocabulary for one lane ---------------------------------------------------
+inline double select(bool m, double a, double b) { return m ? a : b; }
+inline bool select(bool m, bool a, bool b) { return m ? a : b; }
+inline bool any(bool m) { return m; }
+inline double sqrt_lanes(double a) { return __builtin_sqrt(a); }
+inline double abs_lanes(double a) { return __builtin_fabs(a); }
+template <>
+struct Io<double> {
+    using T = double;
+    using M = bool;
+    static constexpr int L = 1;
+    static double load(const double* p) { return *p; }
+    static void store(double* p, double a) { *p = a; }
+    static bool load_mask(const I64* p) { return *p != 0; }
+    static double gather(const double* base, const std::int32_t* idx) { return base[*idx]; }
+    template <int C>
+    static void gather_rows(const double* base, const std::int32_t* idx, double (&out)[C]) {
+        for (int c = 0; c < C; ++c) out[c] = base[*idx + c];
+    }
+    static bool lane(bool m, int) { return m; }
+};
+
+template <class T> using Mask = typename Io<T>::M;
+
+/// Neither NaN nor infinite.
+template <class T>
+inline Mask<T> is_finite(const T& a) { return abs_lanes(a) <= T(1.7976931348623157e308); }
+/// Lane-wise max(a, b) as (a < b ? b : a).
+template <class T>
+inline T max_lanes(const T& a, const T& b) { return select(a < b, b, a); }
+
+// ---- rotation extraction (engine/rotation.hpp) ---------------------------------------------
+
+// Relative regulariser of the iteration's denominator, on A scaled to max |entry| = 1.
+constexpr double kRelativeEpsilon = 1e-9;
+
+/// R(q) column-major into R[9], with q = (x, y, z, w): Eigen's toRotationMatrix, term by term.
+template <class T>
+inline void rotation_matrix(const T (&q)[4], T (&R)[9]) {
+    const T tx = T(2.0) * q[0], ty = T(2.0) * q[1], tz = T(2.0) * q[2];
+    const T twx = tx * q[3], twy = ty * q[3], twz = tz * q[3];
+    const T txx = tx * q[0], txy = ty * q[0], txz = tz * q[0];
+    const T tyy = ty * q[1], tyz = tz * q[1], tzz = tz * q[2];
+    R[0] = T(1.0) - (tyy + tzz);  // (0,0)
+    R[1] = txy + twz;             // (1,0)
+    R[2] = txz - twy;             // (2,0)
+    R[3] = txy - twz;             // (0,1)
+    R[4] = T(1.0) - (txx + tzz);  // (1,1)
+    R[5] = tyz + twx;             // (2,1)
+    R[6] = txz + twy;             // (0,2)
+    R[7] = tyz - twx;             // (1,2)
+    R[8] = T(1.0) - (txx + tyy);  // (2,2)
+}
+
+/// Up to max_iterations warm-started steps on each lane (extract_rotation_iterative's
+/// contract, lane by lane): A column-major, q = (x, y, z, w) updated in place; iterations
+/// and converged per lane on return. A lane stops at its own exit condition; the loop runs
+/// while any lane is still stepping. (The method: engine/rotation.hpp.)
+template <class T>
+inline void extraction_kernel(const T (&A)[9], T (&q)[4], int max_iterations, double tolerance_rad, T& iterations,
+                              Mask<T>& converged) {
+    // scale = max |A_jk|; a lane with a zero or non-finite A is left unchanged
+    T scale = abs_lanes(A[0]);
+    Mask<T> finite = is_finite(A[0]);
+    for (int j = 1; j < 9; ++j) {
+        scale = max_lanes(scale, abs_lanes(A[j]));
+        finite = finite & is_finite(A[j]);
+    }
+    Mask<T> active = finite & (scale > T(0.0));
+    iterations = T(0.0);
+    converged = active & (!active);  // all false
+    // Thresholds relative to A's size (A itself is not rescaled: H scales as s, its 2x2
+    // minor as s², its determinant as s³).
+    const T eps1 = T(kRelativeEpsilon) * scale;
+    const T eps2 = eps1 * scale;
+    const T eps3 = eps2 * scale;
+    const double tol2 = tolerance_rad * tolerance_rad;
+    for (int it = 0; it < max_iterations && any(active); ++it) {
+        T R[9];
+        rotation_matrix(q, R);
+        // M = Rᵀ A (M_jk = column j of R · column k of A); f(δ) = tr(exp(-[δ]) M) ≈
+        // tr M - δ·m - ½ δᵀ H δ with m the axial vector of M's antisymmetric part and
+        // H = tr(M) I - sym(M). Dot products summed as (x0 y0 + x1 y1) + x2 y2 (the order of
+        // Eigen's SSE2 reduction, which the first version of this code used).
+        T M[3][3];
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k)
+                M[j][k] = (R[3 * j] * A[3 * k] + R[3 * j + 1] * A[3 * k + 1]) + R[3 * j + 2] * A[3 * k + 2];
+        const T m0 = M[1][2] - M[2][1], m1 = M[2][0] - M[0][2], m2 = M[0][1] - M[1][0];
+        const T tr = M[0][0] + M[1][1] + M[2][2];
+        const T h00 = tr - M[0][0], h11 = tr - M[1][1], h22 = tr - M[2][2];
+        const T h01 = T(-0.5) * (M[0][1] + M[1][0]);
+        const T h02 = T(-0.5) * (M[0][2] + M[2][0]);
+        const T h12 = T(-0.5) * (M[1][2] + M[2][1]);
+        // cofactors of the symmetric H: the Sylvester test and the inverse at once
+        const T c00 = h11 * h22 - h12 * h12;
+        const T c01 = h02 * h12 - h01 * h22;
+        const T c02 = h01 * h12 - h02 * h11;
+        const T c11 = h00 * h22 - h02 * h02;
+        const T c12 = h01 * h02 - h00 * h12;
+        const T c22 = h00 * h11 - h01 * h01;
+        const T det = h00 * c00 + h01 * c01 + h02 * c02;
+        // Newton's step -H⁻¹ m where H is positive definite (near the maximum: quadratic
+        // convergence); elsewhere the gradient step of Mueller et al. (2016), -m / |tr M|.
+        // Both are formed and one is selected per lane (the other may be inf/NaN, unused).
+        const Mask<T> newton = (h00 > eps1) & (c22 > eps2) & (det > eps3);
+        const T fn = T(-1.0) / det;  // H⁻¹ = adj(H) / det
+        const T fg = T(-1.0) / (abs_lanes(tr) + eps1);
+        const T d0 = select(newton, fn * (c00 * m0 + c01 * m1 + c02 * m2), m0 * fg);
+        const T d1 = select(newton, fn * (c01 * m0 + c11 * m1 + c12 * m2), m1 * fg);
+        const T d2 = select(newton, fn * (c02 * m0 + c12 * m1 + c22 * m2), m2 * fg);
+        const T angle2 = (d0 * d0 + d1 * d1) + d2 * d2;
+        iterations = select(active, T(it + 1.0), iterations);
+        // a step below the tolerance (or NaN) is never applied: that lane is done
+        const Mask<T> small = active & (!(angle2 >= T(tol2)));
+        converged = select(small, is_finite(angle2), converged);
+        const Mask<T> apply = active & (!small);
+        // body-frame update R <- R rot(δ) with the quaternion (1, δ/2) normalised: a turn
+        // about δ by 2 atan(|δ|/2), equal to exp([δ]) to O(|δ|³), so Newton's fixed point and
+        // its quadratic convergence are kept, without a sine or cosine.
+        // p = q ⊗ (δ/2, 1), in the operation order of Eigen's SSE2 quaternion product.
+        const T bx = T(0.5) * d0, by = T(0.5) * d1, bz = T(0.5) * d2;
+        const T ax = q[0], ay = q[1], az = q[2], aw = q[3];
+        // (b_w = 1 exactly, so its products are the plain coefficients.)
+        const T px = (aw * bx + ay * bz) - (az * by - ax);
+        const T py = (aw * by + ay) + (az * bx - ax * bz);
+        const T pz = (aw * bz - ay * bx) + (az + ax * by);
+        const T pw = (aw - ay * by) - (az * bz + ax * bx);
+        // normalised as Eigen does: p / sqrt(|p|²) when |p|² > 0
+        const T n2 = (px * px + pz * pz) + (py * py + pw * pw);
+        const T n = sqrt_lanes(n2);
+        const Mask<T> update = apply & (n2 > T(0.0));
+        q[0] = select(update, px / n, q[0]);
+        q[1] = select(update, py / n, q[1]);
+        q[2] = select(update, pz / n, q[2]);
+        q[3] = select(update, pw / n, q[3]);
+        // quadratic convergence: after a step of size s the error is about s², so a step below
+        // sqrt(tolerance) leaves the answer converged without another pass
+        const Mask<T> done = apply & newton & (angle2 < T(tolerance_rad));
+        converged = converged | done;
+        active = apply & (!done);
+    }
+}
+
+/// count extractions, L at a time (the tail batch padded with zero matrices, skipped).
+template <class T>
+void extract_batches(int count, const double* A, double* q, int max_iterations, double tolerance_rad, int* iterations,
+                     bool* converged) {
+    constexpr int L = Io<T>::L;
+    for (int g0 = 0; g0 < count; g0 += L) {
+        double a[9][L], c[4][L], its[L];
+        for (int l = 0; l < L; ++l) {
+            const bool real = g0 + l < count;
+            for (int j = 0; j < 9; ++j) a[j][l] = real ? A[9 * (g0 + l) + j] : 0.0;
+            for (int j = 0; j < 4; ++j) c[j][l] = real ? q[4 * (g0 + l) + j] : (j == 3 ? 1.0 : 0.0);
+        }
+        T av[9], cv[4], it;
+        for (int j = 0; j < 9; ++j) av[j] = Io<T>::load(a[j]);
+        for (int j = 0; j < 4; ++j) cv[j] = Io<T>::load(c[j]);
+        Mask<T> conv;
+        extraction_kernel<T>(av, cv, max_iterations, tolerance_rad, it, conv);
+        for (int j = 0; j < 4; ++j) Io<T>::store(c[j], cv[j]);
+        Io<T>::store(its, it);
+        for (int l = 0; l < L && g0 + l < count; ++l) {
+            for (int j = 0; j < 4; ++j) q[4 * (g0 + l) + j] = c[j][l];
+            iterations[g0 + l] = static_cast<int>(its[l]);
+            converged[g0 + l] = Io<T>::lane(conv, l);
+        }
+    }
+}
+
+// ---- the group solve -------------------------------------------------------------------------
+
+/// The ellipsoid moment A_i = R(q_i) moment_rest_i (method.md §1), column-major, with
+/// moment_rest entry j at mr[j stride]: rows 0-1 summed (R_r0 v_0 + R_r1 v_1) + R_r2 v_2,
+/// row 2 R_20 v_0 + (R_21 v_1 + R_22 v_2), the order of the Eigen code it replaced.
+template <class T>
+inline void member_moment(const T (&q)[4], const double* mr, int stride, T (&Ai)[9]) {
+    T R[9];
+    rotation_matrix(q, R);
+    for (int j = 0; j < 3; ++j) {
+        const T v0 = Io<T>::load(mr + (3 * j) * stride), v1 = Io<T>::load(mr + (3 * j + 1) * stride),
+                v2 = Io<T>::load(mr + (3 * j + 2) * stride);
+        Ai[3 * j] = (R[0] * v0 + R[3] * v1) + R[6] * v2;
+        Ai[3 * j + 1] = (R[1] * v0 + R[4] * v1) + R[7] * v2;
+        Ai[3 * j + 2] = R[2] * v0 + (R[5] * v1 + R[8] * v2);
+    }
+}
+
+/// Every particle's A_i into moment (n x 9), for the paths that gather it.
+inline void particle_moments(int n, const double* q, const double* moment_rest, double* moment) {
+    for (int i = 0; i < n; ++i) {
+        const double qi[4] = {q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]};
+        double Ai[9];
+        member_moment<double>(qi, moment_rest + 9 * i, 1, Ai);
+        for (int j = 0; j < 9; ++j) moment[9 * i + j] = Ai[j];
+    }
+}
+
+/// Batch b of the layout: c, A, R_G and the goals of its L groups (see group_kernel.hpp).
+/// kInLaneMoments: each member's A_i formed in its lane from q_i (a 4-double gather and
+/// 45 flops) rather than gathered from the precomputed moment array (9 doubles).
+/// Returns the batch's extraction iterations.
+template <class T, bool kInLaneMoments>
+long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
+    using IO = Io<T>;
+    constexpr int L = IO::L;
+    const int s0 = G.batch_slots[b], s1 = G.batch_slots[b + 1];
+    // c = Σ w_i p_i / M (m), member by member; the gathered p_i kept for the A pass
+    T cx(0.0), cy(0.0), cz(0.0);
+    for (int s = s0; s < s1; ++s) {
+        const Mask<T> valid = IO::load_mask(G.valid + s * L);
+        const std::int32_t* i3 = G.index3 + s * L;
+        const T w = IO::load(G.weight + s * L);
+        T p[3];
+        IO::template gather_rows<3>(a.p, i3, p);
+        double* cache = a.scratch + (s - s0) * 3 * L;
+        for (int d = 0; d < 3; ++d) IO::store(cache + d * L, p[d]);
+        cx = select(valid, cx + w * p[0], cx);
+        cy = select(valid, cy + w * p[1], cy);
+        cz = select(valid, cz + w * p[2], cz);
+    }
+    const T M = IO::load(G.group_mass + b * L);
+    cx = cx / M;
+    cy = cy / M;
+    cz = cz / M;
+    // A column j, row r: Σ (A_i[r, j] + d_r x̄_j) with d = w_i (p_i - c), x̄ = x̄_i - c̄
+    T A[9];
+    for (T& e : A) e = T(0.0);
+    for (int s = s0; s < s1; ++s) {
+        const Mask<T> valid = IO::load_mask(G.valid + s * L);
+        T Ai[9];
+        if constexpr (kInLaneMoments) {
+            T qi[4];
+            IO::template gather_rows<4>(a.orientation, G.index4 + s * L, qi);
+            member_moment(qi, G.moment_rest + s * 9 * L, L, Ai);
+        } else {
+            for (int j = 0; j < 9; ++j) Ai[j] = IO::gather(a.moment + j, G.index9 + s * L);
+        }
+        const T w = IO::load(G.weight + s * L);
+        const double* cache = a.scratch + (s - s0) * 3 * L;
+        const T d[3] = {w * (IO::load(cache) - cx), w * (IO::load(cache + L) - cy), w * (IO::load(cache + 2 * L) - cz)};
+        for (int j = 0; j < 3; ++j) {
+            const T r = IO::load(G.rest + (s * 3 + j) * L);
+            for (int row = 0; row < 3; ++row) {
+                T& e = A[3 * j + row];
+                e = select(valid, e + (Ai[3 * j + row] + d[row] * r), e);
+            }
+        }
+    }
+    // R_G from A, warm-started from last projection's R_G
+    const int g0 = b * L;
+    double qa[4][L];
+    for (int l = 0; l < L; ++l)
+        for (int c = 0; c < 4; ++c) qa[c][l] = g0 + l < G.groups ? a.group_q[4 * (g0 + l) + c] : (c == 3 ? 1.0 : 0.0);
+    T q[4];
+    for (int c = 0; c < 4; ++c) q[c] = IO::load(qa[c]);
+    T iterations;
+    Mask<T> converged;
+    extraction_kernel<T>(A, q, a.rotation_iterations, a.tolerance_rad, iterations, converged);
+    T R[9];
+    rotation_matrix(q, R);
+    double its[L];
+    IO::store(its, iterations);
+    long total = 0;
+    for (int c = 0; c < 4; ++c) IO::store(qa[c], q[c]);
+    for (int l = 0; l < L && g0 + l < G.groups; ++l) {
+        for (int c = 0; c < 4; ++c) a.group_q[4 * (g0 + l) + c] = qa[c][l];
+        total += static_cast<long>(its[l]);
+    }
+    // goals g_i + c with g_i = R x̄: rows 0-1 summed (R_r0 x̄_0 + R_r1 x̄_1) + R_r2 x̄_2, row 2
+    // as R_20 x̄_0 + (R_21 x̄_1 + R_22 x̄_2) (the orders of the Eigen code this replaced)
+    for (int s = s0; s < s1; ++s) {
+        const T r0 = IO::load(G.rest + (s * 3 + 0) * L);
+        const T r1 = IO::load(G.rest + (s * 3 + 1) * L);
+        const T r2 = IO::load(G.rest + (s * 3 + 2) * L);
+        double* out = a.scratch + (s - s0) * 3 * L;
+        IO::store(out + 0 * L, ((R[0] * r0 + R[3] * r1) + R[6] * r2) + cx);
+        IO::store(out + 1 * L, ((R[1] * r0 + R[4] * r1) + R[7] * r2) + cy);
+        IO::store(out + 2 * L, (R[2] * r0 + (R[5] * r1 + R[8] * r2)) + cz);
+    }
+    // added into the sums group by group, members in order: the order of one group at a time
+    for (int l = 0; l < L && g0 + l < G.groups; ++l)
+        for (int s = s0; s < s1 && G.valid[s * L + l] != 0; ++s) {
+            double* sum = a.goal_sum + 3 * G.member[s * L + l];
+            const double* goal = a.scratch + (s - s0) * 3 * L + l;
+            sum[0] = sum[0] + goal[0];
+            sum[1] = sum[1] + goal[L];
+            sum[2] = sum[2] + goal[2 * L];
+        }
+    return total;
+}
+
+template <class T, bool kInLaneMoments>
+long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
+    long total = 0;
+    for (int b = 0; b < G.batches; ++b) total += solve_batch<T, kInLaneMoments>(G, a, b);
+    return total;
+}
+
+template <class T, bool kInLaneMoments>
+constexpr GroupKernel make_kernel() {
+    return GroupKernel{Io<T>::L, kInLaneMoments, &solve_groups<T, kInLaneMoments>, &extract_batches<T>,
+                       &particle_moments};
+}
+
+}  // namespace oph::kernels::OPH_KERNEL_NS

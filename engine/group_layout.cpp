@@ -1,0 +1,79 @@
+#include "engine/group_layout.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace oph {
+
+GroupLayoutView GroupLayout::view() const {
+    GroupLayoutView v;
+    v.lanes = lanes;
+    v.groups = groups;
+    v.batches = static_cast<int>(batch_slots.size()) - 1;
+    v.batch_slots = batch_slots.data();
+    v.member = member.data();
+    v.index3 = index3.data();
+    v.index4 = index4.data();
+    v.index9 = index9.data();
+    v.valid = valid.data();
+    v.weight = weight.data();
+    v.rest = rest.data();
+    v.moment_rest = moment_rest.data();
+    v.group_mass = group_mass.data();
+    return v;
+}
+
+GroupLayout make_group_layout(const Model& m, int lanes) {
+    if (static_cast<long long>(m.num_particles()) * 9 > std::numeric_limits<std::int32_t>::max())
+        throw std::length_error("group layout: " + std::to_string(m.num_particles()) +
+                                " particles exceed the kernels' 32-bit gather indices");
+    GroupLayout G;
+    G.lanes = std::max(1, lanes);
+    const int L = G.lanes;
+    G.groups = m.num_groups();
+    const int batches = (G.groups + L - 1) / L;
+    G.batch_slots.assign(1, 0);
+    for (int b = 0; b < batches; ++b) {
+        int slots = 0;
+        for (int l = 0; l < L && b * L + l < G.groups; ++l) {
+            const int g = b * L + l;
+            slots = std::max(slots, m.group_offsets[g + 1] - m.group_offsets[g]);
+        }
+        G.batch_slots.push_back(G.batch_slots.back() + slots);
+        G.max_slots = std::max(G.max_slots, slots);
+    }
+    const auto cells = static_cast<std::size_t>(G.batch_slots.back()) * static_cast<std::size_t>(L);
+    G.member.assign(cells, 0);
+    G.valid.assign(cells, 0);
+    G.weight.assign(cells, 0.0);
+    G.rest.assign(3 * cells, 0.0);
+    G.moment_rest.assign(9 * cells, 0.0);
+    G.group_mass.assign(static_cast<std::size_t>(batches) * static_cast<std::size_t>(L), 1.0);
+    for (int g = 0; g < G.groups; ++g) {
+        const int b = g / L, l = g % L;
+        G.group_mass[static_cast<std::size_t>(b * L + l)] = m.group_mass_kg[g];
+        for (int k = m.group_offsets[g]; k < m.group_offsets[g + 1]; ++k) {
+            const int s = G.batch_slots[b] + (k - m.group_offsets[g]);
+            const auto cell = static_cast<std::size_t>(s * L + l);
+            G.member[cell] = m.group_members[k];
+            G.valid[cell] = ~std::int64_t{0};
+            G.weight[cell] = m.member_weight_kg[k];
+            for (int d = 0; d < 3; ++d) G.rest[static_cast<std::size_t>((s * 3 + d) * L + l)] = m.member_rest_offset_m[k](d);
+            for (int j = 0; j < 9; ++j)
+                G.moment_rest[static_cast<std::size_t>((s * 9 + j) * L + l)] = m.moment_rest[m.group_members[k]].data()[j];
+        }
+    }
+    G.index3.resize(cells);
+    G.index4.resize(cells);
+    G.index9.resize(cells);
+    for (std::size_t c = 0; c < cells; ++c) {
+        G.index3[c] = 3 * G.member[c];
+        G.index4[c] = 4 * G.member[c];
+        G.index9[c] = 9 * G.member[c];
+    }
+    return G;
+}
+
+}  // namespace oph

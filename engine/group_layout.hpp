@@ -1,0 +1,31 @@
+// The shape-matching groups laid out for a kernel's lane width (engine/group_kernel.hpp):
+// structure of arrays, L groups a batch, members slot by slot, padded to the longest group
+// of each batch. Built once per model and path (Workspace::resize_for), read every projection.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/group_kernel.hpp"
+#include "engine/model.hpp"
+
+namespace oph {
+
+struct GroupLayout {
+    int lanes = 1;
+    int groups = 0;
+    int max_slots = 0;  ///< the most slots of one batch (the scratch the solve needs)
+    std::vector<int> batch_slots;
+    std::vector<int> member;
+    std::vector<std::int32_t> index3, index4, index9;
+    std::vector<std::int64_t> valid;
+    std::vector<double> weight, rest, moment_rest, group_mass;
+
+    GroupLayoutView view() const;
+};
+
+/// The model's groups for `lanes` lanes (>= 1). Throws std::length_error when 9 n does not
+/// fit the gathers' 32-bit indices (n > 238 million particles).
+GroupLayout make_group_layout(const Model& model, int lanes);
+
+}  // namespace oph
