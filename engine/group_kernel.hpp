@@ -29,8 +29,10 @@ enum class SimdPath;
 struct GroupLayoutView {
     int lanes = 1;
     int groups = 0;
+    int particles = 0;
     int batches = 0;
     const int* batch_slots = nullptr;       ///< batches + 1 entries
+    const std::uint8_t* batch_full = nullptr;  ///< per batch: 1 when no slot is padding
     const int* member = nullptr;            ///< particle index (0 in padding)
     const std::int32_t* index3 = nullptr;   ///< 3 member: p's first double
     const std::int32_t* index4 = nullptr;   ///< 4 member: q_i's first double
@@ -40,6 +42,10 @@ struct GroupLayoutView {
     const double* rest = nullptr;           ///< x̄_i - c̄ (m), [(s 3 + d) L + l], 0 in padding
     const double* moment_rest = nullptr;    ///< the member's Model::moment_rest, [(s 9 + j) L + l]
     const double* group_mass = nullptr;     ///< M (kg), [b L + l], 1 in empty lanes
+    /// CSR over particles: particle i's goals are at scratch + goal_cells[k] for k in
+    /// goal_offsets[i] .. goal_offsets[i + 1], in group order (cell s 3 L + l: slot s, lane l)
+    const int* goal_offsets = nullptr;
+    const int* goal_cells = nullptr;
 };
 
 /// The particle data one projection's group solve reads and writes. Each member's ellipsoid
@@ -50,9 +56,9 @@ struct GroupSolveArgs {
     const double* p = nullptr;       ///< n x 3 predicted positions p_i (m)
     const double* orientation = nullptr;  ///< n x 4 predicted orientations q_i* (x, y, z, w)
     const double* moment = nullptr;       ///< n x 9 A_i, column-major (kg m²), where !in_lane_moments
-    double* goal_sum = nullptr;      ///< n x 3 Σ goals (m), added into
+    double* goal_sum = nullptr;      ///< n x 3 Σ goals (m), written
     double* group_q = nullptr;       ///< groups x 4 R_G as (x, y, z, w): warm start in, R_G out
-    double* scratch = nullptr;            ///< max slots of a batch x 3 x L doubles
+    double* scratch = nullptr;            ///< slots x 3 x L doubles: each member's goal
     int rotation_iterations = 1;     ///< bound per group
     double tolerance_rad = 1e-13;
 };

@@ -471,11 +471,23 @@ inline void particle_moments(int n, const double* q, const double* moment_rest, 
     }
 }
 
+/// e = v in the lanes where valid (every lane when the batch has no padding: kFull).
+template <bool kFull, class T>
+inline void keep_if(const Mask<T>& valid, T& e, const T& v) {
+    if constexpr (kFull) {
+        (void)valid;
+        e = v;
+    } else {
+        e = select(valid, v, e);
+    }
+}
+
 /// Batch b of the layout: c, A, R_G and the goals of its L groups (see group_kernel.hpp).
 /// kInLaneMoments: each member's A_i formed in its lane from q_i (a 4-double gather and
 /// 45 flops) rather than gathered from the precomputed moment array (9 doubles).
+/// kFull: every slot of every lane holds a member (no padding to mask).
 /// Returns the batch's extraction iterations.
-template <class T, bool kInLaneMoments>
+template <class T, bool kInLaneMoments, bool kFull>
 long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
     using IO = Io<T>;
     constexpr int L = IO::L;
@@ -488,11 +500,11 @@ long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
         const T w = IO::load(G.weight + s * L);
         T p[3];
         IO::template gather_rows<3>(a.p, i3, p);
-        double* cache = a.scratch + (s - s0) * 3 * L;
+        double* cache = a.scratch + s * 3 * L;
         for (int d = 0; d < 3; ++d) IO::store(cache + d * L, p[d]);
-        cx = select(valid, cx + w * p[0], cx);
-        cy = select(valid, cy + w * p[1], cy);
-        cz = select(valid, cz + w * p[2], cz);
+        keep_if<kFull>(valid, cx, cx + w * p[0]);
+        keep_if<kFull>(valid, cy, cy + w * p[1]);
+        keep_if<kFull>(valid, cz, cz + w * p[2]);
     }
     const T M = IO::load(G.group_mass + b * L);
     cx = cx / M;
@@ -512,13 +524,13 @@ long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
             for (int j = 0; j < 9; ++j) Ai[j] = IO::gather(a.moment + j, G.index9 + s * L);
         }
         const T w = IO::load(G.weight + s * L);
-        const double* cache = a.scratch + (s - s0) * 3 * L;
+        const double* cache = a.scratch + s * 3 * L;
         const T d[3] = {w * (IO::load(cache) - cx), w * (IO::load(cache + L) - cy), w * (IO::load(cache + 2 * L) - cz)};
         for (int j = 0; j < 3; ++j) {
             const T r = IO::load(G.rest + (s * 3 + j) * L);
             for (int row = 0; row < 3; ++row) {
                 T& e = A[3 * j + row];
-                e = select(valid, e + (Ai[3 * j + row] + d[row] * r), e);
+                keep_if<kFull>(valid, e, e + (Ai[3 * j + row] + d[row] * r));
             }
         }
     }
@@ -548,27 +560,39 @@ long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
         const T r0 = IO::load(G.rest + (s * 3 + 0) * L);
         const T r1 = IO::load(G.rest + (s * 3 + 1) * L);
         const T r2 = IO::load(G.rest + (s * 3 + 2) * L);
-        double* out = a.scratch + (s - s0) * 3 * L;
+        double* out = a.scratch + s * 3 * L;  // (over the slot's p cache, read above)
         IO::store(out + 0 * L, ((R[0] * r0 + R[3] * r1) + R[6] * r2) + cx);
         IO::store(out + 1 * L, ((R[1] * r0 + R[4] * r1) + R[7] * r2) + cy);
         IO::store(out + 2 * L, (R[2] * r0 + (R[5] * r1 + R[8] * r2)) + cz);
     }
-    // added into the sums group by group, members in order: the order of one group at a time
-    for (int l = 0; l < L && g0 + l < G.groups; ++l)
-        for (int s = s0; s < s1 && G.valid[s * L + l] != 0; ++s) {
-            double* sum = a.goal_sum + 3 * G.member[s * L + l];
-            const double* goal = a.scratch + (s - s0) * 3 * L + l;
-            sum[0] = sum[0] + goal[0];
-            sum[1] = sum[1] + goal[L];
-            sum[2] = sum[2] + goal[2 * L];
-        }
     return total;
+}
+
+/// Each particle's goal sum: its goals added in group order onto zero, the order in which
+/// one group at a time would have added them into the sum (a gather per particle, not a
+/// scatter per member: no read-modify-write chains through memory).
+inline void sum_goals(const GroupLayoutView& G, const GroupSolveArgs& a) {
+    const int L = G.lanes;
+    for (int i = 0; i < G.particles; ++i) {
+        double x = 0.0, y = 0.0, z = 0.0;
+        for (int k = G.goal_offsets[i]; k < G.goal_offsets[i + 1]; ++k) {
+            const double* goal = a.scratch + G.goal_cells[k];  // (x, y, z) at stride L
+            x = x + goal[0];
+            y = y + goal[L];
+            z = z + goal[2 * L];
+        }
+        a.goal_sum[3 * i] = x;
+        a.goal_sum[3 * i + 1] = y;
+        a.goal_sum[3 * i + 2] = z;
+    }
 }
 
 template <class T, bool kInLaneMoments>
 long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
     long total = 0;
-    for (int b = 0; b < G.batches; ++b) total += solve_batch<T, kInLaneMoments>(G, a, b);
+    for (int b = 0; b < G.batches; ++b)
+        total += G.batch_full[b] ? solve_batch<T, kInLaneMoments, true>(G, a, b) : solve_batch<T, kInLaneMoments, false>(G, a, b);
+    sum_goals(G, a);
     return total;
 }
 

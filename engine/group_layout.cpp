@@ -13,6 +13,7 @@ GroupLayoutView GroupLayout::view() const {
     v.groups = groups;
     v.batches = static_cast<int>(batch_slots.size()) - 1;
     v.batch_slots = batch_slots.data();
+    v.batch_full = batch_full.data();
     v.member = member.data();
     v.index3 = index3.data();
     v.index4 = index4.data();
@@ -22,6 +23,9 @@ GroupLayoutView GroupLayout::view() const {
     v.rest = rest.data();
     v.moment_rest = moment_rest.data();
     v.group_mass = group_mass.data();
+    v.particles = particles;
+    v.goal_offsets = goal_offsets.data();
+    v.goal_cells = goal_cells.data();
     return v;
 }
 
@@ -63,6 +67,25 @@ GroupLayout make_group_layout(const Model& m, int lanes) {
             for (int d = 0; d < 3; ++d) G.rest[static_cast<std::size_t>((s * 3 + d) * L + l)] = m.member_rest_offset_m[k](d);
             for (int j = 0; j < 9; ++j)
                 G.moment_rest[static_cast<std::size_t>((s * 9 + j) * L + l)] = m.moment_rest[m.group_members[k]].data()[j];
+        }
+    }
+    G.batch_full.assign(static_cast<std::size_t>(batches), 1);
+    for (int b = 0; b < batches; ++b)
+        for (int s = G.batch_slots[b]; s < G.batch_slots[b + 1]; ++s)
+            for (int l = 0; l < L; ++l)
+                if (G.valid[static_cast<std::size_t>(s * L + l)] == 0) G.batch_full[static_cast<std::size_t>(b)] = 0;
+    // each particle's goals in group order (g = b L + l ascending)
+    G.particles = m.num_particles();
+    G.goal_offsets.assign(static_cast<std::size_t>(G.particles) + 1, 0);
+    for (int k = 0; k < static_cast<int>(m.group_members.size()); ++k) ++G.goal_offsets[m.group_members[k] + 1];
+    for (int i = 0; i < G.particles; ++i) G.goal_offsets[i + 1] += G.goal_offsets[i];
+    G.goal_cells.assign(m.group_members.size(), 0);
+    std::vector<int> next(G.goal_offsets.begin(), G.goal_offsets.end() - 1);
+    for (int g = 0; g < G.groups; ++g) {
+        const int b = g / L, l = g % L;
+        for (int k = m.group_offsets[g]; k < m.group_offsets[g + 1]; ++k) {
+            const int s = G.batch_slots[b] + (k - m.group_offsets[g]);
+            G.goal_cells[static_cast<std::size_t>(next[m.group_members[k]]++)] = s * 3 * L + l;
         }
     }
     G.index3.resize(cells);

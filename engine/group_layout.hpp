@@ -14,12 +14,17 @@ namespace oph {
 struct GroupLayout {
     int lanes = 1;
     int groups = 0;
-    int max_slots = 0;  ///< the most slots of one batch (the scratch the solve needs)
+    int max_slots = 0;  ///< the most slots of one batch
+    int particles = 0;
     std::vector<int> batch_slots;
+    std::vector<std::uint8_t> batch_full;
     std::vector<int> member;
     std::vector<std::int32_t> index3, index4, index9;
     std::vector<std::int64_t> valid;
     std::vector<double> weight, rest, moment_rest, group_mass;
+    std::vector<int> goal_offsets, goal_cells;
+    /// Doubles of scratch the group solve needs (every member's goal).
+    std::size_t scratch_size() const { return member.size() * 3; }
 
     GroupLayoutView view() const;
 };

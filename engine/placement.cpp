@@ -41,7 +41,12 @@ struct UnionFind {
 struct DistanceKey {
     double inv_size2 = 1.0;
     std::int64_t operator()(double d2) const {
-        return static_cast<std::int64_t>(std::llround(d2 * inv_size2 * 1e10));
+        // std::llround for x >= 0 (half away from zero) without the library call, which took
+        // half of a 117,570-vertex placement: x - trunc(x) is exact
+        const double x = d2 * inv_size2 * 1e10;
+        auto r = static_cast<std::int64_t>(x);
+        if (x - static_cast<double>(r) >= 0.5) ++r;
+        return r;
     }
 };
 

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "engine/scene_reader.hpp"
+#include "engine/subdivide.hpp"
 #include "engine/trajectory.hpp"
 
 namespace oph {
@@ -157,6 +158,15 @@ ObjectDesc read_object(TableReader& r, const SceneWide& w, const fs::path& dir, 
         o.surface = load_mesh(mesh_path.string());
     } catch (const MeshError& e) {
         r.fail("mesh", e.what());
+    }
+    if (const auto v = r.integer("subdivide")) {  // midpoint subdivision (engine/subdivide.hpp)
+        const int levels = static_cast<int>(r.require_range("subdivide", *v, 0LL, static_cast<long long>(kMaxSubdivisionLevels)));
+        const double triangles = static_cast<double>(o.surface.triangles.size()) * std::pow(4.0, levels);
+        if (triangles > 5e5)
+            r.fail("subdivide", "would make " + std::to_string(static_cast<long long>(triangles)) +
+                                    " triangles from the mesh's " + std::to_string(o.surface.triangles.size()) +
+                                    " (at most 500,000)");
+        o.surface = subdivide_midpoint(o.surface, levels);
     }
     // pose: scale (uniform or per axis) or fit_height_m, then rotation, then position
     const auto fit = r.number("fit_height_m");

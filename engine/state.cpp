@@ -28,7 +28,7 @@ void Workspace::resize_for(const Model& model, SimdPath simd) {
     const auto n = static_cast<std::size_t>(model.num_particles());
     path = simd;
     groups = make_group_layout(model, group_kernel(simd).lanes);
-    group_scratch.assign(static_cast<std::size_t>(groups.max_slots) * 3 * static_cast<std::size_t>(groups.lanes), 0.0);
+    group_scratch.assign(groups.scratch_size(), 0.0);
     predicted.position_m = model.rest_position_m;
     predicted.orientation = model.rest_orientation;
     goal_sum_m.assign(n, Vec3::Zero());

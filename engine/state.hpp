@@ -41,7 +41,7 @@ struct Workspace {
     std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration (paths that gather it)
     SimdPath path = SimdPath::Scalar;   ///< the group solve's kernels (engine/simd_path.hpp)
     GroupLayout groups;                 ///< the model's groups laid out for path's lanes
-    std::vector<double> group_scratch;  ///< the group solve's goals of one batch
+    std::vector<double> group_scratch;  ///< the group solve's goal of every member
     /// Sizes everything for the model, the group solve on `path` (throws
     /// std::invalid_argument naming it when this CPU or build cannot run it).
     void resize_for(const Model& model, SimdPath path = default_simd_path());

@@ -153,7 +153,6 @@ void turn_centres(const Model& m, Predicted& p, double k_lin, int g0, int lanes,
 void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin,
                             StepStats& stats) {
     const int n = m.num_particles();
-    for (int i = 0; i < n; ++i) w.goal_sum_m[i].setZero();
     const GroupKernel& kernel = group_kernel(w.path);
     // A_i = (w_i/5) R_i diag(a², b², c²) R̄_iᵀ = R_i * moment_rest_i, once per particle, for
     // the paths that gather it (the wide paths form it in each member's lane instead)

@@ -129,6 +129,22 @@ std::vector<BenchCase> headline_cases(bool quick) {
         cases.push_back({"particles_10000", simd_path_name(path), "Deform of the full bunny with 10,000 particles (n_s 10)",
                          5000.0, false, 2 * scale, [s] { (*s)(); }});
     }
+    // the shipped high-resolution scenes on the default path: real time at 100 Hz with 30 %
+    // headroom is a step (Deform + Blend) within 7 ms of its 10 ms
+    {
+        auto s = std::make_shared<Deforming>(build_model(Deforming::plain(builtin_scene("bunny-full").objects.at(0))), true,
+                                             default_simd_path());
+        cases.push_back({"full_bunny_step", "default",
+                         "Deform + Blend of the bunny-full scene (1,839 vertices, 1,000 particles); 7 ms = 30 % headroom at 100 Hz",
+                         7000.0, false, 10 * scale, [s] { (*s)(); }});
+    }
+    {
+        auto s = std::make_shared<Deforming>(build_model(Deforming::plain(builtin_scene("bunny-dense").objects.at(0))), true,
+                                             default_simd_path());
+        cases.push_back({"big_scene", "default",
+                         "Deform + Blend of the bunny-dense scene (117,570 vertices, 10,000 particles); 7 ms = 30 % headroom at 100 Hz",
+                         7000.0, false, scale, [s] { (*s)(); }});
+    }
     {
         auto s = std::make_shared<TickOnDeformingBunny>();
         auto n = std::make_shared<long>(0);

@@ -18,7 +18,8 @@ namespace {
 
 const char* kBenchAbout =
     "Runs the headline cases (bunny_step: Deform + Blend of the default bunny; particles_10000;\n"
-    "tick_full_bunny: a proxy tick on the full bunny in contact on a moving surface;\n"
+    "full_bunny_step and big_scene: the bunny-full and bunny-dense scenes, 1,839 and 117,570\n"
+    "vertices; tick_full_bunny: a proxy tick on the full bunny in contact on a moving surface;\n"
     "refit_full_bunny) in one process: in each round every case runs its calls, each timed\n"
     "alone, so the cases see the same machine. Prints each case's median and p99 (us), its\n"
     "target (median, or p99 for the tick) and the ratio to it (<= 1 meets it). The physics\n"
