@@ -1,4 +1,4 @@
-// The AVX-512 path: eight groups in one 512-bit register, members gathered. Compiled with
+// The AVX-512 path: eight groups in one 512-bit register, each member's A_i formed in its lane. Compiled with
 // -mavx512f -mavx512dq -mavx512vl -ffp-contract=off (CMakeLists.txt: AVX-512 F implies FMA,
 // which must not contract); run only where CPUID reports all three.
 #define OPH_KERNEL_NS avx512_path

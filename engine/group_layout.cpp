@@ -29,15 +29,20 @@ GroupLayoutView GroupLayout::view() const {
     return v;
 }
 
-GroupLayout make_group_layout(const Model& m, int lanes) {
-    if (static_cast<long long>(m.num_particles()) * 9 > std::numeric_limits<std::int32_t>::max())
-        throw std::length_error("group layout: " + std::to_string(m.num_particles()) +
-                                " particles exceed the kernels' 32-bit gather indices");
-    GroupLayout G;
-    G.lanes = std::max(1, lanes);
+bool GroupLayout::fits(const Model& m) const {
+    return particles == m.num_particles() && groups == m.num_groups() &&
+           goal_cells.size() == m.group_members.size();
+}
+
+namespace {
+
+// The slots of every batch (the longest group of its L), checked against the kernels' 32-bit
+// indices: the largest is 9 x (cells = slots x L), into moment_rest.
+void lay_out_batches(const Model& m, GroupLayout& G) {
     const int L = G.lanes;
-    G.groups = m.num_groups();
     const int batches = (G.groups + L - 1) / L;
+    long long total = 0;
+    G.max_slots = 0;
     G.batch_slots.assign(1, 0);
     for (int b = 0; b < batches; ++b) {
         int slots = 0;
@@ -45,9 +50,41 @@ GroupLayout make_group_layout(const Model& m, int lanes) {
             const int g = b * L + l;
             slots = std::max(slots, m.group_offsets[g + 1] - m.group_offsets[g]);
         }
-        G.batch_slots.push_back(G.batch_slots.back() + slots);
+        total += slots;
+        if (total * L * 9 > std::numeric_limits<std::int32_t>::max())
+            throw std::length_error("group layout: " + std::to_string(m.group_members.size()) +
+                                    " group members exceed the kernels' 32-bit indices");
+        G.batch_slots.push_back(static_cast<int>(total));
         G.max_slots = std::max(G.max_slots, slots);
     }
+}
+
+// Each particle's goals in group order (g = b L + l ascending), as cells of the scratch.
+void lay_out_goal_gather(const Model& m, GroupLayout& G) {
+    const int L = G.lanes;
+    G.goal_offsets.assign(static_cast<std::size_t>(G.particles) + 1, 0);
+    for (int i : m.group_members) ++G.goal_offsets[static_cast<std::size_t>(i) + 1];
+    for (int i = 0; i < G.particles; ++i) G.goal_offsets[i + 1] += G.goal_offsets[i];
+    G.goal_cells.assign(m.group_members.size(), 0);
+    G.next_goal.assign(G.goal_offsets.begin(), G.goal_offsets.end() - 1);
+    for (int g = 0; g < G.groups; ++g) {
+        const int b = g / L, l = g % L;
+        for (int k = m.group_offsets[g]; k < m.group_offsets[g + 1]; ++k) {
+            const int s = G.batch_slots[b] + (k - m.group_offsets[g]);
+            G.goal_cells[static_cast<std::size_t>(G.next_goal[static_cast<std::size_t>(m.group_members[k])]++)] = s * 3 * L + l;
+        }
+    }
+}
+
+}  // namespace
+
+void fill_group_layout(const Model& m, int lanes, GroupLayout& G) {
+    G.lanes = std::max(1, lanes);
+    const int L = G.lanes;
+    G.groups = m.num_groups();
+    G.particles = m.num_particles();
+    lay_out_batches(m, G);
+    const int batches = static_cast<int>(G.batch_slots.size()) - 1;
     const auto cells = static_cast<std::size_t>(G.batch_slots.back()) * static_cast<std::size_t>(L);
     G.member.assign(cells, 0);
     G.valid.assign(cells, 0);
@@ -55,9 +92,12 @@ GroupLayout make_group_layout(const Model& m, int lanes) {
     G.rest.assign(3 * cells, 0.0);
     G.moment_rest.assign(9 * cells, 0.0);
     G.group_mass.assign(static_cast<std::size_t>(batches) * static_cast<std::size_t>(L), 1.0);
+    G.batch_full.assign(static_cast<std::size_t>(batches), 1);
     for (int g = 0; g < G.groups; ++g) {
         const int b = g / L, l = g % L;
         G.group_mass[static_cast<std::size_t>(b * L + l)] = m.group_mass_kg[g];
+        const int count = m.group_offsets[g + 1] - m.group_offsets[g];
+        if (count < G.batch_slots[b + 1] - G.batch_slots[b]) G.batch_full[static_cast<std::size_t>(b)] = 0;
         for (int k = m.group_offsets[g]; k < m.group_offsets[g + 1]; ++k) {
             const int s = G.batch_slots[b] + (k - m.group_offsets[g]);
             const auto cell = static_cast<std::size_t>(s * L + l);
@@ -69,25 +109,8 @@ GroupLayout make_group_layout(const Model& m, int lanes) {
                 G.moment_rest[static_cast<std::size_t>((s * 9 + j) * L + l)] = m.moment_rest[m.group_members[k]].data()[j];
         }
     }
-    G.batch_full.assign(static_cast<std::size_t>(batches), 1);
-    for (int b = 0; b < batches; ++b)
-        for (int s = G.batch_slots[b]; s < G.batch_slots[b + 1]; ++s)
-            for (int l = 0; l < L; ++l)
-                if (G.valid[static_cast<std::size_t>(s * L + l)] == 0) G.batch_full[static_cast<std::size_t>(b)] = 0;
-    // each particle's goals in group order (g = b L + l ascending)
-    G.particles = m.num_particles();
-    G.goal_offsets.assign(static_cast<std::size_t>(G.particles) + 1, 0);
-    for (int k = 0; k < static_cast<int>(m.group_members.size()); ++k) ++G.goal_offsets[m.group_members[k] + 1];
-    for (int i = 0; i < G.particles; ++i) G.goal_offsets[i + 1] += G.goal_offsets[i];
-    G.goal_cells.assign(m.group_members.size(), 0);
-    std::vector<int> next(G.goal_offsets.begin(), G.goal_offsets.end() - 1);
-    for (int g = 0; g < G.groups; ++g) {
-        const int b = g / L, l = g % L;
-        for (int k = m.group_offsets[g]; k < m.group_offsets[g + 1]; ++k) {
-            const int s = G.batch_slots[b] + (k - m.group_offsets[g]);
-            G.goal_cells[static_cast<std::size_t>(next[m.group_members[k]]++)] = s * 3 * L + l;
-        }
-    }
+    if (G.groups % L != 0 && batches > 0) G.batch_full.back() = 0;  // empty lanes at the end
+    lay_out_goal_gather(m, G);
     G.index3.resize(cells);
     G.index4.resize(cells);
     G.index9.resize(cells);
@@ -96,6 +119,11 @@ GroupLayout make_group_layout(const Model& m, int lanes) {
         G.index4[c] = 4 * G.member[c];
         G.index9[c] = 9 * G.member[c];
     }
+}
+
+GroupLayout make_group_layout(const Model& m, int lanes) {
+    GroupLayout G;
+    fill_group_layout(m, lanes, G);
     return G;
 }
 

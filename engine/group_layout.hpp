@@ -26,11 +26,19 @@ struct GroupLayout {
     /// Doubles of scratch the group solve needs (every member's goal).
     std::size_t scratch_size() const { return member.size() * 3; }
 
+    std::vector<int> next_goal;  ///< scratch of fill_group_layout
+
     GroupLayoutView view() const;
+    /// Laid out for a model of this shape (particles, groups, members): the step's guard
+    /// against a Workspace sized for another model.
+    bool fits(const Model& model) const;
 };
 
-/// The model's groups for `lanes` lanes (>= 1). Throws std::length_error when 9 n does not
-/// fit the gathers' 32-bit indices (n > 238 million particles).
+/// The model's groups for `lanes` lanes (>= 1), into `layout`, reusing its storage (no
+/// allocation when it was laid out for a model of the same size). Throws std::length_error
+/// when the layout would outgrow the kernels' 32-bit indices (about 238 million cells).
+void fill_group_layout(const Model& model, int lanes, GroupLayout& layout);
+/// The same into a new layout.
 GroupLayout make_group_layout(const Model& model, int lanes);
 
 }  // namespace oph

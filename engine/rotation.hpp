@@ -26,8 +26,9 @@ struct RotationExtraction {
 RotationExtraction extract_rotation_iterative(const Mat3& A, Quat& q, int max_iterations,
                                               double tolerance_rad = kRotationTolerance_rad);
 
-/// The same extraction on many matrices at once, on every SIMD path (lanes across
-/// matrices, each bit-identical to this call): group_kernel(path).extract, engine/group_kernel.hpp.
+// The same extraction on many matrices at once, on every SIMD path (lanes across matrices,
+// each bit-identical to extract_rotation_iterative): group_kernel(path).extract in
+// engine/group_kernel.hpp.
 
 /// Polar rotation through a 3x3 SVD with the reflection fix R = U diag(1,1,det(U V^T)) V^T:
 /// the proper rotation closest to A for any A, including rank-deficient and inverted ones.

@@ -1,5 +1,6 @@
-// Four doubles processed together: the lane type of the batched rotation extraction
-// (engine/rotation.cpp), which runs four shape-matching groups at once.
+// Four doubles processed together: the lane type of engine/step.cpp's turn_centres, which
+// turns four groups' centre particles at once. (The group solve's lanes, per SIMD path, are
+// in engine/group_kernel_impl.hpp.)
 //
 // Baseline x86-64 has SSE2 (two doubles per register) and no FMA, so a 4-lane value is two
 // 2-lane GCC/Clang vectors: every operation issues two independent instructions, which
@@ -9,8 +10,8 @@
 // No -march flag is needed; without SSE2 (another architecture) the compiler lowers the
 // vectors to scalar code.
 //
-// The same kernels are also instantiated for plain double / bool (the scalar path), so
-// the free functions below exist for both: select, any, sqrt_lanes, abs_lanes, is_finite.
+// The same vocabulary exists for plain double / bool: select, any, sqrt_lanes, abs_lanes,
+// is_finite.
 #pragma once
 
 #include <cmath>

@@ -1,5 +1,6 @@
 #include "engine/simd_path.hpp"
 
+#include <cstdio>
 #include <cstdlib>
 
 #include "engine/group_kernel.hpp"
@@ -16,8 +17,9 @@ bool cpu_has(SimdPath path) {
         case SimdPath::Sse2: return __builtin_cpu_supports("sse2");
         case SimdPath::Avx2: return __builtin_cpu_supports("avx2");
         case SimdPath::Avx512:
+            // (-mavx512f implies AVX2 code too; a virtual machine may mask one without the other)
             return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-                   __builtin_cpu_supports("avx512vl");
+                   __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx2");
     }
     return false;
 #else
@@ -74,7 +76,13 @@ std::string simd_env_problem() { return simd_env_problem_of(std::getenv("OPH_SIM
 SimdPath default_simd_path() {
     static const SimdPath path = [] {
         const char* v = std::getenv("OPH_SIMD");
-        if (simd_env_problem_of(v).empty() && v != nullptr && *v != '\0') return *parse_simd_path(v);
+        if (const std::string problem = simd_env_problem_of(v); !problem.empty()) {
+            // the programs stop on it at start-up; anything else (a test or benchmark binary)
+            // says once, at its first step, that it runs another path than the one named
+            std::fprintf(stderr, "warning: %s; using %s\n", problem.c_str(), simd_path_name(widest_simd_path()));
+            return widest_simd_path();
+        }
+        if (v != nullptr && *v != '\0') return *parse_simd_path(v);
         return widest_simd_path();
     }();
     return path;

@@ -33,8 +33,9 @@ SimdPath widest_simd_path();
 /// The path a Workspace takes unless told otherwise: OPH_SIMD's, when it names a supported
 /// path, else the widest. Read once per process.
 SimdPath default_simd_path();
-/// Empty, or why OPH_SIMD was not followed ("OPH_SIMD = 'avx512': this CPU has no AVX-512
-/// (supported: scalar, sse2, avx2)"). Programs print it and stop at start-up.
+/// Empty, or why OPH_SIMD cannot be followed ("OPH_SIMD = 'avx512': this CPU or build cannot
+/// run it (supported: scalar, sse2, avx2)"). op-haptics-cli and op-haptics print it and stop at
+/// start-up; elsewhere default_simd_path() prints it once as a warning and takes the widest.
 std::string simd_env_problem();
 /// The same check of a given value (nullptr: unset).
 std::string simd_env_problem_of(const char* value);

@@ -27,7 +27,7 @@ void Workspace::resize_for(const Model& model, SimdPath simd) {
                                     "' cannot run on this CPU or build");
     const auto n = static_cast<std::size_t>(model.num_particles());
     path = simd;
-    groups = make_group_layout(model, group_kernel(simd).lanes);
+    fill_group_layout(model, group_kernel(simd).lanes, groups);
     group_scratch.assign(groups.scratch_size(), 0.0);
     predicted.position_m = model.rest_position_m;
     predicted.orientation = model.rest_orientation;

@@ -43,7 +43,9 @@ struct Workspace {
     GroupLayout groups;                 ///< the model's groups laid out for path's lanes
     std::vector<double> group_scratch;  ///< the group solve's goal of every member
     /// Sizes everything for the model, the group solve on `path` (throws
-    /// std::invalid_argument naming it when this CPU or build cannot run it).
+    /// std::invalid_argument naming it when this CPU or build cannot run it). The group
+    /// layout copies the model's group constants: call it again after editing a model.
+    /// Reuses its storage: no allocation for a model of the same size.
     void resize_for(const Model& model, SimdPath path = default_simd_path());
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "engine/group_kernel.hpp"
 #include "engine/rotation.hpp"
@@ -251,6 +252,10 @@ void integrate(const Model& m, State& s, const Predicted& p, double h) {
 }  // namespace
 
 StepStats step(const Model& m, State& s, Workspace& w, const StepInput& in) {
+    // a Workspace sized for another model would index its groups out of bounds
+    if (!w.groups.fits(m) || w.moment.size() != static_cast<std::size_t>(m.num_particles()) ||
+        w.group_scratch.size() != w.groups.scratch_size() || s.group_rotation.size() != static_cast<std::size_t>(m.num_groups()))
+        throw std::logic_error("step: the Workspace or State was sized for another model (Workspace::resize_for)");
     StepStats stats;
     const int substeps = m.solver.substeps;
     const int iterations = m.solver.iterations;

@@ -208,7 +208,7 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
     std::vector<std::string> paths;
     for (SimdPath p : kSimdPaths)
         if (simd_path_supported(p)) paths.push_back(simd_path_name(p));
-    ASSERT_GE(paths.size(), 2u) << "x86-64 has scalar and sse2 at least";
+    ASSERT_GE(paths.size(), 1u);
     std::vector<std::string> want_names;
     std::vector<std::string> want_paths;
     for (const char* c : {"bunny_step", "particles_10000"})
@@ -228,6 +228,8 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
         names.push_back(e.at("case"));
         got_paths.push_back(e.at("path"));
         if (e.at("path") == "default") {
+            EXPECT_FALSE(e.contains("speedup_vs_sse2"));
+        } else if (sse2_median.count(e.at("case")) == 0) {  // no sse2 path (not x86-64)
             EXPECT_FALSE(e.contains("speedup_vs_sse2"));
         } else {  // the speed-up is the sse2 median over this one, of the same case
             EXPECT_NEAR(e.at("speedup_vs_sse2").get<double>(), sse2_median.at(e.at("case")) / e.at("median_us").get<double>(),

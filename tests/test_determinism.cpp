@@ -8,6 +8,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -38,20 +39,37 @@ TEST(StepDeterminism, AStateStepsAloneTheWorkspaceIsScratch) {
     const State snapshot = sim.state;  // mid-motion, the workspace full of the last step
     sim.run(60);
 
-    Workspace fresh;
-    fresh.resize_for(sim.model);
-    Workspace poisoned;
-    poisoned.resize_for(sim.model);
-    poison(poisoned);
-    State a = snapshot, b = snapshot;
-    for (int s = 0; s < 60; ++s) {
-        step(sim.model, a, fresh, {});
-        step(sim.model, b, poisoned, {});
-        if (s == 0) poison(poisoned);  // and again between steps
+    for (SimdPath path : kSimdPaths) {  // every path's scratch, its group solve's among it
+        if (!simd_path_supported(path)) continue;
+        SCOPED_TRACE(simd_path_name(path));
+        Workspace fresh;
+        fresh.resize_for(sim.model, path);
+        Workspace poisoned;
+        poisoned.resize_for(sim.model, path);
+        poison(poisoned);
+        State a = snapshot, b = snapshot;
+        for (int s = 0; s < 60; ++s) {
+            step(sim.model, a, fresh, {});
+            step(sim.model, b, poisoned, {});
+            if (s == 0) poison(poisoned);  // and again between steps
+        }
+        ASSERT_TRUE(all_finite(b));
+        EXPECT_EQ(state_hash(a), state_hash(sim.state));
+        EXPECT_EQ(state_hash(b), state_hash(sim.state));
     }
-    ASSERT_TRUE(all_finite(b));
-    EXPECT_EQ(state_hash(a), state_hash(sim.state));
-    EXPECT_EQ(state_hash(b), state_hash(sim.state));
+}
+
+// A Workspace sized for another model is refused, not stepped out of bounds; resizing it
+// for the model reuses its storage.
+TEST(StepDeterminism, AWorkspaceSizedForAnotherModelIsRefused) {
+    test::Sim box(builtin_scene("paper-box").objects.at(0));
+    test::Sim bunny(builtin_scene("bunny").objects.at(0));
+    EXPECT_THROW(step(bunny.model, bunny.state, box.workspace, {}), std::logic_error);
+    box.workspace.resize_for(bunny.model);
+    EXPECT_NO_THROW(step(bunny.model, bunny.state, box.workspace, {}));
+    const double* before = box.workspace.groups.weight.data();
+    box.workspace.resize_for(bunny.model);
+    EXPECT_EQ(box.workspace.groups.weight.data(), before) << "resized again: the layout's storage reused";
 }
 
 // ---- committed hashes ---------------------------------------------------------------------
@@ -219,14 +237,17 @@ TEST(StepDeterminism, FixedRunsOfTheShippedScenesEndOnTheCommittedHashes) {
 // The cases above include groups of unequal size, so the wide paths' padded slots (a
 // lane past its group's last member) are exercised, not only full batches.
 TEST(StepDeterminism, TheHashCasesIncludePaddedBatches) {
-    double least_filled = 1.0;
-    for (const char* scene : {"paper-box", "bunny", "box-drop"}) {
-        const Model m = build_models(find_scene(scene)).at(0);
-        const GroupLayout G = make_group_layout(m, 8);
-        const double members = static_cast<double>(m.group_members.size());
-        least_filled = std::min(least_filled, members / (G.batch_slots.back() * 8.0));
+    // for every lane width of a path: both full batches (the unmasked branch) and batches
+    // with padding occur among the cases' scenes
+    for (int lanes : {2, 4, 8}) {
+        int full = 0, padded = 0;
+        for (const char* scene : {"paper-box", "bunny", "box-drop"}) {
+            const GroupLayout G = make_group_layout(build_models(find_scene(scene)).at(0), lanes);
+            for (std::uint8_t f : G.batch_full) (f ? full : padded) += 1;
+        }
+        EXPECT_GT(full, 0) << lanes << " lanes: no full batch";
+        EXPECT_GT(padded, 0) << lanes << " lanes: no padded batch";
     }
-    EXPECT_LT(least_filled, 0.95) << "every batch full: padding untested";
 }
 
 }  // namespace
