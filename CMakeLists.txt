@@ -330,6 +330,9 @@ if(OPH_BUILD_BENCHMARKS)
   target_include_directories(oph_bench_engine PRIVATE ${CMAKE_SOURCE_DIR})
   target_link_libraries(oph_bench_engine PRIVATE oph_haptics oph_test_support benchmark::benchmark)
   target_compile_definitions(oph_bench_engine PRIVATE OPH_ASSET_DIR="${CMAKE_SOURCE_DIR}/assets")
+  # this CPU's multiply + add peak per SIMD width (docs/benchmarks.md, "The limit")
+  add_executable(oph_peak_flops ${CMAKE_SOURCE_DIR}/tests/bench/peak/peak_flops.cpp)
+  target_compile_options(oph_peak_flops PRIVATE -ffp-contract=off)
 endif()
 
 # ---- install: both programs and the assets; installed programs find PREFIX/share/op-haptics/assets
