@@ -183,18 +183,16 @@ inline Pack<D, K> operator-(const Pack<D, K>& a) {
     for (int k = 0; k < K; ++k) r.v[k] = -a.v[k];
     return r;
 }
-template <class D, int K>
-inline PMask<D, K> operator&(const PMask<D, K>& a, const PMask<D, K>& b) {
-    PMask<D, K> r;
-    for (int k = 0; k < K; ++k) r.v[k] = a.v[k] & b.v[k];
-    return r;
-}
-template <class D, int K>
-inline PMask<D, K> operator|(const PMask<D, K>& a, const PMask<D, K>& b) {
-    PMask<D, K> r;
-    for (int k = 0; k < K; ++k) r.v[k] = a.v[k] | b.v[k];
-    return r;
-}
+#define OPH_MASK_BINARY(op)                                                   \
+    template <class D, int K>                                                 \
+    inline PMask<D, K> operator op(const PMask<D, K>& a, const PMask<D, K>& b) { \
+        PMask<D, K> r;                                                        \
+        for (int k = 0; k < K; ++k) r.v[k] = a.v[k] op b.v[k];                \
+        return r;                                                             \
+    }
+OPH_MASK_BINARY(&)
+OPH_MASK_BINARY(|)
+#undef OPH_MASK_BINARY
 template <class D, int K>
 inline PMask<D, K> operator!(const PMask<D, K>& a) {
     PMask<D, K> r;
