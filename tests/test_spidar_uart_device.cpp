@@ -24,6 +24,10 @@ DeviceRequest spidar_request(const std::string& port) {
     q.frame = "X5";
     q.centre_at_start = false;
     q.frame_centre_m = Vec3(0.0, 0.1, 0.0);
+    // The emulator is a thread on a pty, not a board: under a loaded ctest -j2 its wake-up
+    // missed the default 600 us in all 10 calibration exchanges once (a clean-clone run on 23
+    // December). These tests are about the protocol and the calibration, not that budget.
+    q.reply_timeout_us = 2500;
     return q;
 }
 
