@@ -224,6 +224,58 @@ TEST(BvhRefit, MovedVerticesGiveSameAnswersAsFreshBuildAndBruteForce) {
     EXPECT_GT(sweeps_hit, 50);  // the random segments do cross the bunny
 }
 
+// The proxy's regime: points about a radius off the surface, short sweeps along it, reach
+// queries at the threshold. The culls (a triangle's own box before the exact tests, the plane
+// slab before the edges) must change no answer: every query equals brute force.
+TEST(BvhQueries, NearTheSurfaceShortSweepsOverlapsAndReachMatchBruteForce) {
+    const TriMesh m = asset("bunny.obj", 0.08);
+    Bvh bvh;
+    bvh.build(m.positions, m.triangles);
+    std::mt19937 rng(11);
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(m.triangles.size()) - 1);
+    std::uniform_real_distribution<double> u(0.0, 1.0), off(0.9e-3, 1.8e-3), step(-1.5e-3, 1.5e-3);
+    const double r = 1e-3;
+    std::vector<int> buf(256);
+    int hits = 0, within = 0;
+    for (int q = 0; q < 2000; ++q) {
+        const auto& t = m.triangles[static_cast<std::size_t>(pick(rng))];
+        const Vec3 &v0 = m.positions[t[0]], &v1 = m.positions[t[1]], &v2 = m.positions[t[2]];
+        double b1 = u(rng), b2 = u(rng);
+        if (b1 + b2 > 1.0) b1 = 1.0 - b1, b2 = 1.0 - b2;
+        const Vec3 n = (v1 - v0).cross(v2 - v0).normalized();
+        const Vec3 p = v0 + b1 * (v1 - v0) + b2 * (v2 - v0) + off(rng) * n;
+        const Vec3 p2 = p + Vec3(step(rng), step(rng), step(rng));
+        const SweepHit s = bvh.sweep_sphere(m.positions, p, p2, r);
+        const SweepHit sb = brute_sweep(m, p, p2, r);
+        ASSERT_EQ(s.hit, sb.hit) << "query " << q;
+        if (sb.hit) {
+            ++hits;
+            EXPECT_EQ(s.t, sb.t);
+            // at a shared edge or vertex either triangle may report the point; at t = 0 (the
+            // sphere starts touching several) the first found in each order
+            if (sb.t > 0.0) {
+                EXPECT_NEAR((s.point - sb.point).norm(), 0.0, 1e-15) << "query " << q;
+            }
+        }
+        std::vector<int> want = brute_overlap(m, p, r);
+        const std::size_t k = bvh.overlap_sphere(m.positions, p, r, buf);
+        ASSERT_LE(k, buf.size());
+        std::vector<int> got(buf.begin(), buf.begin() + static_cast<long>(k));
+        std::sort(got.begin(), got.end());
+        EXPECT_EQ(got, want) << "query " << q;
+        // any_within answers as closest_point's `found`, on both sides of the distance
+        const double d = brute_distance(m, p);
+        for (const double reach : {d * (1.0 - 1e-6), d * (1.0 + 1e-6), 0.5 * d, 2.0 * d}) {
+            const bool any = bvh.any_within(m.positions, p, reach);
+            EXPECT_EQ(any, bvh.closest_point(m.positions, p, reach).found) << "query " << q << " reach " << reach;
+            within += any;
+        }
+    }
+    EXPECT_GT(hits, 200);     // many sweeps do reach the surface
+    EXPECT_GT(within, 3000);  // and the reach queries fall on both sides
+    EXPECT_LT(within, 6000);
+}
+
 TEST(BvhTree, DepthBoundAndDeterminism) {
     const TriMesh m = asset("bunny.obj", 0.08);
     Bvh a, b;

@@ -216,7 +216,7 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
             want_names.push_back(c);
             want_paths.push_back(p);
         }
-    for (const char* c : {"full_bunny_step", "big_scene", "tick_full_bunny", "refit_full_bunny"}) {
+    for (const char* c : {"full_bunny_step", "big_scene", "tick_full_bunny", "proxy_full_bunny", "refit_full_bunny"}) {
         want_names.push_back(c);
         want_paths.push_back("default");
     }
@@ -235,11 +235,17 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
             EXPECT_NEAR(e.at("speedup_vs_sse2").get<double>(), sse2_median.at(e.at("case")) / e.at("median_us").get<double>(),
                         1e-9);
         }
-        const double median = e.at("median_us"), p99 = e.at("p99_us"), target = e.at("target_us");
+        const double median = e.at("median_us"), p99 = e.at("p99_us");
         EXPECT_GT(median, 0.0);
         EXPECT_LE(median, p99);
         EXPECT_GE(e.at("samples").get<long>(), 2);
         EXPECT_EQ(e.at("samples").get<long>() % 2, 0) << "rounds x calls";
+        if (e.at("case") == "proxy_full_bunny") {  // shown beside the tick, with no target of its own
+            EXPECT_FALSE(e.contains("target_us") || e.contains("target_on") || e.contains("target_ratio"));
+            continue;
+        }
+        const double target = e.at("target_us");
+        EXPECT_GT(target, 0.0);
         const double on = e.at("target_on") == "p99" ? p99 : median;
         EXPECT_NEAR(e.at("target_ratio").get<double>(), on / target, 1e-9 * on / target);
     }

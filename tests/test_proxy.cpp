@@ -452,5 +452,30 @@ TEST(ProxyBunny, PressedThreeCentimetresNeverSinksBelowSkinNorPopsThrough) {
     EXPECT_GT(in_contact, n * 8 / 10);
 }
 
+// penetration() bounds its closest-point search by the nearest contact point: over a
+// sliding, pressing path on the bunny (crossing creases, in and out of contact) it gives
+// the unbounded search's signed distance exactly, tick by tick.
+TEST(ProxyBunny, PenetrationBoundedByTheContactsEqualsTheUnboundedSearch) {
+    const Scene s = bunny("bunny.obj");
+    Proxy p;
+    p.set_closed_surface(closed_surface(s.mesh.triangles));
+    const double x0 = 0.012, z0 = 0.0;
+    const SweepHit top = s.bvh.sweep_sphere(s.mesh.positions, Vec3(x0, 0.2, z0), Vec3(x0, -0.1, z0), kR);
+    ASSERT_TRUE(top.hit);
+    p.reset(top.center + Vec3(0, 0.004, 0));
+    int in_contact = 0;
+    for (int i = 0; i < 3000; ++i) {
+        const double a = 2.0 * M_PI * i / 1000.0;
+        const double depth = 0.003 * (0.5 - 0.5 * std::cos(a / 3.0)) - 0.001;  // above, then 2 mm in
+        s.tick(p, Vec3(x0 + 0.008 * std::cos(a), top.center.y() - depth, z0 + 0.008 * std::sin(a)));
+        const ClosestHit h = s.bvh.closest_point(s.mesh.positions, p.position(), Proxy::kPenetrationReach * kR);
+        ASSERT_TRUE(h.found);
+        ASSERT_EQ(s.penetration(p), h.signed_distance - kR) << "tick " << i;
+        in_contact += p.in_contact();
+    }
+    EXPECT_GT(in_contact, 1000);
+    EXPECT_LT(in_contact, 3000);  // some ticks out of contact, where the bound is the full reach
+}
+
 }  // namespace
 }  // namespace oph::haptics

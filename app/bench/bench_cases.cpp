@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "engine/blend.hpp"
 #include "engine/mesh.hpp"
@@ -11,6 +12,9 @@
 #include "engine/step.hpp"
 #include "haptics/proxy/bvh.hpp"
 #include "haptics/proxy/proxy.hpp"
+#include "haptics/devices/device.hpp"
+#include "haptics/session/session.hpp"
+#include "engine/world.hpp"
 #include "haptics/rt/stats.hpp"
 
 namespace oph::bench {
@@ -94,16 +98,86 @@ struct TickOnDeformingBunny {
             const haptics::SweepHit top = bvh.sweep_sphere(surfaces[0], Vec3(px, 0.2, pz), Vec3(px, -0.1, pz), 0.001);
             path.emplace_back(px, (top.hit ? top.center.y() : 0.04) - 0.002, pz);
         }
+        proxy.set_closed_surface(haptics::closed_surface(mesh.triangles));
         proxy.reset(path[0] + Vec3(0.0, 0.01, 0.0));
         for (std::size_t i = 0; i < path.size(); ++i) tick();  // settle into contact
     }
     void tick() {
         proxy.update(surfaces[which], mesh.normals, mesh.triangles, bvh, path[k]);
+        volatile double pen = proxy.penetration(surfaces[which], bvh); (void)pen;
         k = k + 1 == path.size() ? 0 : k + 1;
     }
     void step_surface() {
         which = 1 - which;
         bvh.refit(surfaces[which]);
+    }
+};
+
+// A scripted hand going round a closed loop of knots 1 ms apart for ever (the bench runs as
+// many ticks as its rounds ask): the position at time t is knot floor(t / 1 ms) mod n, after
+// an approach held once. Forces are ignored, as by TrajectoryDevice.
+class LoopDevice final : public haptics::Device {
+public:
+    LoopDevice(std::vector<Vec3> approach, std::vector<Vec3> loop) : approach_(std::move(approach)), loop_(std::move(loop)) {}
+    const haptics::DeviceCapabilities& capabilities() const override { return caps_; }
+    haptics::DeviceSample read(double time_s) override {
+        haptics::DeviceSample s;
+        s.time_s = time_s;
+        const auto i = static_cast<std::size_t>(std::max(0.0, std::floor(time_s * 1000.0 + 0.5)));
+        s.position_m = i < approach_.size() ? approach_[i] : loop_[(i - approach_.size()) % loop_.size()];
+        return s;
+    }
+    void set_force(const Vec3&) override {}
+
+private:
+    std::vector<Vec3> approach_, loop_;
+    haptics::DeviceCapabilities caps_;
+};
+
+// The whole haptic tick as the 1 kHz loop runs it (HapticSide::tick: device read, the proxy
+// on the closed surface with its stranded-proxy check, the haptic constraint's coupling
+// force, the record's penetration query) on the bunny-full scene (3,674 triangles, 1 mm
+// proxy) under its real physics: the device goes round a 5 mm circle 2 mm below the rest
+// surface once every 2 s, so the proxy slides over creases on a surface the press deforms.
+// The physics step (and its refit) every tenth tick runs untimed, in `before`.
+struct SessionTickOnFullBunny {
+    World world;
+    std::unique_ptr<LoopDevice> device;
+    std::unique_ptr<haptics::HapticSession> session;
+    long k = 0;
+    static std::unique_ptr<LoopDevice> circle_under(const Model& model) {
+        haptics::Bvh bvh;
+        bvh.build(model.rest_surface.positions, model.rest_surface.triangles);
+        const Vec3 top = haptics::top_of(model);
+        const auto under = [&](double x, double z) {
+            const haptics::SweepHit h = bvh.sweep_sphere(model.rest_surface.positions, Vec3(x, top.y() + 0.1, z),
+                                                         Vec3(x, top.y() - 0.2, z), 0.001);
+            return Vec3(x, (h.hit ? h.center.y() : top.y()) - 0.002, z);
+        };
+        const int approach = 300, period = 2000;  // knots, 1 ms apart
+        std::vector<Vec3> down, loop;
+        const Vec3 start = under(top.x() + 0.005, top.z());
+        for (int i = 0; i < approach; ++i)  // from 12 mm above the start down onto it
+            down.push_back(start + Vec3(0.0, 0.012 * (1.0 - static_cast<double>(i) / approach), 0.0));
+        for (int i = 0; i < period; ++i) {
+            const double a = 2.0 * M_PI * i / period;
+            loop.push_back(under(top.x() + 0.005 * std::cos(a), top.z() + 0.005 * std::sin(a)));
+        }
+        return std::make_unique<LoopDevice>(std::move(down), std::move(loop));
+    }
+    SessionTickOnFullBunny() : world(make_world(builtin_scene("bunny-full"), true)) {
+        device = circle_under(world.objects.at(0).model);
+        haptics::SessionSettings ss;
+        ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+        session = std::make_unique<haptics::HapticSession>(world, *device, ss);
+        session->run_lockstep(1.3);  // onto the surface and round the first half circle
+        if (!session->proxy().in_contact())  // the case would time a free proxy: say so, not a figure
+            throw std::logic_error("bench: tick_full_bunny: the device path does not reach the bunny-full surface");
+        k = std::lround(session->time_s() / session->tick_period_s());
+    }
+    void tick() { session->tick(static_cast<double>(++k) * session->tick_period_s()); }
+    void step_if_due() {
+        if ((k + 1) % session->ticks_per_step() == 0) session->physics_step();
     }
 };
 
@@ -121,13 +195,13 @@ std::vector<BenchCase> headline_cases(bool quick) {
         auto s = std::make_shared<Deforming>(bunny, true, path);
         cases.push_back({"bunny_step", simd_path_name(path),
                          "Deform + Blend of the default bunny (80 particles, 458 vertices, n_s 10)", 40.0, false,
-                         50 * scale, [s] { (*s)(); }});
+                         50 * scale, [s] { (*s)(); }, {}});
     }
     for (SimdPath path : kSimdPaths) {
         if (!simd_path_supported(path)) continue;
         auto s = std::make_shared<Deforming>(bunny10k, false, path);
         cases.push_back({"particles_10000", simd_path_name(path), "Deform of the full bunny with 10,000 particles (n_s 10)",
-                         5000.0, false, 2 * scale, [s] { (*s)(); }});
+                         5000.0, false, 2 * scale, [s] { (*s)(); }, {}});
     }
     // the shipped high-resolution scenes on the default path: real time at 100 Hz with 30 %
     // headroom is a step (Deform + Blend) within 7 ms of its 10 ms
@@ -136,23 +210,33 @@ std::vector<BenchCase> headline_cases(bool quick) {
                                              default_simd_path());
         cases.push_back({"full_bunny_step", "default",
                          "Deform + Blend of the bunny-full scene (1,839 vertices, 1,000 particles); 7 ms = 30 % headroom at 100 Hz",
-                         7000.0, false, 10 * scale, [s] { (*s)(); }});
+                         7000.0, false, 10 * scale, [s] { (*s)(); }, {}});
     }
     {
         auto s = std::make_shared<Deforming>(build_model(Deforming::plain(builtin_scene("bunny-dense").objects.at(0))), true,
                                              default_simd_path());
         cases.push_back({"big_scene", "default",
                          "Deform + Blend of the bunny-dense scene (117,570 vertices, 10,000 particles); 7 ms = 30 % headroom at 100 Hz",
-                         7000.0, false, scale, [s] { (*s)(); }});
+                         7000.0, false, scale, [s] { (*s)(); }, {}});
+    }
+    {
+        auto s = std::make_shared<SessionTickOnFullBunny>();
+        cases.push_back({"tick_full_bunny", "default",
+                         "the whole 1 kHz tick on the bunny-full scene (3,674 triangles, 1 mm proxy, haptic constraint) "
+                         "sliding round a 5 mm circle 2 mm deep on the deforming surface; the physics step untimed",
+                         5.0, true, 500 * scale, [s] { s->tick(); },
+                         // untimed, between ticks: the physics step every tenth tick (its
+                         // refit is the physics side's work, timed as refit_full_bunny)
+                         [s] { s->step_if_due(); }});
     }
     {
         auto s = std::make_shared<TickOnDeformingBunny>();
         auto n = std::make_shared<long>(0);
-        cases.push_back({"tick_full_bunny", "default",
-                         "a proxy tick on the full bunny (3,674 triangles, 1 mm proxy) in contact, the surface moving 0.15 mm every 10 ticks",
-                         5.0, true, 500 * scale, [s, n] {
-                             if (++*n % 10 == 0) s->step_surface();  // between ticks: a new step's surface
-                             s->tick();
+        cases.push_back({"proxy_full_bunny", "default",
+                         "the proxy update alone on the full bunny, the same circle, the surface moving 0.15 mm every 10 ticks",
+                         0.0, true, 500 * scale, [s] { s->tick(); },
+                         [s, n] {
+                             if (++*n % 10 == 0) s->step_surface();
                          }});
     }
     {
@@ -166,7 +250,7 @@ std::vector<BenchCase> headline_cases(bool quick) {
                          false, 50 * scale, [bvh, surfaces, which] {
                              *which = 1 - *which;
                              bvh->refit((*surfaces)[static_cast<std::size_t>(*which)]);
-                         }});
+                         }, {}});
     }
     return cases;
 }
@@ -178,6 +262,7 @@ std::vector<BenchResult> run_cases(std::vector<BenchCase>& cases, int rounds) {
     for (int r = 0; r < rounds; ++r)
         for (std::size_t c = 0; c < cases.size(); ++c)
             for (int k = 0; k < cases[c].calls_per_round; ++k) {
+                if (cases[c].before) cases[c].before();
                 const auto t0 = clock::now();
                 cases[c].call();
                 us[c].push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count());

@@ -22,6 +22,9 @@ struct BenchCase {
     bool target_is_p99 = false;  ///< the target bounds the p99 (else the median)
     int calls_per_round = 1;  ///< calls timed in each round
     std::function<void()> call;  ///< one unit of work (owns its state)
+    /// Untimed, before each call (empty: none): the work a call's timing must leave out,
+    /// e.g. the physics step's surface change the haptic tick then meets.
+    std::function<void()> before;
 };
 
 /// The cases; `quick` makes the round sizes smaller (the same workloads).
@@ -37,7 +40,7 @@ struct BenchResult {
 };
 
 /// `rounds` rounds; in each, every case runs its calls_per_round calls, each timed alone
-/// (steady_clock). Then each case's median and p99 over all its calls.
+/// (steady_clock; its `before` runs outside the timing). Then each case's median and p99 over all its calls.
 std::vector<BenchResult> run_cases(std::vector<BenchCase>& cases, int rounds);
 
 /// r's median speed-up over the same case on base_path (base median / r's median), or 0

@@ -19,15 +19,18 @@ namespace {
 const char* kBenchAbout =
     "Runs the headline cases (bunny_step: Deform + Blend of the default bunny; particles_10000;\n"
     "full_bunny_step and big_scene: the bunny-full and bunny-dense scenes, 1,839 and 117,570\n"
-    "vertices; tick_full_bunny: a proxy tick on the full bunny in contact on a moving surface;\n"
-    "refit_full_bunny) in one process: in each round every case runs its calls, each timed\n"
-    "alone, so the cases see the same machine. Prints each case's median and p99 (us), its\n"
-    "target (median, or p99 for the tick) and the ratio to it (<= 1 meets it). The physics\n"
+    "vertices; tick_full_bunny: the whole 1 kHz tick on the bunny-full scene, sliding in\n"
+    "contact on its deforming surface, the physics step untimed between ticks;\n"
+    "proxy_full_bunny: the proxy update alone on the full bunny; refit_full_bunny) in one\n"
+    "process: in each round every case runs its calls, each timed alone, so the cases see the\n"
+    "same machine. Prints each case's median and p99 (us), its target (median, or p99 for the\n"
+    "tick; proxy_full_bunny has none) and the ratio to it (<= 1 meets it). The physics\n"
     "cases run once per SIMD path this CPU supports (scalar, sse2, avx2, avx512), interleaved,\n"
     "with each path's median speed-up over sse2; the haptic cases have one path ('default').\n"
     "'simd' is the path the step uses (OPH_SIMD forces one). Timings are noisy: compare within\n"
     "a run. --json: one object {simd, widest_simd, rounds, results: [{case, path, median_us,\n"
-    "p99_us, target_us, target_on, target_ratio, samples, speedup_vs_sse2?}]}. docs/benchmarks.md.";
+    "p99_us, target_us?, target_on?, target_ratio?, samples, speedup_vs_sse2?}]}.\n"
+    "docs/benchmarks.md.";
 
 struct BenchOptions {
     bool quick = false;
@@ -53,9 +56,11 @@ int run_bench(const BenchOptions& o) {
             e["path"] = r.path;
             e["median_us"] = json_number(r.median_us);
             e["p99_us"] = json_number(r.p99_us);
-            e["target_us"] = json_number(r.target_us);
-            e["target_on"] = r.target_is_p99 ? "p99" : "median";
-            e["target_ratio"] = json_number(r.target_ratio());
+            if (r.target_us > 0.0) {  // a case with no target (proxy_full_bunny) has none of these
+                e["target_us"] = json_number(r.target_us);
+                e["target_on"] = r.target_is_p99 ? "p99" : "median";
+                e["target_ratio"] = json_number(r.target_ratio());
+            }
             e["samples"] = r.samples;
             const double speedup = bench::speedup_over(results, r, "sse2");
             if (speedup > 0.0) e["speedup_vs_sse2"] = json_number(speedup);
@@ -73,8 +78,13 @@ int run_bench(const BenchOptions& o) {
         const double speedup = bench::speedup_over(results, r, "sse2");
         char vs[16] = "-";
         if (speedup > 0.0) std::snprintf(vs, sizeof vs, "%.2fx", speedup);
-        std::printf("%-18s %-8s %12.2f %12.2f %9.0f %-4s %7.2f %10s %8ld\n", r.name.c_str(), r.path.c_str(), r.median_us,
-                    r.p99_us, r.target_us, r.target_is_p99 ? "p99" : "med", r.target_ratio(), vs, r.samples);
+        if (r.target_us > 0.0)
+            std::printf("%-18s %-8s %12.2f %12.2f %9.0f %-4s %7.2f %10s %8ld\n", r.name.c_str(), r.path.c_str(),
+                        r.median_us, r.p99_us, r.target_us, r.target_is_p99 ? "p99" : "med", r.target_ratio(), vs,
+                        r.samples);
+        else
+            std::printf("%-18s %-8s %12.2f %12.2f %14s %7s %10s %8ld\n", r.name.c_str(), r.path.c_str(), r.median_us,
+                        r.p99_us, "-", "-", vs, r.samples);
     }
     for (std::size_t i = 0; i < results.size(); ++i)  // each case's workload once
         if (i == 0 || results[i].name != results[i - 1].name)

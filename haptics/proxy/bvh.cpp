@@ -45,24 +45,36 @@ TriClosest closest_on_degenerate(const Vec3& p, const Vec3& a, const Vec3& b, co
     return best;
 }
 
-// Entry time in [0, t_max] of the segment a + t d into the box [lo - r, hi + r]; kInf if missed.
-double segment_box_entry(const Vec3& a, const Vec3& d, const double* lo, const double* hi, double r,
-                         double t_max) {
+// A sweep's segment a + t d with what every box test reuses: 1 / d per axis and its sign.
+struct SweepSegment {
+    Vec3 a, d, inv_d;
+    bool flat[3], neg[3];  // d[k] == 0; d[k] < 0 (the slab is entered through hi + r)
+    SweepSegment(const Vec3& from, const Vec3& motion) : a(from), d(motion) {
+        for (int k = 0; k < 3; ++k) {
+            flat[k] = d[k] == 0.0;
+            inv_d[k] = 1.0 / d[k];
+            neg[k] = inv_d[k] < 0.0;
+        }
+    }
+};
+
+// Entry time in [0, t_max] of the segment into the box [lo - r, hi + r]; kInf if missed. The
+// slab times are those of ordering (l - a)/d and (h - a)/d, chosen by d's sign, and the
+// test is made once at the end (t0 only grows and t1 only shrinks): few branches.
+double segment_box_entry(const SweepSegment& s, const double* lo, const double* hi, double r, double t_max) {
     double t0 = 0.0, t1 = t_max;
     for (int k = 0; k < 3; ++k) {
         const double l = lo[k] - r, h = hi[k] + r;
-        if (d[k] == 0.0) {
-            if (a[k] < l || a[k] > h) return kInf;
+        if (s.flat[k]) {
+            if (s.a[k] < l || s.a[k] > h) return kInf;
             continue;
         }
-        const double inv = 1.0 / d[k];
-        double ta = (l - a[k]) * inv, tb = (h - a[k]) * inv;
-        if (ta > tb) std::swap(ta, tb);
+        const double ta = ((s.neg[k] ? h : l) - s.a[k]) * s.inv_d[k];
+        const double tb = ((s.neg[k] ? l : h) - s.a[k]) * s.inv_d[k];
         t0 = std::max(t0, ta);
         t1 = std::min(t1, tb);
-        if (t0 > t1) return kInf;
     }
-    return t0;
+    return t0 > t1 ? kInf : t0;
 }
 
 double point_box_distance_sq(const Vec3& p, const double* lo, const double* hi) {
@@ -72,6 +84,12 @@ double point_box_distance_sq(const Vec3& p, const double* lo, const double* hi) 
         s += e * e;
     }
     return s;
+}
+
+// The squared distance from p to the triangle's own box: never more than to the triangle.
+double triangle_box_distance_sq(const Vec3& p, const Vec3& v0, const Vec3& v1, const Vec3& v2) {
+    const Vec3 lo = v0.cwiseMin(v1).cwiseMin(v2), hi = v0.cwiseMax(v1).cwiseMax(v2);
+    return point_box_distance_sq(p, lo.data(), hi.data());
 }
 
 // Entry time in [0, t_max] of a point m + t d (relative to the centre of a ball of radius r,
@@ -136,6 +154,10 @@ bool sweep_sphere_triangle(const Vec3& a, const Vec3& d, double r, const Vec3& v
     const double s0 = n.dot(a - v0);  // signed distance of the start centre from the plane
     const double sd = n.dot(d);       // its rate of change
     if (s0 < 0.0 && sd <= 0.0) return false;  // behind the face and not coming out: one-sided
+    // the signed distance is linear in t: farther than r from the plane on one side over the
+    // whole motion, the sphere touches no point of the plane, so none of the triangle
+    const double s1 = s0 + t_max * sd;
+    if ((s0 > r && s1 > r) || (s0 < -r && s1 < -r)) return false;
 
     // 1. The face: the plane's distance reaches r with the foot inside the triangle. If so,
     // this is the triangle's first contact (the plane is never farther than the triangle).
@@ -246,6 +268,7 @@ void Bvh::build(const std::vector<Vec3>& positions, const std::vector<std::array
     std::vector<int> order(triangles.size());
     std::iota(order.begin(), order.end(), 0);
     nodes_.clear();
+    leaf_vertices_.clear();
     nodes_.reserve(n > 0 ? 2 * static_cast<std::size_t>(n) : 0);
     depth_ = 0;
     num_vertices_ = positions.size();
@@ -257,6 +280,7 @@ void Bvh::build(const std::vector<Vec3>& positions, const std::vector<std::array
         tris_[s] = triangles[order[s]];
         tri_id_[s] = order[s];
     }
+    list_leaf_vertices();
     nodes_.shrink_to_fit();
     refit(positions);
 }
@@ -294,20 +318,45 @@ int Bvh::build_node(int begin, int end, int depth, std::vector<int>& order, cons
     return index;
 }
 
-void Bvh::fit_leaf(Node& nd, const std::vector<Vec3>& positions) const {
-    double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
-    for (int s = nd.first; s < nd.first + nd.count; ++s)
-        for (int k = 0; k < 3; ++k) {
-            const Vec3& p = positions[tris_[s][k]];
-            for (int c = 0; c < 3; ++c) {
-                lo[c] = std::min(lo[c], p[c]);
-                hi[c] = std::max(hi[c], p[c]);
-            }
-        }
-    for (int c = 0; c < 3; ++c) {
-        nd.lo[c] = lo[c];
-        nd.hi[c] = hi[c];
+// Each leaf's distinct vertices, sorted: a leaf's triangles are neighbours sharing about
+// half their corners, so refit reads about half the vertices it would per triangle.
+void Bvh::list_leaf_vertices() {
+    leaf_vertices_.clear();
+    leaf_vertices_.reserve(3 * tris_.size());
+    for (Node& nd : nodes_) {
+        if (nd.count == 0) continue;
+        nd.vfirst = static_cast<std::int32_t>(leaf_vertices_.size());
+        for (int s = nd.first; s < nd.first + nd.count; ++s)
+            for (int k = 0; k < 3; ++k) leaf_vertices_.push_back(tris_[s][k]);
+        const auto begin = leaf_vertices_.begin() + nd.vfirst;
+        std::sort(begin, leaf_vertices_.end());
+        leaf_vertices_.erase(std::unique(begin, leaf_vertices_.end()), leaf_vertices_.end());
+        nd.vcount = static_cast<std::int32_t>(leaf_vertices_.size()) - nd.vfirst;
     }
+    leaf_vertices_.shrink_to_fit();
+}
+
+// x and y as one two-double vector (one SSE2 min and max on x86-64), z alone; each lane is
+// std::min / std::max's comparison, so the boxes are the same as coordinate by coordinate.
+void Bvh::fit_leaf(Node& nd, const std::vector<Vec3>& positions) const {
+    using D2 = double __attribute__((vector_size(16)));
+    D2 lo_xy = {kInf, kInf}, hi_xy = {-kInf, -kInf};
+    double lo_z = kInf, hi_z = -kInf;
+    const int* v = leaf_vertices_.data() + nd.vfirst;
+    for (int i = 0; i < nd.vcount; ++i) {
+        const Vec3& p = positions[static_cast<std::size_t>(v[i])];
+        const D2 xy = {p.x(), p.y()};
+        lo_xy = xy < lo_xy ? xy : lo_xy;
+        hi_xy = hi_xy < xy ? xy : hi_xy;
+        lo_z = std::min(lo_z, p.z());
+        hi_z = std::max(hi_z, p.z());
+    }
+    nd.lo[0] = lo_xy[0];
+    nd.lo[1] = lo_xy[1];
+    nd.lo[2] = lo_z;
+    nd.hi[0] = hi_xy[0];
+    nd.hi[1] = hi_xy[1];
+    nd.hi[2] = hi_z;
 }
 
 void Bvh::refit(const std::vector<Vec3>& positions) {
@@ -348,8 +397,12 @@ SweepHit Bvh::sweep_sphere(const std::vector<Vec3>& positions, const Vec3& a, co
     };
     Entry stack[kStackSize];
     int sp = 0;
-    const double t_root = segment_box_entry(a, d, nodes_[0].lo, nodes_[0].hi, r, 1.0);
+    const SweepSegment seg(a, d);
+    const double t_root = segment_box_entry(seg, nodes_[0].lo, nodes_[0].hi, r, 1.0);
     if (t_root == kInf) return best;
+    // the box the sphere sweeps through: a triangle whose own box misses it cannot be hit
+    // (a cheap cull before the exact face / edge / vertex test)
+    const Vec3 sweep_lo = a.cwiseMin(b) - Vec3::Constant(r), sweep_hi = a.cwiseMax(b) + Vec3::Constant(r);
     stack[sp++] = {0, t_root};
     double t_best = 1.0;
     while (sp > 0) {
@@ -360,7 +413,11 @@ SweepHit Bvh::sweep_sphere(const std::vector<Vec3>& positions, const Vec3& a, co
             for (int s = nd.first; s < nd.first + nd.count; ++s) {
                 SweepHit h;
                 const auto& tri = tris_[s];
-                if (sweep_sphere_triangle(a, d, r, positions[tri[0]], positions[tri[1]], positions[tri[2]], t_best, h) &&
+                const Vec3 &v0 = positions[tri[0]], &v1 = positions[tri[1]], &v2 = positions[tri[2]];
+                if (((v0.cwiseMax(v1).cwiseMax(v2) - sweep_lo).minCoeff() < 0.0) ||
+                    ((sweep_hi - v0.cwiseMin(v1).cwiseMin(v2)).minCoeff() < 0.0))
+                    continue;
+                if (sweep_sphere_triangle(a, d, r, v0, v1, v2, t_best, h) &&
                     (!best.hit || h.t < t_best)) {
                     best = h;
                     best.triangle = tri_id_[s];
@@ -370,8 +427,8 @@ SweepHit Bvh::sweep_sphere(const std::vector<Vec3>& positions, const Vec3& a, co
             continue;
         }
         const int li = e.node + 1, ri = nd.first;
-        const double tl = segment_box_entry(a, d, nodes_[li].lo, nodes_[li].hi, r, t_best);
-        const double tr = segment_box_entry(a, d, nodes_[ri].lo, nodes_[ri].hi, r, t_best);
+        const double tl = segment_box_entry(seg, nodes_[li].lo, nodes_[li].hi, r, t_best);
+        const double tr = segment_box_entry(seg, nodes_[ri].lo, nodes_[ri].hi, r, t_best);
         // nearer child on top; depth-first pre-order keeps at most depth + 1 entries
         if (tl <= tr) {
             if (tr != kInf) stack[sp++] = {ri, tr};
@@ -402,6 +459,8 @@ ClosestHit Bvh::closest_point(const std::vector<Vec3>& positions, const Vec3& p,
                 const Vec3& a = positions[tri[0]];
                 const Vec3& b = positions[tri[1]];
                 const Vec3& c = positions[tri[2]];
+                const double box_d2 = triangle_box_distance_sq(p, a, b, c);  // a cheap cull first
+                if (box_d2 > best_d2 + 1e-9 * std::max(box_d2, best_d2) + 1e-30) continue;
                 const TriClosest tc = closest_on_triangle(p, a, b, c);
                 const double tol = 1e-9 * std::max(tc.distance_sq, best_d2) + 1e-30;
                 if (tc.distance_sq > best_d2 + tol) continue;
@@ -515,6 +574,32 @@ int Bvh::ray_winding(const std::vector<Vec3>& positions, const Vec3& p, const Ve
     return winding;
 }
 
+bool Bvh::any_within(const std::vector<Vec3>& positions, const Vec3& p, double max_distance) const {
+    if (nodes_.empty() || !(max_distance >= 0.0)) return false;
+    const double r2 = max_distance * max_distance;
+    int stack[kStackSize];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const Node& nd = nodes_[stack[--sp]];
+        if (point_box_distance_sq(p, nd.lo, nd.hi) > r2) continue;
+        if (nd.count > 0) {
+            for (int s = nd.first; s < nd.first + nd.count; ++s) {
+                const auto& tri = tris_[s];
+                const Vec3 &v0 = positions[tri[0]], &v1 = positions[tri[1]], &v2 = positions[tri[2]];
+                const double box_d2 = triangle_box_distance_sq(p, v0, v1, v2);
+                if (box_d2 > r2 + 1e-9 * std::max(box_d2, r2) + 1e-30) continue;
+                const double d2 = closest_on_triangle(p, v0, v1, v2).distance_sq;
+                if (d2 <= r2 + 1e-9 * std::max(d2, r2) + 1e-30) return true;  // closest_point's tolerance
+            }
+            continue;
+        }
+        stack[sp++] = nd.first;
+        stack[sp++] = static_cast<int>(&nd - nodes_.data()) + 1;
+    }
+    return false;
+}
+
 std::size_t Bvh::overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,
                                 std::span<int> out) const {
     std::size_t count = 0;
@@ -529,8 +614,9 @@ std::size_t Bvh::overlap_sphere(const std::vector<Vec3>& positions, const Vec3& 
         if (nd.count > 0) {
             for (int s = nd.first; s < nd.first + nd.count; ++s) {
                 const auto& tri = tris_[s];
-                if (closest_on_triangle(center, positions[tri[0]], positions[tri[1]], positions[tri[2]]).distance_sq > r2)
-                    continue;
+                const Vec3 &v0 = positions[tri[0]], &v1 = positions[tri[1]], &v2 = positions[tri[2]];
+                if (triangle_box_distance_sq(center, v0, v1, v2) > r2) continue;  // cheap cull first
+                if (closest_on_triangle(center, v0, v1, v2).distance_sq > r2) continue;
                 if (count < out.size()) out[count] = tri_id_[s];
                 ++count;
             }

@@ -86,6 +86,10 @@ public:
     /// is correct for a closed, consistently oriented surface.
     ClosestHit closest_point(const std::vector<Vec3>& positions, const Vec3& p, double max_distance) const;
 
+    /// Whether closest_point(positions, p, max_distance) would find a point: the same
+    /// tolerance, stopping at the first triangle within reach (cheaper: no closest search).
+    bool any_within(const std::vector<Vec3>& positions, const Vec3& p, double max_distance) const;
+
     /// Triangles overlapping the sphere (center, radius), in traversal order
     /// (deterministic). Writes at most out.size() ids and returns how many overlap in all:
     /// a return value above out.size() means the buffer was too small.
@@ -114,14 +118,18 @@ private:
         double hi[3];
         std::int32_t first = 0;  ///< leaf: first slot in tris_; internal: index of the right child
         std::int32_t count = 0;  ///< leaf: triangles (> 0); internal: 0 (left child = this + 1)
+        std::int32_t vfirst = 0; ///< leaf: first entry of its distinct vertices in leaf_vertices_
+        std::int32_t vcount = 0; ///< leaf: how many (its triangles share about half their corners)
     };
     int build_node(int begin, int end, int depth, std::vector<int>& order,
                    const std::vector<Vec3>& centroids);
+    void list_leaf_vertices();
     void fit_leaf(Node& n, const std::vector<Vec3>& positions) const;
 
     std::vector<Node> nodes_;                 ///< depth-first pre-order: children after parents
     std::vector<std::array<int, 3>> tris_;    ///< triangles in leaf order
     std::vector<int> tri_id_;                 ///< original id of each slot of tris_
+    std::vector<int> leaf_vertices_;          ///< each leaf's distinct vertices, leaf by leaf (refit reads these)
     std::size_t num_vertices_ = 0;
     int depth_ = 0;
 };

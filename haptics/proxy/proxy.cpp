@@ -484,7 +484,7 @@ void Proxy::release_if_stranded(const std::vector<Vec3>& positions, const Bvh& b
         return;
     }
     const double reach = settings_.radius_m + 2.0 * settings_.skin_m;
-    const bool device_free = !bvh.closest_point(positions, device_m, reach).found &&
+    const bool device_free = !bvh.any_within(positions, device_m, reach) &&
                              winding(positions, bvh, device_m) == 0;
     stranded_ticks_ = device_free ? stranded_ticks_ + 1 : 0;
     if (stranded_ticks_ < settings_.release_after_ticks) return;
@@ -508,7 +508,11 @@ bool closed_surface(const std::vector<std::array<int, 3>>& triangles) {
 double Proxy::penetration(const std::vector<Vec3>& positions, const Bvh& bvh) const {
     if (bvh.empty()) return std::numeric_limits<double>::infinity();
     const double reach = kPenetrationReach * settings_.radius_m;
-    const ClosestHit h = bvh.closest_point(positions, position_, reach);
+    // in contact, the surface is no farther than the nearest contact point: the search needs
+    // look no farther (the same answer, at a fraction of the cost)
+    double bound = reach;
+    for (int i = 0; i < num_contacts_; ++i) bound = std::min(bound, (position_ - contacts_[i].point).norm());
+    const ClosestHit h = bvh.closest_point(positions, position_, std::min(reach, bound * (1.0 + 1e-6) + 1e-12));
     if (h.found) return h.signed_distance - settings_.radius_m;
     const bool inside = closed_surface_ && winding(positions, bvh, position_) != 0;
     return (inside ? -reach : reach) - settings_.radius_m;
