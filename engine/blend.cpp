@@ -10,7 +10,7 @@ Surface make_surface(const Model& model) {
     return s;
 }
 
-void blend(const Model& m, const State& state, Surface& out) {
+void blend(const Model& m, const State& state, Surface& out, bool with_normals) {
     const int n = m.num_particles();
     for (int j = 0; j < n; ++j) out.particle_rotation[j] = state.orientation[j].toRotationMatrix();
     const int V = m.num_vertices();
@@ -23,7 +23,8 @@ void blend(const Model& m, const State& state, Surface& out) {
         }
         out.positions_m[v] = p;
     }
-    compute_vertex_normals(out.positions_m, m.rest_surface.triangles, out.normals);
+    out.normals_current = with_normals;
+    if (with_normals) compute_vertex_normals(out.positions_m, m.rest_surface.triangles, out.normals);
 }
 
 }  // namespace oph

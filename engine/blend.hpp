@@ -13,11 +13,17 @@ struct Surface {
     std::vector<Vec3> positions_m;
     std::vector<Vec3> normals;
     std::vector<Mat3> particle_rotation;  ///< scratch: R_j of each particle
+    /// The normals are those of positions_m (the last blend computed them); false after a
+    /// blend without normals, whose consumers then must not read them.
+    bool normals_current = true;
 };
 
 Surface make_surface(const Model& model);
 
-/// v = Σ_j w_j (x_j + R_j R̄_jᵀ (v̄ - x̄_j)); normals recomputed from the blended triangles.
-void blend(const Model& model, const State& state, Surface& surface);
+/// v = Σ_j w_j (x_j + R_j R̄_jᵀ (v̄ - x̄_j)); with_normals: the normals recomputed from the
+/// blended triangles (area-weighted), else left as they were and marked not current: a
+/// consumer that reads no normals (no force shading, nothing drawn) skips their cost, which
+/// on the 117,570-vertex bunny-dense is about a third of the blend.
+void blend(const Model& model, const State& state, Surface& surface, bool with_normals = true);
 
 }  // namespace oph

@@ -79,8 +79,9 @@ int blend_world(World& w) {
     if (!w.needs_surface) return 0;
     int n = 0;
     for (WorldObject& o : w.objects) {
-        if (!o.surface_stale) continue;  // asleep since the last blend: nothing moved
-        blend(o.model, o.state, o.surface);
+        // asleep since the last blend: nothing moved (unless normals are wanted and not there)
+        if (!o.surface_stale && (o.surface.normals_current || !w.needs_normals)) continue;
+        blend(o.model, o.state, o.surface, w.needs_normals);
         o.surface_stale = false;
         ++n;
     }

@@ -26,6 +26,8 @@ struct World {
     SleepDesc sleep;
     /// Something renders, records or touches the surface: blend_world() does work.
     bool needs_surface = false;
+    /// ... and its normals (drawn, or force shading): off, blend_world() skips them.
+    bool needs_normals = true;
 };
 
 /// Compiles the scene (throws SceneError). `surface_wanted`: the caller renders or

@@ -1,6 +1,7 @@
 // Blending the surface (method.md section 2).
 #include <gtest/gtest.h>
 
+#include "engine/world.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace oph {
@@ -33,6 +34,47 @@ TEST(Blend, FollowsEachParticlesRotationAroundItsCentre) {
         EXPECT_LT((sim.surface.positions_m[v] - expect).norm(), 1e-15);
     }
     EXPECT_GT(bound, 0);
+}
+
+// Without normals the blend leaves them as they were and says so; the positions are the
+// same bits; with normals again they are those of the blended triangles (area-weighted).
+TEST(Blend, NormalsOnlyWhenAskedAndMarkedWhenNot) {
+    test::Sim sim(test::plain_object("bunny"));
+    for (int i = 0; i < sim.model.num_particles(); ++i) sim.state.position_m[i].y() *= 0.7;  // squashed
+    Surface with = make_surface(sim.model), without = make_surface(sim.model);
+    blend(sim.model, sim.state, with);
+    blend(sim.model, sim.state, without, false);
+    EXPECT_TRUE(with.normals_current);
+    EXPECT_FALSE(without.normals_current);
+    EXPECT_EQ(without.positions_m, with.positions_m);
+    EXPECT_EQ(without.normals, sim.model.rest_surface.normals) << "left as they were";
+    std::vector<Vec3> want;
+    compute_vertex_normals(with.positions_m, sim.model.rest_surface.triangles, want);
+    EXPECT_EQ(with.normals, want);
+    EXPECT_NE(with.normals, sim.model.rest_surface.normals) << "the squash turned them";
+    blend(sim.model, sim.state, without, true);
+    EXPECT_TRUE(without.normals_current);
+    EXPECT_EQ(without.normals, want);
+}
+
+// blend_world: a world that draws no normals skips them; asked for them later, an object
+// asleep since (nothing moved) is blended again, so its normals are never stale when read.
+TEST(Blend, WorldBlendsNormalsOnlyWhenNeededAndCatchesUpWhenAsked) {
+    World w = make_world(find_scene("bunny"), true);
+    WorldObject& o = w.objects.at(0);
+    for (Vec3& p : o.state.position_m) p.y() *= 0.7;
+    o.surface_stale = true;
+    w.needs_normals = false;
+    EXPECT_EQ(blend_world(w), 1);
+    EXPECT_FALSE(o.surface.normals_current);
+    EXPECT_EQ(blend_world(w), 0) << "nothing moved, nothing asked";
+    w.needs_normals = true;
+    EXPECT_EQ(blend_world(w), 1) << "normals asked and not there: blended again";
+    EXPECT_TRUE(o.surface.normals_current);
+    std::vector<Vec3> want;
+    compute_vertex_normals(o.surface.positions_m, o.model.rest_surface.triangles, want);
+    EXPECT_EQ(o.surface.normals, want);
+    EXPECT_EQ(blend_world(w), 0);
 }
 
 TEST(Blend, AllocatesNothingAfterSizing) {

@@ -120,6 +120,63 @@ TEST(SessionHardCases, XpbdForceIsIndependentOfIterations) {
     // not step-independent, PBD's stiffness against a force being m k / ((1 - k) dt^2))
 }
 
+// publish_normals off (headless): without force shading the snapshot carries no current
+// normals and every tick is the same as with them published; with force shading the
+// normals are blended anyway (the proxy reads them) and the ticks again match.
+TEST(SessionNormals, OnlyWhereAConsumerReadsThemAndTheSameForces) {
+    for (const bool shading : {false, true}) {
+        std::vector<TickRecord> runs[2];
+        bool current[2] = {};
+        for (int published = 0; published < 2; ++published) {
+            World world = make_world(find_scene("bunny"), true);
+            TrajectoryDevice device(make_press_trajectory(top_of(world.objects.at(0).model), 0.005), DeviceCapabilities{});
+            SessionSettings ss;
+            ss.coupling.force_shading = shading;
+            ss.publish_normals = published == 1;
+            HapticSession session(world, device, ss);
+            session.run_lockstep(2.0, &runs[published]);
+            current[published] = world.objects.at(0).surface.normals_current;
+        }
+        EXPECT_EQ(current[0], shading) << "shading " << shading;
+        EXPECT_TRUE(current[1]);
+        ASSERT_EQ(runs[0].size(), runs[1].size());
+        int in_contact = 0;
+        for (std::size_t i = 0; i < runs[0].size(); ++i) {
+            ASSERT_EQ(runs[0][i].force_N, runs[1][i].force_N) << "shading " << shading << " tick " << i;
+            ASSERT_EQ(runs[0][i].proxy_m, runs[1][i].proxy_m);
+            in_contact += runs[0][i].contact;
+        }
+        EXPECT_GT(in_contact, 500);
+    }
+}
+
+// A snapshot that already holds the current surface is not copied again: an object asleep
+// (not stepped, not blended) leaves the slot as it is; a slot holding an older blend (the
+// threaded session's triple buffer hands back any of three) is brought up to date.
+TEST(SessionSnapshots, CopiedOnlyWhenTheSlotDoesNotHoldTheCurrentSurface) {
+    World world = make_world(find_scene("bunny"), true);
+    SessionSettings ss;
+    PhysicsSide side(world, ss);
+    SurfaceSnapshot slot = side.make_snapshot(), old = slot;
+    const ContactMessage none;
+    side.step(none, slot);  // awake: stepped, blended, published
+    const Vec3 marker(7.0, 7.0, 7.0);
+    const Vec3 published = slot.positions_m[0];
+    WorldObject& o = side.object();
+    o.asleep = true;  // nothing touches it: the world skips it, nothing to blend
+    slot.positions_m[0] = marker;
+    const PhysicsStepReport r = side.step(none, slot);
+    EXPECT_EQ(r.world.asleep, 1);
+    EXPECT_EQ(slot.positions_m[0], marker) << "the slot already held this surface: not copied again";
+    EXPECT_EQ(slot.step, 2) << "the step is still published (the watchdog sees the physics alive)";
+    side.step(none, old);  // a slot from before the first step's blend
+    EXPECT_EQ(old.positions_m[0], published) << "an older slot gets the current surface";
+    EXPECT_EQ(old.version, slot.version);
+    o.asleep = false;
+    side.step(none, slot);
+    EXPECT_NE(slot.positions_m[0], marker) << "stepped again: a new blend, copied";
+}
+
 TEST(SessionRates, PhysicsAtAnyRateUpToTheHapticRate) {
     // 300 Hz physics under a 1 kHz haptic loop: a step every 3 or 4 ticks, 300 a second
     Scene scene = find_scene("paper-box");

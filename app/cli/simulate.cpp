@@ -180,6 +180,7 @@ haptics::SessionSettings session_settings(const SimulatePlan& p) {
     haptics::SessionSettings ss;
     ss.coupling = p.coupling;
     ss.haptic_rate_hz = p.scene.device.haptic_rate_hz;
+    ss.publish_normals = false;  // headless: nothing draws them (force shading still blends them)
     return ss;
 }
 

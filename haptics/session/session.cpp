@@ -136,7 +136,10 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
         device_orientation_ = s.orientation.coeffs().allFinite() ? s.orientation : device_orientation_;
         accepted_time_s_ = t;
     }
-    proxy_.update(surf.positions_m, surf.normals, model_.rest_surface.triangles, surf.bvh, device_m_);
+    // normals not blended this step are none: the proxy shades only with current ones
+    static const std::vector<Vec3> kNoNormals;
+    proxy_.update(surf.positions_m, surf.normals_current ? surf.normals : kNoNormals, model_.rest_surface.triangles,
+                  surf.bvh, device_m_);
     const Vec3 l = proxy_.position();
     if (proxy_.escaped()) previous_proxy_m_ = l;  // released to the device: no damper kick from the jump
     const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
@@ -230,7 +233,9 @@ SurfaceSnapshot PhysicsSide::make_snapshot() {
     WorldObject& o = object();
     blend(o.model, o.state, o.surface);
     o.surface_stale = false;
+    ++surface_version_;
     SurfaceSnapshot s;
+    s.version = surface_version_;
     s.positions_m = o.surface.positions_m;
     s.normals = o.surface.normals;
     s.particles_m = o.state.position_m;
@@ -252,18 +257,26 @@ PhysicsStepReport PhysicsSide::step(const ContactMessage& contact, SurfaceSnapsh
     if (settings_.physics_guard) report.restored = guard();
     const auto t1 = clock::now();
     auto t2 = t1, t3 = t1;
-    if (o.surface_stale) {
-        blend(o.model, o.state, o.surface);
+    // the normals only where something reads them: drawn, or the coupling's force shading
+    const bool normals = settings_.publish_normals || settings_.coupling.force_shading;
+    if (o.surface_stale || (normals && !o.surface.normals_current)) {
+        blend(o.model, o.state, o.surface, normals);
         o.surface_stale = false;
+        ++surface_version_;
     }
     t2 = clock::now();
-    // publish the current surface into `out` even when it did not change (a sleeping
-    // object): under the threaded session `out` is whichever triple-buffer slot came back,
-    // which may hold a surface two publishes old. Equal sizes: these copies allocate nothing.
-    out.positions_m = o.surface.positions_m;
-    out.normals = o.surface.normals;
-    out.particles_m = o.state.position_m;
-    out.bvh.refit(out.positions_m);
+    // publish the current surface into `out` unless `out` already holds it: under the
+    // threaded session `out` is whichever triple-buffer slot came back, which may hold a
+    // surface two publishes old, so a sleeping object's surface is copied (and refitted) into
+    // each slot once, then no more. Equal sizes: these copies allocate nothing.
+    if (out.version != surface_version_) {
+        out.positions_m = o.surface.positions_m;
+        out.normals_current = o.surface.normals_current;
+        if (out.normals_current) out.normals = o.surface.normals;
+        out.particles_m = o.state.position_m;
+        out.bvh.refit(out.positions_m);
+        out.version = surface_version_;
+    }
     t3 = clock::now();
     out.step = steps_;  // also when asleep: the haptic side's watchdog sees the physics is alive
     report.deform_us = std::chrono::duration<double, std::micro>(t1 - t0).count();

@@ -87,6 +87,10 @@ struct SessionSettings {
     /// The physics guard (PhysicsSide::guard): on for people; the paper experiment switches it
     /// off, so its diverging baseline diverges as the paper's did.
     bool physics_guard = true;
+    /// Blend and publish the surface's normals every physics step (the app draws them). Off
+    /// (headless runs), they are blended only while the coupling's force shading reads them:
+    /// on the 117,570-vertex bunny-dense that saves about 1.5 ms a step.
+    bool publish_normals = true;
 };
 
 /// The physics guard's bound: a particle farther than this many object sizes
@@ -98,10 +102,12 @@ inline constexpr double kGuardDeformation_sizes = 1.0;
 /// the same size allocates nothing.
 struct SurfaceSnapshot {
     std::vector<Vec3> positions_m;    ///< blended surface
-    std::vector<Vec3> normals;
+    std::vector<Vec3> normals;        ///< of positions_m only while normals_current
+    bool normals_current = true;      ///< false: not blended this step (read as none)
     std::vector<Vec3> particles_m;    ///< particle positions (for the records)
     Bvh bvh;                          ///< built on the rest triangles, refitted
     long step = 0;                    ///< the physics step that published it (every step, asleep or not)
+    long version = -1;                ///< which blend of the surface it holds (PhysicsSide's count)
 };
 
 /// "" or the problem ("field = value: expected").
@@ -160,7 +166,8 @@ class PhysicsSide {
 public:
     PhysicsSide(World& world, const SessionSettings& settings);
     /// One physics step with the coupling of `contact`, then blend and publish into `out`
-    /// (sized by make_snapshot). Allocates nothing.
+    /// (sized by make_snapshot): copied and refitted only when `out` does not already hold
+    /// the current blend (SurfaceSnapshot::version; a sleeping object's). Allocates nothing.
     PhysicsStepReport step(const ContactMessage& contact, SurfaceSnapshot& out);
     /// A snapshot of the current surface, with its BVH built (allocates: call once).
     SurfaceSnapshot make_snapshot();
@@ -180,6 +187,7 @@ private:
     long steps_ = 0;
     State last_good_;                     ///< the touched object after the last good step (sized once)
     long guard_restores_ = 0;
+    long surface_version_ = 0;            ///< blends of the touched surface so far (SurfaceSnapshot::version)
 };
 
 class HapticSession {

@@ -41,7 +41,7 @@ void ThreadedSession::publish_view(const PhysicsStepReport& report) {
     v.state = o.state;  // equal sizes: no allocation
     v.contact = contacts_.front();
     v.surface_m = o.surface.positions_m;
-    v.normals = o.surface.normals;
+    if (o.surface.normals_current) v.normals = o.surface.normals;  // else as last published
     v.report = report;
     v.step = physics_steps_.load(std::memory_order_relaxed);
     views_.publish();

@@ -19,7 +19,7 @@ struct PhysicsView {
     State state;                      ///< the touched object's state after the step
     ContactMessage contact;           ///< the contact that step coupled to
     std::vector<Vec3> surface_m;      ///< blended surface
-    std::vector<Vec3> normals;
+    std::vector<Vec3> normals;  ///< as last blended: stale while SessionSettings::publish_normals is off (headless)
     PhysicsStepReport report;         ///< the step's timing by phase
     long step = 0;
 };
