@@ -63,6 +63,23 @@ struct GroupSolveArgs {
     double tolerance_rad = 1e-13;
 };
 
+/// The blend's skin laid out S = stride lanes wide (engine/skin_layout.hpp): batch b holds
+/// vertices b S .. b S + S - 1 and slots batch_slots[b] .. batch_slots[b + 1]; slot s holds,
+/// in lane l, that vertex's s-th influence in the model's order, or padding (valid 0) past
+/// its end. Arrays indexed [s S + l]; offset [(s 3 + d) S + l]. A kernel of L lanes (L
+/// divides S) reads each batch as S / L blocks.
+struct SkinLayoutView {
+    int stride = 8;
+    int vertices = 0;
+    int batches = 0;
+    const int* batch_slots = nullptr;
+    const std::uint8_t* batch_full = nullptr;
+    const std::int32_t* index12 = nullptr;  ///< 12 j: the influencing particle's frame
+    const std::int64_t* valid = nullptr;
+    const double* weight = nullptr;         ///< w_k, 0 in padding
+    const double* offset = nullptr;         ///< R̄_jᵀ (v̄ - x̄_j) (m)
+};
+
 /// One path's kernels. solve returns the extraction iterations summed over the groups.
 /// extract: count independent warm-started extractions (extract_rotation_iterative's
 /// contract), A count x 9 column-major, q count x 4 in place, lanes at a time.
@@ -74,6 +91,10 @@ struct GroupKernel {
     void (*extract)(int count, const double* A, double* q, int max_iterations, double tolerance_rad,
                     int* iterations, bool* converged) = nullptr;
     void (*moments)(int n, const double* q, const double* moment_rest, double* moment) = nullptr;
+    /// The blend (method.md §2): v = Σ_k w_k (x_j + R_j o_k) of every vertex, the terms in the
+    /// model's order, into positions (V x 3). frames: 12 doubles a particle, R_j column-major
+    /// then x_j (m).
+    void (*skin)(const SkinLayoutView&, const double* frames, double* positions) = nullptr;
 };
 
 /// The kernels of a path; solve == nullptr where this build did not compile it.

@@ -268,6 +268,7 @@ struct Io<Pack<D, K>> {
         }
     }
     static bool lane(const M& m, int l) { return m.v[l / Reg<D>::W][l % Reg<D>::W] != 0; }
+    static double value(const T& a, int l) { return a.v[l / Reg<D>::W][l % Reg<D>::W]; }
 };
 
 // ---- the same vocabulary for one lane ---------------------------------------------------
@@ -290,6 +291,7 @@ struct Io<double> {
         for (int c = 0; c < C; ++c) out[c] = base[*idx + c];
     }
     static bool lane(bool m, int) { return m; }
+    static double value(double a, int) { return a; }
 };
 
 template <class T> using Mask = typename Io<T>::M;
@@ -594,10 +596,57 @@ long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
     return total;
 }
 
+// ---- the blend --------------------------------------------------------------------------
+
+/// Block q of batch b, L vertices: p = Σ_k w_k (x_j + R_j o_k), slot by slot in the model's
+/// order, each term as the scalar blend forms it (R_j o_k row by row as
+/// (R_i0 o_0 + R_i1 o_1) + R_i2 o_2, then x_j + that, times w_k, added into p, which starts
+/// at 0). kFull: no slot is padding.
+template <class T, bool kFull>
+void skin_block(const SkinLayoutView& S, const double* frames, double* positions, int b, int q) {
+    using IO = Io<T>;
+    constexpr int L = IO::L;
+    const int first = b * S.stride + q * L;  // the block's first vertex
+    T p[3] = {T(0.0), T(0.0), T(0.0)};
+    for (int s = S.batch_slots[b]; s < S.batch_slots[b + 1]; ++s) {
+        const int cell = s * S.stride + q * L;
+        const std::int32_t* idx = S.index12 + cell;
+        T c0[3], c1[3], c2[3], x[3];
+        IO::template gather_rows<3>(frames, idx, c0);
+        IO::template gather_rows<3>(frames + 3, idx, c1);
+        IO::template gather_rows<3>(frames + 6, idx, c2);
+        IO::template gather_rows<3>(frames + 9, idx, x);
+        const T w = IO::load(S.weight + cell);
+        const T o0 = IO::load(S.offset + (s * 3 + 0) * S.stride + q * L);
+        const T o1 = IO::load(S.offset + (s * 3 + 1) * S.stride + q * L);
+        const T o2 = IO::load(S.offset + (s * 3 + 2) * S.stride + q * L);
+        for (int i = 0; i < 3; ++i) {
+            const T t = (c0[i] * o0 + c1[i] * o1) + c2[i] * o2;
+            const T term = w * (x[i] + t);
+            if constexpr (kFull) {
+                p[i] = p[i] + term;
+            } else {
+                p[i] = select(IO::load_mask(S.valid + cell), p[i] + term, p[i]);
+            }
+        }
+    }
+    for (int l = 0; l < L && first + l < S.vertices; ++l)
+        for (int i = 0; i < 3; ++i) positions[3 * (first + l) + i] = IO::value(p[i], l);
+}
+
+template <class T>
+void skin_vertices(const SkinLayoutView& S, const double* frames, double* positions) {
+    constexpr int L = Io<T>::L;
+    for (int b = 0; b < S.batches; ++b)
+        for (int q = 0; q * L < S.stride && b * S.stride + q * L < S.vertices; ++q)
+            S.batch_full[b] ? skin_block<T, true>(S, frames, positions, b, q)
+                            : skin_block<T, false>(S, frames, positions, b, q);
+}
+
 template <class T, bool kInLaneMoments>
 constexpr GroupKernel make_kernel() {
     return GroupKernel{Io<T>::L, kInLaneMoments, &solve_groups<T, kInLaneMoments>, &extract_batches<T>,
-                       &particle_moments};
+                       &particle_moments, &skin_vertices<T>};
 }
 
 }  // namespace oph::kernels::OPH_KERNEL_NS

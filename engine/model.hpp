@@ -8,6 +8,7 @@
 
 #include "engine/math.hpp"
 #include "engine/mesh.hpp"
+#include "engine/skin_layout.hpp"
 
 namespace oph {
 
@@ -93,6 +94,9 @@ struct Model {
     std::vector<int> skin_particle;
     std::vector<double> skin_weight;          ///< >= 0, summing to 1 per vertex
     std::vector<Vec3> skin_offset_body_m;     ///< R̄_jᵀ (v̄ - x̄_j)
+    /// The same skin laid out for the blend's SIMD kernels (made by build_model; a model
+    /// whose skin it does not match is blended by the plain loop, engine/blend.cpp).
+    SkinLayout skin_layout;
 
     SolverSettings solver;
     Effects effects;

@@ -1,6 +1,8 @@
 // Blending the surface (method.md section 2).
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "engine/world.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -75,6 +77,57 @@ TEST(Blend, WorldBlendsNormalsOnlyWhenNeededAndCatchesUpWhenAsked) {
     compute_vertex_normals(o.surface.positions_m, o.model.rest_surface.triangles, want);
     EXPECT_EQ(o.surface.normals, want);
     EXPECT_EQ(blend_world(w), 0);
+}
+
+// Every SIMD path blends from the model's skin layout to the very bits of the plain loop
+// v = Σ_k w_k (x_j + R_j o_k), each row of R_j o_k summed left to right, written out here;
+// and within 1e-15 m of Eigen's own product (whose order of terms differs by row): random
+// orientations and displacements, full and padded batches (bunny: 458 vertices, 8-lane
+// batches with a short last one; paper-box; the full bunny with 1,839).
+TEST(Blend, EveryPathGivesThePlainLoopsBits) {
+    for (const char* scene : {"bunny", "paper-box", "bunny-full"}) {
+        test::Sim sim(test::plain_object(scene));
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        for (int j = 0; j < sim.model.num_particles(); ++j) {
+            sim.state.orientation[j] = Quat(u(rng), u(rng), u(rng), u(rng)).normalized();
+            sim.state.position_m[j] += 0.003 * Vec3(u(rng), u(rng), u(rng));
+        }
+        const Model& m = sim.model;
+        std::vector<Vec3> want(static_cast<std::size_t>(m.num_vertices()));
+        for (int v = 0; v < m.num_vertices(); ++v) {
+            Vec3 p = Vec3::Zero(), eigen = Vec3::Zero();
+            for (int k = m.skin_offsets[v]; k < m.skin_offsets[v + 1]; ++k) {
+                const int j = m.skin_particle[k];
+                const Mat3 R = sim.state.orientation[j].toRotationMatrix();
+                const Vec3& o = m.skin_offset_body_m[k];
+                for (int i = 0; i < 3; ++i)
+                    p[i] = p[i] + m.skin_weight[k] * (sim.state.position_m[j][i] +
+                                                      ((R(i, 0) * o[0] + R(i, 1) * o[1]) + R(i, 2) * o[2]));
+                eigen += m.skin_weight[k] * (sim.state.position_m[j] + R * o);
+            }
+            want[static_cast<std::size_t>(v)] = p;
+            ASSERT_LT((p - eigen).norm(), 1e-15) << scene << " vertex " << v;
+        }
+        int paths = 0;
+        for (SimdPath path : kSimdPaths) {
+            if (!simd_path_supported(path)) continue;
+            ++paths;
+            Surface s = make_surface(m, path);
+            blend(m, sim.state, s);
+            for (int v = 0; v < m.num_vertices(); ++v)
+                for (int d = 0; d < 3; ++d)
+                    ASSERT_EQ(s.positions_m[v][d], want[v][d])
+                        << scene << " path " << simd_path_name(path) << " vertex " << v << " axis " << d;
+        }
+        EXPECT_GE(paths, 1);
+        // a model whose skin no longer matches its layout takes the plain loop, still right
+        Model edited = m;
+        edited.skin_layout = SkinLayout{};
+        Surface s = make_surface(edited);
+        blend(edited, sim.state, s);
+        EXPECT_EQ(s.positions_m, want) << scene;
+    }
 }
 
 TEST(Blend, AllocatesNothingAfterSizing) {
