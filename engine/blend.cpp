@@ -73,7 +73,13 @@ void blend(const Model& m, const State& state, Surface& out, bool with_normals) 
         blend_plain(m, state, out);
     }
     out.normals_current = with_normals;
-    if (with_normals) compute_vertex_normals(out.positions_m, m.rest_surface.triangles, out.normals);
+    if (!with_normals) return;
+    sum_face_normals(out.positions_m, m.rest_surface.triangles, out.normals);
+    if (kernel.normalize != nullptr) {
+        kernel.normalize(static_cast<int>(out.normals.size()), out.normals.data()->data());
+    } else {
+        normalize_or_up(out.normals);
+    }
 }
 
 }  // namespace oph

@@ -95,6 +95,9 @@ struct GroupKernel {
     /// model's order, into positions (V x 3). frames: 12 doubles a particle, R_j column-major
     /// then x_j (m).
     void (*skin)(const SkinLayoutView&, const double* frames, double* positions) = nullptr;
+    /// n vectors (n x 3) in place: each to v / sqrt((x x + y y) + z z), or (0, 1, 0) where that
+    /// length is 0 or not finite (engine/mesh.hpp normalize_or_up's operations).
+    void (*normalize)(int n, double* v) = nullptr;
 };
 
 /// The kernels of a path; solve == nullptr where this build did not compile it.

@@ -643,10 +643,30 @@ void skin_vertices(const SkinLayoutView& S, const double* frames, double* positi
                             : skin_block<T, false>(S, frames, positions, b, q);
 }
 
+/// n vectors in place, L at a time (the last block's spare lanes repeat its last vector and
+/// are not stored).
+template <class T>
+void normalize_vectors(int n, double* v) {
+    using IO = Io<T>;
+    constexpr int L = IO::L;
+    for (int first = 0; first < n; first += L) {
+        std::int32_t idx[L];
+        for (int l = 0; l < L; ++l) idx[l] = 3 * (first + l < n ? first + l : n - 1);
+        T c[3];
+        IO::template gather_rows<3>(v, idx, c);
+        const T len = sqrt_lanes((c[0] * c[0] + c[1] * c[1]) + c[2] * c[2]);
+        const Mask<T> usable = (len > T(0.0)) & is_finite(len);
+        const T out[3] = {select(usable, c[0] / len, T(0.0)), select(usable, c[1] / len, T(1.0)),
+                          select(usable, c[2] / len, T(0.0))};
+        for (int l = 0; l < L && first + l < n; ++l)
+            for (int i = 0; i < 3; ++i) v[3 * (first + l) + i] = IO::value(out[i], l);
+    }
+}
+
 template <class T, bool kInLaneMoments>
 constexpr GroupKernel make_kernel() {
-    return GroupKernel{Io<T>::L, kInLaneMoments, &solve_groups<T, kInLaneMoments>, &extract_batches<T>,
-                       &particle_moments, &skin_vertices<T>};
+    return GroupKernel{Io<T>::L,       kInLaneMoments,     &solve_groups<T, kInLaneMoments>, &extract_batches<T>,
+                       &particle_moments, &skin_vertices<T>, &normalize_vectors<T>};
 }
 
 }  // namespace oph::kernels::OPH_KERNEL_NS

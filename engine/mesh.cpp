@@ -209,6 +209,12 @@ void compute_vertex_normals(TriMesh& mesh) {
 void compute_vertex_normals(const std::vector<Vec3>& positions,
                             const std::vector<std::array<int, 3>>& triangles,
                             std::vector<Vec3>& normals) {
+    sum_face_normals(positions, triangles, normals);
+    normalize_or_up(normals);
+}
+
+void sum_face_normals(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                      std::vector<Vec3>& normals) {
     const std::size_t n = positions.size();
     if (normals.size() != n) normals.resize(n);
     for (Vec3& v : normals) v.setZero();
@@ -223,10 +229,13 @@ void compute_vertex_normals(const std::vector<Vec3>& positions,
         normals[b] += w;
         normals[c] += w;
     }
-    for (Vec3& v : normals) {
-        const double len = v.norm();
+}
+
+void normalize_or_up(std::vector<Vec3>& normals) {
+    for (Vec3& v : normals) {  // written out: the SIMD paths' lanes do these operations
+        const double len = std::sqrt((v.x() * v.x() + v.y() * v.y()) + v.z() * v.z());
         if (len > 0.0 && std::isfinite(len)) {
-            v /= len;
+            v = Vec3(v.x() / len, v.y() / len, v.z() / len);
         } else {
             v = Vec3(0.0, 1.0, 0.0);
         }

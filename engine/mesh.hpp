@@ -92,6 +92,14 @@ void compute_vertex_normals(const std::vector<Vec3>& positions,
                             const std::vector<std::array<int, 3>>& triangles,
                             std::vector<Vec3>& normals);
 
+/// The two halves of compute_vertex_normals, for callers that normalise on their own (the
+/// blend's SIMD paths): each vertex's sum of its triangles' (b - a) x (c - a), in triangle
+/// order; then each sum n scaled to n / sqrt((x x + y y) + z z), or (0,1,0) where that
+/// length is 0 or not finite.
+void sum_face_normals(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                      std::vector<Vec3>& normals);
+void normalize_or_up(std::vector<Vec3>& normals);
+
 Aabb bounds(const std::vector<Vec3>& points);
 
 /// Scales about the origin, then translates: x <- s * x + t.

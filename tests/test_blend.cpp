@@ -1,8 +1,11 @@
 // Blending the surface (method.md section 2).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
+#include "engine/group_kernel.hpp"
 #include "engine/world.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -127,6 +130,37 @@ TEST(Blend, EveryPathGivesThePlainLoopsBits) {
         Surface s = make_surface(edited);
         blend(edited, sim.state, s);
         EXPECT_EQ(s.positions_m, want) << scene;
+    }
+}
+
+// The normals' normalisation on every path equals normalize_or_up bit for bit, the hard
+// cases included: a zero sum, an infinite or NaN one, one whose square overflows (length
+// inf: up), a subnormal one; and odd counts (a short last block).
+TEST(Blend, EveryPathNormalizesAsTheScalarLoop) {
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(-2.0, 2.0);
+    std::vector<Vec3> base;
+    for (int i = 0; i < 37; ++i) base.emplace_back(u(rng), u(rng), u(rng));
+    const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+    base.insert(base.begin() + 3, {Vec3::Zero(), Vec3(inf, 0, 0), Vec3(0, nan, 1), Vec3(1e300, 1e300, 0),
+                                   Vec3(4.9e-324, 0, 0), Vec3(0, 0, -3e-160)});
+    std::vector<Vec3> want = base;
+    normalize_or_up(want);
+    EXPECT_EQ(want[3], Vec3(0, 1, 0));
+    EXPECT_EQ(want[5], Vec3(0, 1, 0));  // NaN: never spread
+    EXPECT_NEAR(want[0].norm(), 1.0, 1e-15);
+    for (SimdPath path : kSimdPaths) {
+        if (!simd_path_supported(path)) continue;
+        for (int n : {43, 8, 7, 1}) {
+            std::vector<Vec3> got(base.begin(), base.begin() + n);
+            group_kernel(path).normalize(n, got.data()->data());
+            for (int i = 0; i < n; ++i)
+                for (int d = 0; d < 3; ++d) {
+                    const double g = got[i][d], w = want[i][d];
+                    ASSERT_TRUE(g == w && std::signbit(g) == std::signbit(w))
+                        << simd_path_name(path) << " n " << n << " vector " << i << " axis " << d << ": " << g << " vs " << w;
+                }
+        }
     }
 }
 

@@ -38,7 +38,7 @@ struct Deforming {
     Deforming(const Model& m, bool blend, SimdPath path) : model(m), blend_too(blend) {
         state = make_rest_state(model);
         workspace.resize_for(model, path);
-        surface = make_surface(model);
+        surface = make_surface(model, path);
     }
     void operator()() {
         if (steps++ % 100 == 0)
