@@ -113,7 +113,7 @@ public:
     void root_bounds(Vec3& lo, Vec3& hi) const;
 
 private:
-    struct Node {
+    struct alignas(64) Node {  // one cache line each (a query reads about 40)
         double lo[3];
         double hi[3];
         std::int32_t first = 0;  ///< leaf: first slot in tris_; internal: index of the right child
