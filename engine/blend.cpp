@@ -22,8 +22,8 @@ Surface make_surface(const Model& model, SimdPath path) {
 
 namespace {
 
-// The layout was made from this model's skin (build_model); a model put together by hand
-// (or edited since) has none that matches and is blended by the plain loop.
+// The layout was made from this model's skin (build_model, or lay_out_skin after an edit);
+// a model put together by hand has none of its sizes and is blended by the plain loop.
 bool layout_matches(const Model& m) {
     const SkinLayout& S = m.skin_layout;
     return S.vertices == m.num_vertices() && S.particles == m.num_particles() &&

@@ -637,6 +637,7 @@ void skin_block(const SkinLayoutView& S, const double* frames, double* positions
 template <class T>
 void skin_vertices(const SkinLayoutView& S, const double* frames, double* positions) {
     constexpr int L = Io<T>::L;
+    static_assert(L <= 8 && 8 % L == 0, "the skin layout's batches are 8 vertices (kSkinStride) wide");
     for (int b = 0; b < S.batches; ++b)
         for (int q = 0; q * L < S.stride && b * S.stride + q * L < S.vertices; ++q)
             S.batch_full[b] ? skin_block<T, true>(S, frames, positions, b, q)

@@ -94,8 +94,9 @@ struct Model {
     std::vector<int> skin_particle;
     std::vector<double> skin_weight;          ///< >= 0, summing to 1 per vertex
     std::vector<Vec3> skin_offset_body_m;     ///< R̄_jᵀ (v̄ - x̄_j)
-    /// The same skin laid out for the blend's SIMD kernels (made by build_model; a model
-    /// whose skin it does not match is blended by the plain loop, engine/blend.cpp).
+    /// The same skin laid out for the blend's SIMD kernels, made by build_model. Whoever edits
+    /// the skin arrays above in place calls lay_out_skin() after; a model whose skin arrays
+    /// differ in size from it (put together by hand) is blended by the plain loop.
     SkinLayout skin_layout;
 
     SolverSettings solver;
@@ -107,5 +108,8 @@ struct Model {
     int num_groups() const { return static_cast<int>(group_center.size()); }
     int num_vertices() const { return static_cast<int>(rest_surface.positions.size()); }
 };
+
+/// Model::skin_layout from the model's skin arrays (after editing them in place).
+void lay_out_skin(Model& model);
 
 }  // namespace oph

@@ -482,8 +482,7 @@ Model build_model(const ObjectDesc& d) {
     split_weights(m, groups.members);
     compile_groups(m, groups.members);
     skin_surface(m, d.placement.skin_influences, key);
-    m.skin_layout = make_skin_layout(m.num_vertices(), m.num_particles(), m.skin_offsets, m.skin_particle, m.skin_weight,
-                                     m.skin_offset_body_m);
+    lay_out_skin(m);
     anchor_fixed(m, d);
     return m;
 }

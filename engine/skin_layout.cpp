@@ -1,5 +1,7 @@
 #include "engine/skin_layout.hpp"
 
+#include "engine/model.hpp"
+
 #include <algorithm>
 #include <limits>
 #include <stdexcept>
@@ -60,6 +62,11 @@ SkinLayout make_skin_layout(int vertices, int particles, const std::vector<int>&
         }
     }
     return S;
+}
+
+void lay_out_skin(Model& m) {
+    m.skin_layout = make_skin_layout(m.num_vertices(), m.num_particles(), m.skin_offsets, m.skin_particle, m.skin_weight,
+                                     m.skin_offset_body_m);
 }
 
 }  // namespace oph

@@ -124,12 +124,23 @@ TEST(Blend, EveryPathGivesThePlainLoopsBits) {
                         << scene << " path " << simd_path_name(path) << " vertex " << v << " axis " << d;
         }
         EXPECT_GE(paths, 1);
-        // a model whose skin no longer matches its layout takes the plain loop, still right
-        Model edited = m;
-        edited.skin_layout = SkinLayout{};
-        Surface s = make_surface(edited);
-        blend(edited, sim.state, s);
+        // a model without a layout of its skin's sizes takes the plain loop, still right
+        Model bare = m;
+        bare.skin_layout = SkinLayout{};
+        Surface s = make_surface(bare);
+        blend(bare, sim.state, s);
         EXPECT_EQ(s.positions_m, want) << scene;
+        // a skin edited in place and laid out again blends as its plain loop does
+        Model edited = m;
+        edited.skin_weight[0] *= 0.5;
+        edited.skin_offset_body_m[1] *= 1.25;
+        lay_out_skin(edited);
+        Surface laid = make_surface(edited), plain = make_surface(edited);
+        blend(edited, sim.state, laid);
+        edited.skin_layout = SkinLayout{};
+        blend(edited, sim.state, plain);
+        EXPECT_EQ(laid.positions_m, plain.positions_m) << scene;
+        EXPECT_NE(laid.positions_m, want) << scene << ": the edit moved a vertex";
     }
 }
 

@@ -150,6 +150,27 @@ TEST(SessionNormals, OnlyWhereAConsumerReadsThemAndTheSameForces) {
     }
 }
 
+// Force shading switched on live with normals unpublished: from the next physics step the
+// surface's normals are blended again and are those of its positions.
+TEST(SessionNormals, ForceShadingTurnedOnLiveBringsThemBack) {
+    World world = make_world(find_scene("bunny"), true);
+    TrajectoryDevice device(make_press_trajectory(top_of(world.objects.at(0).model), 0.005), DeviceCapabilities{});
+    SessionSettings ss;
+    ss.publish_normals = false;
+    HapticSession session(world, device, ss);
+    session.run_lockstep(1.0);
+    const Surface& s = world.objects.at(0).surface;
+    EXPECT_FALSE(s.normals_current);
+    CouplingDesc shaded = ss.coupling;
+    shaded.force_shading = true;
+    session.set_coupling(shaded);
+    session.run_lockstep(0.02);  // two physics steps
+    ASSERT_TRUE(s.normals_current);
+    std::vector<Vec3> want;
+    compute_vertex_normals(s.positions_m, world.objects.at(0).model.rest_surface.triangles, want);
+    EXPECT_EQ(s.normals, want);
+}
+
 // A snapshot that already holds the current surface is not copied again: an object asleep
 // (not stepped, not blended) leaves the slot as it is; a slot holding an older blend (the
 // threaded session's triple buffer hands back any of three) is brought up to date.

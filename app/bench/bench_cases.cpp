@@ -78,7 +78,9 @@ std::vector<Vec3> moved(const std::vector<Vec3>& p, double amplitude_m) {
 // A 1 mm proxy on the full bunny's back, the device 2 mm below the surface going round a
 // 5 mm circle once per 2000 ticks: in contact, sliding over many triangles; every 10 ticks
 // the surface moves by up to 0.15 mm (a 100 Hz physics step of a 15 mm/s press: the other
-// of two surfaces, the BVH refitted outside the timed tick).
+// of two surfaces, the BVH refitted outside the timed tick). The proxy's part of a tick as
+// HapticSide runs it: the update on the closed surface (with its stranded-proxy check) and
+// the record's penetration query; no device, coupling or session.
 struct TickOnDeformingBunny {
     TriMesh mesh;
     std::vector<Vec3> surfaces[2];
@@ -87,6 +89,7 @@ struct TickOnDeformingBunny {
     std::vector<Vec3> path;
     std::size_t k = 0;
     int which = 0;
+    double penetration_m = 0.0;  ///< the record's query, kept so it is not optimised away
     TickOnDeformingBunny() : mesh(full_bunny_8cm()) {
         surfaces[0] = mesh.positions;
         surfaces[1] = moved(mesh.positions, 0.15e-3);
@@ -104,7 +107,7 @@ struct TickOnDeformingBunny {
     }
     void tick() {
         proxy.update(surfaces[which], mesh.normals, mesh.triangles, bvh, path[k]);
-        volatile double pen = proxy.penetration(surfaces[which], bvh); (void)pen;
+        penetration_m = proxy.penetration(surfaces[which], bvh);
         k = k + 1 == path.size() ? 0 : k + 1;
     }
     void step_surface() {
@@ -233,7 +236,7 @@ std::vector<BenchCase> headline_cases(bool quick) {
         auto s = std::make_shared<TickOnDeformingBunny>();
         auto n = std::make_shared<long>(0);
         cases.push_back({"proxy_full_bunny", "default",
-                         "the proxy update alone on the full bunny, the same circle, the surface moving 0.15 mm every 10 ticks",
+                         "the proxy's part of the tick alone (update on the closed surface, the record's penetration query) on the full bunny, the same circle, the surface moving 0.15 mm every 10 ticks",
                          0.0, true, 500 * scale, [s] { s->tick(); },
                          [s, n] {
                              if (++*n % 10 == 0) s->step_surface();

@@ -21,7 +21,7 @@ const char* kBenchAbout =
     "full_bunny_step and big_scene: the bunny-full and bunny-dense scenes, 1,839 and 117,570\n"
     "vertices; tick_full_bunny: the whole 1 kHz tick on the bunny-full scene, sliding in\n"
     "contact on its deforming surface, the physics step untimed between ticks;\n"
-    "proxy_full_bunny: the proxy update alone on the full bunny; refit_full_bunny) in one\n"
+    "proxy_full_bunny: the proxy's part of that tick alone; refit_full_bunny) in one\n"
     "process: in each round every case runs its calls, each timed alone, so the cases see the\n"
     "same machine. Prints each case's median and p99 (us), its target (median, or p99 for the\n"
     "tick; proxy_full_bunny has none) and the ratio to it (<= 1 meets it). The physics\n"

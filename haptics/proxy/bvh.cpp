@@ -574,9 +574,10 @@ int Bvh::ray_winding(const std::vector<Vec3>& positions, const Vec3& p, const Ve
     return winding;
 }
 
-bool Bvh::any_within(const std::vector<Vec3>& positions, const Vec3& p, double max_distance) const {
-    if (nodes_.empty() || !(max_distance >= 0.0)) return false;
-    const double r2 = max_distance * max_distance;
+// Calls visit(slot) for each triangle slot whose own box is within r2 (squared, m²) of p,
+// in traversal order (deterministic), until visit returns true; returns whether it did.
+template <class Visit>
+bool Bvh::visit_near(const std::vector<Vec3>& positions, const Vec3& p, double r2, double box_tol, Visit&& visit) const {
     int stack[kStackSize];
     int sp = 0;
     stack[sp++] = 0;
@@ -586,11 +587,9 @@ bool Bvh::any_within(const std::vector<Vec3>& positions, const Vec3& p, double m
         if (nd.count > 0) {
             for (int s = nd.first; s < nd.first + nd.count; ++s) {
                 const auto& tri = tris_[s];
-                const Vec3 &v0 = positions[tri[0]], &v1 = positions[tri[1]], &v2 = positions[tri[2]];
-                const double box_d2 = triangle_box_distance_sq(p, v0, v1, v2);
-                if (box_d2 > r2 + 1e-9 * std::max(box_d2, r2) + 1e-30) continue;
-                const double d2 = closest_on_triangle(p, v0, v1, v2).distance_sq;
-                if (d2 <= r2 + 1e-9 * std::max(d2, r2) + 1e-30) return true;  // closest_point's tolerance
+                const double box_d2 = triangle_box_distance_sq(p, positions[tri[0]], positions[tri[1]], positions[tri[2]]);
+                if (box_d2 > r2 + box_tol * std::max(box_d2, r2) + (box_tol > 0.0 ? 1e-30 : 0.0)) continue;  // a cheap cull
+                if (visit(s)) return true;
             }
             continue;
         }
@@ -600,31 +599,29 @@ bool Bvh::any_within(const std::vector<Vec3>& positions, const Vec3& p, double m
     return false;
 }
 
+bool Bvh::any_within(const std::vector<Vec3>& positions, const Vec3& p, double max_distance) const {
+    if (nodes_.empty() || !(max_distance >= 0.0)) return false;
+    const double r2 = max_distance * max_distance;
+    return visit_near(positions, p, r2, 1e-9, [&](int s) {
+        const auto& tri = tris_[s];
+        const double d2 = closest_on_triangle(p, positions[tri[0]], positions[tri[1]], positions[tri[2]]).distance_sq;
+        return !(d2 > r2 + 1e-9 * std::max(d2, r2) + 1e-30);  // closest_point's test (a NaN distance counts)
+    });
+}
+
 std::size_t Bvh::overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,
                                 std::span<int> out) const {
     std::size_t count = 0;
     if (nodes_.empty() || !(radius >= 0.0)) return 0;
     const double r2 = radius * radius;
-    int stack[kStackSize];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp > 0) {
-        const Node& nd = nodes_[stack[--sp]];
-        if (point_box_distance_sq(center, nd.lo, nd.hi) > r2) continue;
-        if (nd.count > 0) {
-            for (int s = nd.first; s < nd.first + nd.count; ++s) {
-                const auto& tri = tris_[s];
-                const Vec3 &v0 = positions[tri[0]], &v1 = positions[tri[1]], &v2 = positions[tri[2]];
-                if (triangle_box_distance_sq(center, v0, v1, v2) > r2) continue;  // cheap cull first
-                if (closest_on_triangle(center, v0, v1, v2).distance_sq > r2) continue;
-                if (count < out.size()) out[count] = tri_id_[s];
-                ++count;
-            }
-            continue;
-        }
-        stack[sp++] = nd.first;
-        stack[sp++] = static_cast<int>(&nd - nodes_.data()) + 1;
-    }
+    visit_near(positions, center, r2, 0.0, [&](int s) {
+        const auto& tri = tris_[s];
+        if (closest_on_triangle(center, positions[tri[0]], positions[tri[1]], positions[tri[2]]).distance_sq > r2)
+            return false;
+        if (count < out.size()) out[count] = tri_id_[s];
+        ++count;
+        return false;
+    });
     return count;
 }
 

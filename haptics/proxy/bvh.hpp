@@ -123,6 +123,8 @@ private:
     };
     int build_node(int begin, int end, int depth, std::vector<int>& order,
                    const std::vector<Vec3>& centroids);
+    template <class Visit>
+    bool visit_near(const std::vector<Vec3>& positions, const Vec3& p, double r2, double box_tol, Visit&& visit) const;
     void list_leaf_vertices();
     void fit_leaf(Node& n, const std::vector<Vec3>& positions) const;
 

@@ -512,7 +512,9 @@ double Proxy::penetration(const std::vector<Vec3>& positions, const Bvh& bvh) co
     // look no farther (the same answer, at a fraction of the cost)
     double bound = reach;
     for (int i = 0; i < num_contacts_; ++i) bound = std::min(bound, (position_ - contacts_[i].point).norm());
-    const ClosestHit h = bvh.closest_point(positions, position_, std::min(reach, bound * (1.0 + 1e-6) + 1e-12));
+    ClosestHit h = bvh.closest_point(positions, position_, std::min(reach, bound * (1.0 + 1e-6) + 1e-12));
+    // the contacts are on the surface update() last saw; asked about another, search in full
+    if (!h.found && bound < reach) h = bvh.closest_point(positions, position_, reach);
     if (h.found) return h.signed_distance - settings_.radius_m;
     const bool inside = closed_surface_ && winding(positions, bvh, position_) != 0;
     return (inside ? -reach : reach) - settings_.radius_m;

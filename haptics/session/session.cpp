@@ -137,8 +137,7 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
         accepted_time_s_ = t;
     }
     // normals not blended this step are none: the proxy shades only with current ones
-    static const std::vector<Vec3> kNoNormals;
-    proxy_.update(surf.positions_m, surf.normals_current ? surf.normals : kNoNormals, model_.rest_surface.triangles,
+    proxy_.update(surf.positions_m, surf.normals_current ? surf.normals : no_normals_, model_.rest_surface.triangles,
                   surf.bvh, device_m_);
     const Vec3 l = proxy_.position();
     if (proxy_.escaped()) previous_proxy_m_ = l;  // released to the device: no damper kick from the jump

@@ -89,7 +89,7 @@ struct SessionSettings {
     bool physics_guard = true;
     /// Blend and publish the surface's normals every physics step (the app draws them). Off
     /// (headless runs), they are blended only while the coupling's force shading reads them:
-    /// on the 117,570-vertex bunny-dense that saves about 1.5 ms a step.
+    /// on the 117,570-vertex bunny-dense, Blend and publish 4.9 -> 2.8 ms a step.
     bool publish_normals = true;
 };
 
@@ -160,6 +160,7 @@ private:
     long rejected_readings_ = 0;
     bool closed_surface_ = false;     ///< the touched surface has an inside (Proxy::set_closed_surface)
     int record_particle_ = 0;         ///< the particle the tick records (TickRecord::particle_m)
+    const std::vector<Vec3> no_normals_;  ///< what the proxy reads when a snapshot's normals are not current
 };
 
 class PhysicsSide {
