@@ -96,6 +96,13 @@ public:
     std::size_t overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,
                                std::span<int> out) const;
 
+    /// Triangles whose own box, grown by `radius`, the segment a-b meets (a == b: a point), in
+    /// traversal order (deterministic): every triangle within `radius` of the segment is among
+    /// them (a conservative cull: the caller makes the exact test). Writes at most out.size()
+    /// ids and returns how many there are in all (above out.size(): the buffer was too small).
+    std::size_t near_segment(const std::vector<Vec3>& positions, const Vec3& a, const Vec3& b, double radius,
+                             std::span<int> out) const;
+
     /// Winding number of the surface about p, counted along one ray from p: the sum over the
     /// triangles the ray p + s dir (s > 0) crosses of +1 where it leaves through the front
     /// (outer) side and -1 where it enters. For a closed, consistently oriented surface this is

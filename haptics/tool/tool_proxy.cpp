@@ -1,0 +1,282 @@
+#include "haptics/tool/tool_proxy.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+
+#include "haptics/tool/segment_triangle.hpp"
+
+namespace oph::haptics {
+
+std::string tool_proxy_settings_problem(const ToolProxySettings& s) {
+    std::ostringstream o;
+    if (!(s.skin_m > 0.0 && s.skin_m <= 1e-3)) o << "skin_m = " << s.skin_m << ": expected (0, 0.001] m";
+    else if (!(s.reach_m > s.skin_m && s.reach_m <= 0.05)) o << "reach_m = " << s.reach_m << ": expected (skin_m, 0.05] m";
+    else if (!(s.k_f_N_per_m > 0.0 && s.k_f_N_per_m <= 1e6)) o << "k_f_N_per_m = " << s.k_f_N_per_m << ": expected (0, 1e6] N/m";
+    else if (!(s.k_t_Nm_per_rad > 0.0 && s.k_t_Nm_per_rad <= 1e3))
+        o << "k_t_Nm_per_rad = " << s.k_t_Nm_per_rad << ": expected (0, 1000] N m/rad";
+    else if (s.max_iterations < 1 || s.max_iterations > 64) o << "max_iterations = " << s.max_iterations << ": expected 1..64";
+    else if (s.solver_steps < 1 || s.solver_steps > 1000) o << "solver_steps = " << s.solver_steps << ": expected 1..1000";
+    return o.str();
+}
+
+ToolProxy::ToolProxy(const ToolDesc& tool, const ToolProxySettings& settings)
+    : tool_(tool), settings_(settings), extent_m_(tool.extent_m()) {
+    if (tool.parts.empty()) throw std::invalid_argument("tool proxy: the tool has no parts");
+    if (const std::string p = tool_problem(tool); !p.empty()) throw std::invalid_argument("tool '" + tool.name + "': " + p);
+    if (const std::string p = tool_proxy_settings_problem(settings); !p.empty())
+        throw std::invalid_argument("tool proxy: " + p);
+}
+
+void ToolProxy::reset(const Vec3& position_m, const Quat& orientation) {
+    position_ = position_m;
+    orientation_ = orientation.normalized();
+    num_contacts_ = 0;
+    in_contact_ = false;
+    penetration_m_ = settings_.reach_m + settings_.skin_m;
+}
+
+namespace {
+
+struct Axis {
+    Vec3 a, b;
+};
+
+Axis world_axis(const ToolPart& p, const Vec3& x, const Quat& q) { return {x + q * p.a_m, x + q * p.b_m}; }
+
+}  // namespace
+
+// Every (part, triangle) pair within reach of the current pose, the nearest kMaxToolContacts
+// kept; the tick's motion budget is reach_m, less where a pair was left out.
+void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                       const Bvh& bvh) {
+    struct Pair {
+        double gap;
+        int part, triangle;
+    };
+    std::array<Pair, kCandidates> pairs;
+    int num_pairs = 0;
+    bool overflow = false;
+    budget_m_ = settings_.reach_m;
+    for (int k = 0; k < static_cast<int>(tool_.parts.size()); ++k) {
+        const ToolPart& part = tool_.parts[static_cast<std::size_t>(k)];
+        const Axis ax = world_axis(part, position_, orientation_);
+        const double reach = part.radius_m + settings_.skin_m + settings_.reach_m;
+        const std::size_t n = bvh.near_segment(positions, ax.a, ax.b, reach, std::span<int>(candidate_));
+        if (n > candidate_.size()) overflow = true;
+        for (std::size_t c = 0; c < std::min(n, candidate_.size()); ++c) {
+            const auto& t = triangles[static_cast<std::size_t>(candidate_[c])];
+            const SegmentTriangleClosest cl = closest_segment_triangle(ax.a, ax.b, positions[t[0]], positions[t[1]], positions[t[2]]);
+            const double gap = std::sqrt(cl.distance_sq) - part.radius_m - settings_.skin_m;
+            if (!(gap <= settings_.reach_m)) continue;  // beyond reach (a NaN is kept out too)
+            if (num_pairs == kCandidates) {
+                overflow = true;
+                break;
+            }
+            pairs[static_cast<std::size_t>(num_pairs++)] = {gap, k, candidate_[c]};
+        }
+    }
+    if (num_pairs > kMaxToolContacts) {
+        std::nth_element(pairs.begin(), pairs.begin() + kMaxToolContacts, pairs.begin() + num_pairs,
+                         [](const Pair& x, const Pair& y) { return x.gap < y.gap; });
+        double nearest_left_out = settings_.reach_m;
+        for (int i = kMaxToolContacts; i < num_pairs; ++i) nearest_left_out = std::min(nearest_left_out, pairs[static_cast<std::size_t>(i)].gap);
+        budget_m_ = std::max(0.0, std::min(budget_m_, nearest_left_out));
+        num_pairs = kMaxToolContacts;
+    }
+    if (overflow) {  // a triangle may have been missed: no motion is safe
+        budget_m_ = 0.0;
+        ++held_ticks_;
+    }
+    num_contacts_ = num_pairs;
+    for (int i = 0; i < num_pairs; ++i) {
+        ToolContact& c = contacts_[static_cast<std::size_t>(i)];
+        c = ToolContact{};
+        c.part = pairs[static_cast<std::size_t>(i)].part;
+        c.triangle = pairs[static_cast<std::size_t>(i)].triangle;
+    }
+}
+
+// Each gathered pair's exact closest points at the current pose: normal, gap, row.
+void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles) {
+    penetration_m_ = settings_.reach_m + settings_.skin_m;
+    for (int i = 0; i < num_contacts_; ++i) {
+        ToolContact& c = contacts_[static_cast<std::size_t>(i)];
+        const ToolPart& part = tool_.parts[static_cast<std::size_t>(c.part)];
+        const Axis ax = world_axis(part, position_, orientation_);
+        const auto& t = triangles[static_cast<std::size_t>(c.triangle)];
+        const Vec3 &v0 = positions[t[0]], &v1 = positions[t[1]], &v2 = positions[t[2]];
+        const SegmentTriangleClosest cl = closest_segment_triangle(ax.a, ax.b, v0, v1, v2);
+        const Vec3 face = (v1 - v0).cross(v2 - v0).normalized();
+        const Vec3 diff = cl.on_segment - cl.on_triangle;
+        const double d = std::sqrt(cl.distance_sq);
+        double signed_m = d;
+        // on the face (or crossing it), the face's own normal and signed distance, so an axis
+        // behind the face is pushed back out; at an edge or a vertex the direction from it
+        // (outward at a convex crease, where the axis may lie behind one face's plane)
+        if (cl.feature == TriFeature::Face || !(d > 1e-9 * part.radius_m)) {
+            c.normal = face;
+            signed_m = face.dot(diff);
+        } else {
+            c.normal = diff / d;
+        }
+        c.feature = cl.feature;
+        c.barycentric = cl.barycentric;
+        c.point_m = cl.on_triangle;
+        c.axis_point_m = cl.on_segment;
+        c.gap_m = signed_m - part.radius_m - settings_.skin_m;
+        const Vec3 arm = cl.on_segment - position_;
+        rows_[static_cast<std::size_t>(i)] << c.normal, arm.cross(c.normal);
+        penetration_m_ = std::min(penetration_m_, signed_m - part.radius_m);
+        face_[static_cast<std::size_t>(i)] = {face, face.dot(v0)};
+    }
+    mark_implied();
+}
+
+// An edge or vertex row is implied by a face row of the same part whose triangle lies in the
+// same plane (a flat surface's tessellation): the distance to the neighbour is never less
+// than to their common plane. Such rows would otherwise hold the tool back where it slides
+// across a flat region (their linearisation is conservative).
+void ToolProxy::mark_implied() {
+    for (int i = 0; i < num_contacts_; ++i) {
+        const ToolContact& c = contacts_[static_cast<std::size_t>(i)];
+        implied_[static_cast<std::size_t>(i)] = false;
+        if (c.feature == TriFeature::Face) continue;
+        const FacePlane& fi = face_[static_cast<std::size_t>(i)];
+        for (int j = 0; j < num_contacts_; ++j) {
+            const ToolContact& o = contacts_[static_cast<std::size_t>(j)];
+            if (j == i || o.part != c.part || o.feature != TriFeature::Face) continue;
+            const FacePlane& fj = face_[static_cast<std::size_t>(j)];
+            if (fi.normal.dot(fj.normal) > 1.0 - 1e-12 && std::abs(fi.offset_m - fj.offset_m) <= 1e-12) {
+                implied_[static_cast<std::size_t>(i)] = true;
+                break;
+            }
+        }
+    }
+}
+
+// min 1/2 |Δ - target|²_W  s.t.  J_i Δ >= -g_i, exactly, by the dual active-set method of
+// Goldfarb & Idnani (1983) in the scaled variable y = W^1/2 Δ, where the Hessian is the
+// identity: from the unconstrained minimum, add the most violated row; step along its normal
+// projected off the active rows' span, dropping an active row whose multiplier would turn
+// negative, until it holds. The active normals stay linearly independent (at most 6). The
+// multipliers are the contact forces λ_i (N): Δ = target + W⁻¹ Σ λ_i J_iᵀ.
+ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
+    using Mat6 = Eigen::Matrix<double, 6, 6>;
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+    using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+    Vec6 w_inv_sqrt;
+    w_inv_sqrt << Vec3::Constant(1.0 / std::sqrt(settings_.k_f_N_per_m)), Vec3::Constant(1.0 / std::sqrt(settings_.k_t_Nm_per_rad));
+    const Vec6 w_sqrt = w_inv_sqrt.cwiseInverse();
+    for (int i = 0; i < num_contacts_; ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
+    Vec6 y = target.cwiseProduct(w_sqrt);
+    Mat6 normals;                      // the active rows ŕ = W^-1/2 J_i, as columns
+    std::array<int, 6> active{};
+    int num_active = 0;
+    std::array<double, 6> mu{};        // their multipliers
+    auto violation = [&](int i) {      // J_i Δ + g_i (m): < 0 violated
+        return rows_[static_cast<std::size_t>(i)].cwiseProduct(w_inv_sqrt).dot(y) + contacts_[static_cast<std::size_t>(i)].gap_m;
+    };
+    solver_failed_ = false;
+    int p = -1;
+    const int max_steps = settings_.solver_steps;
+    for (int step = 0; step < max_steps; ++step) {
+        if (p < 0) {  // the most violated row not yet active
+            double worst = -1e-13;
+            for (int i = 0; i < num_contacts_; ++i) {
+                const double v = violation(i);
+                if (v < worst && !implied_[static_cast<std::size_t>(i)] && std::find(active.begin(), active.begin() + num_active, i) == active.begin() + num_active) {
+                    worst = v;
+                    p = i;
+                }
+            }
+            if (p < 0) break;  // every row holds: the minimiser
+        }
+        const Vec6 np = rows_[static_cast<std::size_t>(p)].cwiseProduct(w_inv_sqrt);
+        // r = N⁺ n_p (the active multipliers' rate), z = n_p - N r (the primal direction)
+        SmallVec r(num_active);
+        Vec6 z = np;
+        if (num_active > 0) {
+            const auto n_act = normals.leftCols(num_active);
+            const Small gram = n_act.transpose() * n_act;
+            r = gram.llt().solve(n_act.transpose() * np);
+            z = np - n_act * r;
+        }
+        const bool independent = z.squaredNorm() > 1e-20 * np.squaredNorm();
+        double t_partial = INFINITY;
+        int blocking = -1;
+        for (int j = 0; j < num_active; ++j)
+            if (r[j] > 0.0 && mu[static_cast<std::size_t>(j)] / r[j] < t_partial) {
+                t_partial = mu[static_cast<std::size_t>(j)] / r[j];
+                blocking = j;
+            }
+        const double t_full = independent ? -violation(p) / z.dot(np) : INFINITY;
+        if (!independent && blocking < 0) {  // no pose satisfies every row: keep the best so far
+            solver_failed_ = true;
+            break;
+        }
+        const double t = std::min(t_full, t_partial);
+        if (independent) y += t * z;
+        for (int j = 0; j < num_active; ++j) mu[static_cast<std::size_t>(j)] -= t * r[j];
+        lambda_[static_cast<std::size_t>(p)] += t;
+        if (t_full <= t_partial) {  // p holds: it joins the active rows
+            active[static_cast<std::size_t>(num_active)] = p;
+            mu[static_cast<std::size_t>(num_active)] = lambda_[static_cast<std::size_t>(p)];
+            normals.col(num_active) = np;
+            ++num_active;
+            p = -1;
+        } else {  // an active row's multiplier reached zero first: drop it, then go on with p
+            lambda_[static_cast<std::size_t>(active[static_cast<std::size_t>(blocking)])] = 0.0;
+            for (int j = blocking; j + 1 < num_active; ++j) {
+                active[static_cast<std::size_t>(j)] = active[static_cast<std::size_t>(j + 1)];
+                mu[static_cast<std::size_t>(j)] = mu[static_cast<std::size_t>(j + 1)];
+                normals.col(j) = normals.col(j + 1);
+            }
+            --num_active;
+        }
+        for (int j = 0; j < num_active; ++j) lambda_[static_cast<std::size_t>(active[static_cast<std::size_t>(j)])] = mu[static_cast<std::size_t>(j)];
+    }
+    return y.cwiseProduct(w_inv_sqrt);
+}
+
+void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                       const Bvh& bvh, const Vec3& device_m, const Quat& device_orientation) {
+    const Quat goal_q = device_orientation.normalized();
+    in_contact_ = false;
+    iterations_ = 0;
+    gather(positions, triangles, bvh);
+    for (int i = 0; i < num_contacts_; ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
+    for (int it = 0; it < settings_.max_iterations; ++it) {
+        evaluate(positions, triangles);
+        Vec6 target;
+        target << device_m - position_, quat_log_short(goal_q * orientation_.conjugate());
+        Vec6 delta = solve(target);
+        if (solver_failed_) ++solver_failures_;
+        double motion_m = delta.head<3>().norm() + delta.tail<3>().norm() * extent_m_;
+        if (!std::isfinite(motion_m)) break;
+        if (motion_m > budget_m_) {
+            delta *= budget_m_ / motion_m;
+            motion_m = budget_m_;
+        }
+        position_ += delta.head<3>();
+        orientation_ = (quat_exp(delta.tail<3>()) * orientation_).normalized();
+        budget_m_ -= motion_m;
+        ++iterations_;
+        if (motion_m < 1e-12 || budget_m_ <= 0.0) break;
+    }
+    evaluate(positions, triangles);  // the final pose's contacts, for the wrench's shares and the record
+    double best = 0.0;
+    for (int i = 0; i < num_contacts_; ++i) {
+        ToolContact& c = contacts_[static_cast<std::size_t>(i)];
+        c.force_N = lambda_[static_cast<std::size_t>(i)];
+        if (c.force_N > best) {
+            best = c.force_N;
+            primary_ = i;
+            in_contact_ = true;
+        }
+    }
+}
+
+}  // namespace oph::haptics

@@ -1,0 +1,135 @@
+// The 6-DOF god-object of a rigid tool (issue 17; docs/tools.md): the tool's proxy pose
+// follows the device's pose but stays outside the deforming surface, touching it at several
+// points at once (faces, edges, vertices; several parts of the tool).
+//
+// Method: the constraint-based quasi-static god-object of Ortega, Redon & Coquillart (2007).
+// Each iteration minimises the coupling's own energy
+//     1/2 k_f |dx - dx*|^2 + 1/2 k_t |dθ - dθ*|^2,   (dx*, dθ*) = the way to the device's pose,
+// over the proxy's displacement (dx, dθ), subject to one linearised non-penetration row per
+// contact,  n_i · (dx + dθ × a_i) >= -g_i  (g_i the contact's gap beyond the skin, a_i its
+// lever arm from the grip). The metric is the coupling's stiffness (Ortega et al. use the
+// tool's mass matrix): at the solution the contact forces λ_i n_i (N) are exactly the wrench
+// the coupling renders, so the user's torque is r × F of the contacts and the object can be
+// given each contact's share. The small QP (6 unknowns, up to kMaxToolContacts rows) is
+// solved exactly by the dual active-set method of Goldfarb & Idnani (1983), so symmetric
+// contacts give a torque of round-off. Instead of continuous collision detection for rotations, motion is
+// bounded (conservative advancement): the tick gathers every triangle within reach_m of each
+// part, and no point of the tool moves farther than reach_m in a tick, so no triangle that
+// was not gathered can be crossed. Cost is bounded: kMaxToolParts parts, kMaxToolContacts
+// rows, max_iterations iterations, solver_sweeps sweeps.
+//
+// update() runs in the 1 kHz loop: it allocates nothing, takes no lock and logs nothing.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "engine/math.hpp"
+#include "haptics/proxy/bvh.hpp"
+#include "haptics/tool/tool.hpp"
+
+namespace oph::haptics {
+
+/// The most contacts (rows) a tool keeps in a tick: the nearest ones; the tick's motion is
+/// bounded by the nearest one left out.
+inline constexpr int kMaxToolContacts = 48;
+
+struct ToolProxySettings {
+    double skin_m = 1e-5;          ///< gap kept between the tool and the surface (m), > 0
+    double reach_m = 0.002;        ///< the farthest any tool point moves in one tick (m): the
+                                   ///< contact search's margin (2 m/s at 1 kHz)
+    double k_f_N_per_m = 300.0;    ///< the metric's translational weight: the coupling's k_f
+    double k_t_Nm_per_rad = 0.1;   ///< ... and rotational: the coupling's k_t
+    int max_iterations = 4;        ///< gather-once, solve-and-move iterations per tick, 1..64
+    int solver_steps = 200;        ///< active-set steps per solve, 1..1000 (a solve takes about
+                                   ///< twice its active rows; the bound is never reached in tests)
+};
+
+/// "" when usable, else "field = value: expected ...".
+std::string tool_proxy_settings_problem(const ToolProxySettings& s);
+
+/// One contact of the tool with the surface.
+struct ToolContact {
+    int part = 0;                  ///< which part of the tool
+    int triangle = -1;
+    TriFeature feature = TriFeature::Face;
+    Vec3 barycentric = Vec3::Zero();  ///< of point_m on the triangle
+    Vec3 point_m = Vec3::Zero();   ///< on the surface
+    Vec3 normal = Vec3::Zero();    ///< unit, from the surface towards the tool
+    Vec3 axis_point_m = Vec3::Zero();  ///< the part's closest point on its axis (world)
+    double gap_m = 0.0;            ///< distance minus radius minus skin (m): < 0 is too close
+    double force_N = 0.0;          ///< λ: the push along normal the contact carries (>= 0)
+};
+
+class ToolProxy {
+public:
+    ToolProxy(const ToolDesc& tool, const ToolProxySettings& settings);
+
+    /// The proxy at this pose, with no contacts.
+    void reset(const Vec3& position_m, const Quat& orientation);
+    /// New settings (a live k_f, k_t), keeping the pose.
+    void configure(const ToolProxySettings& settings) { settings_ = settings; }
+
+    /// One haptic tick against the current surface (bvh built on `triangles`, refitted to
+    /// `positions`), towards the device's pose.
+    void update(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh,
+                const Vec3& device_m, const Quat& device_orientation);
+
+    const Vec3& position() const { return position_; }
+    const Quat& orientation() const { return orientation_; }
+    const ToolDesc& tool() const { return tool_; }
+    const ToolProxySettings& settings() const { return settings_; }
+    int num_contacts() const { return num_contacts_; }
+    const ToolContact& contact(int i) const { return contacts_[static_cast<std::size_t>(i)]; }
+    /// Some contact carries a push (λ > 0).
+    bool in_contact() const { return in_contact_; }
+    /// The contact with the largest push (valid while in_contact()).
+    int primary_contact() const { return primary_; }
+    int last_iterations() const { return iterations_; }
+    /// The smallest distance of a contact's surface point to its part's axis minus the part's
+    /// radius (m): about +skin resting, negative when the tool reaches below the surface;
+    /// reach_m + skin when nothing is within reach.
+    double penetration_m() const { return penetration_m_; }
+    /// Ticks whose contact search overflowed its buffers (the proxy was held still: no motion
+    /// can be proved safe). Counted, never expected on the shipped scenes.
+    long held_ticks() const { return held_ticks_; }
+    /// Solves that found no pose satisfying every contact (the tool jammed between surfaces
+    /// closing on it): the best pose so far was kept. Counted.
+    long solver_failures() const { return solver_failures_; }
+
+private:
+    using Vec6 = Eigen::Matrix<double, 6, 1>;
+    void gather(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh);
+    void evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles);
+    Vec6 solve(const Vec6& target);
+    void mark_implied();
+    struct FacePlane {
+        Vec3 normal = Vec3::UnitY();
+        double offset_m = 0.0;  ///< normal · x on the triangle's plane
+    };
+    std::array<FacePlane, kMaxToolContacts> face_{};  ///< each contact triangle's plane
+    std::array<bool, kMaxToolContacts> implied_{};    ///< a coplanar face row implies this row
+
+    ToolDesc tool_;
+    ToolProxySettings settings_;
+    double extent_m_ = 0.0;
+    Vec3 position_ = Vec3::Zero();
+    Quat orientation_ = Quat::Identity();
+    std::array<ToolContact, kMaxToolContacts> contacts_{};
+    int num_contacts_ = 0;
+    double budget_m_ = 0.0;         ///< how far tool points may still move this tick
+    std::array<Vec6, kMaxToolContacts> rows_{};  ///< J_i = [n_i; a_i × n_i]
+    std::array<double, kMaxToolContacts> lambda_{};
+    bool in_contact_ = false;
+    int primary_ = 0;
+    int iterations_ = 0;
+    double penetration_m_ = 0.0;
+    long held_ticks_ = 0;
+    bool solver_failed_ = false;   ///< the last solve found no pose holding every row
+    long solver_failures_ = 0;
+    static constexpr int kCandidates = 512;  ///< triangle ids a tick's search may hold
+    std::array<int, kCandidates> candidate_{};
+};
+
+}  // namespace oph::haptics

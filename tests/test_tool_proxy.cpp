@@ -1,0 +1,248 @@
+// The 6-DOF tool proxy on still surfaces (haptics/tool/tool_proxy.hpp): the segment-triangle
+// distance against dense sampling, the segment query against brute force, and the proxy's
+// pose and wrench against analytic equilibria (flat, off-centre, turned, one sphere as the
+// 3-DOF proxy), then a random walk of a 16-sphere tool that must never end inside the bunny.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "engine/mesh.hpp"
+#include "haptics/proxy/bvh.hpp"
+#include "haptics/proxy/proxy.hpp"
+#include "haptics/tool/segment_triangle.hpp"
+#include "haptics/tool/tool_proxy.hpp"
+
+namespace oph::haptics {
+namespace {
+
+TriMesh asset(const char* name, double height) {
+    TriMesh m = load_mesh(std::string(OPH_ASSET_DIR) + "/meshes/" + name);
+    const Aabb b = bounds(m.positions);
+    const double s = height / b.size().y();
+    transform_mesh(m, s, -s * b.center());
+    return m;
+}
+
+Vec3 random_unit(std::mt19937& rng) {
+    std::normal_distribution<double> n;
+    return Vec3(n(rng), n(rng), n(rng)).normalized();
+}
+
+TEST(SegmentTriangle, MatchesDenseSamplingOfTheSegment) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int trial = 0; trial < 2000; ++trial) {
+        const Vec3 v0(u(rng), u(rng), u(rng)), v1(u(rng), u(rng), u(rng)), v2(u(rng), u(rng), u(rng));
+        const Vec3 a(u(rng), u(rng), u(rng));
+        const Vec3 b = trial % 10 == 0 ? a : Vec3(u(rng), u(rng), u(rng));
+        const SegmentTriangleClosest c = closest_segment_triangle(a, b, v0, v1, v2);
+        const int n = 4000;
+        double sampled = INFINITY;
+        for (int i = 0; i <= n; ++i) {
+            const Vec3 p = a + (static_cast<double>(i) / n) * (b - a);
+            sampled = std::min(sampled, std::sqrt(closest_on_triangle(p, v0, v1, v2).distance_sq));
+        }
+        const double exact = std::sqrt(c.distance_sq);
+        // the distance is 1-Lipschitz along the segment: sampling overestimates by <= L / 2n
+        ASSERT_LE(exact, sampled + 1e-12) << trial;
+        ASSERT_GE(exact, sampled - (b - a).norm() / (2.0 * n) - 1e-12) << trial;
+        // the reported points are that far apart, on the segment and on the triangle
+        ASSERT_NEAR((c.on_segment - c.on_triangle).norm(), exact, 1e-12);
+        ASSERT_NEAR((a + c.s * (b - a) - c.on_segment).norm(), 0.0, 1e-12);
+        const Vec3 from_bary = c.barycentric[0] * v0 + c.barycentric[1] * v1 + c.barycentric[2] * v2;
+        ASSERT_NEAR((from_bary - c.on_triangle).norm(), 0.0, 1e-12);
+    }
+}
+
+TEST(SegmentTriangle, ACrossingSegmentIsAtDistanceZero) {
+    const Vec3 v0(0, 0, 0), v1(1, 0, 0), v2(0, 1, 0);
+    const SegmentTriangleClosest c = closest_segment_triangle(Vec3(0.2, 0.3, -1), Vec3(0.2, 0.3, 3), v0, v1, v2);
+    EXPECT_EQ(c.distance_sq, 0.0);
+    EXPECT_NEAR(c.s, 0.25, 1e-15);
+    EXPECT_NEAR((c.on_triangle - Vec3(0.2, 0.3, 0)).norm(), 0.0, 1e-15);
+}
+
+TEST(BvhSegmentQuery, HoldsEveryTriangleWithinReachOfTheSegment) {
+    const TriMesh bunny = asset("bunny.obj", 0.1);
+    Bvh bvh;
+    bvh.build(bunny.positions, bunny.triangles);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-0.06, 0.06);
+    std::vector<int> out(bunny.triangles.size());
+    for (int trial = 0; trial < 200; ++trial) {
+        const Vec3 a(u(rng), u(rng), u(rng));
+        const Vec3 b = a + 0.02 * random_unit(rng);
+        const double r = 0.004;
+        const std::size_t n = bvh.near_segment(bunny.positions, a, b, r, out);
+        ASSERT_LE(n, out.size());
+        std::vector<bool> listed(bunny.triangles.size(), false);
+        for (std::size_t i = 0; i < n; ++i) listed[static_cast<std::size_t>(out[i])] = true;
+        for (std::size_t t = 0; t < bunny.triangles.size(); ++t) {
+            const auto& tri = bunny.triangles[t];
+            const double d2 = closest_segment_triangle(a, b, bunny.positions[tri[0]], bunny.positions[tri[1]],
+                                                       bunny.positions[tri[2]]).distance_sq;
+            if (d2 <= r * r) {
+                ASSERT_TRUE(listed[t]) << "trial " << trial << " triangle " << t;
+            }
+        }
+    }
+}
+
+// The 2 cm box of the paper, centred: its top face is y = 0.01, x and z in [-0.01, 0.01].
+struct BoxFixture : ::testing::Test {
+    TriMesh box = asset("box.obj", 0.02);
+    Bvh bvh;
+    ToolProxySettings settings;
+    void SetUp() override {
+        bvh.build(box.positions, box.triangles);
+        settings.k_f_N_per_m = 300.0;
+        settings.k_t_Nm_per_rad = 0.1;
+    }
+    // Runs the proxy `ticks` times towards the device pose; returns the coupling wrench on the
+    // user, F = k_f (x - u), τ = k_t log(q q_u⁻¹).
+    void settle(ToolProxy& p, const Vec3& u, const Quat& q, int ticks, Vec3& force, Vec3& torque) const {
+        for (int i = 0; i < ticks; ++i) p.update(box.positions, box.triangles, bvh, u, q);
+        force = settings.k_f_N_per_m * (p.position() - u);
+        torque = settings.k_t_Nm_per_rad * quat_log_short(p.orientation() * q.conjugate());
+    }
+    static ToolDesc capsule(const Vec3& a, const Vec3& b, double r) {
+        ToolDesc t;
+        t.name = "test capsule";
+        t.parts.push_back({a, b, r});
+        return t;
+    }
+};
+
+TEST_F(BoxFixture, ACapsulePressedFlatAndCentredFeelsNoTorque) {
+    const double r = 0.003, depth = 0.002;
+    ToolProxy p(capsule(Vec3(-0.008, 0, 0), Vec3(0.008, 0, 0), r), settings);
+    const Vec3 above(0.0, 0.01 + r + 0.005, 0.0);
+    p.reset(above, Quat::Identity());
+    const Vec3 u(0.0, 0.01 + r - depth, 0.0);
+    Vec3 f, tau;
+    settle(p, u, Quat::Identity(), 50, f, tau);
+    ASSERT_TRUE(p.in_contact());
+    EXPECT_GE(p.num_contacts(), 2);
+    // rests on the face at r + skin, level; the force is the spring's, the torque round-off
+    EXPECT_NEAR(p.position().y(), 0.01 + r + settings.skin_m, 1e-12);
+    EXPECT_NEAR(f.y(), settings.k_f_N_per_m * (depth + settings.skin_m), 1e-9);
+    EXPECT_LT(tau.norm(), 1e-15);
+    EXPECT_LT(quat_log_short(p.orientation()).norm(), 1e-14);
+    EXPECT_NEAR(p.penetration_m(), settings.skin_m, 1e-12);
+}
+
+TEST_F(BoxFixture, ACapsuleLeveredOnTheBoxEdgeFeelsTheTorqueOfItsContactForce) {
+    // the grip beyond the box's edge x = 0.01, the capsule reaching back over the top: pressed
+    // down, it pivots on the edge, and the torque about the grip is r x F of that contact
+    const double r = 0.002;
+    ToolProxy p(capsule(Vec3(0, 0, 0), Vec3(-0.02, 0, 0), r), settings);
+    const Vec3 grip(0.015, 0.01 + r + 0.003, 0.0);
+    p.reset(grip, Quat::Identity());
+    const Vec3 u(0.015, 0.01 + r - 0.003, 0.0);
+    Vec3 f, tau;
+    settle(p, u, Quat::Identity(), 200, f, tau);
+    ASSERT_TRUE(p.in_contact());
+    // the contact force acts at the contact point(s): their λ-weighted point
+    Vec3 point = Vec3::Zero(), contact_force = Vec3::Zero();
+    for (int i = 0; i < p.num_contacts(); ++i) {
+        point += p.contact(i).force_N * p.contact(i).point_m;
+        contact_force += p.contact(i).force_N * p.contact(i).normal;
+    }
+    point /= contact_force.norm();
+    ASSERT_GT(f.norm(), 0.1);
+    EXPECT_LT((contact_force - f).norm(), 0.01 * f.norm());
+    const Vec3 expected = (point - u).cross(f);   // about the grip
+    ASSERT_GT(expected.norm(), 1e-3);
+    EXPECT_LT((tau - expected).norm(), 0.01 * expected.norm()) << tau.transpose() << " vs " << expected.transpose();
+    // the box pushes the far arm up: the tool (and the user's hand) is turned about -z
+    EXPECT_LT(tau.z(), 0.0);
+}
+
+TEST_F(BoxFixture, TurningAPressedCapsuleGivesARestoringTorqueProportionalToTheAngle) {
+    const double r = 0.003;
+    double per_rad = 0.0;
+    for (const double angle : {0.01, 0.02, 0.04}) {
+        ToolProxy p(capsule(Vec3(-0.008, 0, 0), Vec3(0.008, 0, 0), r), settings);
+        p.reset(Vec3(0, 0.01 + r + 0.002, 0), Quat::Identity());
+        const Vec3 u(0.0, 0.01 + r - 0.002, 0.0);
+        Vec3 f, tau;
+        settle(p, u, Quat::Identity(), 20, f, tau);
+        const Quat turned = quat_exp(Vec3(0, 0, angle));  // the +x end down into the box
+        settle(p, u, turned, 50, f, tau);
+        EXPECT_LT(tau.z(), 0.0) << angle;  // back towards level
+        EXPECT_NEAR(tau.x(), 0.0, 1e-12);
+        EXPECT_NEAR(tau.y(), 0.0, 1e-12);
+        if (per_rad == 0.0) per_rad = tau.z() / angle;
+        EXPECT_NEAR(tau.z() / angle, per_rad, 1e-6 * std::abs(per_rad)) << angle;
+    }
+    EXPECT_NEAR(per_rad, -settings.k_t_Nm_per_rad, 1e-9);  // held level by the rigid box: k_t φ
+}
+
+TEST_F(BoxFixture, OneSphereAtTheGripMovesAsTheThreeDofProxy) {
+    const double r = 0.002;
+    ToolDesc sphere;
+    sphere.parts.push_back({Vec3::Zero(), Vec3::Zero(), r});
+    ToolProxy tool(sphere, settings);
+    ProxySettings ps;
+    ps.radius_m = r;
+    ps.skin_m = settings.skin_m;
+    Proxy proxy(ps);
+    const Vec3 start(-0.005, 0.01 + r + 0.004, 0.002);
+    tool.reset(start, Quat::Identity());
+    proxy.reset(start);
+    double worst = 0.0;
+    for (int i = 0; i < 400; ++i) {  // down into the top face, sliding across it, up again
+        const double t = i / 400.0;
+        const Vec3 u(-0.005 + 0.01 * t, 0.01 + r + 0.004 - 0.012 * std::sin(M_PI * t), 0.002 - 0.004 * t);
+        const Quat q = quat_exp(Vec3(0.3 * t, 0.1, -0.2 * t));  // turning the grip changes nothing
+        tool.update(box.positions, box.triangles, bvh, u, q);
+        proxy.update(box.positions, {}, box.triangles, bvh, u);
+        worst = std::max(worst, (tool.position() - proxy.position()).norm());
+        ASSERT_EQ(tool.in_contact(), proxy.in_contact()) << i;
+    }
+    EXPECT_LT(worst, 1e-12);
+}
+
+TEST(ToolProxyBunny, ASixteenSphereToolNeverEndsInsideTheSurface) {
+    const TriMesh bunny = asset("bunny.obj", 0.1);
+    Bvh bvh;
+    bvh.build(bunny.positions, bunny.triangles);
+    ToolDesc tool;
+    std::mt19937 rng(11);
+    for (int k = 0; k < 16; ++k) {  // a bent comb of spheres, 2-4 mm
+        const double s = k / 15.0;
+        tool.parts.push_back({Vec3(0.03 * s - 0.015, 0.004 * std::sin(6 * s), 0.002 * (k % 3)), Vec3::Zero(),
+                              0.002 + 0.002 * (k % 3) / 2.0});
+        tool.parts.back().b_m = tool.parts.back().a_m;
+    }
+    ToolProxySettings settings;
+    ToolProxy p(tool, settings);
+    const Vec3 start(0.0, 0.12, 0.0);
+    p.reset(start, Quat::Identity());
+    Vec3 u = start;
+    Quat q = Quat::Identity();
+    std::normal_distribution<double> n(0.0, 1.0);
+    int contacts = 0;
+    double worst = INFINITY;
+    for (int i = 0; i < 3000; ++i) {
+        // a wandering hand: drifts down into the bunny and about, turning (<= 1.5 mm, 0.05 rad a tick)
+        const Vec3 drift = i < 1500 ? Vec3(0, -0.0001, 0) : Vec3(0, 0.00005, 0);
+        u += drift + 0.0005 * Vec3(n(rng), n(rng), n(rng));
+        u = u.cwiseMax(Vec3::Constant(-0.08)).cwiseMin(Vec3::Constant(0.12));
+        q = (quat_exp(0.02 * random_unit(rng)) * q).normalized();
+        p.update(bunny.positions, bunny.triangles, bvh, u, q);
+        contacts += p.in_contact() ? 1 : 0;
+        for (const ToolPart& part : tool.parts) {  // each sphere's clearance, by the BVH's own closest point
+            const Vec3 c = p.position() + p.orientation() * part.a_m;
+            const ClosestHit h = bvh.closest_point(bunny.positions, c, part.radius_m + 0.01);
+            if (h.found) worst = std::min(worst, h.signed_distance - part.radius_m);
+        }
+        ASSERT_GE(worst, -settings.skin_m) << "tick " << i;
+    }
+    EXPECT_GT(contacts, 500);  // it was pressed into the bunny for much of the walk
+    EXPECT_EQ(p.held_ticks(), 0);
+}
+
+}  // namespace
+}  // namespace oph::haptics
