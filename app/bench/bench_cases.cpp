@@ -168,13 +168,15 @@ struct SessionTickOnFullBunny {
         }
         return std::make_unique<LoopDevice>(std::move(down), std::move(loop));
     }
-    SessionTickOnFullBunny() : world(make_world(builtin_scene("bunny-full"), true)) {
+    explicit SessionTickOnFullBunny(const haptics::ToolDesc& tool = {}) : world(make_world(builtin_scene("bunny-full"), true)) {
         device = circle_under(world.objects.at(0).model);
         haptics::SessionSettings ss;
         ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
+        ss.tool = tool;
         session = std::make_unique<haptics::HapticSession>(world, *device, ss);
         session->run_lockstep(1.3);  // onto the surface and round the first half circle
-        if (!session->proxy().in_contact())  // the case would time a free proxy: say so, not a figure
+        const bool touching = session->tool_proxy() ? session->tool_proxy()->in_contact() : session->proxy().in_contact();
+        if (!touching)  // the case would time a free proxy: say so, not a figure
             throw std::logic_error("bench: tick_full_bunny: the device path does not reach the bunny-full surface");
         k = std::lround(session->time_s() / session->tick_period_s());
     }

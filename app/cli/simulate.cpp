@@ -46,6 +46,7 @@ struct SimulateOptions {
     std::optional<double> k_c;                 ///< default the scene's
     long long depth_mm = 5;
     std::optional<std::string> record;         ///< tick log CSV; default the scene's [record] csv
+    std::optional<std::string> tool;           ///< sphere|capsule|FILE; default the scene's [tool]
 };
 
 const char* kSimulateAbout =
@@ -62,7 +63,8 @@ const char* kSimulateAbout =
     "  max_displacement_m, finite, asleep_steps, guard_restores (physics steps the guard\n"
     "  undid: the object non-finite or deformed beyond its size, restored at rest); with a\n"
     "  device also coupling,\n"
-    "  haptic_tick_p50_us, haptic_tick_p99_us, max_force_N, max_penetration_m, pop_through,\n"
+    "  haptic_tick_p50_us, haptic_tick_p99_us, max_force_N, max_torque_Nm (a 6-DOF --tool's\n"
+    "  largest torque on the user, 0 with the sphere), max_penetration_m, pop_through,\n"
     "  rejected_readings (device readings refused and held), nonfinite_readings (of those,\n"
     "  NaN or Inf), final_force_N (|F| at the last tick);\n"
     "  with --realtime instead scene, haptic_ticks, physics_steps, haptic_period_mean_us,\n"
@@ -128,6 +130,10 @@ void add_options(CLI::App& s, SimulateOptions& o) {
                  "with a JSON sidecar beside it (docs/recording.md); 'op-haptics-cli\n"
                  "replay FILE' re-runs it. Default: the scene's [record] csv")
         ->type_name("FILE.csv");
+    s.add_option("--tool", o.tool,
+                 "what the user holds: sphere (the 3-DOF proxy), capsule (a 30 mm stylus) or a tool FILE.toml "
+                 "(docs/tools.md); default the scene's [tool]")
+        ->type_name("sphere|capsule|FILE");
     s.add_flag("--json", o.json, "one JSON object on stdout, the text on stderr (fields below)");
 }
 
@@ -138,6 +144,7 @@ struct SimulatePlan {
     std::string trajectory;  ///< "" = no haptic loop
     bool haptic = false;
     CouplingDesc coupling;
+    haptics::ToolDesc tool;
     PressPlan press;
     std::string record_path;  ///< "" = no tick log
     std::string device_kind;  ///< for the log's sidecar
@@ -161,6 +168,12 @@ SimulatePlan plan_run(const SimulateOptions& o) {
         throw UsageError("the scene's device '" + p.scene.device.kind +
                          "' needs a window or hardware; give --trajectory press|FILE to run it headless");
     p.coupling = coupling_of(o, p.scene, p.haptic);
+    try {
+        p.tool = o.tool ? haptics::resolve_tool(*o.tool) : p.scene.tool;
+    } catch (const SceneError& e) {
+        throw UsageError(std::string("--tool: ") + e.what());
+    }
+    if (const std::string e = haptics::tool_coupling_problem(p.tool, p.coupling); !e.empty()) throw UsageError(e);
     p.press.depth_m = 1e-3 * static_cast<double>(o.depth_mm);
     p.record_path = o.record.value_or(p.scene.record.csv_path);
     if (!p.record_path.empty() && !p.haptic)
@@ -179,6 +192,7 @@ std::unique_ptr<haptics::Device> build_device(const SimulatePlan& p, const Traje
 haptics::SessionSettings session_settings(const SimulatePlan& p) {
     haptics::SessionSettings ss;
     ss.coupling = p.coupling;
+    ss.tool = p.tool;
     ss.haptic_rate_hz = p.scene.device.haptic_rate_hz;
     ss.publish_normals = false;  // headless: nothing draws them (force shading still blends them)
     return ss;
@@ -420,6 +434,7 @@ void add_haptic_json(Json& j, const CouplingDesc& c, const std::vector<double>& 
     j["rejected_readings"] = m.rejected_readings;  // device readings refused in the tick (held)
     j["nonfinite_readings"] = m.nonfinite_readings;
     j["final_force_N"] = json_number(m.final_force_N);
+    j["max_torque_Nm"] = json_number(m.max_torque_Nm);
 }
 
 void print_report(std::FILE* out, const SimulatePlan& p, const World& world, const RunFigures& f) {

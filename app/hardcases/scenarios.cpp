@@ -134,6 +134,7 @@ public:
         return s;
     }
     void set_force(const Vec3& f) override { inner_.set_force(f); }
+    void set_wrench(const Vec3& f, const Vec3& tau) override { inner_.set_wrench(f, tau); }
     double duration_s() const { return inner_.trajectory().time_s.back(); }
 
 private:

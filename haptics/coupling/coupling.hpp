@@ -5,6 +5,7 @@
 // (docs/architecture.md, "A new coupling").
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -22,11 +23,20 @@ struct CouplingDesc {
     double k_f_N_per_m = 300.0;   ///< virtual-coupling spring k_f
     double b_f_Ns_per_m = 0.0;    ///< virtual-coupling damper b_f
     double k_c = 0.225;           ///< haptic-constraint stiffness in [0, 1] (P1, P18)
+    /// A tool's rotational haptic-constraint stiffness in [0, 1]: the fraction of the turn
+    /// between the proxy's and the device's pose a step closes (docs/tools.md, T5)
+    double k_r = 0.225;
     double proxy_radius_m = 0.001;
     bool force_shading = false;   ///< interpolated normals (Morgenbesser & Srinivasan 1996)
     double friction_static = 0.0; ///< μ_s of the proxy's friction cone
     double friction_dynamic = 0.0;///< μ_d <= μ_s
     double max_force_N = 20.0;    ///< clamp on the rendered force (never zeroed)
+    /// A tool's rotational spring and damper (docs/tools.md): the torque on the user is
+    /// τ = k_t log(q_proxy q_device⁻¹) - b_t (ω_device - ω_proxy), clamped to max_torque_Nm.
+    /// Read only with a 6-DOF tool (the built-in sphere has no orientation to couple).
+    double k_t_Nm_per_rad = 0.1;
+    double b_t_Nms_per_rad = 0.0;
+    double max_torque_Nm = 0.2;
     /// The force-based coupling's mass scale s (dimensionless, > 0): its prediction moves a
     /// particle by h^2 F / (s m) instead of h^2 F / m, as if the contact's particles were s
     /// times heavier, the object's own dynamics unchanged. 1 is the physical coupling. The
@@ -43,6 +53,20 @@ const char* to_string(CouplingDesc::Kind kind);
 
 namespace oph::haptics {
 
+/// The most contacts of a tool a message carries (haptics/tool/tool_proxy.hpp keeps as many).
+inline constexpr int kMaxMessageToolContacts = 48;
+
+/// One contact of a 6-DOF tool as the physics side needs it: where on the surface, and its
+/// share of the force on the user (the object feels the opposite).
+struct ToolContactShare {
+    int triangle = -1;
+    Vec3 barycentric = Vec3::Zero();
+    Vec3 point_m = Vec3::Zero();       ///< on the surface
+    Vec3 axis_point_m = Vec3::Zero();  ///< the tool part's axis point closest to it (proxy pose)
+    double share = 0.0;                ///< its fraction of the push, sum 1 over the contacts
+    Vec3 force_N = Vec3::Zero();       ///< share × the force on the user
+};
+
 /// Haptic side -> physics side, every tick (plain data).
 struct ContactMessage {
     bool contact = false;
@@ -52,6 +76,12 @@ struct ContactMessage {
     Vec3 proxy_m = Vec3::Zero();      ///< l
     Vec3 device_m = Vec3::Zero();     ///< u
     Vec3 force_N = Vec3::Zero();      ///< F_user, on the user
+    /// A 6-DOF tool's contacts (0 for the 3-DOF sphere): the fields above then describe the
+    /// primary one, and force_N is the sum of the shares.
+    int tool_contacts = 0;
+    std::array<ToolContactShare, kMaxMessageToolContacts> tool{};
+    Quat proxy_orientation = Quat::Identity();   ///< a tool's proxy pose (with proxy_m)
+    Quat device_orientation = Quat::Identity();  ///< the device's (with device_m)
 };
 
 /// One coupling kind on the physics side: what it adds to the touched object's step.

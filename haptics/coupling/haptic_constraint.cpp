@@ -1,5 +1,6 @@
 #include "haptics/coupling/haptic_constraint.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace oph::haptics {
@@ -90,6 +91,75 @@ void project_xpbd_coupling(const Model& m, Predicted& pred, CouplingConstraint& 
     }
 }
 
+namespace {
+
+// Pushes the particles bound to a contact so the bound point moves by `dist` along n, each
+// particle's share split by P16-P17 (k = 1).
+void push_contact(const Model& m, Predicted& pred, const ContactBinding& b, const Vec3& n, double dist) {
+    for (int j = 0; j < b.count; ++j)
+        push_particle(m, pred, b.particle[j], lever_arm(b, pred, j), n, b.weight[j] * dist, 1.0);
+}
+
+// Σ_p w_p² / m_eff,p along n: how far the bound point moves per unit of XPBD multiplier.
+double bound_inverse_mass(const Model& m, const Predicted& pred, const ContactBinding& b, const Vec3& n) {
+    double w_sum = 0.0;
+    for (int j = 0; j < b.count; ++j)
+        w_sum += b.weight[j] * b.weight[j] * effective_inverse_mass(m, pred, b.particle[j], lever_arm(b, pred, j), n);
+    return w_sum;
+}
+
+// One XPBD projection of |e| -> 0 with compliance alpha (m/N) on a contact; returns the
+// distance its bound point moved along e.
+double xpbd_push(const Model& m, Predicted& pred, const ContactBinding& b, const Vec3& e, double alpha, double dt,
+                 double& lambda) {
+    const double d = e.norm();
+    if (!(d > 0.0)) return 0.0;
+    const Vec3 n = e / d;
+    const double alpha_tilde = alpha / (dt * dt);
+    const double w = bound_inverse_mass(m, pred, b, n);
+    const double dlambda = (d - alpha_tilde * lambda) / (w + alpha_tilde);
+    lambda += dlambda;
+    for (int j = 0; j < b.count; ++j) {
+        const Vec3 r = lever_arm(b, pred, j);
+        const int p = b.particle[j];
+        push_particle(m, pred, p, r, n, b.weight[j] * dlambda * effective_inverse_mass(m, pred, p, r, n), 1.0);
+    }
+    return dlambda * w;
+}
+
+}  // namespace
+
+void project_tool_haptic_constraint(const Model& m, Predicted& pred, ToolConstraint& c, int iterations) {
+    const double kc = linearised_stiffness(c.k_c, iterations), kr = linearised_stiffness(c.k_r, iterations);
+    for (int i = 0; i < c.count; ++i) {
+        ToolConstraintContact& k = c.contacts[static_cast<std::size_t>(i)];
+        const Vec3 l = bound_point(k.binding, pred) + k.offset_m;           // T1
+        const Vec3 rot = kr * (k.turn_m - k.turned_m);                       // T3
+        const Vec3 tr = kc * (k.translated_m - (l - k.turned_m));            // T4
+        const Vec3 push = tr + rot;                                          // T5
+        const double d = push.norm();
+        if (!(d > 0.0) || push.dot(k.offset_m) >= 0.0) continue;            // into the surface only
+        k.turned_m += k.carried * rot;  // what the bound point will move of it: Σ w_p² (P16-P17)
+        push_contact(m, pred, k.binding, push / d, d);                       // T6 (P16-P19)
+    }
+}
+
+void project_tool_xpbd(const Model& m, Predicted& pred, ToolConstraint& c) {
+    for (int i = 0; i < c.count; ++i) {
+        ToolConstraintContact& k = c.contacts[static_cast<std::size_t>(i)];
+        const Vec3 l = bound_point(k.binding, pred) + k.offset_m;
+        const Vec3 e_t = k.translated_m - (l - k.turned_m);
+        if (e_t.dot(k.offset_m) < 0.0)
+            xpbd_push(m, pred, k.binding, e_t, 1.0 / (k.share * c.k_f_N_per_m), c.dt_s, k.lambda_t);
+        const Vec3 e_r = k.turn_m - k.turned_m;
+        if (k.arm_m > 0.0 && e_r.squaredNorm() > 0.0 && (e_t + e_r).dot(k.offset_m) < 0.0) {
+            const double moved = xpbd_push(m, pred, k.binding, e_r, k.arm_m * k.arm_m / (k.share * c.k_t_Nm_per_rad),
+                                           c.dt_s, k.lambda_r);
+            k.turned_m += moved * e_r.normalized();
+        }
+    }
+}
+
 ProjectionHook coupling_hook(CouplingConstraint& c) {
     ProjectionHook h;
     h.user = &c;
@@ -104,11 +174,65 @@ ProjectionHook coupling_hook(CouplingConstraint& c) {
     return h;
 }
 
+namespace {
+
+ProjectionHook tool_hook(ToolConstraint& c) {
+    ProjectionHook h;
+    h.user = &c;
+    h.project = [](void* user, const Model& m, const State&, Predicted& pred, int iteration, int iterations) {
+        auto& tc = *static_cast<ToolConstraint*>(user);
+        if (iteration == 0)  // XPBD: the multipliers start at zero each (sub)step
+            for (int i = 0; i < tc.count; ++i) tc.contacts[static_cast<std::size_t>(i)].lambda_t = tc.contacts[static_cast<std::size_t>(i)].lambda_r = 0.0;
+        if (tc.kind == CouplingConstraint::Kind::HapticConstraint)
+            project_tool_haptic_constraint(m, pred, tc, iterations);
+        else
+            project_tool_xpbd(m, pred, tc);
+    };
+    return h;
+}
+
+}  // namespace
+
+void ConstraintCoupling::prepare_tool(const Model& model, const CouplingDesc& desc, const ContactMessage& m,
+                                      StepInput& in) {
+    ToolConstraint& c = tool_;
+    c.kind = constraint_.kind;
+    c.k_c = desc.k_c;
+    c.k_r = desc.k_r;
+    c.k_f_N_per_m = desc.k_f_N_per_m;
+    c.k_t_Nm_per_rad = desc.k_t_Nm_per_rad;
+    c.dt_s = model.solver.dt_s / model.solver.substeps;
+    const Vec3 t = m.device_m - m.proxy_m;                                   // the device's translation
+    const Quat turn = m.device_orientation * m.proxy_orientation.conjugate();  // R_u R_lᵀ
+    c.count = std::min(m.tool_contacts, kMaxMessageToolContacts);
+    for (int i = 0; i < c.count; ++i) {
+        const ToolContactShare& s = m.tool[static_cast<std::size_t>(i)];
+        ToolConstraintContact& k = c.contacts[static_cast<std::size_t>(i)];
+        k.binding = bind_contact(model, s.triangle, s.barycentric);
+        k.offset_m = s.axis_point_m - s.point_m;
+        const Vec3 arm = s.axis_point_m - m.proxy_m;
+        k.translated_m = s.axis_point_m + t;
+        k.turn_m = turn * arm - arm;
+        k.turned_m.setZero();
+        k.arm_m = arm.norm();
+        k.carried = 0.0;
+        for (int j = 0; j < k.binding.count; ++j) k.carried += k.binding.weight[j] * k.binding.weight[j];
+        k.share = std::max(s.share, 1e-6);
+        k.lambda_t = k.lambda_r = 0.0;
+    }
+    in.hook = tool_hook(c);
+}
+
 void ConstraintCoupling::prepare(const Model& model, const CouplingDesc& desc, const ContactMessage& m,
                                  StepInput& in) {
     CouplingConstraint& c = constraint_;
     c.active = false;
+    tool_.count = 0;
     if (!m.contact) return;
+    if (m.tool_contacts > 0) {
+        prepare_tool(model, desc, m, in);
+        return;
+    }
     c.active = true;
     c.binding = bind_contact(model, m.triangle, m.barycentric);
     c.proxy_offset_m = m.proxy_m - m.point_m;  // r_p ν

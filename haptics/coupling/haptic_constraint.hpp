@@ -41,6 +41,47 @@ void project_xpbd_coupling(const Model& model, Predicted& predicted, CouplingCon
 /// A ProjectionHook that projects `c` (a CouplingConstraint*) every iteration.
 ProjectionHook coupling_hook(CouplingConstraint& c);
 
+/// One contact of a tool's constraint (docs/tools.md, T1-T7): the part's axis point a_i,
+/// carried by the surface as l_i = the bound contact point + offset_m, should go where the
+/// device's pose takes it, u_i = a_i + t + ρ_i: t = u - l (the translation, k_c) and
+/// ρ_i = (R_u R_lᵀ - I)(a_i - l) (the turn, k_r, its own constraint).
+struct ToolConstraintContact {
+    ContactBinding binding;
+    Vec3 offset_m = Vec3::Zero();     ///< o_i = a_i - contact point (m)
+    Vec3 translated_m = Vec3::Zero(); ///< g_i = a_i + t: the translational constraint's goal (m)
+    Vec3 turn_m = Vec3::Zero();       ///< ρ_i (m)
+    Vec3 turned_m = Vec3::Zero();     ///< s_i: the part of ρ_i pushed so far this step (m)
+    double arm_m = 0.0;               ///< |a_i - l| (m): the rotational compliance's lever
+    /// Σ_p w_p²: the fraction of a push the bound point moves (each particle's contact point
+    /// moves by w_p of it, P16-P17), by which s_i counts what the turn has achieved
+    double carried = 1.0;
+    double share = 1.0;               ///< σ_i, the contact's fraction of the push (XPBD compliance)
+    double lambda_t = 0.0;            ///< XPBD multipliers of this substep (N s²)
+    double lambda_r = 0.0;
+};
+
+/// A tool's constraint for one physics step: every contact of the latest tick.
+struct ToolConstraint {
+    CouplingConstraint::Kind kind = CouplingConstraint::Kind::HapticConstraint;
+    int count = 0;
+    std::array<ToolConstraintContact, kMaxMessageToolContacts> contacts{};
+    double k_c = 0.225, k_r = 0.225;        ///< the haptic constraint's, in [0, 1]
+    double k_f_N_per_m = 300.0;             ///< XPBD: translational compliance 1 / (σ_i k_f)
+    double k_t_Nm_per_rad = 0.1;            ///< XPBD: rotational compliance |a_i|² / (σ_i k_t)
+    double dt_s = 0.01;                     ///< XPBD: the substep (s)
+};
+
+/// The haptic constraint for a tool, one iteration: for each contact, with k' = 1 - (1 - k)^(1/n_s),
+///   rot_i = k_r' (ρ_i - s_i),   tr_i = k_c' (g_i - (l_i - s_i)),   P_i = tr_i + rot_i,
+/// s_i += Σ w_p² rot_i (what the bound point moves of it), and the contact's particles are pushed by P_i as P16-P19 push them by k' d n
+/// (only while P_i points into the surface). One sphere on the grip: ρ = 0, g = u, so
+/// P = k_c' (u - l): the 3-DOF haptic constraint.
+void project_tool_haptic_constraint(const Model& model, Predicted& predicted, ToolConstraint& c, int iterations);
+
+/// XPBD for a tool: per contact, C_t = |g_i - (l_i - s_i)| with compliance 1 / (σ_i k_f) and
+/// C_r = |ρ_i - s_i| with compliance |a_i|² / (σ_i k_t), each with its own multiplier.
+void project_tool_xpbd(const Model& model, Predicted& predicted, ToolConstraint& c);
+
 /// The haptic constraint and XPBD kinds behind the Coupling interface: in contact, the
 /// constraint bound to the contact point, projected every iteration through the hook.
 class ConstraintCoupling final : public Coupling {
@@ -49,9 +90,12 @@ public:
     void prepare(const Model& model, const CouplingDesc& desc, const ContactMessage& contact,
                  StepInput& in) override;
     const CouplingConstraint& constraint() const { return constraint_; }
+    const ToolConstraint& tool_constraint() const { return tool_; }
 
 private:
+    void prepare_tool(const Model& model, const CouplingDesc& desc, const ContactMessage& contact, StepInput& in);
     CouplingConstraint constraint_;
+    ToolConstraint tool_;
 };
 
 }  // namespace oph::haptics

@@ -19,6 +19,7 @@ struct DeviceCapabilities {
     double max_force_N = 20.0;          ///< largest force it can render
     double max_stiffness_N_per_m = 2000.0;  ///< largest stable rendered stiffness
     bool has_orientation = false;       ///< 6-DOF pose (SPIDAR-G6) or 3-DOF position only
+    double max_torque_Nm = 0.0;         ///< largest torque it can render (0: forces only)
 };
 
 /// One reading of the end-point.
@@ -39,6 +40,13 @@ public:
     virtual DeviceSample read(double time_s) = 0;
     /// The force (N) the user should feel from now on, already clamped by the caller.
     virtual void set_force(const Vec3& force_N) = 0;
+    /// The wrench the user should feel: a force (N) at the grip centre and a torque (N m),
+    /// already clamped by the caller. A device without torque (max_torque_Nm 0) renders the
+    /// force alone; a device that wraps another must pass the wrench on.
+    virtual void set_wrench(const Vec3& force_N, const Vec3& torque_Nm) {
+        (void)torque_Nm;
+        set_force(force_N);
+    }
 };
 
 /// Scales f down to at most max_N in magnitude, keeping its direction: a force is clamped,

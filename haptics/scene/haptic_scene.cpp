@@ -45,6 +45,8 @@ HapticScene read_haptic_tables(Scene engine_part, const std::string& path) {
             s.device = read_device_table(r, dir);
         else if (key == "record")
             s.record = read_record_table(r);
+        else if (key == "tool")
+            s.tool = read_tool_table(r, dir);
         else
             refuse_table(path, key, *table);
     }
@@ -57,7 +59,7 @@ HapticScene read_haptic_tables(Scene engine_part, const std::string& path) {
 }  // namespace
 
 const std::vector<std::string>& haptic_scene_tables() {
-    static const std::vector<std::string> keys{"coupling", "device", "record"};
+    static const std::vector<std::string> keys{"coupling", "device", "record", "tool"};
     return keys;
 }
 

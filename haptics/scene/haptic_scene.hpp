@@ -1,6 +1,7 @@
 // A scene as a haptic program reads it: the engine's part (objects, solver, effects, sleep:
 // engine/scenes.hpp) and the tables the haptic layer owns, read here by their owners:
-// [coupling] (haptics/coupling), [device] (the device table) and [record].
+// [coupling] (haptics/coupling), [device] (the device table), [record] and [tool]
+// (haptics/tool).
 #pragma once
 
 #include <string>
@@ -10,6 +11,7 @@
 #include "engine/world.hpp"
 #include "haptics/coupling/coupling.hpp"
 #include "haptics/devices/registry/device_registry.hpp"
+#include "haptics/tool/tool.hpp"
 
 namespace oph::haptics {
 
@@ -24,6 +26,7 @@ struct HapticScene : Scene {
     CouplingDesc coupling;
     DeviceDesc device;
     RecordDesc record;
+    ToolDesc tool;                ///< [tool]: what the user holds (the built-in sphere by default)
 };
 
 /// The top-level tables this layer reads: coupling, device, record.

@@ -40,6 +40,7 @@ RunMetrics measure_run(const std::vector<TickRecord>& r, const Vec3& axis, doubl
     std::vector<double> held;
     for (std::size_t k = 0; k < r.size(); ++k) {
         m.max_force_N = std::max(m.max_force_N, r[k].force_N.norm());
+        m.max_torque_Nm = std::max(m.max_torque_Nm, r[k].torque_Nm.norm());
         m.max_penetration_m = std::max(m.max_penetration_m, -r[k].penetration_m);
         const bool now_inside = r[k].penetration_m + radius < 0.0;  // the centre is below the surface
         if (now_inside && !inside) ++m.pop_through;

@@ -19,6 +19,7 @@ struct RunMetrics {
     long rejected_readings = 0;        ///< ticks whose device reading was refused and held
     long nonfinite_readings = 0;       ///< of those, readings that were not finite (NaN, ±Inf)
     double final_force_N = 0.0;        ///< |F| at the last tick: what the user feels as the run ends
+    double max_torque_Nm = 0.0;        ///< largest |τ| rendered (a 6-DOF tool; 0 with the sphere)
 };
 
 /// Metrics of `records` along `axis` (e.g. +y). [hold_start_s, hold_end_s] is the hold of

@@ -30,15 +30,19 @@ public:
     explicit PassivityController(const PassivitySettings& s = {}) : settings_(s) {}
 
     /// One tick: `applied_N` is the force rendered at the previous tick, `moved_m` the device's
-    /// displacement since, `h_s` the time since, `in_contact` whether the proxy touches. Returns the controller's force (N), zero while
-    /// the environment is passive or when switched off (the observer still observes).
-    Vec3 update(const Vec3& applied_N, const Vec3& moved_m, double h_s, bool in_contact) {
+    /// displacement since, `h_s` the time since, `in_contact` whether the proxy touches; for a
+    /// 6-DOF tool also the torque rendered at the previous tick and the grip's turn since (its
+    /// rotation vector, rad), whose work the observer counts too. Returns the controller's force
+    /// (N), zero while the environment is passive or when switched off (the observer still
+    /// observes); its damper acts on the translation only.
+    Vec3 update(const Vec3& applied_N, const Vec3& moved_m, double h_s, bool in_contact,
+                const Vec3& applied_Nm = Vec3::Zero(), const Vec3& turned_rad = Vec3::Zero()) {
         damping_Ns_per_m_ = 0.0;
         if (!in_contact) {
             energy_J_ = 0.0;
             return Vec3::Zero();
         }
-        energy_J_ -= applied_N.dot(moved_m);
+        energy_J_ -= applied_N.dot(moved_m) + applied_Nm.dot(turned_rad);
         const double v2 = moved_m.squaredNorm() / (h_s * h_s);
         if (!settings_.enabled || !(energy_J_ < 0.0) || !(v2 > 1e-18) || !(h_s > 0.0)) return Vec3::Zero();
         damping_Ns_per_m_ = std::min(-energy_J_ / (h_s * v2), settings_.max_damping_Ns_per_m);

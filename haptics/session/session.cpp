@@ -26,6 +26,36 @@ ProxySettings proxy_settings_of(const CouplingDesc& c, double haptic_rate_hz) {
     return p;
 }
 
+SessionSettings with_grip_sphere(SessionSettings s) {
+    if (const double r = s.tool.grip_sphere_radius_m(); r > 0.0) s.coupling.proxy_radius_m = r;
+    return s;
+}
+
+ToolProxySettings tool_proxy_settings_of(const CouplingDesc& c) {
+    ToolProxySettings t;
+    t.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);  // the 3-DOF proxy's ε
+    t.k_f_N_per_m = c.k_f_N_per_m;
+    t.k_t_Nm_per_rad = c.k_t_Nm_per_rad;
+    return t;
+}
+
+std::string tool_coupling_problem(const ToolDesc& tool, const CouplingDesc& c) {
+    if (tool.three_dof()) return "";
+    std::ostringstream o;
+    if (const std::string e = tool_problem(tool); !e.empty()) return "tool '" + tool.name + "': " + e;
+    if (const std::string e = tool_proxy_settings_problem(tool_proxy_settings_of(c)); !e.empty())
+        return "tool proxy: " + e;
+    if (!(c.max_torque_Nm > 0.0)) {
+        o << "coupling.max_torque_Nm = " << c.max_torque_Nm << ": must be > 0";
+        return o.str();
+    }
+    if (!(c.b_t_Nms_per_rad >= 0.0)) {
+        o << "coupling.b_t_Nms_per_rad = " << c.b_t_Nms_per_rad << ": must be >= 0";
+        return o.str();
+    }
+    return "";
+}
+
 std::string session_problem(const SessionSettings& s, const World& world) {
     std::ostringstream o;
     if (s.object < 0 || s.object >= static_cast<int>(world.objects.size())) {
@@ -56,13 +86,16 @@ std::string session_problem(const SessionSettings& s, const World& world) {
     }
     if (!(c.k_f_N_per_m > 0.0)) return "coupling.k_f_N_per_m must be > 0";
     if (!(c.k_c >= 0.0 && c.k_c <= 1.0)) return "coupling.k_c must be in [0, 1]";
+    if (!(c.k_r >= 0.0 && c.k_r <= 1.0)) return "coupling.k_r must be in [0, 1]";
     if (!(c.max_force_N > 0.0)) return "coupling.max_force_N must be > 0";
     if (!(s.passivity.max_damping_Ns_per_m > 0.0 && s.passivity.max_damping_Ns_per_m <= 1e4)) {
         o << "passivity.max_damping_Ns_per_m = " << s.passivity.max_damping_Ns_per_m << ": must be in (0, 10000] N s/m";
         return o.str();
     }
-    if (const std::string e = proxy_settings_problem(proxy_settings_of(c, s.haptic_rate_hz)); !e.empty())
+    if (const std::string e = proxy_settings_problem(proxy_settings_of(with_grip_sphere(s).coupling, s.haptic_rate_hz));
+        !e.empty())
         return "proxy: " + e;
+    if (const std::string e = tool_coupling_problem(s.tool, c); !e.empty()) return e;
     return "";
 }
 
@@ -91,8 +124,8 @@ HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings
                        const SurfaceSnapshot& first_surface)
     : model_(model),
       device_(device),
-      settings_(settings),
-      proxy_(proxy_settings_of(settings.coupling, settings.haptic_rate_hz)),
+      settings_(with_grip_sphere(settings)),
+      proxy_(proxy_settings_of(settings_.coupling, settings_.haptic_rate_hz)),
       watchdog_(watchdog_for(model), 0.0),
       passivity_(settings.passivity),
       last_step_(first_surface.step) {
@@ -110,11 +143,19 @@ HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings
     proxy_.set_closed_surface(closed_surface_);
     proxy_.reset(first.position_m);
     previous_proxy_m_ = first.position_m;
+    if (!settings_.tool.three_dof()) {
+        const Quat q = first.orientation.coeffs().allFinite() ? first.orientation.normalized() : Quat::Identity();
+        device_orientation_ = previous_device_q_ = previous_tool_q_ = q;
+        tool_proxy_.emplace(settings_.tool, tool_proxy_settings_of(settings_.coupling));
+        tool_proxy_->reset(first.position_m, q);
+    }
 }
 
 void HapticSide::set_coupling(const CouplingDesc& coupling) {
     settings_.coupling = coupling;
-    proxy_.configure(proxy_settings_of(coupling, settings_.haptic_rate_hz));  // keeps its contacts
+    if (const double r = settings_.tool.grip_sphere_radius_m(); r > 0.0) settings_.coupling.proxy_radius_m = r;
+    proxy_.configure(proxy_settings_of(settings_.coupling, settings_.haptic_rate_hz));  // keeps its contacts
+    if (tool_proxy_) tool_proxy_->configure(tool_proxy_settings_of(settings_.coupling));
 }
 
 bool HapticSide::plausible(const Vec3& p, double t) const {
@@ -136,35 +177,47 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
         device_orientation_ = s.orientation.coeffs().allFinite() ? s.orientation : device_orientation_;
         accepted_time_s_ = t;
     }
-    // normals not blended this step are none: the proxy shades only with current ones
-    proxy_.update(surf.positions_m, surf.normals_current ? surf.normals : no_normals_, model_.rest_surface.triangles,
-                  surf.bvh, device_m_);
-    const Vec3 l = proxy_.position();
-    if (proxy_.escaped()) previous_proxy_m_ = l;  // released to the device: no damper kick from the jump
+    if (tool_proxy_) {
+        tool_proxy_->update(surf.positions_m, model_.rest_surface.triangles, surf.bvh, device_m_, device_orientation_);
+    } else {
+        // normals not blended this step are none: the proxy shades only with current ones
+        proxy_.update(surf.positions_m, surf.normals_current ? surf.normals : no_normals_,
+                      model_.rest_surface.triangles, surf.bvh, device_m_);
+    }
+    const Vec3 l = tool_proxy_ ? tool_proxy_->position() : proxy_.position();
+    if (!tool_proxy_ && proxy_.escaped()) previous_proxy_m_ = l;  // released to the device: no damper kick
     const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
     const Vec3 l_dot = (l - previous_proxy_m_) / h;
     const CouplingDesc& c = settings_.coupling;
     // F_user = k_f (l - u) - b_f (u̇ - l̇), clamped to the device and the scene, never zeroed;
     // scaled by the watchdog's gain (1 while the physics side publishes)
     // plus the passivity controller's damper when the coupling has created energy
+    const bool touching = tool_proxy_ ? tool_proxy_->in_contact() : proxy_.in_contact();
     const Vec3 f = c.k_f_N_per_m * (l - device_m_) - c.b_f_Ns_per_m * (u_dot - l_dot) +
-                   passivity_.update(force_N_, device_m_ - previous_device_m_, h, proxy_.in_contact());
+                   passivity_.update(force_N_, device_m_ - previous_device_m_, h, touching, torque_Nm_,
+                                     quat_log_short(device_orientation_ * previous_device_q_.conjugate()));
     if (surf.step != last_step_) {
         last_step_ = surf.step;
         watchdog_.feed(t);
     }
     const double gain = watchdog_.update(t);
     force_N_ = gain * clamp_force(f, std::min(c.max_force_N, device_.capabilities().max_force_N));
-    device_.set_force(force_N_);
+    TickRecord r;
+    msg.tool_contacts = 0;
+    if (tool_proxy_) {
+        tick_tool(h, gain, msg, r);
+        device_.set_wrench(force_N_, torque_Nm_);
+    } else {
+        device_.set_force(force_N_);
+    }
     previous_device_m_ = device_m_;
     previous_proxy_m_ = l;
     previous_time_s_ = t;
 
-    msg.contact = proxy_.in_contact();
+    msg.contact = touching;
     msg.proxy_m = l;
     msg.device_m = device_m_;
     msg.force_N = force_N_;
-    TickRecord r;
     r.time_s = t;
     r.device_m = device_m_;
     r.device_orientation = device_orientation_;
@@ -178,15 +231,19 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     r.reading_m = s.position_m;
     r.reading_valid = s.valid;
     r.contact = msg.contact;
-    r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
+    if (!tool_proxy_) {
+        r.penetration_m = proxy_.penetration(surf.positions_m, surf.bvh);
+        if (msg.contact) {
+            const ProxyContact& pc = proxy_.primary_contact();
+            msg.triangle = pc.triangle;
+            msg.barycentric = pc.barycentric;
+            msg.point_m = pc.point;
+            r.contact_point_m = pc.point;
+            r.contact_normal = pc.normal;
+        }
+    }
     if (msg.contact) {
-        const ProxyContact& pc = proxy_.primary_contact();
-        msg.triangle = pc.triangle;
-        msg.barycentric = pc.barycentric;
-        msg.point_m = pc.point;
-        r.contact_point_m = pc.point;
-        r.contact_normal = pc.normal;
-        const ContactBinding b = bind_contact(model_, pc.triangle, pc.barycentric);
+        const ContactBinding b = bind_contact(model_, msg.triangle, msg.barycentric);
         double best = -1.0;
         for (int k = 0; k < b.count; ++k)
             if (b.weight[k] > best) {
@@ -199,6 +256,53 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
     r.particle_m = surf.particles_m[static_cast<std::size_t>(record_particle_)];
     r.compute_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     return r;
+}
+
+static_assert(kMaxToolContacts <= kMaxMessageToolContacts, "a message carries every contact a tool keeps");
+
+void HapticSide::tick_tool(double h, double gain, ContactMessage& msg, TickRecord& r) {
+    const ToolProxy& tp = *tool_proxy_;
+    const CouplingDesc& c = settings_.coupling;
+    const Quat q_l = tp.orientation();
+    // τ = k_t log(q_l q_u⁻¹) - b_t (ω_u - ω_l), the angular velocities over the tick
+    const Vec3 w_u = quat_log_short(device_orientation_ * previous_device_q_.conjugate()) / h;
+    const Vec3 w_l = quat_log_short(q_l * previous_tool_q_.conjugate()) / h;
+    const Vec3 tau = c.k_t_Nm_per_rad * quat_log_short(q_l * device_orientation_.conjugate()) - c.b_t_Nms_per_rad * (w_u - w_l);
+    // the device's own torque limit where it renders torque (a forces-only device ignores it)
+    const double device_max = device_.capabilities().max_torque_Nm;
+    torque_Nm_ = gain * clamp_force(tau, device_max > 0.0 ? std::min(c.max_torque_Nm, device_max) : c.max_torque_Nm);
+    previous_device_q_ = device_orientation_;
+    previous_tool_q_ = q_l;
+    // each contact's share of the force, by the push spread over the touching contacts
+    double total = 0.0;
+    for (int i = 0; i < tp.num_contacts(); ++i) total += tp.contact(i).share;
+    int n = 0;
+    for (int i = 0; i < tp.num_contacts() && total > 0.0; ++i) {
+        const ToolContact& tc = tp.contact(i);
+        if (!(tc.share > 0.0)) continue;
+        ToolContactShare& share = msg.tool[static_cast<std::size_t>(n++)];
+        share.triangle = tc.triangle;
+        share.barycentric = tc.barycentric;
+        share.point_m = tc.point_m;
+        share.axis_point_m = tc.axis_point_m;
+        share.share = tc.share / total;
+        share.force_N = share.share * force_N_;
+    }
+    msg.tool_contacts = n;
+    msg.proxy_orientation = q_l;
+    msg.device_orientation = device_orientation_;
+    r.tool_contacts = n;
+    r.torque_Nm = torque_Nm_;
+    r.proxy_orientation = q_l;
+    r.penetration_m = tp.penetration_m();
+    if (tp.in_contact()) {
+        const ToolContact& pc = tp.contact(tp.primary_contact());
+        msg.triangle = pc.triangle;
+        msg.barycentric = pc.barycentric;
+        msg.point_m = pc.point_m;
+        r.contact_point_m = pc.point_m;
+        r.contact_normal = pc.normal;
+    }
 }
 
 // ---- the physics side -----------------------------------------------------------------------
@@ -298,6 +402,7 @@ void HapticSession::set_coupling(const CouplingDesc& coupling) {
     s.coupling = coupling;
     if (const std::string p = proxy_settings_problem(proxy_settings_of(coupling, settings_.haptic_rate_hz)); !p.empty())
         throw ModelError("session: proxy: " + p);
+    if (const std::string p = tool_coupling_problem(settings_.tool, coupling); !p.empty()) throw ModelError("session: " + p);
     settings_ = s;
     haptic_.set_coupling(coupling);
     physics_.set_coupling(coupling);

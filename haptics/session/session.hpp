@@ -19,6 +19,7 @@
 #include "haptics/devices/device.hpp"
 #include "haptics/coupling/coupling.hpp"
 #include "haptics/proxy/proxy.hpp"
+#include "haptics/tool/tool_proxy.hpp"
 #include "haptics/session/passivity.hpp"
 #include "haptics/session/watchdog.hpp"
 
@@ -51,6 +52,11 @@ struct TickRecord {
     /// reading_valid, what a replay feeds back to reproduce the run (haptics/record/).
     Vec3 reading_m = Vec3::Zero();
     bool reading_valid = true;
+    /// A 6-DOF tool's torque on the user (N m, after the clamp) and its proxy's orientation;
+    /// zero and the identity with the 3-DOF sphere.
+    Vec3 torque_Nm = Vec3::Zero();
+    Quat proxy_orientation = Quat::Identity();
+    int tool_contacts = 0;            ///< the tool's contacts carrying a push this tick
 };
 
 /// Receives each tick's record on the ticking thread, right after the tick (a recorder).
@@ -74,6 +80,10 @@ struct PhysicsStepReport {
 
 struct SessionSettings {
     CouplingDesc coupling;
+    /// What the user holds (haptics/tool/tool.hpp): the built-in sphere is the 3-DOF proxy of
+    /// radius coupling.proxy_radius_m; any other tool is simulated by the 6-DOF ToolProxy and
+    /// renders a torque as well (with the force-based coupling).
+    ToolDesc tool;
     double haptic_rate_hz = 1000.0;
     int object = 0;                   ///< which object of the world is touched
     /// The fastest a hand moves the grip (m/s): a reading farther from the last accepted one
@@ -110,6 +120,16 @@ struct SurfaceSnapshot {
     long version = -1;                ///< which blend of the surface it holds (PhysicsSide's count)
 };
 
+/// The settings as held: a tool of one sphere on the grip sets the 3-DOF proxy's radius.
+SessionSettings with_grip_sphere(SessionSettings settings);
+
+/// The 6-DOF proxy's settings for a coupling (its k_f and k_t are the proxy's metric).
+ToolProxySettings tool_proxy_settings_of(const CouplingDesc& coupling);
+
+/// "" or what stops this tool from being held with this coupling (its parts, the torque
+/// settings, a coupling kind a tool cannot use yet).
+std::string tool_coupling_problem(const ToolDesc& tool, const CouplingDesc& coupling);
+
 /// "" or the problem ("field = value: expected").
 std::string session_problem(const SessionSettings& s, const World& world);
 
@@ -136,17 +156,26 @@ public:
     /// 25 ms) and back when it resumes.
     const Watchdog& watchdog() const { return watchdog_; }
     const PassivityController& passivity() const { return passivity_; }
+    /// The 6-DOF tool's proxy (nullptr with the 3-DOF sphere).
+    const ToolProxy* tool_proxy() const { return tool_proxy_ ? &*tool_proxy_ : nullptr; }
+    const Vec3& torque_Nm() const { return torque_Nm_; }
     /// Device readings refused so far (not finite, or an impossible jump).
     long rejected_readings() const { return rejected_readings_; }
 
 private:
     /// Whether `p` (m) can be the grip `t` (s) after the last accepted reading.
     bool plausible(const Vec3& p, double t) const;
+    /// The 6-DOF tool's part of a tick: its proxy, the torque, the contacts' shares of `force`.
+    void tick_tool(double h, double gain, ContactMessage& out, TickRecord& record);
     const Model& model_;
     Device& device_;
     DeviceSample first_reading_;
     SessionSettings settings_;
     Proxy proxy_;
+    std::optional<ToolProxy> tool_proxy_;  ///< a 6-DOF tool's proxy (none for the 3-DOF sphere)
+    Quat previous_tool_q_ = Quat::Identity();
+    Quat previous_device_q_ = Quat::Identity();
+    Vec3 torque_Nm_ = Vec3::Zero();
     Watchdog watchdog_;
     PassivityController passivity_;
     long last_step_ = 0;
@@ -212,6 +241,8 @@ public:
     double tick_period_s() const { return 1.0 / settings_.haptic_rate_hz; }
     double time_s() const { return time_s_; }
     const Proxy& proxy() const { return haptic_.proxy(); }
+    /// A 6-DOF tool's proxy (nullptr with the 3-DOF sphere).
+    const ToolProxy* tool_proxy() const { return haptic_.tool_proxy(); }
     const DeviceSample& first_reading() const { return haptic_.first_reading(); }
     const Vec3& force_N() const { return haptic_.force_N(); }
     const SessionSettings& settings() const { return settings_; }

@@ -37,7 +37,13 @@ struct ToolDesc {
     std::string name = "sphere";  ///< "sphere", "capsule" or the file it came from
     /// Empty: the built-in sphere, i.e. the 3-DOF proxy. Otherwise 1..kMaxToolParts parts.
     std::vector<ToolPart> parts;
-    bool three_dof() const { return parts.empty(); }
+    /// A tool of one sphere centred on the grip (its radius; else 0): turning it changes nothing,
+    /// so it is the 3-DOF proxy of that radius.
+    double grip_sphere_radius_m() const {
+        return parts.size() == 1 && parts[0].sphere() && parts[0].a_m == Vec3::Zero() ? parts[0].radius_m : 0.0;
+    }
+    /// Held by the 3-DOF proxy: the built-in sphere, or one sphere on the grip.
+    bool three_dof() const { return parts.empty() || grip_sphere_radius_m() > 0.0; }
     /// The farthest any point of the tool lies from the grip (m): max |a|, |b| plus radius.
     double extent_m() const;
 };

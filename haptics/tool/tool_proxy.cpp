@@ -129,7 +129,11 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
         c.gap_m = signed_m - part.radius_m - settings_.skin_m;
         const Vec3 arm = cl.on_segment - position_;
         rows_[static_cast<std::size_t>(i)] << c.normal, arm.cross(c.normal);
-        penetration_m_ = std::min(penetration_m_, signed_m - part.radius_m);
+        // one-sided, as the 3-DOF sweep: an axis more than half a radius behind a face is on
+        // the far side of a thin part (a bunny's ear), not inside it; pushing it out along that
+        // face's normal would push it through the near side
+        behind_[static_cast<std::size_t>(i)] = cl.feature == TriFeature::Face && signed_m < -0.5 * part.radius_m;
+        if (!behind_[static_cast<std::size_t>(i)]) penetration_m_ = std::min(penetration_m_, signed_m - part.radius_m);
         face_[static_cast<std::size_t>(i)] = {face, face.dot(v0)};
     }
     mark_implied();
@@ -187,7 +191,7 @@ ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
             double worst = -1e-13;
             for (int i = 0; i < num_contacts_; ++i) {
                 const double v = violation(i);
-                if (v < worst && !implied_[static_cast<std::size_t>(i)] && std::find(active.begin(), active.begin() + num_active, i) == active.begin() + num_active) {
+                if (v < worst && !implied_[static_cast<std::size_t>(i)] && !behind_[static_cast<std::size_t>(i)] && std::find(active.begin(), active.begin() + num_active, i) == active.begin() + num_active) {
                     worst = v;
                     p = i;
                 }
@@ -204,7 +208,9 @@ ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
             r = gram.llt().solve(n_act.transpose() * np);
             z = np - n_act * r;
         }
-        const bool independent = z.squaredNorm() > 1e-20 * np.squaredNorm();
+        // six independent rows span every direction: a seventh is dependent whatever round-off says
+        // (|z| below 1e-7 |n_p|: dependent to round-off, where a step along z would be unbounded)
+        const bool independent = num_active < 6 && z.squaredNorm() > 1e-14 * np.squaredNorm();
         double t_partial = INFINITY;
         int blocking = -1;
         for (int j = 0; j < num_active; ++j)
@@ -213,9 +219,9 @@ ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
                 blocking = j;
             }
         const double t_full = independent ? -violation(p) / z.dot(np) : INFINITY;
-        if (!independent && blocking < 0) {  // no pose satisfies every row: keep the best so far
+        if (!independent && blocking < 0) {  // no pose satisfies every row: hold still
             solver_failed_ = true;
-            break;
+            return Vec6::Zero();
         }
         const double t = std::min(t_full, t_partial);
         if (independent) y += t * z;
@@ -237,6 +243,10 @@ ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
             --num_active;
         }
         for (int j = 0; j < num_active; ++j) lambda_[static_cast<std::size_t>(active[static_cast<std::size_t>(j)])] = mu[static_cast<std::size_t>(j)];
+    }
+    if (p >= 0) {  // the step bound ran out with a row still violated: hold still
+        solver_failed_ = true;
+        return Vec6::Zero();
     }
     return y.cwiseProduct(w_inv_sqrt);
 }
@@ -277,6 +287,49 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
             in_contact_ = true;
         }
     }
+    spread_shares();
+}
+
+// The active-set multipliers are one sparse choice among many when contacts are redundant (a
+// capsule flat on a face: three rows carry it, picked by order). The object should be pushed
+// where the tool rests on it, so each touching row (gap within a skin) gets the minimum-norm
+// multipliers with the same wrench, w = Σ λ_i J_i: μ = J_Tᵀ (J_T J_Tᵀ)⁺ w, with J_T J_Tᵀ a
+// 6x6 sum. Negative ones (a row the wrench pulls on) are dropped and the rest scaled to the
+// same total push.
+bool ToolProxy::touching(int i) const {
+    const auto k = static_cast<std::size_t>(i);
+    return !behind_[k] && (contacts_[k].gap_m <= settings_.skin_m || contacts_[k].force_N > 0.0);
+}
+
+void ToolProxy::spread_shares() {
+    Vec6 wrench = Vec6::Zero();
+    double total = 0.0;
+    Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Zero();
+    for (int i = 0; i < num_contacts_; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        contacts_[k].share = 0.0;
+        wrench += contacts_[k].force_N * rows_[k];
+        total += contacts_[k].force_N;
+        if (touching(i)) m.noalias() += rows_[k] * rows_[k].transpose();
+    }
+    if (!(total > 0.0)) return;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(m);
+    Vec6 y = Vec6::Zero();  // (J_T J_Tᵀ)⁺ w
+    const double top = eig.eigenvalues().maxCoeff();
+    for (int j = 0; j < 6; ++j)
+        if (eig.eigenvalues()[j] > 1e-12 * top) y += (eig.eigenvectors().col(j).dot(wrench) / eig.eigenvalues()[j]) * eig.eigenvectors().col(j);
+    double kept = 0.0;
+    for (int i = 0; i < num_contacts_; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (!touching(i)) continue;
+        contacts_[k].share = std::max(0.0, rows_[k].dot(y));
+        kept += contacts_[k].share;
+    }
+    if (!(kept > 0.0) || !std::isfinite(kept)) {  // fall back on the active set's own
+        for (int i = 0; i < num_contacts_; ++i) contacts_[static_cast<std::size_t>(i)].share = contacts_[static_cast<std::size_t>(i)].force_N;
+        return;
+    }
+    for (int i = 0; i < num_contacts_; ++i) contacts_[static_cast<std::size_t>(i)].share *= total / kept;
 }
 
 }  // namespace oph::haptics

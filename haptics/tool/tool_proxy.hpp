@@ -60,6 +60,9 @@ struct ToolContact {
     Vec3 axis_point_m = Vec3::Zero();  ///< the part's closest point on its axis (world)
     double gap_m = 0.0;            ///< distance minus radius minus skin (m): < 0 is too close
     double force_N = 0.0;          ///< λ: the push along normal the contact carries (>= 0)
+    /// The push the object is given here (N, >= 0): the minimum-norm spread of the same wrench
+    /// over every touching contact (ToolProxy::spread_shares); sums to Σ force_N.
+    double share = 0.0;
 };
 
 class ToolProxy {
@@ -104,12 +107,15 @@ private:
     void evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles);
     Vec6 solve(const Vec6& target);
     void mark_implied();
+    void spread_shares();
     struct FacePlane {
         Vec3 normal = Vec3::UnitY();
         double offset_m = 0.0;  ///< normal · x on the triangle's plane
     };
     std::array<FacePlane, kMaxToolContacts> face_{};  ///< each contact triangle's plane
     std::array<bool, kMaxToolContacts> implied_{};    ///< a coplanar face row implies this row
+    std::array<bool, kMaxToolContacts> behind_{};     ///< the far side of a thin part: no row
+    bool touching(int i) const;
 
     ToolDesc tool_;
     ToolProxySettings settings_;

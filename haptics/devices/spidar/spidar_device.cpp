@@ -121,6 +121,7 @@ SpidarDevice::SpidarDevice(SpidarFrame frame, std::unique_ptr<SpidarIo> io, cons
     capabilities_.max_force_N = safety_.settings().max_force_N;
     capabilities_.max_stiffness_N_per_m = 2000.0;
     capabilities_.has_orientation = true;
+    capabilities_.max_torque_Nm = safety_.settings().max_torque_Nm;
     last_position_m_ = settings_.centre_m;
 }
 

@@ -107,7 +107,7 @@ public:
     /// The wrench (F, 0) about the grip centre. Allocation-free.
     void set_force(const Vec3& force_N) override { set_wrench(force_N, Vec3::Zero()); }
     /// Safety, tensions, volts for the next exchange. Allocation-free.
-    void set_wrench(const Vec3& force_N, const Vec3& torque_Nm);
+    void set_wrench(const Vec3& force_N, const Vec3& torque_Nm) override;
 
     /// Forces on with a soft start from time t (the first read enables them by default).
     void enable_forces(double time_s) { safety_.enable(time_s); }

@@ -1,0 +1,127 @@
+// The haptic constraint and XPBD for a tool (haptics/coupling/haptic_constraint.hpp, docs/tools.md
+// T1-T7): one contact of a sphere on the grip is today's 3-DOF constraint, to round-off; a
+// pure turn of the device pushes the contact by k_r of the turn's displacement in a step with
+// nothing else in the way, as the 3-DOF constraint closes k_c of its gap.
+#include <gtest/gtest.h>
+
+#include "engine/scenes.hpp"
+#include "engine/world.hpp"
+#include "haptics/coupling/haptic_constraint.hpp"
+
+namespace oph::haptics {
+namespace {
+
+struct TopContact {
+    int triangle = -1;
+    Vec3 bary = Vec3::Constant(1.0 / 3.0);
+    Vec3 point = Vec3::Zero();
+};
+
+// A triangle of the box's top face and its centroid.
+TopContact top_contact(const Model& m) {
+    double top = -1e9;
+    for (const Vec3& v : m.rest_surface.positions) top = std::max(top, v.y());
+    for (std::size_t t = 0; t < m.rest_surface.triangles.size(); ++t) {
+        const auto& tri = m.rest_surface.triangles[t];
+        bool on_top = true;
+        Vec3 c = Vec3::Zero();
+        for (int k = 0; k < 3; ++k) {
+            on_top = on_top && m.rest_surface.positions[tri[k]].y() > top - 1e-9;
+            c += m.rest_surface.positions[tri[k]] / 3.0;
+        }
+        if (on_top) return {static_cast<int>(t), Vec3::Constant(1.0 / 3.0), c};
+    }
+    return {};
+}
+
+// Runs a coupling's hook for n_s iterations on the rest state's prediction.
+Predicted project(const Model& m, const State& s, Coupling& coupling, const CouplingDesc& desc, const ContactMessage& msg) {
+    Predicted pred{s.position_m, s.orientation};
+    StepInput in;
+    coupling.prepare(m, desc, msg, in);
+    EXPECT_NE(in.hook.project, nullptr);
+    for (int it = 0; it < m.solver.iterations; ++it) in.hook.project(in.hook.user, m, s, pred, it, m.solver.iterations);
+    return pred;
+}
+
+TEST(ToolConstraint, OneSphereOnTheGripIsTheThreeDofConstraint) {
+    World world = make_world(find_scene("paper-box"), true);
+    const Model& m = world.objects.front().model;
+    const State& s = world.objects.front().state;
+    const TopContact tc = top_contact(m);
+    ASSERT_GE(tc.triangle, 0);
+    ContactMessage sphere;
+    sphere.contact = true;
+    sphere.triangle = tc.triangle;
+    sphere.barycentric = tc.bary;
+    sphere.point_m = tc.point;
+    sphere.proxy_m = tc.point + Vec3(0, 0.002, 0);
+    sphere.device_m = sphere.proxy_m + Vec3(0.0003, -0.0015, 0.0001);  // in, and a little across
+    ContactMessage tool = sphere;
+    tool.tool_contacts = 1;
+    tool.tool[0] = {tc.triangle, tc.bary, tc.point, sphere.proxy_m, 1.0, Vec3::Zero()};
+    tool.proxy_orientation = tool.device_orientation = quat_exp(Vec3(0.3, -0.2, 0.5));  // turned alike: no turn
+    for (const auto kind : {CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::Xpbd}) {
+        CouplingDesc desc;
+        desc.kind = kind;
+        auto a = coupling_info(kind).make(m), b = coupling_info(kind).make(m);
+        const Predicted p3 = project(m, s, *a, desc, sphere);
+        const Predicted p6 = project(m, s, *b, desc, tool);
+        double moved = 0.0, worst = 0.0, worst_q = 0.0;
+        for (std::size_t i = 0; i < p3.position_m.size(); ++i) {
+            moved = std::max(moved, (p3.position_m[i] - s.position_m[i]).norm());
+            worst = std::max(worst, (p3.position_m[i] - p6.position_m[i]).norm());
+            worst_q = std::max(worst_q, p3.orientation[i].angularDistance(p6.orientation[i]));
+        }
+        EXPECT_GT(moved, 1e-5) << to_string(kind);
+        EXPECT_LT(worst, 1e-15) << to_string(kind);
+        EXPECT_LT(worst_q, 1e-12) << to_string(kind);
+    }
+}
+
+TEST(ToolConstraint, APureTurnPushesTheContactByKrOfItsDisplacement) {
+    World world = make_world(find_scene("paper-box"), true);
+    const Model& m = world.objects.front().model;
+    const State& s = world.objects.front().state;
+    const TopContact tc = top_contact(m);
+    // the contact 8 mm from the grip along x; the device turned about z so that point goes down
+    const Vec3 axis_point = tc.point + Vec3(0, 0.002, 0);
+    const Vec3 grip = axis_point - Vec3(-0.008, 0, 0);
+    ContactMessage msg;
+    msg.contact = true;
+    msg.triangle = tc.triangle;
+    msg.barycentric = tc.bary;
+    msg.point_m = tc.point;
+    msg.proxy_m = msg.device_m = grip;
+    msg.tool_contacts = 1;
+    msg.tool[0] = {tc.triangle, tc.bary, tc.point, axis_point, 1.0, Vec3::Zero()};
+    const double angle = 0.05;
+    msg.device_orientation = quat_exp(Vec3(0, 0, angle));
+    const Vec3 arm = axis_point - grip;
+    const Vec3 rho = msg.device_orientation * arm - arm;  // ρ: down and a little in
+    ASSERT_LT(rho.y(), 0.0);
+    for (const double k_r : {0.2, 0.6}) {
+        CouplingDesc desc;
+        desc.kind = CouplingDesc::Kind::HapticConstraint;
+        desc.k_r = k_r;
+        auto c = coupling_info(desc.kind).make(m);
+        const Predicted p = project(m, s, *c, desc, msg);
+        const ContactBinding b = bind_contact(m, tc.triangle, tc.bary);
+        const Vec3 moved = bound_point(b, p) - bound_point(b, s);
+        // each iteration moves the bound point by W = Σ w_p² of k_r' of what is left (as the
+        // 3-DOF constraint moves it by W k' d): after n_s, 1 - (1 - W k_r')^n_s of ρ, to first
+        // order in the particles' turns (the translational part has nothing to do)
+        double w = 0.0;
+        for (int j = 0; j < b.count; ++j) w += b.weight[j] * b.weight[j];
+        const int n = m.solver.iterations;
+        const double closed = 1.0 - std::pow(1.0 - w * linearised_stiffness(k_r, n), n);
+        // along ρ; P16-P17 also slide each particle's contact point across n (as the 3-DOF
+        // constraint does), which the translational part then partly takes back: within 5 %
+        const double along = moved.dot(rho.normalized());
+        EXPECT_NEAR(along, closed * rho.norm(), 0.05 * closed * rho.norm()) << k_r << ": " << moved.transpose();
+        EXPECT_GT(closed, 0.25 * k_r);
+    }
+}
+
+}  // namespace
+}  // namespace oph::haptics
