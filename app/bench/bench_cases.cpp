@@ -148,10 +148,17 @@ struct SessionTickOnFullBunny {
     std::unique_ptr<LoopDevice> device;
     std::unique_ptr<haptics::HapticSession> session;
     long k = 0;
-    static std::unique_ptr<LoopDevice> circle_under(const Model& model) {
+    // on_back: round the middle of the bunny's back (the bounding box's centre seen from above)
+    // instead of the ear's tip, where a 6 mm tool would straddle the ear
+    static std::unique_ptr<LoopDevice> circle_under(const Model& model, bool on_back) {
         haptics::Bvh bvh;
         bvh.build(model.rest_surface.positions, model.rest_surface.triangles);
-        const Vec3 top = haptics::top_of(model);
+        Vec3 top = haptics::top_of(model);
+        if (on_back) {
+            const Aabb box = bounds(model.rest_surface.positions);
+            top.x() = box.center().x();
+            top.z() = box.center().z();
+        }
         const auto under = [&](double x, double z) {
             const haptics::SweepHit h = bvh.sweep_sphere(model.rest_surface.positions, Vec3(x, top.y() + 0.1, z),
                                                          Vec3(x, top.y() - 0.2, z), 0.001);
@@ -168,8 +175,9 @@ struct SessionTickOnFullBunny {
         }
         return std::make_unique<LoopDevice>(std::move(down), std::move(loop));
     }
-    explicit SessionTickOnFullBunny(const haptics::ToolDesc& tool = {}) : world(make_world(builtin_scene("bunny-full"), true)) {
-        device = circle_under(world.objects.at(0).model);
+    explicit SessionTickOnFullBunny(const haptics::ToolDesc& tool = {}, bool on_back = false)
+        : world(make_world(builtin_scene("bunny-full"), true)) {
+        device = circle_under(world.objects.at(0).model, on_back);
         haptics::SessionSettings ss;
         ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
         ss.tool = tool;
@@ -185,6 +193,18 @@ struct SessionTickOnFullBunny {
         if ((k + 1) % session->ticks_per_step() == 0) session->physics_step();
     }
 };
+
+// The 6-DOF tick's tool: 16 spheres of 1 mm in a 4 x 4 pad 6 mm across, in the grip's plane.
+haptics::ToolDesc sixteen_sphere_pad() {
+    haptics::ToolDesc t;
+    t.name = "16-sphere pad";
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) {
+            const Vec3 c(0.002 * i - 0.003, 0.0, 0.002 * j - 0.003);
+            t.parts.push_back({c, c, 0.001});
+        }
+    return t;
+}
 
 }  // namespace
 
@@ -233,6 +253,22 @@ std::vector<BenchCase> headline_cases(bool quick) {
                          // untimed, between ticks: the physics step every tenth tick (its
                          // refit is the physics side's work, timed as refit_full_bunny)
                          [s] { s->step_if_due(); }});
+    }
+    // the 6-DOF tick beside the 3-DOF one on the same path (the bunny's back): their p99s' ratio
+    // is what the extra degrees cost
+    {
+        auto s = std::make_shared<SessionTickOnFullBunny>(haptics::ToolDesc{}, true);
+        cases.push_back({"tick_back_full_bunny", "default",
+                         "tick_full_bunny's tick on the bunny's back (the circle tool16_tick_full_bunny takes): the 3-DOF "
+                         "baseline of the 6-DOF tick",
+                         5.0, true, 500 * scale, [s] { s->tick(); }, [s] { s->step_if_due(); }});
+    }
+    {
+        auto s = std::make_shared<SessionTickOnFullBunny>(sixteen_sphere_pad(), true);
+        cases.push_back({"tool16_tick_full_bunny", "default",
+                         "the same tick with a 6-DOF tool of 16 spheres (1 mm, a 6 mm pad): the 6-DOF proxy, the "
+                         "wrench, the contacts' shares, the haptic constraint for a tool",
+                         20.0, true, 500 * scale, [s] { s->tick(); }, [s] { s->step_if_due(); }});
     }
     {
         auto s = std::make_shared<TickOnDeformingBunny>();

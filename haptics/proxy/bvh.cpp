@@ -655,4 +655,36 @@ std::size_t Bvh::near_segment(const std::vector<Vec3>& positions, const Vec3& a,
     return count;
 }
 
+std::size_t Bvh::overlap_box(const std::vector<Vec3>& positions, const Vec3& lo, const Vec3& hi,
+                             std::span<int> out) const {
+    std::size_t count = 0;
+    if (nodes_.empty()) return 0;
+    const auto apart = [&](const double* l, const double* h) {
+        return l[0] > hi.x() || h[0] < lo.x() || l[1] > hi.y() || h[1] < lo.y() || l[2] > hi.z() || h[2] < lo.z();
+    };
+    int stack[kStackSize];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const Node& nd = nodes_[stack[--sp]];
+        if (apart(nd.lo, nd.hi)) continue;
+        if (nd.count == 0) {
+            stack[sp++] = nd.first;
+            stack[sp++] = static_cast<int>(&nd - nodes_.data()) + 1;
+            continue;
+        }
+        for (int s = nd.first; s < nd.first + nd.count; ++s) {
+            const auto& tri = tris_[s];
+            const Vec3& v0 = positions[tri[0]];
+            const Vec3& v1 = positions[tri[1]];
+            const Vec3& v2 = positions[tri[2]];
+            const Vec3 tl = v0.cwiseMin(v1).cwiseMin(v2), th = v0.cwiseMax(v1).cwiseMax(v2);
+            if (apart(tl.data(), th.data())) continue;
+            if (count < out.size()) out[count] = tri_id_[s];
+            ++count;
+        }
+    }
+    return count;
+}
+
 }  // namespace oph::haptics

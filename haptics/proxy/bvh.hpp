@@ -103,6 +103,10 @@ public:
     std::size_t near_segment(const std::vector<Vec3>& positions, const Vec3& a, const Vec3& b, double radius,
                              std::span<int> out) const;
 
+    /// Triangles whose own box overlaps the box [lo, hi], in traversal order (deterministic).
+    /// Writes at most out.size() ids and returns how many there are in all.
+    std::size_t overlap_box(const std::vector<Vec3>& positions, const Vec3& lo, const Vec3& hi, std::span<int> out) const;
+
     /// Winding number of the surface about p, counted along one ray from p: the sum over the
     /// triangles the ray p + s dir (s > 0) crosses of +1 where it leaves through the front
     /// (outer) side and -1 where it enters. For a closed, consistently oriented surface this is

@@ -60,15 +60,33 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
     int num_pairs = 0;
     bool overflow = false;
     budget_m_ = settings_.reach_m;
-    for (int k = 0; k < static_cast<int>(tool_.parts.size()); ++k) {
+    // one BVH query for the whole tool (its parts' boxes grown by their reach), then each part
+    // against each candidate's own box before the exact distance
+    std::array<Vec3, kMaxToolParts> part_lo, part_hi;
+    std::array<Axis, kMaxToolParts> axes;
+    Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+    const int num_parts = static_cast<int>(tool_.parts.size());
+    for (int k = 0; k < num_parts; ++k) {
         const ToolPart& part = tool_.parts[static_cast<std::size_t>(k)];
-        const Axis ax = world_axis(part, position_, orientation_);
+        const auto kk = static_cast<std::size_t>(k);
+        axes[kk] = world_axis(part, position_, orientation_);
         const double reach = part.radius_m + settings_.skin_m + settings_.reach_m;
-        const std::size_t n = bvh.near_segment(positions, ax.a, ax.b, reach, std::span<int>(candidate_));
-        if (n > candidate_.size()) overflow = true;
-        for (std::size_t c = 0; c < std::min(n, candidate_.size()); ++c) {
-            const auto& t = triangles[static_cast<std::size_t>(candidate_[c])];
-            const SegmentTriangleClosest cl = closest_segment_triangle(ax.a, ax.b, positions[t[0]], positions[t[1]], positions[t[2]]);
+        part_lo[kk] = axes[kk].a.cwiseMin(axes[kk].b) - Vec3::Constant(reach);
+        part_hi[kk] = axes[kk].a.cwiseMax(axes[kk].b) + Vec3::Constant(reach);
+        lo = lo.cwiseMin(part_lo[kk]);
+        hi = hi.cwiseMax(part_hi[kk]);
+    }
+    const std::size_t n = bvh.overlap_box(positions, lo, hi, std::span<int>(candidate_));
+    if (n > candidate_.size()) overflow = true;
+    for (std::size_t c = 0; c < std::min(n, candidate_.size()) && !overflow; ++c) {
+        const auto& t = triangles[static_cast<std::size_t>(candidate_[c])];
+        const Vec3 &v0 = positions[t[0]], &v1 = positions[t[1]], &v2 = positions[t[2]];
+        const Vec3 tl = v0.cwiseMin(v1).cwiseMin(v2), th = v0.cwiseMax(v1).cwiseMax(v2);
+        for (int k = 0; k < num_parts; ++k) {
+            const auto kk = static_cast<std::size_t>(k);
+            if ((tl.array() > part_hi[kk].array()).any() || (th.array() < part_lo[kk].array()).any()) continue;
+            const ToolPart& part = tool_.parts[kk];
+            const SegmentTriangleClosest cl = closest_segment_triangle(axes[kk].a, axes[kk].b, v0, v1, v2);
             const double gap = std::sqrt(cl.distance_sq) - part.radius_m - settings_.skin_m;
             if (!(gap <= settings_.reach_m)) continue;  // beyond reach (a NaN is kept out too)
             if (num_pairs == kCandidates) {
@@ -90,6 +108,9 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
         budget_m_ = 0.0;
         ++held_ticks_;
     }
+    // by part (then triangle): each part's contacts in one run, for mark_implied
+    std::sort(pairs.begin(), pairs.begin() + num_pairs,
+              [](const Pair& x, const Pair& y) { return x.part != y.part ? x.part < y.part : x.triangle < y.triangle; });
     num_contacts_ = num_pairs;
     for (int i = 0; i < num_pairs; ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
@@ -149,9 +170,11 @@ void ToolProxy::mark_implied() {
         implied_[static_cast<std::size_t>(i)] = false;
         if (c.feature == TriFeature::Face) continue;
         const FacePlane& fi = face_[static_cast<std::size_t>(i)];
-        for (int j = 0; j < num_contacts_; ++j) {
+        int first = i;  // the part's run (gather sorts the contacts by part)
+        while (first > 0 && contacts_[static_cast<std::size_t>(first - 1)].part == c.part) --first;
+        for (int j = first; j < num_contacts_ && contacts_[static_cast<std::size_t>(j)].part == c.part; ++j) {
             const ToolContact& o = contacts_[static_cast<std::size_t>(j)];
-            if (j == i || o.part != c.part || o.feature != TriFeature::Face) continue;
+            if (j == i || o.feature != TriFeature::Face) continue;
             const FacePlane& fj = face_[static_cast<std::size_t>(j)];
             if (fi.normal.dot(fj.normal) > 1.0 - 1e-12 && std::abs(fi.offset_m - fj.offset_m) <= 1e-12) {
                 implied_[static_cast<std::size_t>(i)] = true;
@@ -263,7 +286,17 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         Vec6 target;
         target << device_m - position_, quat_log_short(goal_q * orientation_.conjugate());
         Vec6 delta = solve(target);
-        if (solver_failed_) ++solver_failures_;
+        if (solver_failed_) {
+            // no pose clears every contact (a tool jammed where the surface closed in on it):
+            // solve again with the penetrations held rather than undone, g_i -> max(g_i, 0),
+            // which staying put satisfies, so the tool can slide out but goes no deeper
+            ++solver_failures_;
+            for (int i = 0; i < num_contacts_; ++i) {
+                ToolContact& c = contacts_[static_cast<std::size_t>(i)];
+                c.gap_m = std::max(c.gap_m, 0.0);
+            }
+            delta = solve(target);
+        }
         double motion_m = delta.head<3>().norm() + delta.tail<3>().norm() * extent_m_;
         if (!std::isfinite(motion_m)) break;
         if (motion_m > budget_m_) {
@@ -294,8 +327,8 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
 // capsule flat on a face: three rows carry it, picked by order). The object should be pushed
 // where the tool rests on it, so each touching row (gap within a skin) gets the minimum-norm
 // multipliers with the same wrench, w = Σ λ_i J_i: μ = J_Tᵀ (J_T J_Tᵀ)⁺ w, with J_T J_Tᵀ a
-// 6x6 sum. Negative ones (a row the wrench pulls on) are dropped and the rest scaled to the
-// same total push.
+// 6x6 sum. Where one of them is negative (the wrench would pull there), the active set's own
+// multipliers are kept instead: both give the wrench exactly.
 bool ToolProxy::touching(int i) const {
     const auto k = static_cast<std::size_t>(i);
     return !behind_[k] && (contacts_[k].gap_m <= settings_.skin_m || contacts_[k].force_N > 0.0);
@@ -318,18 +351,21 @@ void ToolProxy::spread_shares() {
     const double top = eig.eigenvalues().maxCoeff();
     for (int j = 0; j < 6; ++j)
         if (eig.eigenvalues()[j] > 1e-12 * top) y += (eig.eigenvectors().col(j).dot(wrench) / eig.eigenvalues()[j]) * eig.eigenvectors().col(j);
-    double kept = 0.0;
+    double kept = 0.0, most = 0.0, least = 0.0;
     for (int i = 0; i < num_contacts_; ++i) {
         const auto k = static_cast<std::size_t>(i);
         if (!touching(i)) continue;
-        contacts_[k].share = std::max(0.0, rows_[k].dot(y));
+        contacts_[k].share = rows_[k].dot(y);
+        most = std::max(most, contacts_[k].share);
+        least = std::min(least, contacts_[k].share);
         kept += contacts_[k].share;
     }
-    if (!(kept > 0.0) || !std::isfinite(kept)) {  // fall back on the active set's own
+    // a negative one would pull the surface: then the active set's own multipliers, which are
+    // >= 0 and give the same wrench exactly (the torque stays r × F of the shares)
+    if (least < -1e-9 * most || !(kept > 0.0) || !std::isfinite(kept)) {
         for (int i = 0; i < num_contacts_; ++i) contacts_[static_cast<std::size_t>(i)].share = contacts_[static_cast<std::size_t>(i)].force_N;
         return;
     }
-    for (int i = 0; i < num_contacts_; ++i) contacts_[static_cast<std::size_t>(i)].share *= total / kept;
 }
 
 }  // namespace oph::haptics

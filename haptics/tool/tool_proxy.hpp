@@ -97,8 +97,9 @@ public:
     /// Ticks whose contact search overflowed its buffers (the proxy was held still: no motion
     /// can be proved safe). Counted, never expected on the shipped scenes.
     long held_ticks() const { return held_ticks_; }
-    /// Solves that found no pose satisfying every contact (the tool jammed between surfaces
-    /// closing on it): the best pose so far was kept. Counted.
+    /// Solves that found no pose clearing every contact (the tool jammed between surfaces
+    /// closing on it): it was solved again with the penetrations held (no gap below zero
+    /// asked back), so it slides but goes no deeper; if even that fails it holds still. Counted.
     long solver_failures() const { return solver_failures_; }
 
 private:
