@@ -159,6 +159,35 @@ TEST(NoAllocation, HapticTicksAndCoupledPhysicsStepsAllocateNothing) {
     }
 }
 
+// A 6-DOF tool's ticks (the tool proxy's gather, active-set solves and shares, the wrench)
+// and the physics steps coupled to its contacts, each coupling kind; and on the simulated
+// SPIDAR-G6, whose wrench goes through its safety to the tensions.
+TEST(NoAllocation, ToolTicksAndTheirCoupledStepsAllocateNothing) {
+    for (auto kind : {CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::Xpbd}) {
+        for (const bool spidar : {false, true}) {
+            World world = make_world(find_scene("paper-box"), true);
+            haptics::DeviceRequest q;
+            q.kind = spidar ? "spidar-sim" : "trajectory";
+            q.trajectory = haptics::make_press_trajectory(haptics::top_of(world.objects.at(0).model) + Vec3(0, 0.002, 0), 0.004);
+            auto device = haptics::make_device(q);
+            haptics::SessionSettings ss;
+            ss.coupling.kind = kind;
+            ss.tool = haptics::builtin_capsule();
+            haptics::HapticSession session(world, *device, ss);
+            session.run_lockstep(0.6);
+            int in_contact = 0;
+            const long n = count_allocations([&] {
+                for (int k = 1; k <= 1000; ++k) {
+                    in_contact += session.tick(0.6 + 1e-3 * k).contact ? 1 : 0;
+                    if (k % 10 == 0) session.physics_step();
+                }
+            });
+            EXPECT_EQ(n, 0) << to_string(kind) << (spidar ? " spidar" : "");
+            EXPECT_GT(in_contact, 100) << "the ticks must have been in contact";
+        }
+    }
+}
+
 // The SPIDAR-G6 tick (exchange, pose, safety, tensions, volts) inside a coupled session.
 TEST(NoAllocation, SpidarTicksAllocateNothing) {
     World world = make_world(find_scene("paper-box"), true);
