@@ -1,9 +1,10 @@
 // The 6-DOF tool proxy on still surfaces (haptics/tool/tool_proxy.hpp): the segment-triangle
-// distance against dense sampling, the segment query against brute force, and the proxy's
+// distance against dense sampling, the box query against brute force, and the proxy's
 // pose and wrench against analytic equilibria (flat, off-centre, turned, one sphere as the
 // 3-DOF proxy), then a random walk of a 16-sphere tool that must never end inside the bunny.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -63,29 +64,27 @@ TEST(SegmentTriangle, ACrossingSegmentIsAtDistanceZero) {
     EXPECT_NEAR((c.on_triangle - Vec3(0.2, 0.3, 0)).norm(), 0.0, 1e-15);
 }
 
-TEST(BvhSegmentQuery, HoldsEveryTriangleWithinReachOfTheSegment) {
+TEST(BvhBoxQuery, HoldsExactlyTheTrianglesWhoseBoxesOverlap) {
     const TriMesh bunny = asset("bunny.obj", 0.1);
     Bvh bvh;
     bvh.build(bunny.positions, bunny.triangles);
     std::mt19937 rng(3);
-    std::uniform_real_distribution<double> u(-0.06, 0.06);
+    std::uniform_real_distribution<double> u(-0.06, 0.06), s(0.0, 0.02);
     std::vector<int> out(bunny.triangles.size());
     for (int trial = 0; trial < 200; ++trial) {
-        const Vec3 a(u(rng), u(rng), u(rng));
-        const Vec3 b = a + 0.02 * random_unit(rng);
-        const double r = 0.004;
-        const std::size_t n = bvh.near_segment(bunny.positions, a, b, r, out);
+        const Vec3 lo(u(rng), u(rng), u(rng));
+        const Vec3 hi = lo + Vec3(s(rng), s(rng), s(rng));
+        const std::size_t n = bvh.overlap_box(bunny.positions, lo, hi, out);
         ASSERT_LE(n, out.size());
-        std::vector<bool> listed(bunny.triangles.size(), false);
-        for (std::size_t i = 0; i < n; ++i) listed[static_cast<std::size_t>(out[i])] = true;
+        std::vector<int> listed(out.begin(), out.begin() + static_cast<long>(n)), brute;
         for (std::size_t t = 0; t < bunny.triangles.size(); ++t) {
             const auto& tri = bunny.triangles[t];
-            const double d2 = closest_segment_triangle(a, b, bunny.positions[tri[0]], bunny.positions[tri[1]],
-                                                       bunny.positions[tri[2]]).distance_sq;
-            if (d2 <= r * r) {
-                ASSERT_TRUE(listed[t]) << "trial " << trial << " triangle " << t;
-            }
+            const Vec3 &v0 = bunny.positions[tri[0]], &v1 = bunny.positions[tri[1]], &v2 = bunny.positions[tri[2]];
+            const Vec3 tl = v0.cwiseMin(v1).cwiseMin(v2), th = v0.cwiseMax(v1).cwiseMax(v2);
+            if (!((tl.array() > hi.array()).any() || (th.array() < lo.array()).any())) brute.push_back(static_cast<int>(t));
         }
+        std::sort(listed.begin(), listed.end());
+        ASSERT_EQ(listed, brute) << "trial " << trial;
     }
 }
 

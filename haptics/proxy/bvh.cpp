@@ -625,36 +625,6 @@ std::size_t Bvh::overlap_sphere(const std::vector<Vec3>& positions, const Vec3& 
     return count;
 }
 
-std::size_t Bvh::near_segment(const std::vector<Vec3>& positions, const Vec3& a, const Vec3& b, double radius,
-                              std::span<int> out) const {
-    std::size_t count = 0;
-    if (nodes_.empty() || !(radius >= 0.0)) return 0;
-    const SweepSegment seg(a, b - a);
-    int stack[kStackSize];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp > 0) {
-        const Node& nd = nodes_[stack[--sp]];
-        if (segment_box_entry(seg, nd.lo, nd.hi, radius, 1.0) == kInf) continue;
-        if (nd.count == 0) {
-            stack[sp++] = nd.first;
-            stack[sp++] = static_cast<int>(&nd - nodes_.data()) + 1;
-            continue;
-        }
-        for (int s = nd.first; s < nd.first + nd.count; ++s) {
-            const auto& tri = tris_[s];
-            const Vec3& v0 = positions[tri[0]];
-            const Vec3& v1 = positions[tri[1]];
-            const Vec3& v2 = positions[tri[2]];
-            const Vec3 lo = v0.cwiseMin(v1).cwiseMin(v2), hi = v0.cwiseMax(v1).cwiseMax(v2);
-            if (segment_box_entry(seg, lo.data(), hi.data(), radius, 1.0) == kInf) continue;
-            if (count < out.size()) out[count] = tri_id_[s];
-            ++count;
-        }
-    }
-    return count;
-}
-
 std::size_t Bvh::overlap_box(const std::vector<Vec3>& positions, const Vec3& lo, const Vec3& hi,
                              std::span<int> out) const {
     std::size_t count = 0;

@@ -96,13 +96,6 @@ public:
     std::size_t overlap_sphere(const std::vector<Vec3>& positions, const Vec3& center, double radius,
                                std::span<int> out) const;
 
-    /// Triangles whose own box, grown by `radius`, the segment a-b meets (a == b: a point), in
-    /// traversal order (deterministic): every triangle within `radius` of the segment is among
-    /// them (a conservative cull: the caller makes the exact test). Writes at most out.size()
-    /// ids and returns how many there are in all (above out.size(): the buffer was too small).
-    std::size_t near_segment(const std::vector<Vec3>& positions, const Vec3& a, const Vec3& b, double radius,
-                             std::span<int> out) const;
-
     /// Triangles whose own box overlaps the box [lo, hi], in traversal order (deterministic).
     /// Writes at most out.size() ids and returns how many there are in all.
     std::size_t overlap_box(const std::vector<Vec3>& positions, const Vec3& lo, const Vec3& hi, std::span<int> out) const;

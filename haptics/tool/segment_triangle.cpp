@@ -78,23 +78,19 @@ SegmentTriangleClosest closest_segment_triangle(const Vec3& a, const Vec3& b, co
         }
     }
     // the two ends against the triangle
-    const TriClosest ca = closest_on_triangle(a, v0, v1, v2);
-    best.on_segment = a;
-    best.s = 0.0;
-    best.on_triangle = ca.point;
-    best.barycentric = ca.barycentric;
-    best.feature = ca.feature;
-    best.distance_sq = ca.distance_sq;
+    const auto at_end = [](const Vec3& end, double s, const TriClosest& c) {
+        SegmentTriangleClosest r;
+        r.on_segment = end;
+        r.s = s;
+        r.on_triangle = c.point;
+        r.barycentric = c.barycentric;
+        r.feature = c.feature;
+        r.distance_sq = c.distance_sq;
+        return r;
+    };
+    best = at_end(a, 0.0, closest_on_triangle(a, v0, v1, v2));
     if (d.squaredNorm() == 0.0) return best;
-    const TriClosest cb = closest_on_triangle(b, v0, v1, v2);
-    if (cb.distance_sq < best.distance_sq) {
-        best.on_segment = b;
-        best.s = 1.0;
-        best.on_triangle = cb.point;
-        best.barycentric = cb.barycentric;
-        best.feature = cb.feature;
-        best.distance_sq = cb.distance_sq;
-    }
+    if (const TriClosest cb = closest_on_triangle(b, v0, v1, v2); cb.distance_sq < best.distance_sq) best = at_end(b, 1.0, cb);
     // the segment against the three edges
     const Vec3* v[3] = {&v0, &v1, &v2};
     for (int k = 0; k < 3; ++k) {
