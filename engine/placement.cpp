@@ -1,5 +1,7 @@
 #include "engine/placement.hpp"
 
+#include "engine/mirror.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -222,10 +224,24 @@ Model model_of(const ObjectDesc& d) {
     return m;
 }
 
-// The particles' rest positions: farthest-point sampling of the candidates.
-void sample_particles(Model& m, const std::vector<Vec3>& candidates, const PlacementSettings& ps) {
+// The particles' rest positions: farthest-point sampling of the candidates (by whole mirror
+// orbits where the placement keeps mirror planes).
+void sample_particles(Model& m, const std::vector<Vec3>& candidates, const ObjectDesc& d) {
+    const PlacementSettings& ps = d.placement;
     const int N = ps.particles;
-    const std::vector<int> picked = farthest_point_sample(candidates, N, ps.seed);
+    std::vector<int> picked;
+    if (ps.mirror_axes == 0) {
+        picked = farthest_point_sample(candidates, N, ps.seed);
+    } else {
+        const std::string axes = mirror_axes_name(ps.mirror_axes);
+        std::vector<std::vector<int>> orbits;
+        const double tol_m = 1e-6 * bounds(candidates).diagonal();
+        std::string problem = mirror_orbits(candidates, ps.mirror_axes, tol_m, orbits);
+        if (!problem.empty()) fail(d, field_problem("placement.mirror", axes, "the candidates are not symmetric: " + problem));
+        const int first = static_cast<int>(splitmix64(ps.seed) % candidates.size());
+        problem = mirrored_farthest_point_sample(candidates, orbits, N, first, picked);
+        if (!problem.empty()) fail(d, field_problem("placement.particles", N, problem + " (placement.mirror = " + axes + ")"));
+    }
     m.rest_position_m.resize(N);
     for (int i = 0; i < N; ++i) m.rest_position_m[i] = candidates[picked[i]];
 }
@@ -235,8 +251,10 @@ struct Groups {
     std::vector<double> nearest_d;          ///< distance of each particle to its nearest (m)
 };
 
-// Each particle's group: itself and its group_size - 1 nearest neighbours.
-Groups nearest_groups(const std::vector<Vec3>& X, int group_size, DistanceKey key) {
+// Each particle's group: itself and its group_size - 1 nearest neighbours, and where
+// `with_ties`, every further neighbour as near as the last of those (a symmetric set has no
+// symmetric way to pick some of several equidistant neighbours).
+Groups nearest_groups(const std::vector<Vec3>& X, int group_size, DistanceKey key, bool with_ties) {
     const int N = static_cast<int>(X.size());
     const int k = std::min(group_size, N);
     Groups groups;
@@ -245,11 +263,16 @@ Groups nearest_groups(const std::vector<Vec3>& X, int group_size, DistanceKey ke
     std::vector<std::pair<std::int64_t, int>> scratch;
     std::vector<int> near;
     for (int i = 0; i < N; ++i) {
-        nearest(X, X[i], std::max(k - 1, 1), i, key, scratch, near);
+        nearest(X, X[i], with_ties ? N - 1 : std::max(k - 1, 1), i, key, scratch, near);
         groups.nearest_d[i] = near.empty() ? 0.0 : (X[near[0]] - X[i]).norm();
         std::vector<int>& members = groups.members[i];
         members.push_back(i);
-        const int neighbours = std::min<int>(k - 1, static_cast<int>(near.size()));
+        int neighbours = std::min<int>(k - 1, static_cast<int>(near.size()));
+        if (with_ties && neighbours > 0) {
+            const std::int64_t cut = key((X[near[neighbours - 1]] - X[i]).squaredNorm());
+            while (neighbours < static_cast<int>(near.size()) && key((X[near[neighbours]] - X[i]).squaredNorm()) == cut)
+                ++neighbours;
+        }
         members.insert(members.end(), near.begin(), near.begin() + neighbours);
     }
     return groups;
@@ -282,24 +305,40 @@ void connect_groups(const std::vector<Vec3>& X, DistanceKey key, std::vector<std
 }
 
 struct Ownership {
-    std::vector<int> owner;  ///< per candidate: the particle nearest to it
-    std::vector<int> owned;  ///< per particle: how many candidates it owns
+    /// Candidate c's owners are owner[offset[c] .. offset[c+1]), each with its share of c.
+    std::vector<int> offset, owner;
+    std::vector<double> share;
+    std::vector<double> owned;  ///< per particle: the candidates it owns (shares summed)
 };
 
-// Every candidate belongs to its nearest particle (ties: the lowest index).
-Ownership assign_candidates(const std::vector<Vec3>& candidates, const std::vector<Vec3>& X, DistanceKey key) {
+// Every candidate belongs to its nearest particle: ties go to the lowest index, or where
+// `split_ties`, the candidate is shared equally among the tied particles.
+Ownership assign_candidates(const std::vector<Vec3>& candidates, const std::vector<Vec3>& X, DistanceKey key,
+                            bool split_ties) {
     const int C = static_cast<int>(candidates.size());
     const int N = static_cast<int>(X.size());
     Ownership own;
-    own.owner.assign(C, 0);
-    own.owned.assign(N, 0);
+    own.offset.push_back(0);
+    own.owned.assign(N, 0.0);
     for (int c = 0; c < C; ++c) {
         std::int64_t best = std::numeric_limits<std::int64_t>::max();
+        const std::size_t from = own.owner.size();
         for (int i = 0; i < N; ++i) {
             const std::int64_t d2 = key((candidates[c] - X[i]).squaredNorm());
-            if (d2 < best) { best = d2; own.owner[c] = i; }
+            if (d2 < best) {
+                best = d2;
+                own.owner.resize(from);
+                own.owner.push_back(i);
+            } else if (d2 == best && split_ties) {
+                own.owner.push_back(i);
+            }
         }
-        ++own.owned[own.owner[c]];
+        const double share = 1.0 / static_cast<double>(own.owner.size() - from);
+        for (std::size_t k = from; k < own.owner.size(); ++k) {
+            own.share.push_back(share);
+            own.owned[own.owner[k]] += share;
+        }
+        own.offset.push_back(static_cast<int>(own.owner.size()));
     }
     return own;
 }
@@ -313,10 +352,11 @@ void fit_ellipsoids(Model& m, const std::vector<Vec3>& candidates, const Ownersh
     const std::vector<Vec3>& X = m.rest_position_m;
     const int N = static_cast<int>(X.size());  // num_particles() counts masses, set here
     std::vector<Mat3> covariance(N, Mat3::Zero());
-    for (int c = 0; c < C; ++c) {
-        const Vec3 y = candidates[c] - X[own.owner[c]];
-        covariance[own.owner[c]] += y * y.transpose();
-    }
+    for (int c = 0; c < C; ++c)
+        for (int k = own.offset[c]; k < own.offset[c + 1]; ++k) {
+            const Vec3 y = candidates[c] - X[own.owner[k]];
+            covariance[own.owner[k]] += own.share[k] * (y * y.transpose());
+        }
     m.mass_kg.resize(N);
     m.radii_m.resize(N);
     m.rest_orientation.resize(N);
@@ -326,7 +366,7 @@ void fit_ellipsoids(Model& m, const std::vector<Vec3>& candidates, const Ownersh
         // characteristic radius: half the distance to the nearest particle (a quarter of
         // the object's size for a lone particle)
         const double r = N > 1 ? 0.5 * nearest_d[i] : 0.25 * m.characteristic_length_m;
-        Eigen::SelfAdjointEigenSolver<Mat3> eig(covariance[i] / std::max(own.owned[i], 1));
+        Eigen::SelfAdjointEigenSolver<Mat3> eig(covariance[i] / (own.owned[i] > 0.0 ? own.owned[i] : 1.0));
         Mat3 axes = eig.eigenvectors();
         if (axes.determinant() < 0.0) axes.col(0) = -axes.col(0);
         for (int a = 0; a < 3; ++a) {
@@ -473,11 +513,12 @@ Model build_model(const ObjectDesc& d) {
     check_effects(d);
 
     Model m = model_of(d);
-    sample_particles(m, candidates, d.placement);
+    sample_particles(m, candidates, d);
     const DistanceKey key = key_for(candidates);
-    Groups groups = nearest_groups(m.rest_position_m, d.placement.group_size, key);
+    const bool mirrored = d.placement.mirror_axes != 0;
+    Groups groups = nearest_groups(m.rest_position_m, d.placement.group_size, key, mirrored);
     connect_groups(m.rest_position_m, key, groups.members);
-    fit_ellipsoids(m, candidates, assign_candidates(candidates, m.rest_position_m, key), groups.nearest_d);
+    fit_ellipsoids(m, candidates, assign_candidates(candidates, m.rest_position_m, key, mirrored), groups.nearest_d);
     check_particles(d, m);
     split_weights(m, groups.members);
     compile_groups(m, groups.members);

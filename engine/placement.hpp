@@ -21,6 +21,12 @@ struct PlacementSettings {
     /// bounding-box axis (0: surface vertices only). The paper's box is the 5x5x5 lattice:
     /// 98 surface vertices plus 27 interior points with interior_cells = 4.
     int interior_cells = 0;
+    /// Mirror planes the model keeps (engine/mirror.hpp: kMirrorX | kMirrorY | kMirrorZ, each
+    /// through the candidates' bounding-box centre; 0: none). The candidates must be symmetric
+    /// in them. The particles are sampled by whole orbits, a group takes every neighbour tied
+    /// at its cut-off, and a candidate equidistant to several particles is shared among them,
+    /// so masses, ellipsoids, groups and skin are all symmetric.
+    unsigned mirror_axes = 0;
 };
 
 /// Particles whose rest position satisfies normal . x < offset_m are anchored in place.

@@ -1,5 +1,7 @@
 #include "engine/scenes.hpp"
 
+#include "engine/mirror.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -16,6 +18,18 @@ namespace oph {
 namespace fs = std::filesystem;
 
 namespace {
+
+// "x", "xz", "xyz"...: the mirror planes a placement keeps (engine/mirror.hpp).
+unsigned mirror_axes_of(TableReader& r, const std::string& axes) {
+    unsigned bits = 0;
+    for (const char c : axes) {
+        const unsigned bit = c == 'x' ? kMirrorX : c == 'y' ? kMirrorY : c == 'z' ? kMirrorZ : 0u;
+        if (bit == 0 || (bits & bit)) r.fail("mirror", "must name each of the axes x, y, z at most once (e.g. \"xz\"), not \"" + axes + "\"");
+        bits |= bit;
+    }
+    if (bits == 0) r.fail("mirror", "names no axis (leave the key out for none)");
+    return bits;
+}
 
 /// The directory of the running program ("" when /proc/self/exe cannot be read).
 fs::path program_dir() {
@@ -201,6 +215,7 @@ ObjectDesc read_object(TableReader& r, const SceneWide& w, const fs::path& dir, 
         o.placement.skin_influences = static_cast<int>(r.require_range("skin_influences", *v, 1LL, 16LL));
     if (const auto v = r.integer("interior_cells"))
         o.placement.interior_cells = static_cast<int>(r.require_range("interior_cells", *v, 0LL, 200LL));
+    if (const auto axes = r.string("mirror")) o.placement.mirror_axes = mirror_axes_of(r, *axes);
     const int candidates = static_cast<int>(o.surface.positions.size());
     if (o.placement.particles > candidates && o.placement.interior_cells == 0)
         r.fail("particles", "exceeds the mesh's " + std::to_string(candidates) +

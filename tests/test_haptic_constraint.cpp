@@ -7,10 +7,17 @@
 namespace oph::haptics {
 namespace {
 
-// A one-particle box: the contact at the particle's own vertex has no lever arm.
-test::Sim one_particle() {
+// A one-particle box: the contact at the particle's own vertex has no lever arm. (Not
+// mirrored: the one symmetric place for a lone particle is on the box's axis, inside it.)
+ObjectDesc one_particle_desc() {
     ObjectDesc d = test::plain_object("paper-box");
     d.placement.particles = 1;
+    d.placement.mirror_axes = 0;
+    return d;
+}
+
+test::Sim one_particle() {
+    const ObjectDesc d = one_particle_desc();
     return test::Sim(d);
 }
 
@@ -118,8 +125,7 @@ TEST(HapticConstraint, XpbdConvergesToTheSpringWithComplianceOneOverKf) {
     // one free particle, no shape matching effect on it (k = 0), pushed by XPBD: over
     // many iterations the multiplier reaches the spring solution λ = k_f h² d_final, at
     // every step h and spring k_f (the compliance is physical: 1/k_f in m/N)
-    ObjectDesc d = test::plain_object("paper-box");
-    d.placement.particles = 1;
+    ObjectDesc d = one_particle_desc();
     d.solver.stiffness = 0.0;
     for (const double h : {0.01, 0.004, 0.001})
         for (const double k_f : {100.0, 300.0, 3000.0}) {
