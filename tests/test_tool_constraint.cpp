@@ -4,6 +4,8 @@
 // nothing else in the way, as the 3-DOF constraint closes k_c of its gap.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "engine/scenes.hpp"
 #include "engine/world.hpp"
 #include "haptics/coupling/haptic_constraint.hpp"
@@ -121,6 +123,63 @@ TEST(ToolConstraint, APureTurnPushesTheContactByKrOfItsDisplacement) {
         EXPECT_NEAR(along, closed * rho.norm(), 0.05 * closed * rho.norm()) << k_r << ": " << moved.transpose();
         EXPECT_GT(closed, 0.25 * k_r);
     }
+}
+
+// Contacts that share particles are projected at once (Jacobi, ToolPushes): the order they come
+// in does not matter, and one that barely touches a particle barely moves it.
+TEST(ToolConstraint, TheContactsOrderDoesNotMatterAndABarelyBoundContactBarelyCounts) {
+    World world = make_world(find_scene("paper-box"), true);
+    const Model& m = world.objects.front().model;
+    const State& s = world.objects.front().state;
+    const TopContact tc = top_contact(m);
+    const auto& tri = m.rest_surface.triangles[static_cast<std::size_t>(tc.triangle)];
+    // three contacts on one triangle (they share its particles), each pushed in a little
+    ContactMessage msg;
+    msg.contact = true;
+    msg.triangle = tc.triangle;
+    msg.barycentric = tc.bary;
+    msg.point_m = tc.point;
+    msg.proxy_m = tc.point + Vec3(0, 0.003, 0);
+    msg.device_m = msg.proxy_m + Vec3(0.0002, -0.001, 0.0);
+    msg.tool_contacts = 3;
+    const Vec3 bary[3] = {Vec3(0.6, 0.2, 0.2), Vec3(0.2, 0.6, 0.2), Vec3(0.2, 0.2, 0.6)};
+    for (int i = 0; i < 3; ++i) {
+        Vec3 p = Vec3::Zero();
+        for (int k = 0; k < 3; ++k) p += bary[i][k] * m.rest_surface.positions[tri[k]];
+        msg.tool[static_cast<std::size_t>(i)] = {tc.triangle, bary[i], p, p + Vec3(0, 0.003, 0), 1.0 / 3.0, Vec3::Zero()};
+    }
+    ContactMessage reversed = msg;
+    std::reverse(reversed.tool.begin(), reversed.tool.begin() + 3);
+    for (const auto kind : {CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::Xpbd}) {
+        CouplingDesc desc;
+        desc.kind = kind;
+        auto a = coupling_info(kind).make(m), b = coupling_info(kind).make(m);
+        const Predicted p1 = project(m, s, *a, desc, msg), p2 = project(m, s, *b, desc, reversed);
+        double moved = 0.0, worst = 0.0;
+        for (std::size_t i = 0; i < p1.position_m.size(); ++i) {
+            moved = std::max(moved, (p1.position_m[i] - s.position_m[i]).norm());
+            worst = std::max(worst, (p1.position_m[i] - p2.position_m[i]).norm());
+        }
+        EXPECT_GT(moved, 1e-5) << to_string(kind);
+        EXPECT_LT(worst, 1e-17) << to_string(kind);  // a few ulps of 1 cm: the sums' order only
+    }
+    // a fourth contact at a corner with 1e-12 of its weight on the two other corners: the pushes
+    // move by about that fraction, not by the quarter a plain mean over contacts would take
+    ContactMessage plus = msg;
+    plus.tool_contacts = 4;
+    plus.tool[3] = plus.tool[0];
+    plus.tool[3].barycentric = Vec3(1.0 - 2e-12, 1e-12, 1e-12);
+    ContactMessage corner = msg;
+    corner.tool_contacts = 4;
+    corner.tool[3] = plus.tool[3];
+    corner.tool[3].barycentric = Vec3(1.0, 0.0, 0.0);
+    CouplingDesc desc;
+    desc.kind = CouplingDesc::Kind::HapticConstraint;
+    auto a = coupling_info(desc.kind).make(m), b = coupling_info(desc.kind).make(m);
+    const Predicted p1 = project(m, s, *a, desc, plus), p2 = project(m, s, *b, desc, corner);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < p1.position_m.size(); ++i) worst = std::max(worst, (p1.position_m[i] - p2.position_m[i]).norm());
+    EXPECT_LT(worst, 1e-13);
 }
 
 }  // namespace

@@ -64,6 +64,30 @@ TEST(SegmentTriangle, ACrossingSegmentIsAtDistanceZero) {
     EXPECT_NEAR((c.on_triangle - Vec3(0.2, 0.3, 0)).norm(), 0.0, 1e-15);
 }
 
+// A segment parallel to the face over it is closest along an interval (a line contact): the
+// interval is where its shadow lies on the triangle, the pair is its middle, and the mirror
+// image of the input gives the mirror image of the answer (nothing depends on the order the
+// candidate pairs are tried in). A tilted segment has one closest point, its lower end.
+TEST(SegmentTriangle, AParallelSegmentIsALineContactOverItsShadowOnTheTriangle) {
+    const Vec3 v0(-1, 0, -1), v1(1, 0, -1), v2(0, 0, 1);  // in y = 0, symmetric in x
+    const Vec3 a(-3, 0.5, -0.5), b(3, 0.5, -0.5);        // above, along x, at z = -0.5
+    // the triangle's width at z = -0.5 is x in [-0.75, 0.75]: s in [0.375, 0.625]
+    const SegmentTriangleClosest c = closest_segment_triangle(a, b, v0, v1, v2);
+    EXPECT_NEAR(c.distance_sq, 0.25, 1e-15);
+    EXPECT_NEAR(c.s_lo, 0.375, 1e-12);
+    EXPECT_NEAR(c.s_hi, 0.625, 1e-12);
+    EXPECT_NEAR(c.s, 0.5, 1e-12);
+    EXPECT_NEAR((c.on_triangle - Vec3(0, 0, -0.5)).norm(), 0.0, 1e-12);
+    const auto flip = [](Vec3 p) { p.x() = -p.x(); return p; };
+    const SegmentTriangleClosest m = closest_segment_triangle(flip(a), flip(b), flip(v1), flip(v0), flip(v2));
+    EXPECT_LT((m.on_triangle - flip(c.on_triangle)).norm(), 1e-15);
+    EXPECT_LT((m.on_segment - flip(c.on_segment)).norm(), 1e-15);
+    const SegmentTriangleClosest t = closest_segment_triangle(a, b + Vec3(0, 0.01, 0), v0, v1, v2);
+    EXPECT_EQ(t.s_lo, t.s_hi);
+    EXPECT_EQ(t.s, t.s_lo);
+    EXPECT_NEAR(t.on_segment.x(), -0.75, 0.01);  // near the lower end of its shadow
+}
+
 TEST(BvhBoxQuery, HoldsExactlyTheTrianglesWhoseBoxesOverlap) {
     const TriMesh bunny = asset("bunny.obj", 0.1);
     Bvh bvh;

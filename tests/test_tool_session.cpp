@@ -7,6 +7,7 @@
 
 #include <functional>
 
+#include "engine/mirror.hpp"
 #include "engine/scenes.hpp"
 #include "haptics/devices/device_request.hpp"
 #include "haptics/devices/trajectory_device.hpp"
@@ -87,6 +88,34 @@ TEST(ToolSession, OneSphereOnTheGripIsTheThreeDofPathExactly) {
     }
     EXPECT_GT(touching, 1000);
     EXPECT_EQ(s1.proxy().settings().radius_m, 0.002);
+}
+
+// The paper box placed with its mirror planes kept (PlacementSettings::mirror_axes): a capsule
+// pressed flat and centred onto it, straight down, feels no torque with any coupling, to
+// round-off, at every tick of the press and the hold. (The default placement is not symmetric:
+// there the same press tilts the capsule by about 12 mrad, 1.2 mN m; docs/tools.md.)
+TEST(ToolSession, ACapsulePressedFlatAndCentredOnTheMirroredPaperBoxFeelsNoTorque) {
+    for (const auto kind : {CouplingDesc::Kind::ForceBased, CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::Xpbd}) {
+        Scene scene = find_scene("paper-box");
+        scene.objects.front().placement.mirror_axes = kMirrorX | kMirrorZ;
+        World world = make_world(scene, true);
+        const double r = 0.003, top = top_of(world.objects.front().model).y();
+        const Vec3 above(0, top + r + 0.004, 0), pressed(0, top + r - 0.002, 0);
+        PoseDevice device([=](double t) { return above + ramp(t, 0.1, 1.0) * (pressed - above); },
+                          [](double) { return Quat::Identity(); });
+        HapticSession session(world, device, force_coupling(capsule(Vec3(-0.015, 0, 0), Vec3(0.015, 0, 0), r), kind));
+        std::vector<TickRecord> ticks;
+        session.run_lockstep(2.5, &ticks);
+        double max_torque = 0.0, max_force = 0.0;
+        for (const TickRecord& t : ticks) {
+            max_torque = std::max(max_torque, t.torque_Nm.norm());
+            max_force = std::max(max_force, t.force_N.norm());
+        }
+        EXPECT_GT(max_force, 0.05) << to_string(kind);
+        // N m: a lever under 1e-12 m at these forces, round-off (|F| x 1 cm is about 3e-3 N m;
+        // the default placement gives 1.2e-3)
+        EXPECT_LT(max_torque, 1e-13) << to_string(kind);
+    }
 }
 
 // The box's top is y = top, x and z in [-1, 1] cm. A capsule of radius r pressed `depth` below

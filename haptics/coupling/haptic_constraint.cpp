@@ -30,19 +30,32 @@ bool current_push(const Predicted& pred, CouplingConstraint& c, Push& out) {
     return true;
 }
 
-// Moves particle p's contact point by `dist` along n, split between translation and
-// rotation by their inverse masses (P16, P17), scaled by k.
-void push_particle(const Model& m, Predicted& pred, int p, const Vec3& r, const Vec3& n, double dist,
-                   double k) {
+// The translation and rotation (a rotation vector, rad) that move particle p's contact point
+// by `dist` along n, split between them by their inverse masses (P16, P17).
+struct ParticlePush {
+    Vec3 t, a;
+};
+ParticlePush particle_push(const Model& m, const Predicted& pred, int p, const Vec3& r, const Vec3& n, double dist) {
     const double inv_m = 1.0 / m.mass_kg[p];
     const Vec3 rxn = r.cross(n);
     const Vec3 Iinv_rxn = inverse_inertia_times(m, pred, p, rxn);
     const double m_eff = 1.0 / (inv_m + rxn.dot(Iinv_rxn));    // 1/m_eff = 1/m + (r×n)ᵀI⁻¹(r×n)
-    const Vec3 t = (dist * m_eff * inv_m) * n;                  // P16
-    const Vec3 a = (dist * m_eff) * Iinv_rxn;                   // P17
+    return {(dist * m_eff * inv_m) * n,                         // P16
+            (dist * m_eff) * Iinv_rxn};                         // P17
+}
+
+// Moves particle p by k of a push (P18, P19).
+void apply_push(Predicted& pred, int p, const Vec3& t, const Vec3& a, double k) {
     pred.position_m[p] += k * t;                                // P18
     Quat& q = pred.orientation[p];
     q = (quat_exp(k * a) * q).normalized();                     // P19
+}
+
+// Moves particle p's contact point by `dist` along n (P16-P19), scaled by k.
+void push_particle(const Model& m, Predicted& pred, int p, const Vec3& r, const Vec3& n, double dist,
+                   double k) {
+    const ParticlePush push = particle_push(m, pred, p, r, n, dist);
+    apply_push(pred, p, push.t, push.a, k);
 }
 
 double effective_inverse_mass(const Model& m, const Predicted& pred, int p, const Vec3& r, const Vec3& n) {
@@ -93,14 +106,34 @@ void project_xpbd_coupling(const Model& m, Predicted& pred, CouplingConstraint& 
 
 namespace {
 
-// Pushes the particles bound to a contact so the bound point moves by `dist` along n, each
-// particle's share split by P16-P17 (k = 1).
-void push_contact(const Model& m, Predicted& pred, const ContactBinding& b, const Vec3& n, double dist) {
-    for (int j = 0; j < b.count; ++j)
-        push_particle(m, pred, b.particle[j], lever_arm(b, pred, j), n, b.weight[j] * dist, 1.0);
+// ---- a tool's contacts, Jacobi ------------------------------------------------------------------
+//
+// Every contact's push is found from the positions at the start of the iteration, as if it were
+// alone; a particle then moves by the mean of its contacts' pushes, each weighted by how much of
+// the contact the particle carries (w_ip / Σ_k w_kp), so the result does not depend on the
+// contacts' order (a symmetric press stays symmetric) and a contact that barely touches a particle
+// barely counts. One contact alone (weight w_p / w_p = 1) is the 3-DOF constraint's push exactly.
+
+// Adds contact i's push on its j-th particle, weighted, to that particle's mean.
+void add_to_slot(ToolPushes& P, int i, int j, const ParticlePush& push) {
+    const std::size_t c = static_cast<std::size_t>(i), k = static_cast<std::size_t>(j);
+    const std::size_t s = P.slot[c][k];
+    P.translation[s] += P.weight[c][k] * push.t;
+    P.rotation[s] += P.weight[c][k] * push.a;
 }
 
-// Σ_p w_p² / m_eff,p along n: how far the bound point moves per unit of XPBD multiplier.
+// Adds the push that moves a contact's bound point by `dist` along n, its particles' shares split
+// by P16-P17, to the particles' sums.
+void add_contact_push(const Model& m, const Predicted& pred, ToolPushes& P, int contact, const ContactBinding& b,
+                      const Vec3& n, double dist) {
+    for (int j = 0; j < b.count; ++j) {
+        const ParticlePush push = particle_push(m, pred, b.particle[j], lever_arm(b, pred, j), n, b.weight[j] * dist);
+        add_to_slot(P, contact, j, push);
+    }
+}
+
+// Σ_p w_p² / m_eff,p along n: how far the bound point moves per unit of XPBD multiplier, the
+// contact's push taken alone (the mean over a particle's contacts moves it as far when they agree).
 double bound_inverse_mass(const Model& m, const Predicted& pred, const ContactBinding& b, const Vec3& n) {
     double w_sum = 0.0;
     for (int j = 0; j < b.count; ++j)
@@ -108,10 +141,10 @@ double bound_inverse_mass(const Model& m, const Predicted& pred, const ContactBi
     return w_sum;
 }
 
-// One XPBD projection of |e| -> 0 with compliance alpha (m/N) on a contact; returns the
-// distance its bound point moved along e.
-double xpbd_push(const Model& m, Predicted& pred, const ContactBinding& b, const Vec3& e, double alpha, double dt,
-                 double& lambda) {
+// One XPBD step of |e| -> 0 with compliance alpha (m/N) on a contact, added to the sums; returns
+// the distance its bound point will move along e.
+double add_xpbd_push(const Model& m, const Predicted& pred, ToolPushes& P, int contact, const ContactBinding& b,
+                     const Vec3& e, double alpha, double dt, double& lambda) {
     const double d = e.norm();
     if (!(d > 0.0)) return 0.0;
     const Vec3 n = e / d;
@@ -122,15 +155,64 @@ double xpbd_push(const Model& m, Predicted& pred, const ContactBinding& b, const
     for (int j = 0; j < b.count; ++j) {
         const Vec3 r = lever_arm(b, pred, j);
         const int p = b.particle[j];
-        push_particle(m, pred, p, r, n, b.weight[j] * dlambda * effective_inverse_mass(m, pred, p, r, n), 1.0);
+        const ParticlePush push =
+            particle_push(m, pred, p, r, n, b.weight[j] * dlambda * effective_inverse_mass(m, pred, p, r, n));
+        add_to_slot(P, contact, j, push);
     }
     return dlambda * w;
+}
+
+void clear_pushes(ToolPushes& P) {
+    for (int s = 0; s < P.count; ++s) {
+        P.translation[static_cast<std::size_t>(s)].setZero();
+        P.rotation[static_cast<std::size_t>(s)].setZero();
+    }
+}
+
+// Each pushed particle moves by the weighted mean of its contacts' pushes (P18, P19).
+void apply_pushes(Predicted& pred, const ToolPushes& P) {
+    for (int s = 0; s < P.count; ++s) {
+        const std::size_t i = static_cast<std::size_t>(s);
+        apply_push(pred, P.particle[i], P.translation[i], P.rotation[i], 1.0);
+    }
+}
+
+// The distinct particles the contacts push, each contact's j-th particle's slot, and the weight
+// of contact i's push in particle p's mean, w_ip / Σ_k w_kp.
+void index_pushes(ToolConstraint& c) {
+    ToolPushes& P = c.pushes;
+    std::array<std::pair<int, int>, kMaxToolPushes> pairs;  // (particle, contact * kMaxBoundParticles + j)
+    int n = 0;
+    for (int i = 0; i < c.count; ++i) {
+        const ContactBinding& b = c.contacts[static_cast<std::size_t>(i)].binding;
+        for (int j = 0; j < b.count; ++j) pairs[static_cast<std::size_t>(n++)] = {b.particle[j], i * kMaxBoundParticles + j};
+    }
+    std::sort(pairs.begin(), pairs.begin() + n);
+    P.count = 0;
+    for (int a = 0; a < n;) {
+        int e = a;
+        double total = 0.0;  // Σ_k w_kp, in the sorted order (the contacts' order)
+        for (; e < n && pairs[static_cast<std::size_t>(e)].first == pairs[static_cast<std::size_t>(a)].first; ++e) {
+            const int key = pairs[static_cast<std::size_t>(e)].second;
+            total += c.contacts[static_cast<std::size_t>(key / kMaxBoundParticles)].binding.weight[static_cast<std::size_t>(key % kMaxBoundParticles)];
+        }
+        const std::size_t s = static_cast<std::size_t>(P.count++);
+        P.particle[s] = pairs[static_cast<std::size_t>(a)].first;
+        for (int k = a; k < e; ++k) {
+            const int key = pairs[static_cast<std::size_t>(k)].second;
+            const std::size_t i = static_cast<std::size_t>(key / kMaxBoundParticles), j = static_cast<std::size_t>(key % kMaxBoundParticles);
+            P.slot[i][j] = static_cast<std::uint16_t>(s);
+            P.weight[i][j] = c.contacts[i].binding.weight[j] / total;
+        }
+        a = e;
+    }
 }
 
 }  // namespace
 
 void project_tool_haptic_constraint(const Model& m, Predicted& pred, ToolConstraint& c, int iterations) {
     const double kc = linearised_stiffness(c.k_c, iterations), kr = linearised_stiffness(c.k_r, iterations);
+    clear_pushes(c.pushes);
     for (int i = 0; i < c.count; ++i) {
         ToolConstraintContact& k = c.contacts[static_cast<std::size_t>(i)];
         const Vec3 l = bound_point(k.binding, pred) + k.offset_m;           // T1
@@ -140,24 +222,27 @@ void project_tool_haptic_constraint(const Model& m, Predicted& pred, ToolConstra
         const double d = push.norm();
         if (!(d > 0.0) || push.dot(k.offset_m) >= 0.0) continue;            // into the surface only
         k.turned_m += k.carried * rot;  // what the bound point will move of it: Σ w_p² (P16-P17)
-        push_contact(m, pred, k.binding, push / d, d);                       // T6 (P16-P19)
+        add_contact_push(m, pred, c.pushes, i, k.binding, push / d, d);      // T6 (P16-P17)
     }
+    apply_pushes(pred, c.pushes);                                            // (P18-P19)
 }
 
 void project_tool_xpbd(const Model& m, Predicted& pred, ToolConstraint& c) {
+    clear_pushes(c.pushes);
     for (int i = 0; i < c.count; ++i) {
         ToolConstraintContact& k = c.contacts[static_cast<std::size_t>(i)];
         const Vec3 l = bound_point(k.binding, pred) + k.offset_m;
         const Vec3 e_t = k.translated_m - (l - k.turned_m);
         if (e_t.dot(k.offset_m) < 0.0)
-            xpbd_push(m, pred, k.binding, e_t, 1.0 / (k.share * c.k_f_N_per_m), c.dt_s, k.lambda_t);
+            add_xpbd_push(m, pred, c.pushes, i, k.binding, e_t, 1.0 / (k.share * c.k_f_N_per_m), c.dt_s, k.lambda_t);
         const Vec3 e_r = k.turn_m - k.turned_m;
         if (k.arm_m > 0.0 && e_r.squaredNorm() > 0.0 && (e_t + e_r).dot(k.offset_m) < 0.0) {
-            const double moved = xpbd_push(m, pred, k.binding, e_r, k.arm_m * k.arm_m / (k.share * c.k_t_Nm_per_rad),
-                                           c.dt_s, k.lambda_r);
+            const double moved = add_xpbd_push(m, pred, c.pushes, i, k.binding, e_r,
+                                               k.arm_m * k.arm_m / (k.share * c.k_t_Nm_per_rad), c.dt_s, k.lambda_r);
             k.turned_m += moved * e_r.normalized();
         }
     }
+    apply_pushes(pred, c.pushes);
 }
 
 ProjectionHook coupling_hook(CouplingConstraint& c) {
@@ -217,9 +302,10 @@ void ConstraintCoupling::prepare_tool(const Model& model, const CouplingDesc& de
         k.arm_m = arm.norm();
         k.carried = 0.0;
         for (int j = 0; j < k.binding.count; ++j) k.carried += k.binding.weight[j] * k.binding.weight[j];
-        k.share = std::max(s.share, 1e-6);
+        k.share = 1.0 / c.count;  // XPBD: k_f and k_t split evenly, springs in parallel
         k.lambda_t = k.lambda_r = 0.0;
     }
+    index_pushes(c);
     in.hook = tool_hook(c);
 }
 

@@ -2,6 +2,9 @@
 // (section 4c): the virtual coupling solved as a PBD constraint inside the projection loop.
 #pragma once
 
+#include <array>
+#include <cstdint>
+
 #include "engine/step.hpp"
 #include "haptics/coupling/coupling.hpp"
 #include "haptics/proxy/contact_binding.hpp"
@@ -52,12 +55,30 @@ struct ToolConstraintContact {
     Vec3 turn_m = Vec3::Zero();       ///< ρ_i (m)
     Vec3 turned_m = Vec3::Zero();     ///< s_i: the part of ρ_i pushed so far this step (m)
     double arm_m = 0.0;               ///< |a_i - l| (m): the rotational compliance's lever
-    /// Σ_p w_p²: the fraction of a push the bound point moves (each particle's contact point
-    /// moves by w_p of it, P16-P17), by which s_i counts what the turn has achieved
+    /// Σ_p w_p²: the fraction of its own push the bound point moves (each particle's contact
+    /// point moves by w_p of it, P16-P17, where the contacts pushing it agree), by which s_i
+    /// counts what the turn has achieved
     double carried = 1.0;
     double share = 1.0;               ///< σ_i, the contact's fraction of the push (XPBD compliance)
     double lambda_t = 0.0;            ///< XPBD multipliers of this substep (N s²)
     double lambda_r = 0.0;
+};
+
+inline constexpr int kMaxToolPushes = kMaxMessageToolContacts * kMaxBoundParticles;
+
+/// The particles a tool's contacts push, each once. Each iteration finds every contact's push
+/// from the same positions (Jacobi) and moves a particle by the mean of its contacts' pushes,
+/// weighted by how much of each contact it carries, so the contacts' order does not matter (a
+/// symmetric press stays symmetric).
+struct ToolPushes {
+    int count = 0;                                   ///< distinct particles pushed
+    std::array<int, kMaxToolPushes> particle{};
+    std::array<Vec3, kMaxToolPushes> translation{};  ///< the weighted P16 pushes, summed this iteration (m)
+    std::array<Vec3, kMaxToolPushes> rotation{};     ///< the weighted P17 pushes, summed this iteration (rad)
+    /// slot[i][j]: the entry of contact i's j-th bound particle p
+    std::array<std::array<std::uint16_t, kMaxBoundParticles>, kMaxMessageToolContacts> slot{};
+    /// weight[i][j] = w_ip / Σ_k w_kp: contact i's part in particle p's mean
+    std::array<std::array<double, kMaxBoundParticles>, kMaxMessageToolContacts> weight{};
 };
 
 /// A tool's constraint for one physics step: every contact of the latest tick.
@@ -69,12 +90,14 @@ struct ToolConstraint {
     double k_f_N_per_m = 300.0;             ///< XPBD: translational compliance 1 / (σ_i k_f)
     double k_t_Nm_per_rad = 0.1;            ///< XPBD: rotational compliance |a_i|² / (σ_i k_t)
     double dt_s = 0.01;                     ///< XPBD: the substep (s)
+    ToolPushes pushes;
 };
 
 /// The haptic constraint for a tool, one iteration: for each contact, with k' = 1 - (1 - k)^(1/n_s),
 ///   rot_i = k_r' (ρ_i - s_i),   tr_i = k_c' (g_i - (l_i - s_i)),   P_i = tr_i + rot_i,
-/// s_i += Σ w_p² rot_i (what the bound point moves of it), and the contact's particles are pushed by P_i as P16-P19 push them by k' d n
-/// (only while P_i points into the surface). One sphere on the grip: ρ = 0, g = u, so
+/// s_i += Σ w_p² rot_i (what the bound point moves of it), and the contact's particles are
+/// pushed by P_i as P16-P19 push them by k' d n (only while P_i points into the surface), all
+/// contacts at once (ToolPushes). One sphere on the grip: ρ = 0, g = u, so
 /// P = k_c' (u - l): the 3-DOF haptic constraint.
 void project_tool_haptic_constraint(const Model& model, Predicted& predicted, ToolConstraint& c, int iterations);
 

@@ -273,12 +273,20 @@ void HapticSide::tick_tool(double h, double gain, ContactMessage& msg, TickRecor
     torque_Nm_ = gain * clamp_force(tau, device_max > 0.0 ? std::min(c.max_torque_Nm, device_max) : c.max_torque_Nm);
     previous_device_q_ = device_orientation_;
     previous_tool_q_ = q_l;
-    // each contact's share of the force, by the push spread over the touching contacts
+    // each contact's push, by the minimum-norm spread over the touching contacts: μ_i along its
+    // own normal, scaled so that they sum to the force rendered (at the proxy's solution Σ μ_i n_i
+    // is that force before the clamp and the watchdog's gain), so that the object is pushed by the
+    // wrench the user feels: its torque about the grip is the contacts' r × F
     double total = 0.0;
-    for (int i = 0; i < tp.num_contacts(); ++i) total += tp.contact(i).share;
+    Vec3 pushed = Vec3::Zero();
+    for (int i = 0; i < tp.num_contacts(); ++i) {
+        total += tp.contact(i).share;
+        pushed += tp.contact(i).share * tp.contact(i).normal;
+    }
+    const double scale = pushed.norm() > 0.0 ? force_N_.norm() / pushed.norm() : 0.0;
     int n = 0;
-    for (int i = 0; i < tp.num_contacts() && total > 0.0; ++i) {
-        const ToolContact& tc = tp.contact(i);
+    for (int i = 0; i < tp.num_pairs() && total > 0.0; ++i) {
+        const ToolContact tc = tp.merged(i);  // a line contact's two rows as one
         if (!(tc.share > 0.0)) continue;
         ToolContactShare& share = msg.tool[static_cast<std::size_t>(n++)];
         share.triangle = tc.triangle;
@@ -286,7 +294,7 @@ void HapticSide::tick_tool(double h, double gain, ContactMessage& msg, TickRecor
         share.point_m = tc.point_m;
         share.axis_point_m = tc.axis_point_m;
         share.share = tc.share / total;
-        share.force_N = share.share * force_N_;
+        share.force_N = scale * tc.share * tc.normal;
     }
     msg.tool_contacts = n;
     msg.proxy_orientation = q_l;

@@ -61,6 +61,19 @@ bool segment_crosses(const Vec3& a, const Vec3& d, const Vec3& v0, const Vec3& v
 
 }  // namespace
 
+SegmentTriangleClosest closest_at(const Vec3& a, const Vec3& b, double s, const Vec3& v0, const Vec3& v1,
+                                  const Vec3& v2) {
+    SegmentTriangleClosest r;
+    r.s = r.s_lo = r.s_hi = s;
+    r.on_segment = s == 0.0 ? a : s == 1.0 ? b : Vec3(a + s * (b - a));
+    const TriClosest c = closest_on_triangle(r.on_segment, v0, v1, v2);
+    r.on_triangle = c.point;
+    r.barycentric = c.barycentric;
+    r.feature = c.feature;
+    r.distance_sq = c.distance_sq;
+    return r;
+}
+
 SegmentTriangleClosest closest_segment_triangle(const Vec3& a, const Vec3& b, const Vec3& v0, const Vec3& v1,
                                                 const Vec3& v2) {
     SegmentTriangleClosest best;
@@ -74,41 +87,55 @@ SegmentTriangleClosest closest_segment_triangle(const Vec3& a, const Vec3& b, co
             best.barycentric = bary;
             best.on_triangle = bary[0] * v0 + bary[1] * v1 + bary[2] * v2;
             best.distance_sq = 0.0;
+            best.s_lo = best.s_hi = s;
             return best;
         }
     }
-    // the two ends against the triangle
-    const auto at_end = [](const Vec3& end, double s, const TriClosest& c) {
-        SegmentTriangleClosest r;
-        r.on_segment = end;
-        r.s = s;
-        r.on_triangle = c.point;
-        r.barycentric = c.barycentric;
-        r.feature = c.feature;
-        r.distance_sq = c.distance_sq;
-        return r;
-    };
-    best = at_end(a, 0.0, closest_on_triangle(a, v0, v1, v2));
+    // the two ends against the triangle, then the segment against the three edges
+    best = closest_at(a, b, 0.0, v0, v1, v2);
     if (d.squaredNorm() == 0.0) return best;
-    if (const TriClosest cb = closest_on_triangle(b, v0, v1, v2); cb.distance_sq < best.distance_sq) best = at_end(b, 1.0, cb);
-    // the segment against the three edges
+    SegmentTriangleClosest pairs[5];
+    pairs[0] = best;
+    pairs[1] = closest_at(a, b, 1.0, v0, v1, v2);
     const Vec3* v[3] = {&v0, &v1, &v2};
     for (int k = 0; k < 3; ++k) {
         const Vec3& q0 = *v[k];
         const Vec3& q1 = *v[(k + 1) % 3];
         double s = 0.0, t = 0.0;
-        const double d2 = closest_segment_segment(a, b, q0, q1, s, t);
-        if (!(d2 < best.distance_sq)) continue;
-        best.distance_sq = d2;
-        best.s = s;
-        best.on_segment = a + s * d;
-        best.on_triangle = q0 + t * (q1 - q0);
-        Vec3 bary = Vec3::Zero();
-        bary[k] = 1.0 - t;
-        bary[(k + 1) % 3] = t;
-        best.barycentric = bary;
-        best.feature = (t == 0.0 || t == 1.0) ? TriFeature::Vertex : TriFeature::Edge;
+        SegmentTriangleClosest& e = pairs[2 + k];
+        e.distance_sq = closest_segment_segment(a, b, q0, q1, s, t);
+        e.s = s;
+        e.on_segment = a + s * d;
+        e.on_triangle = q0 + t * (q1 - q0);
+        e.barycentric = Vec3::Zero();
+        e.barycentric[k] = 1.0 - t;
+        e.barycentric[(k + 1) % 3] = t;
+        e.feature = (t == 0.0 || t == 1.0) ? TriFeature::Vertex : TriFeature::Edge;
     }
+    for (int k = 1; k < 5; ++k)
+        if (pairs[k].distance_sq < best.distance_sq) best = pairs[k];
+    // A segment parallel to the face (or to an edge) is closest along a whole interval of s (a
+    // line contact). The distance along the segment is convex, so the interval runs between the
+    // pairs that tie; the answer is its middle, and [s_lo, s_hi] is returned, so that nothing
+    // depends on the order the pairs were tried in (the mirror image of the segment and the
+    // triangle gives the mirror image of the pair).
+    const double tie = best.distance_sq + 1e-14 * d.squaredNorm();
+    double s_lo = best.s, s_hi = best.s;
+    for (const SegmentTriangleClosest& c : pairs)
+        if (c.distance_sq <= tie) {
+            s_lo = std::min(s_lo, c.s);
+            s_hi = std::max(s_hi, c.s);
+        }
+    if (s_hi - s_lo > 1e-9) {  // a line, not one point found twice with round-off between
+        const SegmentTriangleClosest mid = closest_at(a, b, 0.5 * (s_lo + s_hi), v0, v1, v2);
+        if (mid.distance_sq <= tie) {
+            best = mid;
+            best.s_lo = s_lo;
+            best.s_hi = s_hi;
+            return best;
+        }
+    }
+    best.s_lo = best.s_hi = best.s;
     return best;
 }
 

@@ -33,7 +33,7 @@ ToolProxy::ToolProxy(const ToolDesc& tool, const ToolProxySettings& settings)
 void ToolProxy::reset(const Vec3& position_m, const Quat& orientation) {
     position_ = position_m;
     orientation_ = orientation.normalized();
-    num_contacts_ = 0;
+    num_pairs_ = 0;
     in_contact_ = false;
     penetration_m_ = settings_.reach_m + settings_.skin_m;
 }
@@ -111,29 +111,59 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
     // by part (then triangle): each part's contacts in one run, for mark_implied
     std::sort(pairs.begin(), pairs.begin() + num_pairs,
               [](const Pair& x, const Pair& y) { return x.part != y.part ? x.part < y.part : x.triangle < y.triangle; });
-    num_contacts_ = num_pairs;
-    for (int i = 0; i < num_pairs; ++i) {
+    num_pairs_ = num_pairs;
+    for (int i = 0; i < 2 * num_pairs; ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
         c = ToolContact{};
-        c.part = pairs[static_cast<std::size_t>(i)].part;
-        c.triangle = pairs[static_cast<std::size_t>(i)].triangle;
+        c.part = pairs[static_cast<std::size_t>(i / 2)].part;
+        c.triangle = pairs[static_cast<std::size_t>(i / 2)].triangle;
+        held_[static_cast<std::size_t>(i)] = false;
     }
 }
 
-// Each gathered pair's exact closest points at the current pose: normal, gap, row.
+// Each gathered pair's exact closest points at the current pose: normal, gap, row. A capsule
+// gets a second row: at a line contact (its axis parallel to the face or an edge) the other end
+// of the tie, else the axis end farther from the closest point, against the same triangle. One
+// row at whichever end is nearest would let a step that tilts the tool put the other end in
+// (a tool nearly level on a face rocking between its ends); both are true constraints.
 void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles) {
     penetration_m_ = settings_.reach_m + settings_.skin_m;
-    for (int i = 0; i < num_contacts_; ++i) {
-        ToolContact& c = contacts_[static_cast<std::size_t>(i)];
-        const ToolPart& part = tool_.parts[static_cast<std::size_t>(c.part)];
+    for (int i = 0; i < num_contacts(); i += 2) {
+        const ToolPart& part = tool_.parts[static_cast<std::size_t>(contacts_[static_cast<std::size_t>(i)].part)];
         const Axis ax = world_axis(part, position_, orientation_);
-        const auto& t = triangles[static_cast<std::size_t>(c.triangle)];
+        const auto& t = triangles[static_cast<std::size_t>(contacts_[static_cast<std::size_t>(i)].triangle)];
         const Vec3 &v0 = positions[t[0]], &v1 = positions[t[1]], &v2 = positions[t[2]];
         const SegmentTriangleClosest cl = closest_segment_triangle(ax.a, ax.b, v0, v1, v2);
-        const Vec3 face = (v1 - v0).cross(v2 - v0).normalized();
+        const bool line = cl.s_hi > cl.s_lo;
+        const bool point = part.a_m == part.b_m;  // a sphere: one row
+        evaluate_row(i, part, line ? closest_at(ax.a, ax.b, cl.s_lo, v0, v1, v2) : cl, v0, v1, v2);
+        single_[static_cast<std::size_t>(i + 1)] = point;  // a sphere's second row is never used
+        if (!point) evaluate_row(i + 1, part, closest_at(ax.a, ax.b, line ? cl.s_hi : cl.s < 0.5 ? 1.0 : 0.0, v0, v1, v2), v0, v1, v2);
+    }
+    mark_implied();
+}
+
+void ToolProxy::evaluate_row(int i, const ToolPart& part, const SegmentTriangleClosest& cl, const Vec3& v0,
+                             const Vec3& v1, const Vec3& v2) {
+    const auto k = static_cast<std::size_t>(i);
+    ToolContact& c = contacts_[k];
+    const Vec3 face = (v1 - v0).cross(v2 - v0).normalized();
+    Vec3 axis_point = cl.on_segment;
+    double signed_m;
+    if (held_[k]) {
+        // A row that pushed keeps, for the rest of the tick, its tool point and its plane: the
+        // closest points slide as the tool turns, and re-linearising them each step can rock the
+        // tool between two poses (a face and its neighbour's edge) without converging, each
+        // undoing the other. The point against the plane is smooth in the pose: the steps converge.
+        axis_point = position_ + orientation_ * held_point_[k];
+        signed_m = c.normal.dot(axis_point) - held_offset_[k];
+        const TriClosest on = closest_on_triangle(axis_point - signed_m * c.normal, v0, v1, v2);
+        c.point_m = on.point;
+        c.barycentric = on.barycentric;
+    } else {
         const Vec3 diff = cl.on_segment - cl.on_triangle;
         const double d = std::sqrt(cl.distance_sq);
-        double signed_m = d;
+        signed_m = d;
         // on the face (or crossing it), the face's own normal and signed distance, so an axis
         // behind the face is pushed back out; at an edge or a vertex the direction from it
         // (outward at a convex crease, where the axis may lie behind one face's plane)
@@ -146,18 +176,29 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
         c.feature = cl.feature;
         c.barycentric = cl.barycentric;
         c.point_m = cl.on_triangle;
-        c.axis_point_m = cl.on_segment;
-        c.gap_m = signed_m - part.radius_m - settings_.skin_m;
-        const Vec3 arm = cl.on_segment - position_;
-        rows_[static_cast<std::size_t>(i)] << c.normal, arm.cross(c.normal);
-        // one-sided, as the 3-DOF sweep: an axis more than half a radius behind a face is on
-        // the far side of a thin part (a bunny's ear), not inside it; pushing it out along that
-        // face's normal would push it through the near side
-        behind_[static_cast<std::size_t>(i)] = cl.feature == TriFeature::Face && signed_m < -0.5 * part.radius_m;
-        if (!behind_[static_cast<std::size_t>(i)]) penetration_m_ = std::min(penetration_m_, signed_m - part.radius_m);
-        face_[static_cast<std::size_t>(i)] = {face, face.dot(v0)};
     }
-    mark_implied();
+    c.axis_point_m = axis_point;
+    c.gap_m = signed_m - part.radius_m - settings_.skin_m;
+    const Vec3 arm = axis_point - position_;
+    rows_[k] << c.normal, arm.cross(c.normal);
+    // one-sided, as the 3-DOF sweep: an axis more than half a radius behind a face is on
+    // the far side of a thin part (a bunny's ear), not inside it; pushing it out along that
+    // face's normal would push it through the near side
+    behind_[k] = !held_[k] && cl.feature == TriFeature::Face && signed_m < -0.5 * part.radius_m;
+    if (!behind_[k]) penetration_m_ = std::min(penetration_m_, signed_m - part.radius_m);
+    face_[k] = {face, face.dot(v0)};
+}
+
+// Rows that pushed in this step keep their tool point and plane (evaluate_row).
+void ToolProxy::hold_pushing_rows() {
+    for (int i = 0; i < num_contacts(); ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (held_[k] || !(lambda_[k] > 0.0)) continue;
+        const ToolContact& c = contacts_[k];
+        held_[k] = true;
+        held_point_[k] = orientation_.conjugate() * (c.axis_point_m - position_);
+        held_offset_[k] = c.normal.dot(c.axis_point_m) - (c.gap_m + tool_.parts[static_cast<std::size_t>(c.part)].radius_m + settings_.skin_m);
+    }
 }
 
 // An edge or vertex row is implied by a face row of the same part whose triangle lies in the
@@ -165,16 +206,17 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
 // than to their common plane. Such rows would otherwise hold the tool back where it slides
 // across a flat region (their linearisation is conservative).
 void ToolProxy::mark_implied() {
-    for (int i = 0; i < num_contacts_; ++i) {
+    for (int i = 0; i < num_contacts(); ++i) {
         const ToolContact& c = contacts_[static_cast<std::size_t>(i)];
-        implied_[static_cast<std::size_t>(i)] = false;
-        if (c.feature == TriFeature::Face) continue;
+        implied_[static_cast<std::size_t>(i)] = single_[static_cast<std::size_t>(i)] && i % 2 == 1;
+        // a held row (it pushed this tick) stays: its plane is its own, not the face's
+        if (implied_[static_cast<std::size_t>(i)] || c.feature == TriFeature::Face || held_[static_cast<std::size_t>(i)]) continue;
         const FacePlane& fi = face_[static_cast<std::size_t>(i)];
         int first = i;  // the part's run (gather sorts the contacts by part)
         while (first > 0 && contacts_[static_cast<std::size_t>(first - 1)].part == c.part) --first;
-        for (int j = first; j < num_contacts_ && contacts_[static_cast<std::size_t>(j)].part == c.part; ++j) {
+        for (int j = first; j < num_contacts() && contacts_[static_cast<std::size_t>(j)].part == c.part; ++j) {
             const ToolContact& o = contacts_[static_cast<std::size_t>(j)];
-            if (j == i || o.feature != TriFeature::Face) continue;
+            if (j == i || o.feature != TriFeature::Face || (single_[static_cast<std::size_t>(j)] && j % 2 == 1)) continue;
             const FacePlane& fj = face_[static_cast<std::size_t>(j)];
             if (fi.normal.dot(fj.normal) > 1.0 - 1e-12 && std::abs(fi.offset_m - fj.offset_m) <= 1e-12) {
                 implied_[static_cast<std::size_t>(i)] = true;
@@ -197,7 +239,7 @@ ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
     Vec6 w_inv_sqrt;
     w_inv_sqrt << Vec3::Constant(1.0 / std::sqrt(settings_.k_f_N_per_m)), Vec3::Constant(1.0 / std::sqrt(settings_.k_t_Nm_per_rad));
     const Vec6 w_sqrt = w_inv_sqrt.cwiseInverse();
-    for (int i = 0; i < num_contacts_; ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
+    for (int i = 0; i < num_contacts(); ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
     Vec6 y = target.cwiseProduct(w_sqrt);
     Mat6 normals;                      // the active rows ŕ = W^-1/2 J_i, as columns
     std::array<int, 6> active{};
@@ -212,9 +254,10 @@ ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
     for (int step = 0; step < max_steps; ++step) {
         if (p < 0) {  // the most violated row not yet active
             double worst = -1e-13;
-            for (int i = 0; i < num_contacts_; ++i) {
+            for (int i = 0; i < num_contacts(); ++i) {
+                if (implied_[static_cast<std::size_t>(i)] || behind_[static_cast<std::size_t>(i)]) continue;
                 const double v = violation(i);
-                if (v < worst && !implied_[static_cast<std::size_t>(i)] && !behind_[static_cast<std::size_t>(i)] && std::find(active.begin(), active.begin() + num_active, i) == active.begin() + num_active) {
+                if (v < worst && std::find(active.begin(), active.begin() + num_active, i) == active.begin() + num_active) {
                     worst = v;
                     p = i;
                 }
@@ -280,7 +323,7 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     in_contact_ = false;
     iterations_ = 0;
     gather(positions, triangles, bvh);
-    for (int i = 0; i < num_contacts_; ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
+    for (int i = 0; i < num_contacts(); ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
     for (int it = 0; it < settings_.max_iterations; ++it) {
         evaluate(positions, triangles);
         Vec6 target;
@@ -291,18 +334,26 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
             // solve again with the penetrations held rather than undone, g_i -> max(g_i, 0),
             // which staying put satisfies, so the tool can slide out but goes no deeper
             ++solver_failures_;
-            for (int i = 0; i < num_contacts_; ++i) {
+            for (int i = 0; i < num_contacts(); ++i) {
                 ToolContact& c = contacts_[static_cast<std::size_t>(i)];
                 c.gap_m = std::max(c.gap_m, 0.0);
             }
             delta = solve(target);
         }
+        // The rows are linear in the turn: a point at arm a moves by (exp(Δθ) - I) a, not Δθ × a,
+        // off by up to |Δθ|² |a| / 2. A step turning by at most sqrt(skin / extent) keeps that
+        // within half a skin, so a tool held back by a contact while the grip turns far ahead
+        // does not dig in by the error of each step (the step stays feasible: it is scaled
+        // towards the present pose, which is).
+        const double turn = delta.tail<3>().norm();
+        if (extent_m_ > 0.0 && turn * turn * extent_m_ > settings_.skin_m) delta *= std::sqrt(settings_.skin_m / extent_m_) / turn;
         double motion_m = delta.head<3>().norm() + delta.tail<3>().norm() * extent_m_;
         if (!std::isfinite(motion_m)) break;
         if (motion_m > budget_m_) {
             delta *= budget_m_ / motion_m;
             motion_m = budget_m_;
         }
+        hold_pushing_rows();  // at the pose the rows were found at
         position_ += delta.head<3>();
         orientation_ = (quat_exp(delta.tail<3>()) * orientation_).normalized();
         budget_m_ -= motion_m;
@@ -311,7 +362,7 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     }
     evaluate(positions, triangles);  // the final pose's contacts, for the wrench's shares and the record
     double best = 0.0;
-    for (int i = 0; i < num_contacts_; ++i) {
+    for (int i = 0; i < num_contacts(); ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
         c.force_N = lambda_[static_cast<std::size_t>(i)];
         if (c.force_N > best) {
@@ -331,14 +382,32 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
 // multipliers are kept instead: both give the wrench exactly.
 bool ToolProxy::touching(int i) const {
     const auto k = static_cast<std::size_t>(i);
+    if (single_[k] && i % 2 == 1) return false;  // a point contact's unused second row
     return !behind_[k] && (contacts_[k].gap_m <= settings_.skin_m || contacts_[k].force_N > 0.0);
+}
+
+ToolContact ToolProxy::merged(int i) const {
+    const ToolContact& lo = contacts_[static_cast<std::size_t>(2 * i)];
+    const ToolContact& hi = contacts_[static_cast<std::size_t>(2 * i + 1)];
+    if (single_[static_cast<std::size_t>(2 * i + 1)]) return lo;  // a sphere's pair: one row
+    ToolContact c = lo;
+    c.force_N = lo.force_N + hi.force_N;
+    c.share = lo.share + hi.share;
+    c.gap_m = std::min(lo.gap_m, hi.gap_m);
+    if (hi.share > 0.0 && c.share > 0.0) {  // the share-weighted point of a line contact
+        const double u = hi.share / c.share;
+        c.point_m = (1.0 - u) * lo.point_m + u * hi.point_m;
+        c.axis_point_m = (1.0 - u) * lo.axis_point_m + u * hi.axis_point_m;
+        c.barycentric = (1.0 - u) * lo.barycentric + u * hi.barycentric;
+    }
+    return c;
 }
 
 void ToolProxy::spread_shares() {
     Vec6 wrench = Vec6::Zero();
     double total = 0.0;
     Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Zero();
-    for (int i = 0; i < num_contacts_; ++i) {
+    for (int i = 0; i < num_contacts(); ++i) {
         const auto k = static_cast<std::size_t>(i);
         contacts_[k].share = 0.0;
         wrench += contacts_[k].force_N * rows_[k];
@@ -352,7 +421,7 @@ void ToolProxy::spread_shares() {
     for (int j = 0; j < 6; ++j)
         if (eig.eigenvalues()[j] > 1e-12 * top) y += (eig.eigenvectors().col(j).dot(wrench) / eig.eigenvalues()[j]) * eig.eigenvectors().col(j);
     double kept = 0.0, most = 0.0, least = 0.0;
-    for (int i = 0; i < num_contacts_; ++i) {
+    for (int i = 0; i < num_contacts(); ++i) {
         const auto k = static_cast<std::size_t>(i);
         if (!touching(i)) continue;
         contacts_[k].share = rows_[k].dot(y);
@@ -363,7 +432,7 @@ void ToolProxy::spread_shares() {
     // a negative one would pull the surface: then the active set's own multipliers, which are
     // >= 0 and give the same wrench exactly (the torque stays r × F of the shares)
     if (least < -1e-9 * most || !(kept > 0.0) || !std::isfinite(kept)) {
-        for (int i = 0; i < num_contacts_; ++i) contacts_[static_cast<std::size_t>(i)].share = contacts_[static_cast<std::size_t>(i)].force_N;
+        for (int i = 0; i < num_contacts(); ++i) contacts_[static_cast<std::size_t>(i)].share = contacts_[static_cast<std::size_t>(i)].force_N;
         return;
     }
 }

@@ -10,7 +10,7 @@
 // lever arm from the grip). The metric is the coupling's stiffness (Ortega et al. use the
 // tool's mass matrix): at the solution the contact forces λ_i n_i (N) are exactly the wrench
 // the coupling renders, so the user's torque is r × F of the contacts and the object can be
-// given each contact's share. The small QP (6 unknowns, up to kMaxToolContacts rows) is
+// given each contact's share. The small QP (6 unknowns, up to kMaxToolRows rows) is
 // solved exactly by the dual active-set method of Goldfarb & Idnani (1983), so symmetric
 // contacts give a torque of round-off. Instead of continuous collision detection for rotations, motion is
 // bounded (conservative advancement): the tick gathers every triangle within reach_m of each
@@ -27,13 +27,17 @@
 
 #include "engine/math.hpp"
 #include "haptics/proxy/bvh.hpp"
+#include "haptics/tool/segment_triangle.hpp"
 #include "haptics/tool/tool.hpp"
 
 namespace oph::haptics {
 
-/// The most contacts (rows) a tool keeps in a tick: the nearest ones; the tick's motion is
-/// bounded by the nearest one left out.
+/// The most contacts ((part, triangle) pairs) a tool keeps in a tick: the nearest ones; the
+/// tick's motion is bounded by the nearest one left out.
 inline constexpr int kMaxToolContacts = 48;
+/// Each contact is one row, or two at a line contact (a capsule's axis parallel to a face or an
+/// edge: one at each end of the interval where the distance ties).
+inline constexpr int kMaxToolRows = 2 * kMaxToolContacts;
 
 struct ToolProxySettings {
     double skin_m = 1e-5;          ///< gap kept between the tool and the surface (m), > 0
@@ -41,7 +45,9 @@ struct ToolProxySettings {
                                    ///< contact search's margin (2 m/s at 1 kHz)
     double k_f_N_per_m = 300.0;    ///< the metric's translational weight: the coupling's k_f
     double k_t_Nm_per_rad = 0.1;   ///< ... and rotational: the coupling's k_t
-    int max_iterations = 4;        ///< gather-once, solve-and-move iterations per tick, 1..64
+    int max_iterations = 8;        ///< gather-once, solve-and-move iterations per tick, 1..64 (most
+                                   ///< ticks stop after one or two; the tool in a pit the
+                                   ///< deforming box closes around can take five)
     int solver_steps = 200;        ///< active-set steps per solve, 1..1000 (a solve takes about
                                    ///< twice its active rows; the bound is never reached in tests)
 };
@@ -49,7 +55,7 @@ struct ToolProxySettings {
 /// "" when usable, else "field = value: expected ...".
 std::string tool_proxy_settings_problem(const ToolProxySettings& s);
 
-/// One contact of the tool with the surface.
+/// One contact row of the tool with the surface (a line contact is two: ToolProxy::merged).
 struct ToolContact {
     int part = 0;                  ///< which part of the tool
     int triangle = -1;
@@ -83,8 +89,15 @@ public:
     const Quat& orientation() const { return orientation_; }
     const ToolDesc& tool() const { return tool_; }
     const ToolProxySettings& settings() const { return settings_; }
-    int num_contacts() const { return num_contacts_; }
+    /// The rows: contact i's are 2i and 2i + 1; 2i + 1 carries nothing (force and share 0) but
+    /// at a line contact, where 2i is the interval's one end and 2i + 1 the other.
+    int num_contacts() const { return 2 * num_pairs_; }
     const ToolContact& contact(int i) const { return contacts_[static_cast<std::size_t>(i)]; }
+    /// (Part, triangle) pairs kept this tick, at most kMaxToolContacts.
+    int num_pairs() const { return num_pairs_; }
+    /// Pair i's two rows as one contact: force and share summed, the points (and barycentric)
+    /// share-weighted, so r × (share n) about any point is the two rows' together.
+    ToolContact merged(int i) const;
     /// Some contact carries a push (λ > 0).
     bool in_contact() const { return in_contact_; }
     /// The contact with the largest push (valid while in_contact()).
@@ -106,16 +119,20 @@ private:
     using Vec6 = Eigen::Matrix<double, 6, 1>;
     void gather(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh);
     void evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles);
+    void evaluate_row(int i, const ToolPart& part, const SegmentTriangleClosest& cl, const Vec3& v0, const Vec3& v1,
+                      const Vec3& v2);
     Vec6 solve(const Vec6& target);
     void mark_implied();
+    void hold_pushing_rows();
     void spread_shares();
     struct FacePlane {
         Vec3 normal = Vec3::UnitY();
         double offset_m = 0.0;  ///< normal · x on the triangle's plane
     };
-    std::array<FacePlane, kMaxToolContacts> face_{};  ///< each contact triangle's plane
-    std::array<bool, kMaxToolContacts> implied_{};    ///< a coplanar face row implies this row
-    std::array<bool, kMaxToolContacts> behind_{};     ///< the far side of a thin part: no row
+    std::array<FacePlane, kMaxToolRows> face_{};  ///< each row's triangle's plane
+    std::array<bool, kMaxToolRows> implied_{};    ///< a coplanar face row implies this row, or it is
+                                                  ///< the unused second row of a point contact
+    std::array<bool, kMaxToolRows> behind_{};     ///< the far side of a thin part: no row
     bool touching(int i) const;
 
     ToolDesc tool_;
@@ -123,11 +140,15 @@ private:
     double extent_m_ = 0.0;
     Vec3 position_ = Vec3::Zero();
     Quat orientation_ = Quat::Identity();
-    std::array<ToolContact, kMaxToolContacts> contacts_{};
-    int num_contacts_ = 0;
+    std::array<ToolContact, kMaxToolRows> contacts_{};
+    std::array<bool, kMaxToolRows> single_{};     ///< row 2i + 1 of a point contact (a copy of 2i)
+    std::array<bool, kMaxToolRows> held_{};       ///< a row that pushed this tick keeps its point and plane
+    std::array<Vec3, kMaxToolRows> held_point_{}; ///< ... its tool point, in the tool's frame (m)
+    std::array<double, kMaxToolRows> held_offset_{};  ///< ... its plane: normal · x = offset (m)
+    int num_pairs_ = 0;
     double budget_m_ = 0.0;         ///< how far tool points may still move this tick
-    std::array<Vec6, kMaxToolContacts> rows_{};  ///< J_i = [n_i; a_i × n_i]
-    std::array<double, kMaxToolContacts> lambda_{};
+    std::array<Vec6, kMaxToolRows> rows_{};  ///< J_i = [n_i; a_i × n_i]
+    std::array<double, kMaxToolRows> lambda_{};
     bool in_contact_ = false;
     int primary_ = 0;
     int iterations_ = 0;
