@@ -42,10 +42,12 @@ struct Run {
         std::ostringstream o;
         o << scene << "/" << kind_name(kind) << "/" << to_string(spec.fault) << "/kf" << spec.coupling.k_f_N_per_m
           << "/kc" << spec.coupling.k_c << "/r" << spec.coupling.proxy_radius_m << "/d" << spec.depth_m << "/hz"
-          << spec.rate_hz;
+          << spec.rate_hz << "/tool" << static_cast<int>(spec.tool);
         return o.str();
     }
-    std::string where() const { return scene + "/" + kind_name(kind); }
+    std::string where() const {
+        return scene + "/" + kind_name(kind) + (spec.tool == ToolMove::None ? "" : std::string("/") + to_string(spec.tool));
+    }
 };
 
 const HapticOutcome& outcome(const Run& run) {
@@ -106,6 +108,8 @@ const Invariant kPopThrough{"no pop-through", "times", 0.0, Sense::AtMost, "RunM
 const Invariant kOutside{"proxy outside the surface", "um", -1e6 * kSkin_m, Sense::AtLeast,
                          "TickRecord::penetration_m >= -skin (10 um)",
                          [](const HapticOutcome& o) { return 1e6 * o.min_penetration_m; }};
+const Invariant kTorque{"torque bounded", "N m", 0.2 + 1e-9, Sense::AtMost, "the 0.2 N m clamp (coupling.max_torque_Nm), + 1e-9 rounding",
+                        [](const HapticOutcome& o) { return o.max_torque_Nm; }};
 const Invariant kRest{"rest shape recovered", "% of size", 100.0 * kRestFraction, Sense::AtMost,
                       "max_deformation after release <= 1 % of the object's size",
                       [](const HapticOutcome& o) { return 100.0 * o.rest_deformation; }};
@@ -678,6 +682,45 @@ std::vector<HardCase> build() {
         const std::vector<Run> runs = custom_runs("finned box", finned, {Kind::HapticConstraint, Kind::Xpbd});
         for (const Invariant* inv : {&kFinite, &kForce, &kReleased})
             t.push_back(row("non-manifold input (a fin on a box's edge), pressed 3 mm", *inv, runs));
+    }
+
+    // 3b. six degrees of freedom: the built-in capsule (30 mm, r 3 mm) at a scripted grip pose
+    {
+        // two 1 x 2 x 2 cm blocks 8 mm apart, one object (its groups bridge the gap), bottom held
+        const auto gap = [] {
+            TriMesh m = box_mesh(Vec3(-0.014, 0.0, -0.01), Vec3(-0.004, 0.02, 0.01));
+            const TriMesh b = box_mesh(Vec3(0.004, 0.0, -0.01), Vec3(0.014, 0.02, 0.01));
+            const int n = static_cast<int>(m.positions.size());
+            m.positions.insert(m.positions.end(), b.positions.begin(), b.positions.end());
+            for (const auto& t : b.triangles) m.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+            m.normals.clear();
+            compute_vertex_normals(m);
+            return object_of("gap", m, 0.008, 40, 14, 1e-4);
+        };
+        // The haptic constraint only: XPBD for a tool lets the surface 1-3 mm into the tool here
+        // and its observer reads -0.19 mJ; and turned through the vertical in the pit, the tool
+        // ends 0.3 mm inside and holds 0.05 N for 195 ms after the lift, so that case has no
+        // "outside" or "released" row yet. Both are open (docs/tools.md).
+        const struct {
+            const char* name;
+            ToolMove move;
+            std::string scene;
+            std::function<Scene()> make;
+            bool stays_outside;
+        } moves[] = {
+            {"tool levered over the paper box's edge (grip beyond the side, +-0.6 rad)", ToolMove::LeverOverEdge, "paper-box", shipped("paper-box"), true},
+            {"tool turned 180 deg in a 2 mm pit, about the vertical then a level axis", ToolMove::Turn180InPit, "paper-box", shipped("paper-box"), false},
+            {"tool in an 8 mm gap, pushed into each wall, turned +-0.6 rad jammed", ToolMove::NarrowGap, "8 mm gap", scene_from(gap), true},
+        };
+        for (const auto& mv : moves) {
+            Run r = make_run(mv.scene, mv.make, Kind::HapticConstraint);
+            r.spec.tool = mv.move;
+            const std::vector<Run> runs{r};
+            for (const Invariant* inv : {&kFinite, &kForce, &kTorque}) t.push_back(row(mv.name, *inv, runs));
+            if (mv.stays_outside)
+                for (const Invariant* inv : {&kOutside, &kReleased}) t.push_back(row(mv.name, *inv, runs));
+            t.push_back(energy_row(mv.name, runs));
+        }
     }
 
     // 4. a million ticks

@@ -39,6 +39,16 @@ const char* to_string(Fault f) {
     return "?";
 }
 
+const char* to_string(ToolMove m) {
+    switch (m) {
+        case ToolMove::None: return "no tool";
+        case ToolMove::LeverOverEdge: return "tool levered over an edge";
+        case ToolMove::Turn180InPit: return "tool turned 180 deg in a pit";
+        case ToolMove::NarrowGap: return "tool in a narrow gap";
+    }
+    return "?";
+}
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -144,6 +154,77 @@ private:
     std::optional<DeviceSample> frozen_;
 };
 
+double smooth(double t, double t0, double t1) {
+    const double u = std::clamp((t - t0) / (t1 - t0), 0.0, 1.0);
+    return u * u * (3.0 - 2.0 * u);
+}
+
+/// A grip pose over time, relative to the object's top centre: a scripted 6-DOF device.
+struct GripPath {
+    std::function<Vec3(double)> position;  ///< offset from the top centre (m)
+    std::function<Quat(double)> orientation;
+    double duration_s = 0.0;
+};
+
+// The built-in capsule lies along x. Each path comes down from 1 cm above, does its move, and
+// ends lifted 3 cm clear for 0.6 s (the release is measured there).
+GripPath tool_path(ToolMove move) {
+    const auto lift = [](double t, double t0, const Vec3& from) -> Vec3 { return from + smooth(t, t0, t0 + 0.4) * (Vec3(0, 0.03, 0) - from); };
+    switch (move) {
+        case ToolMove::LeverOverEdge: {
+            // the grip 2 mm beyond the side x = +1 cm, the capsule reaching back over the top
+            const Vec3 above(0.012, 0.013, 0.0), in(0.012, 0.001, 0.0);
+            return {[=](double t) -> Vec3 { return t < 2.6 ? Vec3(above + smooth(t, 0.0, 0.8) * (in - above)) : lift(t, 2.6, in); },
+                    [](double t) { return quat_exp(Vec3(0, 0, 0.6 * std::sin(2.0 * M_PI * smooth(t, 1.0, 2.4)))); }, 3.6};
+        }
+        case ToolMove::Turn180InPit: {
+            const Vec3 above(0, 0.013, 0), in(0, 0.001, 0);
+            return {[=](double t) -> Vec3 { return t < 3.2 ? Vec3(above + smooth(t, 0.0, 0.8) * (in - above)) : lift(t, 3.2, in); },
+                    [](double t) {
+                        return quat_exp(Vec3(0, 0, M_PI * smooth(t, 2.0, 3.0))) * quat_exp(Vec3(0, M_PI * smooth(t, 0.9, 1.9), 0));
+                    },
+                    4.2};
+        }
+        case ToolMove::NarrowGap: {
+            // the capsule along z, down into the gap x in [-4, 4] mm to 1 cm below the top
+            const Vec3 above(0, 0.013, 0), in(0, -0.01, 0);
+            const auto pos = [=](double t) -> Vec3 {
+                const Vec3 down = above + smooth(t, 0.0, 0.8) * (in - above);
+                return down + Vec3(0.002 * std::sin(2.0 * M_PI * smooth(t, 0.9, 1.9)), 0, 0);
+            };
+            return {[=](double t) -> Vec3 { return t < 3.0 ? pos(t) : lift(t, 3.0, in); },
+                    [](double t) { return quat_exp(Vec3(0, M_PI / 2 + 0.6 * std::sin(2.0 * M_PI * smooth(t, 1.9, 2.9)), 0)); }, 4.0};
+        }
+        case ToolMove::None: break;
+    }
+    return {};
+}
+
+/// Plays a grip path: position and orientation, a 6-DOF device (a torque limit of 0.5 N m).
+class GripPathDevice final : public Device {
+public:
+    GripPathDevice(GripPath path, const Vec3& top) : path_(std::move(path)), top_(top) {
+        caps_ = haptics::virtual_capabilities("scripted grip");
+        caps_.has_orientation = true;
+        caps_.max_torque_Nm = 0.5;
+    }
+    const DeviceCapabilities& capabilities() const override { return caps_; }
+    DeviceSample read(double t) override {
+        DeviceSample s;
+        s.time_s = t;
+        s.position_m = top_ + path_.position(t);
+        s.orientation = path_.orientation(t);
+        return s;
+    }
+    void set_force(const Vec3&) override {}
+    double duration_s() const { return path_.duration_s; }
+
+private:
+    GripPath path_;
+    Vec3 top_;
+    DeviceCapabilities caps_;
+};
+
 }  // namespace
 
 std::function<Scene()> shipped(const std::string& name) {
@@ -162,13 +243,21 @@ HapticOutcome run_haptic(const HapticSpec& spec) {
     const Model& model = world.objects.front().model;
     const Vec3 top = haptics::top_of(model);
     const double r = spec.coupling.proxy_radius_m;
-    FaultyDevice device(path_for(spec.fault, top, spec.depth_m, r), spec.fault, top);
     haptics::SessionSettings ss;
     ss.coupling = spec.coupling;
     ss.haptic_rate_hz = spec.rate_hz;
-    haptics::HapticSession session(world, device, ss);
     std::vector<TickRecord> ticks;
-    session.run_lockstep(device.duration_s(), &ticks);
+    if (spec.tool == ToolMove::None) {
+        FaultyDevice device(path_for(spec.fault, top, spec.depth_m, r), spec.fault, top);
+        haptics::HapticSession session(world, device, ss);
+        session.run_lockstep(device.duration_s(), &ticks);
+    } else {
+        ss.tool = haptics::builtin_capsule();
+        const Aabb box = bounds(model.rest_surface.positions);  // the paths start from the top's centre
+        GripPathDevice device(tool_path(spec.tool), Vec3(box.center().x(), box.hi.y(), box.center().z()));
+        haptics::HapticSession session(world, device, ss);
+        session.run_lockstep(device.duration_s(), &ticks);
+    }
 
     HapticOutcome o;
     o.size_m = model.characteristic_length_m;
@@ -180,6 +269,8 @@ HapticOutcome run_haptic(const HapticSpec& spec) {
         o.min_energy_J = std::min(o.min_energy_J, t.passivity_energy_J);
         o.min_penetration_m = std::min(o.min_penetration_m, t.penetration_m);
         o.rejected += t.reading_rejected ? 1 : 0;
+        o.max_torque_Nm = std::max(o.max_torque_Nm, t.torque_Nm.norm());
+        if (!t.torque_Nm.allFinite()) ++o.nonfinite;
     }
     const WorldObject& obj = world.objects.front();
     if (!all_finite(obj.state)) ++o.nonfinite;

@@ -29,6 +29,17 @@ enum class Fault {
 
 const char* to_string(Fault f);
 
+/// A 6-DOF tool's case instead of the plain press (the built-in capsule, 30 mm, r 3 mm, its grip
+/// scripted in position and orientation; docs/tools.md): each ends lifted 3 cm clear and held.
+enum class ToolMove {
+    None,
+    LeverOverEdge,  ///< over the top's edge, the grip 2 mm beyond the side, pressed 2 mm, levered ±0.6 rad
+    Turn180InPit,   ///< pressed 2 mm into the top's centre, turned 180° about the vertical, then about a level axis
+    NarrowGap,      ///< lowered into an 8 mm gap, pushed 2 mm into each wall, then turned ±0.6 rad there
+};
+
+const char* to_string(ToolMove m);
+
 /// The measures of one haptic run.
 struct HapticOutcome {
     long nonfinite = 0;             ///< ticks with a non-finite force, proxy or device point (+1: final state)
@@ -43,6 +54,7 @@ struct HapticOutcome {
     long rejected = 0;
     double zoh_bound_J = 0.0;       ///< ½ k_f Σ|Δu|² over the ticks: the most sampling a spring k_f can create
     double size_m = 0.0;            ///< the object's size (rest bounding-box diagonal)
+    double max_torque_Nm = 0.0;     ///< largest |τ| rendered (a tool's run)
 };
 
 struct HapticSpec {
@@ -51,6 +63,7 @@ struct HapticSpec {
     Fault fault = Fault::None;
     double depth_m = 0.003;         ///< the press's depth below the top
     double rate_hz = 1000.0;
+    ToolMove tool = ToolMove::None; ///< a 6-DOF tool's case (then `fault` is not used)
 };
 
 HapticOutcome run_haptic(const HapticSpec& spec);
