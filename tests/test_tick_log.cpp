@@ -79,6 +79,9 @@ TickRecord sample_tick(int k) {
     r.passivity_energy_J = 1.0 / 9.0;
     r.passivity_damping_Ns_per_m = 0.0;
     r.compute_us = 3.25;
+    r.torque_Nm = Vec3(1.0 / 3.0 * 1e-3, -2e-310, 0.125 * k);  // a subnormal too
+    r.proxy_orientation = Quat(Eigen::AngleAxisd(-0.7 + 0.02 * k, Vec3(3, -1, 2).normalized()));
+    r.tool_contacts = 7 * k;
     return r;
 }
 
@@ -163,11 +166,32 @@ TEST(TickLog, ARowReadsBackBitForBitNonFiniteReadingsIncluded) {
         EXPECT_EQ(b.reading_rejected, a.reading_rejected);
         EXPECT_EQ(b.passivity_energy_J, a.passivity_energy_J);
         EXPECT_EQ(b.compute_us, a.compute_us);
+        EXPECT_EQ(b.torque_Nm, a.torque_Nm);
+        EXPECT_EQ(b.proxy_orientation.coeffs(), a.proxy_orientation.coeffs());
+        EXPECT_EQ(b.tool_contacts, a.tool_contacts);
         EXPECT_EQ(index[k], 10 + k);
     }
     EXPECT_TRUE(std::isnan(back[2].reading_m.x()));
     EXPECT_EQ(back[2].reading_m.y(), std::numeric_limits<double>::infinity());
     EXPECT_EQ(back[2].reading_m.z(), -std::numeric_limits<double>::infinity());
+}
+
+// A log written before the tool's columns (a 3-DOF session's) still reads: no torque, the
+// proxy's orientation the identity, no tool contacts.
+TEST(TickLog, ALogWithoutTheToolColumnsReadsAsThreeDof) {
+    std::string header = haptics::tick_log_header();
+    const std::size_t cut = header.find(",torque_x_Nm");
+    ASSERT_NE(cut, std::string::npos);
+    header = header.substr(0, cut) + "\n";
+    std::array<char, haptics::kMaxTickRowBytes> row{};
+    std::string line(row.data(), haptics::format_tick_row(sample_tick(3), 0, 0, row));
+    for (int k = 0; k < 8; ++k) line = line.substr(0, line.rfind(',')) + "\n";  // the last 8 fields
+    const std::vector<TickRecord> back = haptics::parse_tick_log_csv(header + line, "old.csv", nullptr);
+    ASSERT_EQ(back.size(), 1u);
+    EXPECT_EQ(back[0].force_N, sample_tick(3).force_N);
+    EXPECT_EQ(back[0].torque_Nm, Vec3::Zero());
+    EXPECT_EQ(back[0].proxy_orientation.coeffs(), Quat::Identity().coeffs());
+    EXPECT_EQ(back[0].tool_contacts, 0);
 }
 
 TEST(TickLog, BadRowsAreErrorsNamingTheLineAndColumn) {
@@ -186,7 +210,7 @@ TEST(TickLog, BadRowsAreErrorsNamingTheLineAndColumn) {
     bad.replace(0, bad.find(','), "abc");
     EXPECT_NE(message(header + good + bad).find("log.csv:3: column 'time_s': 'abc' is not a number"), std::string::npos)
         << message(header + good + bad);
-    EXPECT_NE(message(header + "1,2,3\n").find("log.csv:2: 3 fields, the header has 31"), std::string::npos)
+    EXPECT_NE(message(header + "1,2,3\n").find("log.csv:2: 3 fields, the header has 39"), std::string::npos)
         << message(header + "1,2,3\n");
     EXPECT_NE(message("time_s,force_x_N\n").find("log.csv:1: column 'reading_valid' is missing"), std::string::npos);
     EXPECT_NE(message(header + good + good).find("log.csv:3: time_s"), std::string::npos) << "time must advance";

@@ -57,17 +57,20 @@ bool parse_double(std::string_view field, double& out) {
 std::size_t format_tick_row(const TickRecord& r, std::uint64_t index, std::uint64_t dropped_before,
                             std::array<char, kMaxTickRowBytes>& out) {
     const Quat& q = r.device_orientation;
+    const Quat& p = r.proxy_orientation;
     const int n = std::snprintf(
         out.data(), out.size(),
         "%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
-        "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d,%.17g,%.17g,%.17g,%llu,%llu\n",
+        "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d,%.17g,%.17g,%.17g,%llu,%llu,"
+        "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d\n",
         r.time_s, r.reading_valid ? 1 : 0, r.reading_m.x(), r.reading_m.y(), r.reading_m.z(), r.device_m.x(),
         r.device_m.y(), r.device_m.z(), q.w(), q.x(), q.y(), q.z(), r.proxy_m.x(), r.proxy_m.y(), r.proxy_m.z(),
         r.force_N.x(), r.force_N.y(), r.force_N.z(), r.contact ? 1 : 0, r.penetration_m, r.particle_m.x(),
         r.particle_m.y(), r.particle_m.z(), r.force_gain, r.reading_rejected ? 1 : 0, r.reading_nonfinite ? 1 : 0,
         r.passivity_energy_J, r.passivity_damping_Ns_per_m, r.compute_us, static_cast<unsigned long long>(index),
-        static_cast<unsigned long long>(dropped_before));
-    // 31 fields of at most 24 characters fit the buffer; clamp anyway, keeping the newline
+        static_cast<unsigned long long>(dropped_before), r.torque_Nm.x(), r.torque_Nm.y(), r.torque_Nm.z(), p.w(), p.x(),
+        p.y(), p.z(), r.tool_contacts);
+    // 39 fields of at most 24 characters fit the buffer; clamp anyway, keeping the newline
     if (n < 0) return 0;
     if (static_cast<std::size_t>(n) >= out.size()) {
         out[out.size() - 2] = '\n';
@@ -382,6 +385,10 @@ std::vector<TickRecord> parse_tick_log_csv(std::string_view text, const std::str
         r.passivity_energy_J = col("passivity_energy_J");
         r.passivity_damping_Ns_per_m = col("passivity_damping_Ns_per_m");
         r.compute_us = col("compute_us");
+        r.torque_Nm = vec("torque_x_Nm", "torque_y_Nm", "torque_z_Nm");
+        if (at[static_cast<std::size_t>(column_of("proxy_qw"))] >= 0)  // a 3-DOF log has none: the identity
+            r.proxy_orientation = Quat(col("proxy_qw"), col("proxy_qx"), col("proxy_qy"), col("proxy_qz"));
+        r.tool_contacts = static_cast<int>(std::clamp(col("tool_contacts"), 0.0, 1e6));
         if (!rows.empty() && !(r.time_s > rows.back().time_s))
             throw std::runtime_error(path + ":" + std::to_string(line) + ": time_s " + std::to_string(r.time_s) +
                                      " does not follow the previous row's " + std::to_string(rows.back().time_s));

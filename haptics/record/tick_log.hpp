@@ -21,7 +21,10 @@
 namespace oph::haptics {
 
 /// The columns of a tick log, in order.
-inline constexpr std::array<const char*, 31> kTickLogColumns = {
+/// The last eight are a 6-DOF tool's (docs/tools.md): the torque rendered, the proxy's
+/// orientation and the contacts carrying a push; a log without them reads as zero torque, the
+/// identity and no contacts.
+inline constexpr std::array<const char*, 39> kTickLogColumns = {
     "time_s",           "reading_valid",     "reading_x_m",       "reading_y_m",
     "reading_z_m",      "device_x_m",        "device_y_m",        "device_z_m",
     "device_qw",        "device_qx",         "device_qy",         "device_qz",
@@ -29,7 +32,9 @@ inline constexpr std::array<const char*, 31> kTickLogColumns = {
     "force_y_N",        "force_z_N",         "contact",           "penetration_m",
     "particle_x_m",     "particle_y_m",      "particle_z_m",      "force_gain",
     "reading_rejected", "reading_nonfinite", "passivity_energy_J", "passivity_damping_Ns_per_m",
-    "compute_us",       "tick_index",        "dropped_before",
+    "compute_us",       "tick_index",        "dropped_before",    "torque_x_Nm",
+    "torque_y_Nm",      "torque_z_Nm",       "proxy_qw",          "proxy_qx",
+    "proxy_qy",         "proxy_qz",          "tool_contacts",
 };
 
 /// Longest row format_tick_row writes (bytes, with the newline).
