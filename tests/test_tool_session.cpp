@@ -10,6 +10,7 @@
 #include "engine/mirror.hpp"
 #include "engine/scenes.hpp"
 #include "haptics/devices/device_request.hpp"
+#include "haptics/devices/scripted_pose_device.hpp"
 #include "haptics/devices/trajectory_device.hpp"
 #include "haptics/session/session.hpp"
 
@@ -20,31 +21,26 @@ namespace {
 class PoseDevice final : public Device {
 public:
     PoseDevice(std::function<Vec3(double)> position, std::function<Quat(double)> orientation)
-        : position_(std::move(position)), orientation_(std::move(orientation)) {
-        caps_.name = "scripted pose";
-        caps_.workspace_m = {Vec3::Constant(-1.0), Vec3::Constant(1.0)};
-        caps_.has_orientation = true;
-        caps_.max_torque_Nm = 1.0;
-    }
-    const DeviceCapabilities& capabilities() const override { return caps_; }
-    DeviceSample read(double t) override {
-        DeviceSample s;
-        s.time_s = t;
-        s.position_m = position_(t);
-        s.orientation = orientation_(t);
-        return s;
-    }
+        : inner_(std::move(position), std::move(orientation), caps()) {}
+    const DeviceCapabilities& capabilities() const override { return inner_.capabilities(); }
+    DeviceSample read(double t) override { return inner_.read(t); }
     void set_force(const Vec3& f) override { set_wrench(f, Vec3::Zero()); }
     void set_wrench(const Vec3& f, const Vec3& tau) override {
-        force_N = f;
-        torque_Nm = tau;
+        inner_.set_wrench(f, tau);
+        force_N = inner_.force_N;
+        torque_Nm = inner_.torque_Nm;
     }
     Vec3 force_N = Vec3::Zero(), torque_Nm = Vec3::Zero();
 
 private:
-    std::function<Vec3(double)> position_;
-    std::function<Quat(double)> orientation_;
-    DeviceCapabilities caps_;
+    static DeviceCapabilities caps() {
+        DeviceCapabilities c;
+        c.name = "scripted pose";
+        c.workspace_m = {Vec3::Constant(-1.0), Vec3::Constant(1.0)};
+        c.max_torque_Nm = 1.0;
+        return c;
+    }
+    ScriptedPoseDevice inner_;
 };
 
 double ramp(double t, double t0, double t1) { return std::clamp((t - t0) / (t1 - t0), 0.0, 1.0); }

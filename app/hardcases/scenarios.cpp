@@ -13,6 +13,7 @@
 #include "engine/state.hpp"
 #include "engine/step.hpp"
 #include "haptics/devices/device_request.hpp"
+#include "haptics/devices/scripted_pose_device.hpp"
 #include "haptics/devices/trajectory_device.hpp"
 #include "haptics/session/metrics.hpp"
 
@@ -200,30 +201,12 @@ GripPath tool_path(ToolMove move) {
     return {};
 }
 
-/// Plays a grip path: position and orientation, a 6-DOF device (a torque limit of 0.5 N m).
-class GripPathDevice final : public Device {
-public:
-    GripPathDevice(GripPath path, const Vec3& top) : path_(std::move(path)), top_(top) {
-        caps_ = haptics::virtual_capabilities("scripted grip");
-        caps_.has_orientation = true;
-        caps_.max_torque_Nm = 0.5;
-    }
-    const DeviceCapabilities& capabilities() const override { return caps_; }
-    DeviceSample read(double t) override {
-        DeviceSample s;
-        s.time_s = t;
-        s.position_m = top_ + path_.position(t);
-        s.orientation = path_.orientation(t);
-        return s;
-    }
-    void set_force(const Vec3&) override {}
-    double duration_s() const { return path_.duration_s; }
-
-private:
-    GripPath path_;
-    Vec3 top_;
-    DeviceCapabilities caps_;
-};
+/// A grip path's 6-DOF device (a torque limit of 0.5 N m), the path taken from `top`.
+haptics::ScriptedPoseDevice grip_device(const GripPath& path, const Vec3& top) {
+    DeviceCapabilities caps = haptics::virtual_capabilities("scripted grip");
+    caps.max_torque_Nm = 0.5;
+    return haptics::ScriptedPoseDevice([p = path.position, top](double t) -> Vec3 { return top + p(t); }, path.orientation, caps);
+}
 
 }  // namespace
 
@@ -254,9 +237,10 @@ HapticOutcome run_haptic(const HapticSpec& spec) {
     } else {
         ss.tool = haptics::builtin_capsule();
         const Aabb box = bounds(model.rest_surface.positions);  // the paths start from the top's centre
-        GripPathDevice device(tool_path(spec.tool), Vec3(box.center().x(), box.hi.y(), box.center().z()));
+        const GripPath path = tool_path(spec.tool);
+        haptics::ScriptedPoseDevice device = grip_device(path, Vec3(box.center().x(), box.hi.y(), box.center().z()));
         haptics::HapticSession session(world, device, ss);
-        session.run_lockstep(device.duration_s(), &ticks);
+        session.run_lockstep(path.duration_s, &ticks);
     }
 
     HapticOutcome o;
