@@ -235,7 +235,7 @@ void sample_particles(Model& m, const std::vector<Vec3>& candidates, const Objec
     } else {
         const std::string axes = mirror_axes_name(ps.mirror_axes);
         std::vector<std::vector<int>> orbits;
-        const double tol_m = 1e-6 * bounds(candidates).diagonal();
+        const double tol_m = std::max(1e-6 * bounds(candidates).diagonal(), 1e-15);  // > 0: one point repeated
         std::string problem = mirror_orbits(candidates, ps.mirror_axes, tol_m, orbits);
         if (!problem.empty()) fail(d, field_problem("placement.mirror", axes, "the candidates are not symmetric: " + problem));
         const int first = static_cast<int>(splitmix64(ps.seed) % candidates.size());

@@ -146,7 +146,7 @@ TEST_F(BoxFixture, ACapsulePressedFlatAndCentredFeelsNoTorque) {
     Vec3 f, tau;
     settle(p, u, Quat::Identity(), 50, f, tau);
     ASSERT_TRUE(p.in_contact());
-    EXPECT_GE(p.num_contacts(), 2);
+    EXPECT_GE(p.num_pairs(), 2);
     // rests on the face at r + skin, level; the force is the spring's, the torque round-off
     EXPECT_NEAR(p.position().y(), 0.01 + r + settings.skin_m, 1e-12);
     EXPECT_NEAR(f.y(), settings.k_f_N_per_m * (depth + settings.skin_m), 1e-9);

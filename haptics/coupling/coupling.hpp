@@ -64,7 +64,7 @@ struct ToolContactShare {
     Vec3 point_m = Vec3::Zero();       ///< on the surface
     Vec3 axis_point_m = Vec3::Zero();  ///< the tool part's axis point closest to it (proxy pose)
     double share = 0.0;                ///< its fraction of the push, sum 1 over the contacts
-    Vec3 force_N = Vec3::Zero();       ///< its push along its normal (N); they sum to the force on the user
+    Vec3 force_N = Vec3::Zero();       ///< its push along its normal (N): the proxy's contact force, scaled by the clamp and gain
 };
 
 /// Haptic side -> physics side, every tick (plain data).

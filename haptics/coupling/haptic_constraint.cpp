@@ -109,17 +109,19 @@ namespace {
 // ---- a tool's contacts, Jacobi ------------------------------------------------------------------
 //
 // Every contact's push is found from the positions at the start of the iteration, as if it were
-// alone; a particle then moves by the mean of its contacts' pushes, each weighted by how much of
-// the contact the particle carries (w_ip / Σ_k w_kp), so the result does not depend on the
-// contacts' order (a symmetric press stays symmetric) and a contact that barely touches a particle
-// barely counts. One contact alone (weight w_p / w_p = 1) is the 3-DOF constraint's push exactly.
+// alone; a particle then moves by the mean of the pushes it was given, each weighted by how much
+// of the contact the particle carries (w_ip / Σ_k w_kp, over the contacts that pushed), so the
+// result does not depend on the contacts' order (a symmetric press stays symmetric) and a contact
+// that barely touches a particle barely counts. One contact alone is the 3-DOF constraint's push
+// (to round-off: w Δp / w).
 
-// Adds contact i's push on its j-th particle, weighted, to that particle's mean.
-void add_to_slot(ToolPushes& P, int i, int j, const ParticlePush& push) {
-    const std::size_t c = static_cast<std::size_t>(i), k = static_cast<std::size_t>(j);
-    const std::size_t s = P.slot[c][k];
-    P.translation[s] += P.weight[c][k] * push.t;
-    P.rotation[s] += P.weight[c][k] * push.a;
+// Adds contact i's push on its j-th particle p, weighted by w_ip, to p's sums.
+void add_to_slot(ToolPushes& P, int i, const ContactBinding& b, int j, const ParticlePush& push) {
+    const std::size_t s = P.slot[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+    const double w = b.weight[j];
+    P.translation[s] += w * push.t;
+    P.rotation[s] += w * push.a;
+    P.weight_sum[s] += w;
 }
 
 // Adds the push that moves a contact's bound point by `dist` along n, its particles' shares split
@@ -128,7 +130,7 @@ void add_contact_push(const Model& m, const Predicted& pred, ToolPushes& P, int 
                       const Vec3& n, double dist) {
     for (int j = 0; j < b.count; ++j) {
         const ParticlePush push = particle_push(m, pred, b.particle[j], lever_arm(b, pred, j), n, b.weight[j] * dist);
-        add_to_slot(P, contact, j, push);
+        add_to_slot(P, contact, b, j, push);
     }
 }
 
@@ -157,7 +159,7 @@ double add_xpbd_push(const Model& m, const Predicted& pred, ToolPushes& P, int c
         const int p = b.particle[j];
         const ParticlePush push =
             particle_push(m, pred, p, r, n, b.weight[j] * dlambda * effective_inverse_mass(m, pred, p, r, n));
-        add_to_slot(P, contact, j, push);
+        add_to_slot(P, contact, b, j, push);
     }
     return dlambda * w;
 }
@@ -166,19 +168,23 @@ void clear_pushes(ToolPushes& P) {
     for (int s = 0; s < P.count; ++s) {
         P.translation[static_cast<std::size_t>(s)].setZero();
         P.rotation[static_cast<std::size_t>(s)].setZero();
+        P.weight_sum[static_cast<std::size_t>(s)] = 0.0;
     }
 }
 
-// Each pushed particle moves by the weighted mean of its contacts' pushes (P18, P19).
+// Each pushed particle moves by the weighted mean of the pushes it was given this iteration
+// (P18, P19): Σ_i w_ip Δp_i / Σ_i w_ip over the contacts that pushed (one that did not push
+// into the surface this iteration does not dilute the others).
 void apply_pushes(Predicted& pred, const ToolPushes& P) {
     for (int s = 0; s < P.count; ++s) {
         const std::size_t i = static_cast<std::size_t>(s);
-        apply_push(pred, P.particle[i], P.translation[i], P.rotation[i], 1.0);
+        if (!(P.weight_sum[i] > 0.0)) continue;
+        const double mean = 1.0 / P.weight_sum[i];
+        apply_push(pred, P.particle[i], mean * P.translation[i], mean * P.rotation[i], 1.0);
     }
 }
 
-// The distinct particles the contacts push, each contact's j-th particle's slot, and the weight
-// of contact i's push in particle p's mean, w_ip / Σ_k w_kp.
+// The distinct particles the contacts push, and each contact's j-th particle's slot.
 void index_pushes(ToolConstraint& c) {
     ToolPushes& P = c.pushes;
     std::array<std::pair<int, int>, kMaxToolPushes> pairs;  // (particle, contact * kMaxBoundParticles + j)
@@ -191,18 +197,13 @@ void index_pushes(ToolConstraint& c) {
     P.count = 0;
     for (int a = 0; a < n;) {
         int e = a;
-        double total = 0.0;  // Σ_k w_kp, in the sorted order (the contacts' order)
-        for (; e < n && pairs[static_cast<std::size_t>(e)].first == pairs[static_cast<std::size_t>(a)].first; ++e) {
-            const int key = pairs[static_cast<std::size_t>(e)].second;
-            total += c.contacts[static_cast<std::size_t>(key / kMaxBoundParticles)].binding.weight[static_cast<std::size_t>(key % kMaxBoundParticles)];
-        }
+        while (e < n && pairs[static_cast<std::size_t>(e)].first == pairs[static_cast<std::size_t>(a)].first) ++e;
         const std::size_t s = static_cast<std::size_t>(P.count++);
         P.particle[s] = pairs[static_cast<std::size_t>(a)].first;
         for (int k = a; k < e; ++k) {
             const int key = pairs[static_cast<std::size_t>(k)].second;
-            const std::size_t i = static_cast<std::size_t>(key / kMaxBoundParticles), j = static_cast<std::size_t>(key % kMaxBoundParticles);
-            P.slot[i][j] = static_cast<std::uint16_t>(s);
-            P.weight[i][j] = c.contacts[i].binding.weight[j] / total;
+            P.slot[static_cast<std::size_t>(key / kMaxBoundParticles)][static_cast<std::size_t>(key % kMaxBoundParticles)] =
+                static_cast<std::uint16_t>(s);
         }
         a = e;
     }

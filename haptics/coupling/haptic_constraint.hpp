@@ -73,12 +73,11 @@ inline constexpr int kMaxToolPushes = kMaxMessageToolContacts * kMaxBoundParticl
 struct ToolPushes {
     int count = 0;                                   ///< distinct particles pushed
     std::array<int, kMaxToolPushes> particle{};
-    std::array<Vec3, kMaxToolPushes> translation{};  ///< the weighted P16 pushes, summed this iteration (m)
-    std::array<Vec3, kMaxToolPushes> rotation{};     ///< the weighted P17 pushes, summed this iteration (rad)
+    std::array<Vec3, kMaxToolPushes> translation{};  ///< Σ_i w_ip × P16 push, this iteration (m)
+    std::array<Vec3, kMaxToolPushes> rotation{};     ///< Σ_i w_ip × P17 push, this iteration (rad)
+    std::array<double, kMaxToolPushes> weight_sum{}; ///< Σ_i w_ip over the contacts that pushed
     /// slot[i][j]: the entry of contact i's j-th bound particle p
     std::array<std::array<std::uint16_t, kMaxBoundParticles>, kMaxMessageToolContacts> slot{};
-    /// weight[i][j] = w_ip / Σ_k w_kp: contact i's part in particle p's mean
-    std::array<std::array<double, kMaxBoundParticles>, kMaxMessageToolContacts> weight{};
 };
 
 /// A tool's constraint for one physics step: every contact of the latest tick.

@@ -388,7 +388,8 @@ std::vector<TickRecord> parse_tick_log_csv(std::string_view text, const std::str
         r.torque_Nm = vec("torque_x_Nm", "torque_y_Nm", "torque_z_Nm");
         if (at[static_cast<std::size_t>(column_of("proxy_qw"))] >= 0)  // a 3-DOF log has none: the identity
             r.proxy_orientation = Quat(col("proxy_qw"), col("proxy_qx"), col("proxy_qy"), col("proxy_qz"));
-        r.tool_contacts = static_cast<int>(std::clamp(col("tool_contacts"), 0.0, 1e6));
+        const double contacts = col("tool_contacts");  // a count: NaN or out of range reads as 0
+        r.tool_contacts = contacts >= 0.0 && contacts <= 1e6 ? static_cast<int>(contacts) : 0;
         if (!rows.empty() && !(r.time_s > rows.back().time_s))
             throw std::runtime_error(path + ":" + std::to_string(line) + ": time_s " + std::to_string(r.time_s) +
                                      " does not follow the previous row's " + std::to_string(rows.back().time_s));

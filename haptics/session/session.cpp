@@ -274,16 +274,17 @@ void HapticSide::tick_tool(double h, double gain, ContactMessage& msg, TickRecor
     previous_device_q_ = device_orientation_;
     previous_tool_q_ = q_l;
     // each contact's push, by the minimum-norm spread over the touching contacts: μ_i along its
-    // own normal, scaled so that they sum to the force rendered (at the proxy's solution Σ μ_i n_i
-    // is that force before the clamp and the watchdog's gain), so that the object is pushed by the
-    // wrench the user feels: its torque about the grip is the contacts' r × F
+    // own normal, so that the object is pushed by the wrench the user feels (the contacts' r × F
+    // is the torque). At the proxy's solution Σ μ_i n_i is the spring's force; the clamp and the
+    // watchdog's gain scale it down, never up (contacts that oppose, a tool jammed between two
+    // walls, keep their own size instead of being scaled to a small sum)
     double total = 0.0;
     Vec3 pushed = Vec3::Zero();
     for (int i = 0; i < tp.num_contacts(); ++i) {
         total += tp.contact(i).share;
         pushed += tp.contact(i).share * tp.contact(i).normal;
     }
-    const double scale = pushed.norm() > 0.0 ? force_N_.norm() / pushed.norm() : 0.0;
+    const double scale = pushed.norm() > 0.0 ? std::min(1.0, force_N_.norm() / pushed.norm()) : 0.0;
     int n = 0;
     for (int i = 0; i < tp.num_pairs() && total > 0.0; ++i) {
         const ToolContact tc = tp.merged(i);  // a line contact's two rows as one

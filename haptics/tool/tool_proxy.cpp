@@ -138,7 +138,12 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
         const bool point = part.a_m == part.b_m;  // a sphere: one row
         evaluate_row(i, part, line ? closest_at(ax.a, ax.b, cl.s_lo, v0, v1, v2) : cl, v0, v1, v2);
         single_[static_cast<std::size_t>(i + 1)] = point;  // a sphere's second row is never used
-        if (!point) evaluate_row(i + 1, part, closest_at(ax.a, ax.b, line ? cl.s_hi : cl.s < 0.5 ? 1.0 : 0.0, v0, v1, v2), v0, v1, v2);
+        if (point) {  // (zeroed, so that a sum over every row reads no stale or unset values)
+            rows_[static_cast<std::size_t>(i + 1)].setZero();
+            behind_[static_cast<std::size_t>(i + 1)] = false;
+        } else {
+            evaluate_row(i + 1, part, closest_at(ax.a, ax.b, line ? cl.s_hi : cl.s < 0.5 ? 1.0 : 0.0, v0, v1, v2), v0, v1, v2);
+        }
     }
     mark_implied();
 }
@@ -329,7 +334,8 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         Vec6 target;
         target << device_m - position_, quat_log_short(goal_q * orientation_.conjugate());
         Vec6 delta = solve(target);
-        if (solver_failed_) {
+        const bool failed = solver_failed_;
+        if (failed) {
             // no pose clears every contact (a tool jammed where the surface closed in on it):
             // solve again with the penetrations held rather than undone, g_i -> max(g_i, 0),
             // which staying put satisfies, so the tool can slide out but goes no deeper
@@ -353,7 +359,9 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
             delta *= budget_m_ / motion_m;
             motion_m = budget_m_;
         }
-        hold_pushing_rows();  // at the pose the rows were found at
+        // at the pose the rows were found at, from their true gaps: not after a failed solve,
+        // whose gaps were clamped (the plane would move by the penetration)
+        if (!failed) hold_pushing_rows();
         position_ += delta.head<3>();
         orientation_ = (quat_exp(delta.tail<3>()) * orientation_).normalized();
         budget_m_ -= motion_m;
@@ -394,8 +402,10 @@ ToolContact ToolProxy::merged(int i) const {
     c.force_N = lo.force_N + hi.force_N;
     c.share = lo.share + hi.share;
     c.gap_m = std::min(lo.gap_m, hi.gap_m);
-    if (hi.share > 0.0 && c.share > 0.0) {  // the share-weighted point of a line contact
+    if (hi.share > 0.0 && c.share > 0.0) {  // the share-weighted point and normal of a line contact
         const double u = hi.share / c.share;
+        const Vec3 n = (1.0 - u) * lo.normal + u * hi.normal;
+        if (n.norm() > 0.0) c.normal = n.normalized();
         c.point_m = (1.0 - u) * lo.point_m + u * hi.point_m;
         c.axis_point_m = (1.0 - u) * lo.axis_point_m + u * hi.axis_point_m;
         c.barycentric = (1.0 - u) * lo.barycentric + u * hi.barycentric;

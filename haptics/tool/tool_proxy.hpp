@@ -16,7 +16,7 @@
 // bounded (conservative advancement): the tick gathers every triangle within reach_m of each
 // part, and no point of the tool moves farther than reach_m in a tick, so no triangle that
 // was not gathered can be crossed. Cost is bounded: kMaxToolParts parts, kMaxToolContacts
-// rows, max_iterations iterations, solver_sweeps sweeps.
+// pairs (kMaxToolRows rows), max_iterations iterations, solver_steps active-set steps.
 //
 // update() runs in the 1 kHz loop: it allocates nothing, takes no lock and logs nothing.
 #pragma once
@@ -89,8 +89,9 @@ public:
     const Quat& orientation() const { return orientation_; }
     const ToolDesc& tool() const { return tool_; }
     const ToolProxySettings& settings() const { return settings_; }
-    /// The rows: contact i's are 2i and 2i + 1; 2i + 1 carries nothing (force and share 0) but
-    /// at a line contact, where 2i is the interval's one end and 2i + 1 the other.
+    /// The rows: pair i's are 2i and 2i + 1. For a capsule 2i + 1 is a live row (a line
+    /// contact's other end, or the axis end farther from the closest point); for a sphere it
+    /// is unused (force and share 0).
     int num_contacts() const { return 2 * num_pairs_; }
     const ToolContact& contact(int i) const { return contacts_[static_cast<std::size_t>(i)]; }
     /// (Part, triangle) pairs kept this tick, at most kMaxToolContacts.
@@ -141,7 +142,7 @@ private:
     Vec3 position_ = Vec3::Zero();
     Quat orientation_ = Quat::Identity();
     std::array<ToolContact, kMaxToolRows> contacts_{};
-    std::array<bool, kMaxToolRows> single_{};     ///< row 2i + 1 of a point contact (a copy of 2i)
+    std::array<bool, kMaxToolRows> single_{};     ///< row 2i + 1 of a sphere's pair: unused
     std::array<bool, kMaxToolRows> held_{};       ///< a row that pushed this tick keeps its point and plane
     std::array<Vec3, kMaxToolRows> held_point_{}; ///< ... its tool point, in the tool's frame (m)
     std::array<double, kMaxToolRows> held_offset_{};  ///< ... its plane: normal · x = offset (m)
