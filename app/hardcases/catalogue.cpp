@@ -697,10 +697,11 @@ std::vector<HardCase> build() {
             compute_vertex_normals(m);
             return object_of("gap", m, 0.008, 40, 14, 1e-4);
         };
-        // The haptic constraint only: XPBD for a tool lets the surface 1-3 mm into the tool here
-        // and its observer reads -0.19 mJ; and turned through the vertical in the pit, the tool
-        // ends 0.3 mm inside and holds 0.05 N for 195 ms after the lift, so that case has no
-        // "outside" or "released" row yet. Both are open (docs/tools.md).
+        // The haptic constraint only: XPBD for a tool lets the surface 0.5-1.7 mm into the tool
+        // levered and in the pit, and its observer reads -0.22 mJ levered; and turned through the
+        // vertical in the pit, the tool ends 0.22 mm inside and holds 0.05 N for 209 ms after the
+        // lift, so that case has no "outside" or "released" row yet. Both are open
+        // (docs/hardcases.md).
         const struct {
             const char* name;
             ToolMove move;
