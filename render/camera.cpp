@@ -68,4 +68,9 @@ Eigen::Vector3f OrbitCamera::drag_displacement(float dx_px, float dy_px, float h
 
 Eigen::Vector3f OrbitCamera::wheel_displacement(float steps) const { return 0.02f * distance_m * steps * forward(); }
 
+Eigen::Vector3f OrbitCamera::drag_turn(float dx_px, float dy_px) const {
+    constexpr float kRadPerPixel = 0.01f;
+    return kRadPerPixel * (dx_px * up() + dy_px * right());
+}
+
 }  // namespace oph::render

@@ -40,6 +40,11 @@ struct OrbitCamera {
     /// The world displacement of `steps` wheel steps: along forward(), 2 % of the distance
     /// per step (positive = away from the camera).
     Eigen::Vector3f wheel_displacement(float steps) const;
+    /// The turn of a modifier drag by (dx, dy) pixels, as a rotation vector in world
+    /// coordinates (rad; 0.01 rad per pixel, as orbit()): a trackball grabbed on its near side,
+    /// which follows the mouse: dx about up(), dy (screen y down) about right(). Applied on the
+    /// left of the grip's orientation (a world-frame turn).
+    Eigen::Vector3f drag_turn(float dx_px, float dy_px) const;
 };
 
 }  // namespace oph::render

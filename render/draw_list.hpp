@@ -25,6 +25,13 @@ struct Segment {
     F3 b{};
 };
 
+/// A capsule: the points within radius_m of the segment a_m-b_m (a sphere when a == b), m.
+struct Capsule {
+    F3 a_m{};
+    F3 b_m{};
+    float radius_m = 0.0f;
+};
+
 /// What to draw; the toggles of the view.
 struct ShowFlags {
     bool surface = true;
@@ -79,6 +86,12 @@ struct DrawList {
     bool has_proxy = false;
     F3 proxy_m{};
     float proxy_radius_m = 0.0f;
+    /// A 6-DOF tool (issue 17): its parts at the proxy's pose, drawn solid in the proxy's
+    /// colours instead of the proxy sphere (ShowFlags::proxy), and at the device's pose, drawn
+    /// as a translucent ghost (ShowFlags::device): the gap between the two is the coupling's
+    /// stretch and turn. Empty with the 3-DOF sphere.
+    std::vector<Capsule> tool_at_proxy;
+    std::vector<Capsule> tool_at_device;
     bool has_device = false;
     F3 device_m{};
     F3 force_N{};                  ///< drawn at the proxy, scaled by force_scale_m_per_N

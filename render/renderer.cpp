@@ -142,6 +142,23 @@ MeshData make_arrow(int slices) {
     return m;
 }
 
+// unit cylinder along +z from 0 to 1, radius 1, open ends (a capsule's side: its ends are spheres)
+MeshData make_cylinder(int slices) {
+    MeshData m;
+    const float pi = 3.14159265358979f;
+    for (int j = 0; j <= slices; ++j) {
+        const float ph = 2.0f * pi * static_cast<float>(j) / static_cast<float>(slices);
+        const Eigen::Vector3f d(std::cos(ph), std::sin(ph), 0.0f);
+        m.add(d, d);
+        m.add(d + Eigen::Vector3f::UnitZ(), d);
+    }
+    for (int j = 0; j < slices; ++j) {
+        const auto a = static_cast<std::uint32_t>(2 * j);
+        m.indices.insert(m.indices.end(), {a, a + 2, a + 3, a, a + 3, a + 1});
+    }
+    return m;
+}
+
 void set_color(int location, const float rgba[4]) { glUniform4f(location, rgba[0], rgba[1], rgba[2], rgba[3]); }
 
 }  // namespace
@@ -184,6 +201,7 @@ Renderer::Renderer() {
     };
     sphere_ = upload(make_sphere(16, 24));
     arrow_ = upload(make_arrow(20));
+    cylinder_ = upload(make_cylinder(24));
     ground_ = std::make_unique<GroundPass>();
 
     glGenVertexArrays(1, &surface_vao_);
@@ -212,7 +230,7 @@ Renderer::Renderer() {
 }
 
 Renderer::~Renderer() {
-    for (Mesh* m : {&sphere_, &arrow_}) {
+    for (Mesh* m : {&sphere_, &arrow_, &cylinder_}) {
         glDeleteBuffers(1, &m->vbo);
         glDeleteBuffers(1, &m->ebo);
         glDeleteVertexArrays(1, &m->vao);
@@ -321,6 +339,41 @@ void Renderer::draw_arrow(const F3& from, const Eigen::Vector3f& vector, float s
     draw_lit(arrow_, m, nm, rgba);
 }
 
+void Renderer::draw_capsule(const Capsule& c, const float rgba[4]) {
+    draw_sphere(c.a_m, c.radius_m, rgba);
+    if (c.b_m == c.a_m) return;
+    draw_sphere(c.b_m, c.radius_m, rgba);
+    const Eigen::Vector3f a(c.a_m[0], c.a_m[1], c.a_m[2]), b(c.b_m[0], c.b_m[1], c.b_m[2]);
+    const float length = (b - a).norm();
+    if (!(length > 0.0f) || !(c.radius_m > 0.0f)) return;
+    const Eigen::Vector3f z = (b - a) / length;
+    const Eigen::Vector3f helper = std::abs(z.y()) < 0.9f ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitX();
+    const Eigen::Vector3f x = helper.cross(z).normalized(), y = z.cross(x);
+    Eigen::Matrix3f r;
+    r << x, y, z;
+    Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+    m.topLeftCorner<3, 3>() = r * Eigen::Vector3f(c.radius_m, c.radius_m, length).asDiagonal();
+    m.block<3, 1>(0, 3) = a;
+    const Eigen::Matrix3f nm = r * Eigen::Vector3f(1.0f / c.radius_m, 1.0f / c.radius_m, 1.0f / length).asDiagonal();
+    draw_lit(cylinder_, m, nm, rgba);
+}
+
+void Renderer::draw_tool(const DrawList& list, const float proxy_rgba[4], const float device_rgba[4]) {
+    const ShowFlags& show = list.show;
+    if (show.proxy)
+        for (const Capsule& c : list.tool_at_proxy) draw_capsule(c, proxy_rgba);
+    if (!show.device || list.tool_at_device.empty()) return;
+    // the device's pose as a translucent ghost: depth-tested, not written, so the solid tool
+    // and the surface show through it
+    const float ghost[4] = {device_rgba[0], device_rgba[1], device_rgba[2], 0.3f};
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    for (const Capsule& c : list.tool_at_device) draw_capsule(c, ghost);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+}
+
 void Renderer::draw_teaching_marks(const DrawList& list) {
     static constexpr float kGoal[4] = {0.80f, 0.10f, 0.65f, 1.0f};
     static constexpr float kNormal[4] = {0.10f, 0.62f, 0.25f, 1.0f};
@@ -427,7 +480,8 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
     if (show.groups) draw_segments(list.group_links, kGroup);
     if (show.strings) draw_segments(list.strings, kString);
     const float* proxy_rgba = list.contact ? kProxyContact : kProxyFree;
-    if (show.proxy && list.has_proxy) draw_sphere(list.proxy_m, list.proxy_radius_m, proxy_rgba);
+    const bool tool = !list.tool_at_proxy.empty();  // a 6-DOF tool is drawn instead of the proxy sphere
+    if (show.proxy && list.has_proxy && !tool) draw_sphere(list.proxy_m, list.proxy_radius_m, proxy_rgba);
     if (show.device && list.has_device) draw_sphere(list.device_m, 0.7f * list.marker_m, kDevice);
     if (show.force && list.has_proxy) {
         const Eigen::Vector3f f(list.force_N[0], list.force_N[1], list.force_N[2]);
@@ -445,7 +499,7 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
     static constexpr float kProxyShellPx = 6.0f;       // minimum on-screen radius (pixels)
     const float shell_m = std::max(kProxyShellMarkers * list.marker_m,
                                    kProxyShellPx * camera.metres_per_pixel(static_cast<float>(height_px)));
-    if (show.proxy && list.has_proxy && list.proxy_radius_m < shell_m) {
+    if (show.proxy && list.has_proxy && !tool && list.proxy_radius_m < shell_m) {
         const float shell[4] = {proxy_rgba[0], proxy_rgba[1], proxy_rgba[2], 0.55f};
         glEnable(GL_BLEND);
         glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
@@ -454,6 +508,8 @@ void Renderer::draw(const DrawList& list, const OrbitCamera& camera_in, int x_px
         glDepthMask(GL_TRUE);
         glDisable(GL_BLEND);
     }
+
+    if (tool) draw_tool(list, proxy_rgba, kDevice);
 
     // the spring over everything, after the surface and the proxy: its coil a few pixels
     // wide whatever the zoom

@@ -49,6 +49,9 @@ private:
     void draw_sphere(const F3& center, float radius_m, const float rgba[4]);
     void draw_spring(const DrawList& list, float coil_radius_m, const float rgba[4], const float device_rgba[4]);
     /// An arrow from `from` along `vector` (its length in m), the shaft `shaft_m` in radius.
+    void draw_capsule(const Capsule& capsule, const float rgba[4]);
+    /// A 6-DOF tool's two poses (DrawList::tool_at_proxy solid, tool_at_device a ghost).
+    void draw_tool(const DrawList& list, const float proxy_rgba[4], const float device_rgba[4]);
     void draw_arrow(const F3& from, const Eigen::Vector3f& vector, float shaft_m, const float rgba[4]);
     void draw_teaching_marks(const DrawList& list);  ///< goals, the contact normal, the drop line
 
@@ -56,7 +59,7 @@ private:
     int colored_view_projection_ = -1, colored_eye_ = -1, colored_color_ = -1;
     int lit_view_projection_ = -1, lit_model_ = -1, lit_normal_ = -1, lit_eye_ = -1, lit_color_ = -1;
     int line_view_projection_ = -1, line_color_ = -1;
-    Mesh sphere_, arrow_;
+    Mesh sphere_, arrow_, cylinder_;
     std::unique_ptr<GroundPass> ground_;
     unsigned surface_vao_ = 0, surface_positions_ = 0, surface_normals_ = 0, surface_colors_ = 0, surface_ebo_ = 0;
     unsigned line_vao_ = 0, line_vbo_ = 0;

@@ -330,6 +330,40 @@ TEST(AppLoop, MouseTargetNeverTearsUnderAConcurrentWriter) {
     EXPECT_EQ(t.get_for_loop(), Vec3::Constant(static_cast<double>(last)));  // no write in progress: the latest
 }
 
+// The orientation shares the sequence lock: a quaternion never comes back mixed from two
+// writes (its norm would leave 1), and a bad orientation is ignored.
+TEST(AppLoop, MouseTargetOrientationNeverTearsAndRefusesABadOne) {
+    app::MouseTarget t;
+    EXPECT_TRUE(t.orientation().isApprox(Quat::Identity(), 0.0));
+    std::atomic<bool> stop{false};
+    std::atomic<long> reads{0};
+    std::thread writer([&] {
+        for (long k = 1; k < 200000 || reads.load(std::memory_order_relaxed) < 20000; ++k) {
+            t.set_orientation(Quat(Eigen::AngleAxisd(1e-3 * static_cast<double>(k % 3000), Vec3::UnitY())));
+            t.set(Vec3::Constant(static_cast<double>(k)));
+        }
+        stop = true;
+    });
+    long torn = 0;
+    while (!stop) {
+        const Quat a = t.orientation(), b = t.orientation_for_loop();
+        if (std::abs(a.norm() - 1.0) > 1e-12 || std::abs(b.norm() - 1.0) > 1e-12 || a.x() != 0.0 || b.z() != 0.0) ++torn;
+        const Vec3 p = t.get_for_loop();
+        if (p.x() != p.y() || p.y() != p.z()) ++torn;
+        reads.fetch_add(1, std::memory_order_relaxed);
+    }
+    writer.join();
+    EXPECT_EQ(torn, 0);
+    const Quat kept = t.orientation();
+    t.set_orientation(Quat(std::nan(""), 0.0, 0.0, 0.0));
+    Quat zero;
+    zero.coeffs().setZero();
+    t.set_orientation(zero);
+    EXPECT_TRUE(t.orientation().isApprox(kept, 0.0)) << "NaN and zero are ignored";
+    t.set_orientation(Quat(2.0, 0.0, 0.0, 0.0));
+    EXPECT_EQ(t.orientation().w(), 1.0) << "normalised";
+}
+
 // The window's runtime without the window: the mouse pushes the grip into the bunny through
 // the simulated hand on the 1 kHz thread; pause and single step reach the physics thread.
 TEST(AppLoop, ThreadedMouseGripTouchesTheBunnyAndPauseHoldsThePhysics) {

@@ -308,3 +308,28 @@ TEST(SimulatedHand, ReadIsRobustToOddTimes) {
 
 }  // namespace
 }  // namespace oph::haptics
+
+namespace oph::haptics {
+namespace {
+
+// The simulated hand holds the grip at its orientation target exactly (a stiff wrist); a
+// non-finite or zero target reads as the last good one; without one, the identity.
+TEST(SimulatedHand, HoldsTheGripAtItsOrientationTarget) {
+    SimulatedHand plain([](double) { return Vec3::Zero(); }, HandParams{}, caps());
+    EXPECT_TRUE(plain.read(0.0).orientation.isApprox(Quat::Identity(), 0.0));
+    Quat target(Eigen::AngleAxisd(0.4, Vec3(1.0, 2.0, 3.0).normalized()));
+    Quat unnormalised = target;
+    unnormalised.coeffs() *= 3.0;
+    Quat given = unnormalised;
+    SimulatedHand hand([](double) { return Vec3::Zero(); }, HandParams{}, caps());
+    hand.set_orientation_target([&](double) { return given; });
+    EXPECT_LT(hand.read(0.001).orientation.angularDistance(target), 1e-15);
+    EXPECT_NEAR(hand.read(0.002).orientation.norm(), 1.0, 1e-15);
+    given = Quat(std::nan(""), 0.0, 0.0, 0.0);
+    EXPECT_LT(hand.read(0.003).orientation.angularDistance(target), 1e-15) << "NaN: the last good one";
+    given.coeffs().setZero();
+    EXPECT_LT(hand.read(0.004).orientation.angularDistance(target), 1e-15) << "zero: the last good one";
+}
+
+}  // namespace
+}  // namespace oph::haptics

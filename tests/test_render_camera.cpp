@@ -89,3 +89,24 @@ TEST(RenderCamera, FrameFitsTheBoxInTheView) {
 }
 
 }  // namespace
+
+namespace {
+
+// A shift drag turns the grip like a trackball grabbed on its near side: that side follows
+// the mouse (right with dx > 0, down on the screen with dy > 0), 0.01 rad per pixel.
+TEST(RenderCamera, DragTurnMovesTheGripsNearSideWithTheMouse) {
+    const OrbitCamera c = camera();
+    const Eigen::Vector3f across = c.drag_turn(25.0f, 0.0f), down = c.drag_turn(0.0f, 25.0f);
+    EXPECT_NEAR(across.norm(), 0.25f, 1e-6f);
+    EXPECT_NEAR(across.normalized().dot(c.up()), 1.0f, 1e-6f);
+    EXPECT_NEAR(down.normalized().dot(c.right()), 1.0f, 1e-6f);
+    const Eigen::Vector3f near_side = -c.forward();  // the grip's side facing the camera
+    const auto turned = [&](const Eigen::Vector3f& w) {
+        return Eigen::Vector3f(Eigen::AngleAxisf(w.norm(), w.normalized()) * near_side);
+    };
+    EXPECT_GT(turned(across).dot(c.right()), 0.2f) << "dragged right: the near side moves right";
+    EXPECT_LT(turned(down).dot(c.up()), -0.2f) << "dragged down: the near side moves down";
+    EXPECT_NEAR((c.drag_turn(-7.0f, 3.0f) + c.drag_turn(7.0f, -3.0f)).norm(), 0.0f, 1e-7f) << "a drag back undoes it";
+}
+
+}  // namespace

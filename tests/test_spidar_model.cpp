@@ -468,3 +468,35 @@ TEST(SpidarTension, SettingsAreValidated) {
 
 }  // namespace
 }  // namespace oph::haptics
+
+namespace oph::haptics {
+namespace {
+
+// The simulated hand's rotational spring turns the grip towards the target orientation (the
+// app's shift drag), about the target's axis only, and a bad target holds the last good one.
+TEST(SpidarSim, TheHandTurnsTheGripToItsOrientationTargetAboutThatAxis) {
+    const SpidarFrame f = find_spidar_frame("X5");
+    const Quat turned(Eigen::AngleAxisd(0.3, Vec3::UnitY()));
+    bool bad = false;
+    SimulatedSpidarHardware hw(f, SpidarSimParams{}, [](double) { return Vec3::Zero(); });
+    hw.set_orientation_target([&](double) {
+        return bad ? Quat(std::nan(""), 0.0, 0.0, 0.0) : turned;
+    });
+    const std::array<double, kSpidarMotors> volts{};  // no tension: the hand alone
+    std::array<std::int32_t, kSpidarMotors> counts{};
+    double worst_off_axis = 0.0;
+    for (int k = 0; k < 300; ++k) {  // 0.3 s: omega_r = sqrt(k_r / I) = 177 rad/s, zeta 0.9
+        ASSERT_TRUE(hw.exchange(volts, counts));
+        const Vec3 theta = quat_log_short(hw.state().pose.orientation);
+        worst_off_axis = std::max(worst_off_axis, Vec3(theta.x(), 0.0, theta.z()).norm());
+    }
+    EXPECT_LT(hw.state().pose.orientation.angularDistance(turned), 1e-4);
+    EXPECT_LT(worst_off_axis, 1e-12) << "turned about the target's axis only";
+    bad = true;
+    for (int k = 0; k < 100; ++k) ASSERT_TRUE(hw.exchange(volts, counts));
+    EXPECT_LT(hw.state().pose.orientation.angularDistance(turned), 1e-4) << "a NaN target holds the last good one";
+    EXPECT_TRUE(hw.state().pose.orientation.coeffs().allFinite());
+}
+
+}  // namespace
+}  // namespace oph::haptics

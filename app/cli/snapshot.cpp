@@ -48,6 +48,7 @@ struct SnapshotOptions {
     std::vector<std::string> show, hide;
     std::optional<double> yaw_deg, pitch_deg;
     std::optional<std::string> coupling;
+    std::optional<std::string> tool;  ///< sphere|capsule|FILE (AppParams::tool)
     std::optional<double> k_c, k_f, stiffness;
     std::optional<long long> iterations, substeps;
     std::optional<std::string> compare, diff;
@@ -158,6 +159,10 @@ void add_options(CLI::App& s, SnapshotOptions& o) {
     s.add_option("--coupling", o.coupling, coupling_choices(", "))
         ->type_name(coupling_choices("|"))
         ->check(accepted_by([](const std::string& v) { parse_coupling(v); }, ""));
+    s.add_option("--tool", o.tool,
+                 "what the grip holds: sphere, capsule or a tool FILE.toml (docs/tools.md); default the scene's "
+                 "[tool]. A 6-DOF tool is drawn at the proxy's pose and, as a ghost, at the device's")
+        ->type_name("TOOL");
     s.add_option("--k-c", o.k_c, "haptic-constraint stiffness k_c")->type_name("K")->check(number_in(0.0, 1.0));
     s.add_option("--k-f", o.k_f, "virtual-coupling spring k_f (N/m)")->type_name("N_PER_M")->check(number_in(1e-6, 1e7));
     s.add_option("--stiffness", o.stiffness, "model stiffness k")->type_name("K")->check(number_in(0.0, 1.0));
@@ -198,6 +203,7 @@ app::AppParams params_of(const SnapshotOptions& o) {
     if (o.coupling) p.coupling.kind = parse_coupling(*o.coupling);
     if (o.k_c) p.coupling.k_c = *o.k_c;
     if (o.k_f) p.coupling.k_f_N_per_m = *o.k_f;
+    if (o.tool) p.tool = *o.tool;
     if (o.stiffness) p.solver.stiffness = *o.stiffness;
     if (o.iterations) p.solver.iterations = static_cast<int>(*o.iterations);
     if (o.substeps) p.solver.substeps = static_cast<int>(*o.substeps);

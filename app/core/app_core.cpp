@@ -1,6 +1,7 @@
 #include "app/core/app_core.hpp"
 
 #include "app/core/scene_marks.hpp"
+#include "app/core/tool_marks.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -24,7 +25,8 @@ bool same(const CouplingDesc& a, const CouplingDesc& b) {
     return a.kind == b.kind && a.k_f_N_per_m == b.k_f_N_per_m && a.b_f_Ns_per_m == b.b_f_Ns_per_m && a.k_c == b.k_c &&
            a.proxy_radius_m == b.proxy_radius_m && a.force_shading == b.force_shading &&
            a.friction_static == b.friction_static && a.friction_dynamic == b.friction_dynamic &&
-           a.max_force_N == b.max_force_N;
+           a.max_force_N == b.max_force_N && a.k_t_Nm_per_rad == b.k_t_Nm_per_rad &&
+           a.b_t_Nms_per_rad == b.b_t_Nms_per_rad && a.max_torque_Nm == b.max_torque_Nm;
 }
 
 bool same(const SolverSettings& a, const SolverSettings& b) {
@@ -100,9 +102,16 @@ AppParams AppCore::defaults_for(const std::string& scene_name) {
     return p;
 }
 
+haptics::ToolDesc AppCore::tool_of(const AppParams& p, const haptics::ToolDesc& scene_tool) const {
+    haptics::ToolDesc tool = p.tool.empty() ? scene_tool : haptics::resolve_tool(p.tool);  // SceneError names it
+    if (const std::string e = haptics::tool_coupling_problem(tool, p.coupling); !e.empty()) throw ModelError(e);
+    return tool;
+}
+
 void AppCore::build_session(World& world, const AppParams& p) {
     haptics::SessionSettings s;
     s.coupling = p.coupling;
+    s.tool = tool_of(p, scene_tool_);
     s.object = 0;
     if (const std::string e = haptics::session_problem(s, world); !e.empty()) throw ModelError("session: " + e);
     WorldObject& o = world.objects.front();
@@ -126,6 +135,7 @@ void AppCore::build_session(World& world, const AppParams& p) {
     } else if (row->drive == haptics::DeviceDrive::Target) {
         MouseTarget* m = &mouse_;
         q.target = [m](double) { return m->get_for_loop(); };  // lock-free: a sequence lock
+        q.orientation_target = [m](double) { return m->orientation_for_loop(); };
     }
     std::unique_ptr<haptics::Device> device = haptics::make_device(q);  // DeviceError names the field
     // the strings to draw: the frame is constant, so it is copied here, before the loop runs
@@ -148,6 +158,7 @@ void AppCore::build_session(World& world, const AppParams& p) {
         lockstep_ = std::move(l);
         ticks_ = 0;
     }
+    tool_ = s.tool;
     last_view_step_ = -1;
     model_copy_ = o.model;
     accuracy_valid_ = false;
@@ -221,6 +232,7 @@ void AppCore::load(const AppParams& p) {
         scene.objects.front().placement.particles = p.particles;
     }
     scene_path_ = scene.source_path;
+    const haptics::ToolDesc old_scene_tool = std::exchange(scene_tool_, scene.tool);
     auto world = std::make_unique<World>(haptics::make_haptic_world(scene, true));
     set_solver(world->objects.front(), p.solver);  // validated: ModelError names the field
     const Model& m = world->objects.front().model;
@@ -231,11 +243,15 @@ void AppCore::load(const AppParams& p) {
     lockstep_.reset();
     log_.reset();
     const Vec3 old_mouse = mouse_.get();
+    const Quat old_turn = mouse_.orientation();
     mouse_.set(home);
+    mouse_.set_orientation(Quat::Identity());  // a new session starts at the calibration pose
     try {
         build_session(*world, p);
     } catch (...) {
         mouse_.set(old_mouse);
+        mouse_.set_orientation(old_turn);
+        scene_tool_ = old_scene_tool;
         record_path_.clear();  // the old session comes back unrecorded
         if (world_) {  // back to what ran before
             build_session(*world_, params_);
@@ -275,9 +291,12 @@ Applied AppCore::apply(const AppParams& p) {
     const bool solver_changed = !same(p.solver, params_.solver);
     const bool rebuild = p.device != params_.device || p.trajectory != params_.trajectory ||
                          p.press_depth_m != params_.press_depth_m || p.press_at != params_.press_at ||
-                         p.press_at_xz_m[0] != params_.press_at_xz_m[0] || p.press_at_xz_m[1] != params_.press_at_xz_m[1] || p.solver.dt_s != params_.solver.dt_s;
+                         p.press_at_xz_m[0] != params_.press_at_xz_m[0] || p.press_at_xz_m[1] != params_.press_at_xz_m[1] ||
+                         p.solver.dt_s != params_.solver.dt_s || p.tool != params_.tool;
     if (!coupling_changed && !solver_changed && !rebuild) return Applied::Nothing;
     validate_settings(p);  // everything before changing anything
+    if (!rebuild && coupling_changed)  // a new tool is checked by build_session
+        if (const std::string e = haptics::tool_coupling_problem(tool_, p.coupling); !e.empty()) throw ModelError(e);
     if (rebuild) {
         threaded_.reset();
         lockstep_.reset();
@@ -333,6 +352,8 @@ void AppCore::take_tick(const haptics::TickRecord& r) {
     tick_.particle_m = r.particle_m;
     tick_.force_N = r.force_N;
     tick_.device_orientation = r.device_orientation;
+    tick_.proxy_orientation = r.proxy_orientation;
+    tick_.torque_Nm = r.torque_Nm;
     tick_.contact = r.contact;
     tick_.contact_point_m = r.contact_point_m;
     tick_.contact_normal = r.contact_normal;
@@ -492,10 +513,13 @@ void AppCore::fill_draw_list(render::DrawList& out, const render::ShowFlags& sho
         for (const haptics::SpidarMotor& motor : spidar_frame_.motors)
             out.strings.push_back({f3(spidar_centre_m_ + motor.position_m), f3(tick_.device_m + r * motor.grip_point_m)});
     }
-    HapticMarks marks{tick_.proxy_m, params_.coupling.proxy_radius_m, tick_.device_m, tick_.force_N, tick_.contact};
+    const double grip_sphere_m = tool_.grip_sphere_radius_m();  // a one-sphere tool file: its radius
+    HapticMarks marks{tick_.proxy_m, grip_sphere_m > 0.0 ? grip_sphere_m : params_.coupling.proxy_radius_m,
+                      tick_.device_m, tick_.force_N, tick_.contact};
     marks.contact_point_m = tick_.contact_point_m;
     marks.contact_normal = tick_.contact_normal;
     fill_haptic_marks(out, m, marks);
+    fill_tool_marks(out, tool_, tick_.proxy_m, tick_.proxy_orientation, tick_.device_m, tick_.device_orientation);
     if (show.goals) {
         fill_group_goals(out, m, particles_m_, group_rotations_);
     } else {

@@ -23,6 +23,7 @@
 #include "haptics/devices/device.hpp"
 #include "app/study/accuracy_probe.hpp"
 #include "haptics/devices/spidar/spidar_frame.hpp"
+#include "haptics/tool/tool.hpp"
 #include "haptics/record/tick_log_writer.hpp"
 #include "render/draw_list.hpp"
 
@@ -55,6 +56,10 @@ struct AppParams {
     double press_at_xz_m[2] = {0.0, 0.0};
     std::string spidar_frame = "X5";   ///< SPIDAR-G6 frame (assets/spidar/NAME.toml or a path)
     std::string spidar_port;           ///< real SPIDAR-G6 serial port ("" = probe)
+    /// What the user holds (haptics/tool/tool.hpp): "" = the scene's [tool], else a built-in
+    /// ("sphere", "capsule") or a tool file's path. A change rebuilds the session on the same
+    /// world state (Applied::Rebuilt).
+    std::string tool;
 };
 
 /// `to` with `from`'s device and press options (device, trajectory, press depth and point,
@@ -181,6 +186,13 @@ public:
     const Plots& plots() const { return plots_; }
     HapticRate haptic_rate() const { return rate_; }
     const haptics::DeviceCapabilities& device_capabilities() const { return device_->capabilities(); }
+    /// The tool the session holds (params().tool resolved; the scene's when that is "").
+    const haptics::ToolDesc& tool() const { return tool_; }
+    /// The latest tick's torque on the user (N m; zero with the 3-DOF sphere).
+    Vec3 torque_Nm() const { return tick_.torque_Nm; }
+    /// The latest tick's proxy orientation (the identity with the 3-DOF sphere).
+    Quat proxy_orientation() const { return tick_.proxy_orientation; }
+    Quat device_orientation() const { return tick_.device_orientation; }
     /// Whether the latest tick (as poll() or advance() copied it) had the proxy in contact.
     bool in_contact() const { return tick_.contact; }
     /// Simulated time (s): the latest tick's.
@@ -213,12 +225,17 @@ private:
         double time_s = 0.0;
         Vec3 device_m = Vec3::Zero(), proxy_m = Vec3::Zero(), particle_m = Vec3::Zero(), force_N = Vec3::Zero();
         Quat device_orientation = Quat::Identity();
+        Quat proxy_orientation = Quat::Identity();
+        Vec3 torque_Nm = Vec3::Zero();
         bool contact = false;
         Vec3 contact_point_m = Vec3::Zero(), contact_normal = Vec3::Zero();
     };
     /// Makes the device and the session on `world`; a threaded session is made but not
     /// started, so the caller may still read the world (start_session() then starts it).
     void build_session(World& world, const AppParams& params);
+    /// params.tool resolved against the loaded scene's: SceneError naming the file, or
+    /// ModelError naming the coupling field a tool cannot run with.
+    haptics::ToolDesc tool_of(const AppParams& params, const haptics::ToolDesc& scene_tool) const;
     /// Starts the threaded session's loops (nothing for lockstep): from here on the physics
     /// thread owns the world, and this thread reads it only through the session's views.
     void start_session();
@@ -239,6 +256,8 @@ private:
     std::unique_ptr<haptics::TickLogWriter> log_;  ///< load_recorded(): the session's ticks
     std::string record_path_;                      ///< the log load() opens (then cleared)
     std::string scene_path_;                       ///< the loaded scene's file
+    haptics::ToolDesc scene_tool_;                 ///< the loaded scene's [tool]
+    haptics::ToolDesc tool_;                       ///< the running session's tool
     Vec3 grip_home_m_ = Vec3::Zero();
     Aabb rest_bounds_m_;
     bool paused_ = false;

@@ -129,6 +129,7 @@ std::string CompareView::follow() {
     left_loads_ = left_.loads();
     if (right_->paused() != left_.paused()) right_->set_paused(left_.paused());
     right_->mouse_target().set(left_.mouse_target().get());  // one grip (a load homes the left's)
+    right_->mouse_target().set_orientation(left_.mouse_target().orientation());  // turned as one
     right_->poll();
     return refused;
 }

@@ -54,8 +54,9 @@ struct Options {
 
 const char* kAbout =
     "op-haptics: the interactive app: the scene (default: bunny) with the live tuning panel.\n"
-    "Mouse in the view: left drag moves the grip in the view plane, the wheel moves it in\n"
-    "depth, right drag orbits, ctrl+wheel zooms. Keys: SPACE pauses or resumes, RIGHT steps\n"
+    "Mouse in the view: left drag moves the grip in the view plane, shift + left drag turns\n"
+    "it (a 6-DOF tool turns with it), the wheel moves it in depth, right drag orbits,\n"
+    "ctrl+wheel zooms. Keys: SPACE pauses or resumes, RIGHT steps\n"
     "once while paused, BACKSPACE resets, G lets go of the grip or takes it again, F1 lists\n"
     "every key, F12 saves a screenshot.\n"
     "\n"
@@ -427,7 +428,13 @@ int run(const Options& opt) {
                 const float dx = io.MouseDelta.x, dy = io.MouseDelta.y;
                 Vec3 target = core.mouse_target().get();
                 bool moved = false;
-                if (grip.held() && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && (dx != 0.0f || dy != 0.0f)) {
+                const bool dragging = grip.held() && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && (dx != 0.0f || dy != 0.0f);
+                if (dragging && io.KeyShift) {
+                    // shift: the drag turns the grip (a 6-DOF tool turns with it; the compare
+                    // view's right side takes the left's orientation in follow())
+                    const Vec3 w = camera.drag_turn(dx, dy).cast<double>();
+                    core.mouse_target().set_orientation(oph::quat_exp(w) * core.mouse_target().orientation());
+                } else if (dragging) {
                     // the view's height (window pixels): the window less the plot strip
                     const float view_h = std::max(1.0f, static_cast<float>(wh) - (study ? 0.0f : panel.strip_px()));
                     target += camera.drag_displacement(dx, dy, view_h).cast<double>();

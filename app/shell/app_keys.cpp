@@ -35,6 +35,7 @@ const std::vector<std::pair<std::string, std::string>>& app_key_help() {
         {"F1", "this help"},
         {"F12", "save a screenshot (op-haptics-DATE-TIME.png, in the current folder)"},
         {"left drag", "move the grip in the view plane"},
+        {"shift + left drag", "turn the grip (a 6-DOF tool turns with it)"},
         {"wheel", "move the grip in depth"},
         {"right drag", "orbit the camera"},
         {"ctrl + wheel", "zoom"},

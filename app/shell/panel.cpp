@@ -86,6 +86,29 @@ void scene_section(AppCore& core, PanelState& st) {
     }
 }
 
+// The tool the user holds: the scene's, or a built-in (a new tool restarts the session).
+void tool_combo(AppCore& core, PanelState& st) {
+    const AppParams p = core.params();
+    const std::string shown = p.tool.empty() ? "scene's: " + core.tool().name : p.tool;
+    if (ImGui::BeginCombo("tool", shown.c_str())) {
+        if (ImGui::Selectable("the scene's", p.tool.empty())) {
+            AppParams q = p;
+            q.tool.clear();
+            change(core, st, q);
+        }
+        for (const std::string& name : haptics::builtin_tool_names())
+            if (ImGui::Selectable(name.c_str(), name == p.tool)) {
+                AppParams q = p;
+                q.tool = name;
+                change(core, st, q);
+            }
+        ImGui::EndCombo();
+    }
+    if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("what the grip holds: sphere = the 3-DOF proxy; capsule = a 30 mm stylus (6-DOF: "
+                          "shift + drag turns it, the torque is felt); a tool file comes from the scene's [tool]");
+}
+
 // the "Device" header
 void device_section(AppCore& core, PanelState& st) {
     const AppParams p = core.params();
@@ -117,9 +140,14 @@ void device_section(AppCore& core, PanelState& st) {
             // one line (room for the plots at 1280x800), the rest on hover
             ImGui::TextDisabled("drag: grip, wheel: depth (more)");
             if (ImGui::IsItemHovered())
-                ImGui::SetTooltip("left drag: grip in the view plane; wheel: depth; right drag: orbit; ctrl+wheel: zoom");
+                ImGui::SetTooltip("left drag: grip in the view plane; shift + left drag: turn it; wheel: depth; right "
+                                  "drag: orbit; ctrl+wheel: zoom");
         }
         ImGui::Text("%s", core.device_capabilities().name.c_str());
+        tool_combo(core, st);
+        if (!core.tool().three_dof())
+            ImGui::Text("torque %.1f mN m, turned %.0f deg", 1e3 * core.torque_Nm().norm(),
+                        57.29577951308232 * core.device_orientation().angularDistance(Quat::Identity()));
     }
 }
 
@@ -144,6 +172,10 @@ void coupling_section(AppCore& core, PanelState& st) {
         if (slider("proxy radius (mm)", r_mm, 0.2, 5.0, "%.2f")) {
             q.coupling.proxy_radius_m = 1e-3 * r_mm;
             c = true;
+        }
+        if (!core.tool().three_dof()) {  // a 6-DOF tool's rotational coupling (docs/tools.md)
+            c |= slider("k_t (N m/rad)", q.coupling.k_t_Nm_per_rad, 0.001, 1.0, "%.3f", true);
+            c |= slider("b_t (N m s/rad)", q.coupling.b_t_Nms_per_rad, 0.0, 0.01, "%.4f");
         }
         // closed at start (room for the plots at 1280x800)
         if (ImGui::TreeNode("shading, friction")) {

@@ -32,6 +32,11 @@ struct DeviceRequest {
     /// A live target (m, scene coordinates) at time t (s), e.g. the app's mouse through a
     /// lock-free buffer. It runs in the haptic loop: it must not allocate, lock or log.
     std::function<Vec3(double time_s)> target;
+    /// A live target orientation of the grip (scene axes) at time t (s), e.g. the app's
+    /// modifier drag; empty: the identity (the calibration pose). The simulated hand holds
+    /// the grip at it exactly; the simulated SPIDAR-G6's hand turns the grip towards it with
+    /// its rotational spring. It runs in the haptic loop: it must not allocate, lock or log.
+    std::function<Quat(double time_s)> orientation_target;
     /// The hand holding the grip ("hand", "spidar-sim").
     HandParams hand;
     /// SPIDAR-G6 frame: a name shipped in assets/spidar/ ("X3", "X4", "X5") or a .toml path.

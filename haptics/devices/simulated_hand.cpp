@@ -113,11 +113,20 @@ DeviceSample SimulatedHand::read(double time_s) {
             advance(t_i - time_s_, t_i);
         }
     }
+    if (orientation_fn_) {
+        const Quat q = orientation_fn_(time_s);
+        if (q.coeffs().allFinite() && q.norm() > 0.0) orientation_ = q.normalized();
+    }
     DeviceSample s;
     s.time_s = time_s;
     s.position_m = x_m_;
     s.velocity_mps = v_mps_;
+    s.orientation = orientation_;
     return s;
+}
+
+void SimulatedHand::set_orientation_target(std::function<Quat(double)> orientation) {
+    orientation_fn_ = std::move(orientation);
 }
 
 }  // namespace oph::haptics
@@ -127,8 +136,10 @@ namespace oph::haptics {
 
 std::unique_ptr<Device> make_hand_device(const DeviceRequest& q) {
     require_playable(q);
-    if (q.live()) return std::make_unique<SimulatedHand>(q.target, q.hand, virtual_capabilities("simulated hand"));
-    return std::make_unique<SimulatedHand>(q.trajectory, q.hand, virtual_capabilities("simulated hand"));
+    auto hand = q.live() ? std::make_unique<SimulatedHand>(q.target, q.hand, virtual_capabilities("simulated hand"))
+                         : std::make_unique<SimulatedHand>(q.trajectory, q.hand, virtual_capabilities("simulated hand"));
+    if (q.orientation_target) hand->set_orientation_target(q.orientation_target);
+    return hand;
 }
 
 }  // namespace oph::haptics

@@ -18,6 +18,10 @@
 // is the hold of F and the linearisation of a within a step (first order in the step).
 // Steps longer than kMaxSubstep_s are split; a gap longer than kMaxGap_s (a paused loop) is
 // integrated as its last kMaxGap_s.
+//
+// Orientation: the hand holds the grip at an orientation target (set_orientation_target;
+// the identity by default) exactly, a stiff wrist: a rendered torque does not turn it (the
+// simulated SPIDAR-G6's hand, haptics/devices/spidar/spidar_sim.hpp, has a rotational spring).
 #pragma once
 
 #include <functional>
@@ -67,6 +71,9 @@ public:
     void reset(double time_s, const Vec3& position_m, const Vec3& velocity_mps = Vec3::Zero());
 
     Vec3 target(double time_s) const { return target_fn_ ? target_fn_(time_s) : target_traj_.sample(time_s); }
+    /// The grip's orientation from now on is orientation(t) (normalised; a non-finite or zero
+    /// one reads as the last good one). It runs in the loop: it must not allocate, lock or log.
+    void set_orientation_target(std::function<Quat(double time_s)> orientation);
     const HandParams& params() const { return params_; }
     const Vec3& position_m() const { return x_m_; }
     const Vec3& velocity_mps() const { return v_mps_; }
@@ -77,6 +84,8 @@ private:
 
     Trajectory target_traj_;  ///< used when target_fn_ is empty
     Target target_fn_;
+    std::function<Quat(double)> orientation_fn_;  ///< empty: the identity
+    Quat orientation_ = Quat::Identity();         ///< the last good orientation target
     HandParams params_;
     DeviceCapabilities capabilities_;
     bool started_ = false;

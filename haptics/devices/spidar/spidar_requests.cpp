@@ -42,6 +42,7 @@ std::unique_ptr<Device> make_spidar_sim_device(const DeviceRequest& q) {
     sim.hand = q.hand;
     auto io = std::make_unique<SimulatedSpidarHardware>(
         frame, sim, [scene_target, centre](double t) { return Vec3(scene_target(t) - centre); });
+    if (q.orientation_target) io->set_orientation_target(q.orientation_target);  // frame axes = scene axes
     SpidarDeviceSettings ds;
     ds.centre_m = centre;
     return std::make_unique<SpidarDevice>(std::move(frame), std::move(io), ds);

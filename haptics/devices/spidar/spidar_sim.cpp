@@ -112,7 +112,11 @@ void SimulatedSpidarHardware::integrate(double h) {
     const Vec3 a0 = target_(s.time_s), a1 = target_(t1);
     const Vec3 a_dot = (a1 - a0) / h;
     f += k * (a1 - s.pose.position_m) + b * (a_dot - s.velocity_mps);
-    const Vec3 theta = quat_log_short(s.pose.orientation);
+    if (orientation_target_) {
+        const Quat q = orientation_target_(t1);
+        if (q.coeffs().allFinite() && q.norm() > 0.0) last_orientation_target_ = q.normalized();
+    }
+    const Vec3 theta = quat_log_short(s.pose.orientation * last_orientation_target_.conjugate());
     tau += -kr * theta - br * s.angular_velocity_rad_s;
     s.velocity_mps += (h / m) * f;
     s.pose.position_m += h * s.velocity_mps;

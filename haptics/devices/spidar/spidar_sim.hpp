@@ -10,9 +10,10 @@
 // quantised), returned unwrapped.
 // Grip: mass m and inertia I (a sphere's, I = 2/5 m r^2 by default), held by a hand: a spring-
 // damper towards a target position (haptics/devices/simulated_hand.hpp's HandParams, the mass there is
-// the grip's plus the hand's) and a rotational one towards the identity orientation:
+// the grip's plus the hand's) and a rotational one towards a target orientation Q(t) (the
+// identity unless set_orientation_target() gives one):
 //   m p'' = sum_i T_i u_i + k (a(t) - p) + b (a'(t) - p')
-//   I w'  = sum_i (R a_i) x T_i u_i - k_r theta - b_r w        (theta: the rotation vector of R)
+//   I w'  = sum_i (R a_i) x T_i u_i - k_r theta - b_r w   (theta: the rotation vector of R Q^T)
 // integrated by semi-implicit Euler in sub-steps of at most 1 / (rate_Hz substeps) (so a
 // stalled loop's long gap is integrated as finely; no gravity: the hand carries the grip's
 // weight).
@@ -71,6 +72,11 @@ public:
     const SpidarIoStats& stats() const override { return stats_; }
     std::string describe() const override;
 
+    /// The hand turns the grip towards orientation(t) (frame axes) from now on; a non-finite
+    /// or zero one reads as the last good one. It runs in the loop: no allocation, lock or log.
+    void set_orientation_target(std::function<Quat(double time_s)> orientation) {
+        orientation_target_ = std::move(orientation);
+    }
     /// The next exchange advances to time t (s) instead of by one period (not at all when t is
     /// not later than the current time).
     void set_exchange_time(double time_s) { exchange_time_s_ = time_s; }
@@ -92,6 +98,8 @@ private:
     SpidarFrame frame_;
     SpidarSimParams params_;
     Target target_;
+    std::function<Quat(double)> orientation_target_;  ///< empty: the identity
+    Quat last_orientation_target_ = Quat::Identity();
     SpidarLengths centre_length_m_{};
     SpidarLengths tension_N_{};
     double amp_gain_A_per_V_[kSpidarMotors]{};
