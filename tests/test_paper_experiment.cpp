@@ -65,9 +65,12 @@ HoldMeans hold_means(const PressRun& r) {
 double expect_presses_the_box(const PressRun& r) {
     const HapticScene scene = find_haptic_scene("paper-box");
     // the gap D: the device ends depth_m below the top, the proxy's centre rests r_p above it
-    const double D = r.spec.depth_m + scene.coupling.proxy_radius_m;
+    // (a tool's grip: its reach below the grip)
+    const double D = r.spec.depth_m + r.spec.tool.reach_below_grip_m(scene.coupling.proxy_radius_m);
     const int n_s = scene.objects.front().solver.iterations;
-    const double floor_m = D * one_particle_fraction(r.spec.stiffness, r.spec.k_c, n_s);
+    // (the one-particle floor is the 3-DOF sphere's: a tool across the top shares its push
+    // among several particles, each held back by the box, so only a tenth of D is asked)
+    const double floor_m = r.spec.tool.three_dof() ? D * one_particle_fraction(r.spec.stiffness, r.spec.k_c, n_s) : 0.1 * D;
     const double h = r.surface_depth_m;
     EXPECT_GT(h, floor_m) << "the surface under the proxy must go down (D = " << D << " m)";
     EXPECT_LT(h, D) << "the constraint pushes only while the device is beyond the proxy";
@@ -111,6 +114,28 @@ TEST(PaperResult, HapticConstraintSettlesAndStaysPassive) {
     EXPECT_LT(c.metrics.passivity_J, 1e-4);
     EXPECT_EQ(c.metrics.pop_through, 0);
     EXPECT_LT(c.metrics.max_penetration_m, 1e-4);
+}
+
+// The paper's procedure with a 6-DOF tool (experiment paper --tool capsule): the capsule,
+// flat across the box's top, presses the box as the sphere does, by the numbers above with
+// the grip resting its reach (the radius, 3 mm) above the top, holds steady by the paper's
+// criterion, and stays out of the surface. The unsymmetric box tips it a little: a torque is
+// felt, well inside the clamp.
+TEST(PaperResult, ACapsulePressesTheBoxByTheSameNumbersAndHoldsSteady) {
+    PressSpec s;
+    s.coupling = CouplingDesc::Kind::HapticConstraint;
+    s.k_f_N_per_m = 300.0;
+    s.k_c = 0.225;
+    s.tool = builtin_capsule();
+    const PressRun c = run_press(find_haptic_scene("paper-box"), s);
+    const double force_N = expect_presses_the_box(c);
+    EXPECT_EQ(c.state, PressState::Stable) << "p2p " << c.metrics.p2p_force_N << " N";
+    EXPECT_EQ(c.metrics.pop_through, 0);
+    EXPECT_LT(c.metrics.max_penetration_m, 2e-4);
+    EXPECT_GT(c.metrics.max_torque_Nm, 1e-4);
+    EXPECT_LT(c.metrics.max_torque_Nm, 0.05);
+    EXPECT_GT(force_N, press(CouplingDesc::Kind::HapticConstraint, 300.0, 0.225, 0.5).mean_hold_force_N)
+        << "a capsule across the top bends more of the box than a 1 mm sphere: it is felt stiffer";
 }
 
 TEST(PaperResult, HapticConstraintSettlesWithinAThirdOfASecondOfContact) {

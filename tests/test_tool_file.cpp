@@ -31,6 +31,11 @@ TEST(ToolFile, ReadsCapsulesAndSpheresInTheGripsFrame) {
     EXPECT_NEAR(t.extent_m(), 0.068, 1e-15);
     EXPECT_FALSE(t.three_dof());
     EXPECT_EQ(tool_problem(t), "");
+    EXPECT_NEAR(t.reach_below_grip_m(0.001), 0.068, 1e-15) << "the sphere's bottom, 65 + 3 mm below the grip";
+    EXPECT_EQ(t.thinnest_radius_m(0.001), 0.002);
+    EXPECT_NEAR(builtin_capsule().reach_below_grip_m(0.001), 0.003, 1e-15) << "flat along x: its radius";
+    EXPECT_EQ(ToolDesc{}.reach_below_grip_m(0.0015), 0.0015) << "the built-in sphere: the proxy radius";
+    EXPECT_EQ(ToolDesc{}.thinnest_radius_m(0.0015), 0.0015);
 }
 
 TEST(ToolFile, ErrorsNameTheFileLineAndField) {

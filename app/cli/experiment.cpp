@@ -22,6 +22,7 @@
 #include "app/experiment/paper_experiment.hpp"
 #include "app/experiment/paper_tests.hpp"
 #include "app/experiment/parallel_for.hpp"
+#include "engine/scenes.hpp"
 
 namespace oph::cli {
 namespace {
@@ -155,6 +156,7 @@ Json run_json(const std::string& test, const PressRun& r) {
     j["passivity_J"] = json_number(m.passivity_J);
     j["max_penetration_m"] = json_number(m.max_penetration_m);
     j["pop_through"] = m.pop_through;
+    j["max_torque_Nm"] = json_number(m.max_torque_Nm);
     return j;
 }
 
@@ -176,6 +178,7 @@ Json verdict_json(const haptics::PaperVerdict& v) {
 struct ExperimentOptions {
     std::string out;
     std::string scene = "paper-box-calibrated";
+    std::string tool = "sphere";  ///< what presses: sphere (the paper's proxy), capsule or a FILE
     bool sensitivity = true;
     std::vector<double> mass_scales{1, 3, 6, 25, 190, 3125};  ///< the sensitivity study's s
     std::vector<double> dts_s{0.01, 0.001};                   ///< and its physics steps (s)
@@ -278,6 +281,11 @@ int run_paper(const ExperimentOptions& o) {
     if (o.sensitivity) sensitivity = run_sensitivity(o);
 
     PressSpec base;
+    try {
+        base.tool = haptics::resolve_tool(o.tool);
+    } catch (const SceneError& e) {
+        throw UsageError(std::string("--tool: ") + e.what());
+    }
     std::vector<haptics::Identification> ids(3);
     std::printf("identification on %s (static equilibrium, device held %.1f mm below the top, stiffness %.2f, mass scale %g):\n",
                 scene.name.c_str(), 1e3 * base.depth_m, base.stiffness, scene.coupling.force_mass_scale);
@@ -293,7 +301,11 @@ int run_paper(const ExperimentOptions& o) {
     const std::string verdict_md = haptics::verdict_markdown(verdict, ids, tests);
 
     std::ofstream md(out / "summary.md");
-    md << "# The paper's evaluation on " << scene.name << " (device: " << tests.test1_force.front().device << ")\n\n";
+    md << "# The paper's evaluation on " << scene.name << " (device: " << tests.test1_force.front().device
+       << "; pressed by: " << base.tool.name << ")\n\n";
+    if (!base.tool.three_dof())
+        md << "A 6-DOF tool presses, held at the calibration pose (docs/tools.md); the paper's figures are for its "
+              "3-DOF sphere, so the verdict below compares this tool's runs with the paper's sphere.\n\n";
     md << "## What reproduces\n\n" << verdict_md << "\n";
     md << "## The configuration, and why\n\n" << configuration_markdown(scene) << "\n";
     md << "## Identification\n\n" << id_table << "\n## Runs\n\n";
@@ -302,6 +314,7 @@ int run_paper(const ExperimentOptions& o) {
     Json summary;
     summary["scene"] = scene.name;
     summary["device"] = tests.test1_force.front().device;
+    summary["tool"] = base.tool.name;
     summary["reproduced"] = verdict_json(verdict);
     summary["identification"] = Json::array();
     for (const haptics::Identification& id : ids) summary["identification"].push_back(identification_json(id));
@@ -392,6 +405,12 @@ void add_experiment(CLI::App& app, int& status) {
     paper->add_option("--out", o->out, "the directory for the CSVs, figures and summaries (required)")->type_name("DIR");
     paper->add_option("--scene", o->scene, "a shipped scene's name or a scene file (.toml)")
         ->type_name("NAME|FILE")
+        ->capture_default_str();
+    paper->add_option("--tool", o->tool,
+                      "what presses: sphere (the paper's 3-DOF proxy), capsule (a 30 mm stylus, 6-DOF) or a tool "
+                      "FILE.toml (docs/tools.md); every run of the identification and tests 1-2 (the sensitivity "
+                      "study keeps the sphere)")
+        ->type_name("TOOL")
         ->capture_default_str();
     paper->add_flag("!--no-sensitivity", o->sensitivity, "skip the sensitivity study (faster; summary.json then has no 'sensitivity')");
     paper->add_option("--mass-scales", o->mass_scales, "the sensitivity study's force-based mass scales s")

@@ -74,6 +74,7 @@ SessionSettings press_settings(const haptics::HapticScene& scene, const PressSpe
     ss.coupling.kind = spec.coupling;
     ss.coupling.k_f_N_per_m = spec.k_f_N_per_m;
     ss.coupling.k_c = spec.k_c;
+    ss.tool = spec.tool;
     ss.haptic_rate_hz = scene.device.haptic_rate_hz;
     return ss;
 }
@@ -150,10 +151,12 @@ PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec, con
         }
         if (after_step && run.steps.size() > before) after_step(o, run.records.back());
     }
-    run.metrics = measure_run(run.records, Vec3::UnitY(), ss.coupling.proxy_radius_m, run.hold_start_s, run.hold_end_s);
+    const double sphere_r = ss.coupling.proxy_radius_m;
+    run.metrics = measure_run(run.records, Vec3::UnitY(), spec.tool.thinnest_radius_m(sphere_r), run.hold_start_s,
+                              run.hold_end_s);
     // the surface under the proxy: its rest height is the top (the proxy rests radius +
-    // skin above it); average over the second half of the hold
-    const double rest_proxy_y = top.y() + ss.coupling.proxy_radius_m;
+    // skin above it; a tool, its reach below the grip); average over the second half of the hold
+    const double rest_proxy_y = top.y() + spec.tool.reach_below_grip_m(sphere_r);
     double sum = 0.0, sum_force = 0.0;
     int n = 0, n_force = 0;
     for (const TickRecord& r : run.records) {
@@ -198,7 +201,7 @@ Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec
     HapticSide haptic(o.model, device, ss, surface);
     const int tps = ticks_per_step(world, ss);
     const double tick_s = 1.0 / ss.haptic_rate_hz;
-    const double rest_proxy_y = top.y() + ss.coupling.proxy_radius_m;
+    const double rest_proxy_y = top.y() + spec.tool.reach_below_grip_m(ss.coupling.proxy_radius_m);
     double beta = es.relaxation;
     if (!(beta > 0.0)) {
         const double g = loop_gain(spec.k_f_N_per_m, o.model.solver.dt_s,

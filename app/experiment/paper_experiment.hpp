@@ -12,6 +12,7 @@
 #include "haptics/scene/haptic_scene.hpp"
 #include "haptics/session/metrics.hpp"
 #include "haptics/devices/trajectory_device.hpp"
+#include "haptics/tool/tool.hpp"
 
 namespace oph::haptics {
 
@@ -29,6 +30,9 @@ struct PressSpec {
     /// The rest-surface point pressed straight down; empty: the object's top (top_of). A
     /// curved object's highest point may be a tip the proxy slides off.
     std::optional<Vec3> press_point_m;
+    /// What presses (haptics/tool/tool.hpp): the built-in sphere (the paper's 3-DOF proxy,
+    /// of the scene's proxy radius) or a 6-DOF tool, held at the calibration pose.
+    ToolDesc tool;
 };
 
 /// How a press behaved (method.md section 8): the proxy and every particle stayed in the

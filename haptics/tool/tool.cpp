@@ -14,6 +14,20 @@ double ToolDesc::extent_m() const {
     return e;
 }
 
+double ToolDesc::reach_below_grip_m(double sphere_radius_m) const {
+    if (parts.empty()) return sphere_radius_m;
+    double reach = -1e300;
+    for (const ToolPart& p : parts) reach = std::max(reach, p.radius_m - std::min(p.a_m.y(), p.b_m.y()));
+    return reach;
+}
+
+double ToolDesc::thinnest_radius_m(double sphere_radius_m) const {
+    if (parts.empty()) return sphere_radius_m;
+    double r = 1e300;
+    for (const ToolPart& p : parts) r = std::min(r, p.radius_m);
+    return r;
+}
+
 ToolDesc builtin_capsule() {
     ToolDesc t;
     t.name = "capsule";

@@ -46,6 +46,13 @@ struct ToolDesc {
     bool three_dof() const { return parts.empty() || grip_sphere_radius_m() > 0.0; }
     /// The farthest any point of the tool lies from the grip (m): max |a|, |b| plus radius.
     double extent_m() const;
+    /// How far the tool reaches below the grip at the calibration pose (m, along -y): its
+    /// lowest part's lowest point. The built-in sphere's is sphere_radius_m (the coupling's
+    /// proxy radius). A press's rest height of the grip is the top plus this.
+    double reach_below_grip_m(double sphere_radius_m) const;
+    /// The thinnest part's radius (m; the built-in sphere's is sphere_radius_m): a part's axis
+    /// below the surface has popped through it (RunMetrics::pop_through).
+    double thinnest_radius_m(double sphere_radius_m) const;
 };
 
 /// The built-in stylus: a capsule 30 mm long along the grip's x axis, centred on the grip,
