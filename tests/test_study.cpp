@@ -191,6 +191,32 @@ const TinyRun& tiny_run() {
 }
 
 // The issue's columns, by name (not the code's own csv_header()).
+// The tool scenario (issue 17): the paper box pressed by the built-in capsule records the
+// torque the user feels at every window step; the sphere's press feels none. A run compared
+// with itself has no torque error; a coarser one has some, and its errors fall with substeps
+// (the converged reference is the finest run here).
+TEST(StudyScenario, TheCapsulePressRecordsTheTorqueAndItsErrorFallsWithSubsteps) {
+    EXPECT_EQ(find_scenario("paper-box-capsule").tool, "capsule");
+    EXPECT_EQ(find_scenario("paper-box-press").tool, "sphere");
+    const auto run = [](const char* scenario, int substeps) {
+        const Config c{scenario, CouplingDesc::Kind::HapticConstraint, 4, substeps, 0};
+        return run_config(find_scenario(scenario), c);
+    };
+    const Trace fine = run("paper-box-capsule", 16), coarse = run("paper-box-capsule", 1), mid = run("paper-box-capsule", 4);
+    ASSERT_FALSE(fine.torques_Nm.empty());
+    EXPECT_EQ(fine.torques_Nm.size(), fine.forces_N.size());
+    double largest = 0.0;
+    for (const Vec3& t : fine.torques_Nm) largest = std::max(largest, t.norm());
+    EXPECT_GT(largest, 1e-5) << "the unsymmetric box tips the capsule: a torque is felt (N m)";
+    EXPECT_LT(largest, 0.2) << "inside the clamp";
+    for (const Vec3& t : run("paper-box-press", 1).torques_Nm) EXPECT_EQ(t, Vec3::Zero()) << "the 3-DOF sphere";
+    const Config c{"paper-box-capsule", CouplingDesc::Kind::HapticConstraint, 4, 1, 0};
+    EXPECT_EQ(compare(c, fine, fine).torque_err_Nm, 0.0);
+    const double coarse_err = compare(c, coarse, fine).torque_err_Nm, mid_err = compare(c, mid, fine).torque_err_Nm;
+    EXPECT_GT(coarse_err, 1e-6);
+    EXPECT_LT(mid_err, coarse_err);
+}
+
 TEST(StudyCsv, HeaderHasTheIssuesColumns) {
     const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("oph_test_study_header_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
@@ -202,7 +228,8 @@ TEST(StudyCsv, HeaderHasTheIssuesColumns) {
     std::stringstream in(header);
     for (std::string c; std::getline(in, c, ',');) cols.push_back(c);
     for (const char* want : {"scenario", "coupling", "iterations", "substeps", "particles", "time_us", "vertex_rms_mm",
-                             "vertex_max_mm", "force_err_N", "residual", "energy_drift", "diverged", "common_rms_mm"})
+                             "vertex_max_mm", "force_err_N", "residual", "energy_drift", "diverged", "common_rms_mm",
+                             "torque_err_Nm"})
         EXPECT_EQ(std::count(cols.begin(), cols.end(), std::string(want)), 1) << want << " in " << header;
     // the first row names the first configuration, in the issue's order of columns
     std::string row;
@@ -344,8 +371,8 @@ TEST(StudyCsv, MalformedFilesAreNamed) {
     {
         std::ofstream f(p);
         f << csv_header() << "\n";
-        f << "paper-box-press,constraint,4,2,25,8,10,9,0.1,0.2,0.01,1e-5,1e-6,0,0,nan,nan,nan\n";
-        f << "paper-box-press,constraint,4,2,25,8,10,9,abc,0.2,0.01,1e-5,1e-6,0,0,nan,nan,nan\n";
+        f << "paper-box-press,constraint,4,2,25,8,10,9,0.1,0.2,0.01,1e-5,1e-6,0,0,nan,nan,nan,0\n";
+        f << "paper-box-press,constraint,4,2,25,8,10,9,abc,0.2,0.01,1e-5,1e-6,0,0,nan,nan,nan,0\n";
     }
     try {
         read_csv(p.string());
@@ -358,7 +385,7 @@ TEST(StudyCsv, MalformedFilesAreNamed) {
     {
         std::ofstream f(p);
         f << csv_header() << "\n";
-        f << "paper-box-press,constraint,4,2,25,9,10,9,0.1,0.2,0.01,1e-5,1e-6,0,0,nan,nan,nan\n";  // 4 x 2 != 9
+        f << "paper-box-press,constraint,4,2,25,9,10,9,0.1,0.2,0.01,1e-5,1e-6,0,0,nan,nan,nan,0\n";  // 4 x 2 != 9
     }
     EXPECT_THROW(read_csv(p.string()), std::runtime_error);
     std::filesystem::remove(p);

@@ -43,8 +43,9 @@ void progress_bar(int done, int total, const std::string& what) {
 }
 
 const char* kStudyAbout =
-    "What accuracy costs in time. On each scenario (paper-box-press, bunny-poke, bar-sag;\n"
-    "default all three; the scene names paper-box, bunny also work), sweeps n_s = 1..64,\n"
+    "What accuracy costs in time. On each scenario (paper-box-press, bunny-poke, bar-sag,\n"
+    "paper-box-capsule: the box pressed by a 6-DOF capsule; default all four; the scene names\n"
+    "paper-box, bunny also work), sweeps n_s = 1..64,\n"
     "substeps 1..16, the couplings force, constraint and xpbd, and for the bunny 40, 80,\n"
     "160 and 320 particles; compares each with a converged reference (many substeps,\n"
     "Richardson-extrapolated in n_s and in the step, double precision); times each physics step as the\n"
@@ -52,7 +53,8 @@ const char* kStudyAbout =
     "Writes DIR/study.csv (scenario, coupling, iterations, substeps, particles, projections,\n"
     "time_us, time_min_us, vertex_rms_mm, vertex_max_mm, force_err_N, residual [m],\n"
     "reference_residual [m], energy_drift [J], diverged, common_rms_mm, common_max_mm,\n"
-    "common_force_err_N: the particle series against the highest count's reference),\n"
+    "common_force_err_N: the particle series against the highest count's reference,\n"
+    "torque_err_Nm: a 6-DOF tool's torque error, 0 otherwise),\n"
     "DIR/study.md (the equal-cost answer, the references, every row) and DIR/study.png\n"
     "(vertex and force error against step time, log scales).\n"
     "--scene repeats; a scenario named twice runs once. --out is checked before the sweep.";
@@ -102,7 +104,7 @@ void add_study(CLI::App& app, int& status) {
     auto o = std::make_shared<StudyOptions>();
     CLI::App* s = app.add_subcommand("study", "what accuracy costs in time: 'study --out DIR [--scene S ...] [--quick]'");
     s->add_option("--out", o->out, "the directory for study.csv, study.md and study.png (required)")->type_name("DIR");
-    s->add_option("--scene", o->scenes, "a scenario, or its scene's name; repeats (default: all three)")
+    s->add_option("--scene", o->scenes, "a scenario, or its scene's name; repeats (default: all four)")
         ->type_name("S")
         ->transform(rewritten_by(scenario_name, ""));
     s->add_flag("--quick", o->quick, "n_s 1, 4, 16; substeps 1, 4, 16; bunny at 80 and 40; lighter references");

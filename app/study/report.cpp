@@ -18,7 +18,7 @@ namespace {
 const char* kColumns[] = {"scenario",  "coupling",      "iterations",    "substeps",    "particles",
                           "projections", "time_us",     "time_min_us",   "vertex_rms_mm", "vertex_max_mm",
                           "force_err_N", "residual",    "reference_residual", "energy_drift",
-                          "diverged", "common_rms_mm", "common_max_mm", "common_force_err_N"};
+                          "diverged", "common_rms_mm", "common_max_mm", "common_force_err_N", "torque_err_Nm"};
 constexpr int kNumColumns = static_cast<int>(sizeof kColumns / sizeof kColumns[0]);
 
 std::string g(double v) {
@@ -58,7 +58,7 @@ void write_csv(const StudyResult& r, const std::string& path) {
           << g(row.vertex_rms_mm) << "," << g(row.vertex_max_mm) << "," << g(row.force_err_N) << ","
           << g(row.residual_m) << "," << g(row.reference_residual_m) << "," << g(row.energy_drift_J) << ","
           << (row.diverged ? 1 : 0) << "," << g(row.common_rms_mm) << "," << g(row.common_max_mm) << ","
-          << g(row.common_force_err_N) << "\n";
+          << g(row.common_force_err_N) << "," << g(row.torque_err_Nm) << "\n";
     }
     if (!f) throw std::runtime_error(path + ": write failed");
 }
@@ -116,6 +116,7 @@ std::vector<Row> read_csv(const std::string& path) {
         r.common_rms_mm = num(15);
         r.common_max_mm = num(16);
         r.common_force_err_N = num(17);
+        r.torque_err_Nm = num(18);
         rows.push_back(r);
     }
     return rows;
@@ -377,14 +378,15 @@ void write_markdown(const StudyResult& r, const std::string& command, const std:
 
     // ---- everything ----
     f << "## Every configuration\n\n| scenario | coupling | n_s | substeps | particles | time (us) | vertex RMS (mm) "
-         "| vertex max (mm) | force err (N) | residual (m) | energy drift (J) | diverged |\n"
-         "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "| vertex max (mm) | force err (N) | torque err (N m) | residual (m) | energy drift (J) | diverged |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row& row : r.rows) {
         const Config& c = row.config;
-        std::snprintf(line, sizeof line, "| %s | %s | %d | %d | %d | %.4g | %.3g | %.3g | %.3g | %.3g | %.3g | %s |\n",
+        std::snprintf(line, sizeof line,
+                      "| %s | %s | %d | %d | %d | %.4g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %s |\n",
                       c.scenario.c_str(), to_string(c.coupling), c.iterations, c.substeps, c.particles,
-                      row.time_us, row.vertex_rms_mm, row.vertex_max_mm, row.force_err_N, row.residual_m,
-                      row.energy_drift_J, row.diverged ? "yes" : "");
+                      row.time_us, row.vertex_rms_mm, row.vertex_max_mm, row.force_err_N, row.torque_err_Nm,
+                      row.residual_m, row.energy_drift_J, row.diverged ? "yes" : "");
         f << line;
     }
     if (!f) throw std::runtime_error(path + ": write failed");

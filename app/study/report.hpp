@@ -12,7 +12,8 @@ namespace oph::study {
 
 /// The CSV header: scenario, coupling, iterations, substeps, particles, projections,
 /// time_us, time_min_us, vertex_rms_mm, vertex_max_mm, force_err_N, residual,
-/// reference_residual, energy_drift (residuals in m, energy in J).
+/// reference_residual, energy_drift, diverged, common_rms_mm, common_max_mm,
+/// common_force_err_N, torque_err_Nm (residuals in m, energy in J, torque in N m).
 std::string csv_header();
 void write_csv(const StudyResult& result, const std::string& path);
 /// Parses a file write_csv wrote; std::runtime_error naming the file, line and column for

@@ -23,7 +23,10 @@ const std::vector<Scenario>& builtin_scenarios() {
         Scenario bunny{"bunny-poke", "bunny", Scenario::Kind::Press, 0.005, Scenario::Target::Centroid,
                        t, 0.25, 0.40, {80, 40, 160, 320}, 128};
         Scenario bar{"bar-sag", "bar-sag", Scenario::Kind::Sag, 0.0, Scenario::Target::Top, t, 0.40, 0.50, {60}, 256};
-        return std::vector<Scenario>{box, bunny, bar};
+        Scenario capsule = box;
+        capsule.name = "paper-box-capsule";
+        capsule.tool = "capsule";
+        return std::vector<Scenario>{box, bunny, bar, capsule};
     }();
     return all;
 }
@@ -57,10 +60,11 @@ struct Recorder {
     const Scenario& sc;
     Trace& trace;
     bool first = true;
-    void after_step(const WorldObject& o, double t, const Vec3& force) {
+    void after_step(const WorldObject& o, double t, const Vec3& force, const Vec3& torque) {
         if (t < sc.window_start_s - 1e-9) return;
         trace.surfaces.push_back(o.surface.positions_m);
         trace.forces_N.push_back(force);
+        trace.torques_Nm.push_back(torque);
         const double e = mechanical_energy(o.model, o.state);
         if (first) trace.energy_start_J = e;
         first = false;
@@ -108,7 +112,7 @@ Trace run_config(const Scenario& sc, const Config& c) {
             step_world(world);
             blend_world(world);
             trace.step_us.push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count());
-            rec.after_step(o, static_cast<double>(k) * dt, Vec3::Zero());
+            rec.after_step(o, static_cast<double>(k) * dt, Vec3::Zero(), Vec3::Zero());
         }
     } else {
         if (c.coupling == CouplingDesc::Kind::None)
@@ -121,17 +125,19 @@ Trace run_config(const Scenario& sc, const Config& c) {
         haptics::SessionSettings ss;
         ss.coupling = scene.coupling;
         ss.coupling.kind = c.coupling;
+        ss.tool = haptics::resolve_tool(sc.tool);
         haptics::HapticSession session(world, device, ss);
         const int per_step = session.ticks_per_step();
         const double h = session.tick_period_s();
         long tick = 0;
         for (long k = 1; k <= steps; ++k) {
-            for (int i = 0; i < per_step; ++i) session.tick(static_cast<double>(++tick) * h);
+            Vec3 torque = Vec3::Zero();
+            for (int i = 0; i < per_step; ++i) torque = session.tick(static_cast<double>(++tick) * h).torque_Nm;
             const Vec3 force = session.force_N();
             const auto t0 = clock::now();
             session.physics_step();
             trace.step_us.push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count());
-            rec.after_step(session.object(), static_cast<double>(k) * dt, force);
+            rec.after_step(session.object(), static_cast<double>(k) * dt, force, torque);
         }
     }
     trace.residual_m = shape_matching_residual(o.model, o.state);

@@ -34,16 +34,21 @@ struct Scenario {
     /// Substeps S of the converged reference in the full study (reference_trace runs S/4,
     /// S/2 and S and extrapolates in the step): presses 128, the sag 256.
     int reference_substeps = 128;
+    /// Press: what presses (haptics/tool/tool.hpp): "sphere" (the 3-DOF proxy) or a built-in
+    /// 6-DOF tool ("capsule"), held at the calibration pose.
+    std::string tool = "sphere";
     bool coupled() const { return kind == Kind::Press; }
 };
 
-/// The three scenarios:
+/// The four scenarios:
 ///   paper-box-press  paper box (25 particles), 3 mm press in 0.2 s, held; window: the hold
 ///                    0.25-0.40 s;
 ///   bunny-poke       bunny (80 particles; swept 40, 80, 160, 320), 5 mm poke down on its
 ///                    back (Target::Centroid) in 0.2 s, held; window 0.25-0.40 s;
 ///   bar-sag          the 10 cm cantilever (60 particles) under gravity from rest, no
-///                    device; window 0.40-0.50 s.
+///                    device; window 0.40-0.50 s;
+///   paper-box-capsule  the paper-box press with the built-in capsule (a 30 mm stylus lying
+///                    across the top, 6-DOF): the force and the torque at the grip compared.
 const std::vector<Scenario>& builtin_scenarios();
 /// By name; std::invalid_argument listing the names otherwise.
 const Scenario& find_scenario(const std::string& name);
@@ -63,6 +68,8 @@ struct Trace {
     std::vector<std::vector<Vec3>> surfaces;
     /// Device force after the last haptic tick before each of those steps (N); zeros for Sag.
     std::vector<Vec3> forces_N;
+    /// The torque on the user after the same ticks (N m); zeros but for a 6-DOF tool.
+    std::vector<Vec3> torques_Nm;
     double energy_start_J = 0.0;  ///< mechanical_energy at the window's first step
     double energy_end_J = 0.0;    ///< ... at its last
     double residual_m = 0.0;      ///< shape_matching_residual after the last step

@@ -96,12 +96,20 @@ std::vector<Config> configurations(const SweepSpec& s) {
 namespace {
 
 struct Errors {
-    double rms_mm = 0.0, max_mm = 0.0, force_N = 0.0;
+    double rms_mm = 0.0, max_mm = 0.0, force_N = 0.0, torque_Nm = 0.0;
 };
+
+// RMS over window steps of |a_k - b_k| (0 for none)
+double rms_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+    double sum2 = 0.0;
+    for (std::size_t k = 0; k < a.size() && k < b.size(); ++k) sum2 += (a[k] - b[k]).squaredNorm();
+    return a.empty() ? 0.0 : std::sqrt(sum2 / static_cast<double>(a.size()));
+}
 
 // Surface RMS and max over vertices and window steps, RMS force error over window steps.
 Errors errors_of(const Trace& run, const Trace& ref) {
-    if (run.surfaces.size() != ref.surfaces.size() || run.forces_N.size() != ref.forces_N.size())
+    if (run.surfaces.size() != ref.surfaces.size() || run.forces_N.size() != ref.forces_N.size() ||
+        run.torques_Nm.size() != ref.torques_Nm.size())
         throw std::invalid_argument("compare: the run has " + std::to_string(run.surfaces.size()) +
                                     " window steps, the reference " + std::to_string(ref.surfaces.size()));
     Errors e;
@@ -119,9 +127,8 @@ Errors errors_of(const Trace& run, const Trace& ref) {
     }
     e.rms_mm = count ? 1e3 * std::sqrt(sum2 / static_cast<double>(count)) : 0.0;
     e.max_mm = 1e3 * max;
-    double f2 = 0.0;
-    for (std::size_t k = 0; k < run.forces_N.size(); ++k) f2 += (run.forces_N[k] - ref.forces_N[k]).squaredNorm();
-    e.force_N = run.forces_N.empty() ? 0.0 : std::sqrt(f2 / static_cast<double>(run.forces_N.size()));
+    e.force_N = rms_difference(run.forces_N, ref.forces_N);
+    e.torque_Nm = rms_difference(run.torques_Nm, ref.torques_Nm);
     return e;
 }
 
@@ -153,7 +160,9 @@ Row compare(const Config& c, const Trace& run, const Trace& ref) {
     r.vertex_rms_mm = e.rms_mm;
     r.vertex_max_mm = e.max_mm;
     r.force_err_N = e.force_N;
-    r.diverged = !std::isfinite(e.max_mm) || !std::isfinite(e.force_N) || e.max_mm > size_mm(ref);
+    r.torque_err_Nm = e.torque_Nm;
+    r.diverged = !std::isfinite(e.max_mm) || !std::isfinite(e.force_N) || !std::isfinite(e.torque_Nm) ||
+                 e.max_mm > size_mm(ref);
     r.residual_m = run.residual_m;
     r.reference_residual_m = ref.residual_m;
     r.energy_drift_J = (run.energy_end_J - run.energy_start_J) - (ref.energy_end_J - ref.energy_start_J);
@@ -192,6 +201,8 @@ double extrapolate(Trace& hi, const Trace& lo, double factor) {
             ++count;
         }
     for (std::size_t k = 0; k < hi.forces_N.size(); ++k) hi.forces_N[k] += factor * (hi.forces_N[k] - lo.forces_N[k]);
+    for (std::size_t k = 0; k < hi.torques_Nm.size(); ++k)
+        hi.torques_Nm[k] += factor * (hi.torques_Nm[k] - lo.torques_Nm[k]);
     hi.energy_start_J += factor * (hi.energy_start_J - lo.energy_start_J);
     hi.energy_end_J += factor * (hi.energy_end_J - lo.energy_end_J);
     return count ? 1e3 * std::sqrt(sum2 / static_cast<double>(count)) : 0.0;

@@ -35,7 +35,7 @@ struct SweepSpec {
     unsigned seed = 1;               ///< order of each round
 };
 
-/// The full study: all three scenarios, every knob value above.
+/// The full study: all four scenarios, every knob value above.
 SweepSpec full_spec();
 /// The quick study: n_s 1, 4, 16; substeps 1, 4, 16; bunny at 80 and 40 particles;
 /// references at half the full substeps and n_s 32 (and 64); 3 rounds.
@@ -53,6 +53,7 @@ struct Row {
     double vertex_rms_mm = 0.0;       ///< RMS over surface vertices and window steps
     double vertex_max_mm = 0.0;       ///< max over the same
     double force_err_N = 0.0;         ///< RMS over window steps of |F - F_ref|
+    double torque_err_Nm = 0.0;       ///< RMS over window steps of |tau - tau_ref| (a 6-DOF tool's; else 0)
     double residual_m = 0.0;          ///< shape_matching_residual at the end
     double reference_residual_m = 0.0;
     double energy_drift_J = 0.0;      ///< (E_end - E_start) - (E_end - E_start)_ref over the window
