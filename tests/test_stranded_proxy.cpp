@@ -127,5 +127,75 @@ TEST(StrandedProxy, ALiveCouplingChangeKeepsTheContacts) {
     }
 }
 
+// A stranded tool (issue 17): the device presses a capsule 2 mm into the paper box, then
+// jumps through the box and stays 4 cm below its top (outside it, the whole capsule clear).
+// The tool's proxy is held on the top by its contacts; its coupling would pull the user up
+// into the box at the clamp for as long as the device stays. Released after 10 ms, the force
+// falls below 0.05 N within 50 ms of the device's pose coming clear, and stays there.
+struct ToolJump {
+    double clear_since_s = -1.0;  ///< first tick with the device 4 cm below the top
+    double quiet_after_s = -1.0;  ///< from then, when |F| fell below 0.05 N for good
+    double pull_N = 0.0;          ///< the largest |F| before the release
+    long escapes = 0;
+};
+
+ToolJump run_tool_jump(CouplingDesc::Kind kind) {
+    World world = make_world(find_scene("paper-box"), true);
+    const Vec3 top = top_of(world.objects.front().model);
+    Trajectory t;
+    for (int k = 0; k <= 2500; ++k) {
+        const double s = 1e-3 * k;
+        const double y = k < 1500 ? top.y() + 0.01 - 0.012 * std::min(s, 1.0) : top.y() - 0.04;
+        t.time_s.push_back(s);
+        t.position_m.push_back(Vec3(top.x(), y, top.z()));
+    }
+    TrajectoryDevice device(t, virtual_capabilities("jump"));
+    SessionSettings ss;
+    ss.coupling.kind = kind;
+    ss.tool = builtin_capsule();
+    HapticSession session(world, device, ss);
+    std::vector<TickRecord> ticks;
+    session.run_lockstep(2.5, &ticks);
+    ToolJump j;
+    for (const TickRecord& r : ticks) {
+        if (r.time_s < 1.5) continue;
+        if (r.device_m.y() < top.y() - 0.035 && j.clear_since_s < 0.0) j.clear_since_s = r.time_s;
+        if (j.clear_since_s < 0.0) continue;
+        if (r.force_N.norm() >= 0.05) j.quiet_after_s = -1.0;
+        if (r.force_N.norm() < 0.05 && j.quiet_after_s < 0.0) j.quiet_after_s = r.time_s;
+        if (j.quiet_after_s < 0.0) j.pull_N = std::max(j.pull_N, r.force_N.norm());
+    }
+    j.escapes = session.tool_proxy()->escapes();
+    return j;
+}
+
+// (The haptic constraint only: XPBD for a tool lets its 12 N pull fold the box's top down
+// through its held bottom to the device, so the device's pose ends inside the folded surface
+// and nothing is stranded; docs/hardcases.md, "Found, not held yet".)
+TEST(StrandedProxy, AStrandedToolIsReleasedAndTheForceFallsWithin50ms) {
+    const ToolJump j = run_tool_jump(CouplingDesc::Kind::HapticConstraint);
+    ASSERT_GE(j.clear_since_s, 0.0);
+    ASSERT_GE(j.quiet_after_s, 0.0) << "the force never fell below 0.05 N with the device below the box";
+    EXPECT_LE(j.quiet_after_s - j.clear_since_s, 0.05);
+    EXPECT_GT(j.pull_N, 1.0) << "stranded: the coupling pulled up into the box until the release";
+    EXPECT_EQ(j.escapes, 1);
+}
+
+// A tool that presses is never released: the capsule pressed into the box and the bunny.
+TEST(StrandedProxy, AnOrdinaryToolPressIsNeverReleased) {
+    for (const char* scene : {"paper-box", "bunny"})
+        for (const CouplingDesc::Kind kind : kCouplings) {
+            World world = make_world(find_scene(scene), true);
+            TrajectoryDevice device(make_press_trajectory(top_of(world.objects.front().model), 0.004),
+                                    virtual_capabilities("press"));
+            SessionSettings ss;
+            ss.coupling.kind = kind;
+            ss.tool = builtin_capsule();
+            HapticSession session(world, device, ss);
+            session.run_lockstep(device.trajectory().time_s.back());
+            EXPECT_EQ(session.tool_proxy()->escapes(), 0) << scene << " " << to_string(kind);
+        }
+}
+
 }  // namespace
 }  // namespace oph::haptics

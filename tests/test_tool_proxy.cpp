@@ -269,3 +269,56 @@ TEST(ToolProxyBunny, ASixteenSphereToolNeverEndsInsideTheSurface) {
 
 }  // namespace
 }  // namespace oph::haptics
+
+#include "haptics/tool/tool_clearance.hpp"
+
+namespace oph::haptics {
+namespace {
+
+// A 2 cm cube, its 12 triangles turned to face outwards.
+struct Cube {
+    std::vector<Vec3> v;
+    std::vector<std::array<int, 3>> t;
+    Bvh bvh;
+};
+Cube cube() {
+    Cube c;
+    for (int k = 0; k < 8; ++k) c.v.push_back(0.02 * Vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+    const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+    const Vec3 mid = Vec3::Constant(0.01);
+    for (const auto& f : faces)
+        for (const std::array<int, 3> tri : {std::array<int, 3>{f[0], f[1], f[2]}, std::array<int, 3>{f[0], f[2], f[3]}}) {
+            const Vec3 n = (c.v[tri[1]] - c.v[tri[0]]).cross(c.v[tri[2]] - c.v[tri[0]]);
+            const Vec3 centre = (c.v[tri[0]] + c.v[tri[1]] + c.v[tri[2]]) / 3.0;
+            c.t.push_back(n.dot(centre - mid) > 0.0 ? tri : std::array<int, 3>{tri[0], tri[2], tri[1]});
+        }
+    c.bvh.build(c.v, c.t);
+    return c;
+}
+
+// The release's test: clear only when every part is farther than radius + margin from the
+// surface and outside it, to the margin exactly (the capsule's axis 1 mm above the top face,
+// radius 0.5 mm: clear with a margin below 0.5 mm, not above), whichever way it is turned.
+TEST(ToolClearance, ClearOnlyOutsideAndBeyondTheRadiusAndMargin) {
+    const Cube c = cube();
+    std::array<int, 64> scratch{};
+    ToolDesc stylus;
+    stylus.parts.push_back({Vec3(-0.005, 0.0, 0.0), Vec3(0.005, 0.0, 0.0), 0.0005});
+    const auto clear = [&](const Vec3& grip, const Quat& q, double margin) {
+        return tool_clear_of_surface(stylus, grip, q, margin, c.v, c.t, c.bvh, scratch);
+    };
+    const Vec3 above(0.01, 0.021, 0.01);  // 1 mm over the top face's middle
+    EXPECT_TRUE(clear(above, Quat::Identity(), 0.00049));
+    EXPECT_FALSE(clear(above, Quat::Identity(), 0.00051));
+    const Quat upright(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()));  // its lower end 4 mm into the cube
+    EXPECT_FALSE(clear(above, upright, 0.0));
+    EXPECT_TRUE(clear(above + Vec3(0.0, 0.0055, 0.0), upright, 0.0));
+    EXPECT_FALSE(clear(Vec3::Constant(0.01), Quat::Identity(), 0.0)) << "wholly inside: clear of the faces, not outside";
+    EXPECT_TRUE(clear(Vec3(0.01, -0.01, 0.01), Quat::Identity(), 0.001)) << "below the cube";
+    std::array<int, 1> tiny{};
+    EXPECT_FALSE(tool_clear_of_surface(stylus, Vec3(0.01, 0.021, 0.01), Quat::Identity(), 0.02, c.v, c.t, c.bvh, tiny))
+        << "more candidates than the scratch holds: not proved clear";
+}
+
+}  // namespace
+}  // namespace oph::haptics

@@ -710,7 +710,7 @@ std::vector<HardCase> build() {
             bool stays_outside;
         } moves[] = {
             {"tool levered over the paper box's edge (grip beyond the side, +-0.6 rad)", ToolMove::LeverOverEdge, "paper-box", shipped("paper-box"), true},
-            {"tool turned 180 deg in a 2 mm pit, about the vertical then a level axis", ToolMove::Turn180InPit, "paper-box", shipped("paper-box"), false},
+            {"tool turned 180 deg in a 2 mm pit, about the vertical then a level axis", ToolMove::Turn180InPit, "paper-box", shipped("paper-box"), true},
             {"tool in an 8 mm gap, pushed into each wall, turned +-0.6 rad jammed", ToolMove::NarrowGap, "8 mm gap", scene_from(gap), true},
         };
         for (const auto& mv : moves) {

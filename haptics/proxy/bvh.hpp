@@ -107,6 +107,10 @@ public:
     /// 0 outside. `ambiguous` is set when the ray passes within round-off of an edge or a vertex
     /// (the count may then be off by one: cast another direction). No allocation.
     int ray_winding(const std::vector<Vec3>& positions, const Vec3& p, const Vec3& dir, bool& ambiguous) const;
+    /// The winding number about p from ray_winding along up to three generic directions (an
+    /// axis-aligned or diagonal ray would run along a box's edges), the first that passes clear
+    /// of every edge and vertex: 0 outside a closed surface. No allocation.
+    int winding(const std::vector<Vec3>& positions, const Vec3& p) const;
 
     bool empty() const { return nodes_.empty(); }
     std::size_t num_nodes() const { return nodes_.size(); }

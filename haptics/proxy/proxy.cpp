@@ -465,17 +465,7 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
 }
 
 int Proxy::winding(const std::vector<Vec3>& positions, const Bvh& bvh, const Vec3& p) const {
-    // generic directions: an axis-aligned or diagonal ray would run along a box's edges
-    static const std::array<Vec3, 3> dirs = {Vec3(0.2113, 0.9561, 0.2031).normalized(),
-                                             Vec3(-0.6737, 0.3119, 0.6699).normalized(),
-                                             Vec3(0.5378, -0.7423, -0.3997).normalized()};
-    int w = 0;
-    for (const Vec3& d : dirs) {
-        bool ambiguous = false;
-        w = bvh.ray_winding(positions, p, d, ambiguous);
-        if (!ambiguous) break;
-    }
-    return w;
+    return bvh.winding(positions, p);
 }
 
 void Proxy::release_if_stranded(const std::vector<Vec3>& positions, const Bvh& bvh, const Vec3& device_m) {

@@ -31,8 +31,9 @@ SessionSettings with_grip_sphere(SessionSettings s) {
     return s;
 }
 
-ToolProxySettings tool_proxy_settings_of(const CouplingDesc& c) {
+ToolProxySettings tool_proxy_settings_of(const CouplingDesc& c, double haptic_rate_hz) {
     ToolProxySettings t;
+    t.release_after_ticks = std::max(1, static_cast<int>(std::ceil(kStrandedRelease_s * haptic_rate_hz)));  // as the proxy's
     t.skin_m = std::min(1e-5, 0.1 * c.proxy_radius_m);  // the 3-DOF proxy's ε
     t.k_f_N_per_m = c.k_f_N_per_m;
     t.k_t_Nm_per_rad = c.k_t_Nm_per_rad;
@@ -43,7 +44,7 @@ std::string tool_coupling_problem(const ToolDesc& tool, const CouplingDesc& c) {
     if (tool.three_dof()) return "";
     std::ostringstream o;
     if (const std::string e = tool_problem(tool); !e.empty()) return "tool '" + tool.name + "': " + e;
-    if (const std::string e = tool_proxy_settings_problem(tool_proxy_settings_of(c)); !e.empty())
+    if (const std::string e = tool_proxy_settings_problem(tool_proxy_settings_of(c, 1000.0)); !e.empty())
         return "tool proxy: " + e;
     if (!(c.max_torque_Nm > 0.0)) {
         o << "coupling.max_torque_Nm = " << c.max_torque_Nm << ": must be > 0";
@@ -146,7 +147,8 @@ HapticSide::HapticSide(const Model& model, Device& device, const SessionSettings
     if (!settings_.tool.three_dof()) {
         const Quat q = first.orientation.coeffs().allFinite() ? first.orientation.normalized() : Quat::Identity();
         device_orientation_ = previous_device_q_ = previous_tool_q_ = q;
-        tool_proxy_.emplace(settings_.tool, tool_proxy_settings_of(settings_.coupling));
+        tool_proxy_.emplace(settings_.tool, tool_proxy_settings_of(settings_.coupling, settings_.haptic_rate_hz));
+        tool_proxy_->set_closed_surface(closed_surface_);
         tool_proxy_->reset(first.position_m, q);
     }
 }
@@ -155,7 +157,7 @@ void HapticSide::set_coupling(const CouplingDesc& coupling) {
     settings_.coupling = coupling;
     if (const double r = settings_.tool.grip_sphere_radius_m(); r > 0.0) settings_.coupling.proxy_radius_m = r;
     proxy_.configure(proxy_settings_of(settings_.coupling, settings_.haptic_rate_hz));  // keeps its contacts
-    if (tool_proxy_) tool_proxy_->configure(tool_proxy_settings_of(settings_.coupling));
+    if (tool_proxy_) tool_proxy_->configure(tool_proxy_settings_of(settings_.coupling, settings_.haptic_rate_hz));
 }
 
 bool HapticSide::plausible(const Vec3& p, double t) const {
@@ -185,7 +187,11 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
                       model_.rest_surface.triangles, surf.bvh, device_m_);
     }
     const Vec3 l = tool_proxy_ ? tool_proxy_->position() : proxy_.position();
-    if (!tool_proxy_ && proxy_.escaped()) previous_proxy_m_ = l;  // released to the device: no damper kick
+    // released to the device: no damper kick
+    if (tool_proxy_ ? tool_proxy_->escaped() : proxy_.escaped()) {
+        previous_proxy_m_ = l;
+        if (tool_proxy_) previous_tool_q_ = tool_proxy_->orientation();
+    }
     const Vec3 u_dot = (device_m_ - previous_device_m_) / h;
     const Vec3 l_dot = (l - previous_proxy_m_) / h;
     const CouplingDesc& c = settings_.coupling;

@@ -123,8 +123,9 @@ struct SurfaceSnapshot {
 /// The settings as held: a tool of one sphere on the grip sets the 3-DOF proxy's radius.
 SessionSettings with_grip_sphere(SessionSettings settings);
 
-/// The 6-DOF proxy's settings for a coupling (its k_f and k_t are the proxy's metric).
-ToolProxySettings tool_proxy_settings_of(const CouplingDesc& coupling);
+/// The 6-DOF proxy's settings for a coupling (its k_f and k_t are the proxy's metric) at a
+/// haptic rate (Hz: a stranded tool's release, kStrandedRelease_s, in ticks).
+ToolProxySettings tool_proxy_settings_of(const CouplingDesc& coupling, double haptic_rate_hz);
 
 /// "" or what stops this tool from being held with this coupling (its parts, the torque
 /// settings, a coupling kind a tool cannot use yet).

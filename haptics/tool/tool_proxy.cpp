@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "haptics/tool/segment_triangle.hpp"
+#include "haptics/tool/tool_clearance.hpp"
 
 namespace oph::haptics {
 
@@ -19,6 +20,8 @@ std::string tool_proxy_settings_problem(const ToolProxySettings& s) {
         o << "k_t_Nm_per_rad = " << s.k_t_Nm_per_rad << ": expected (0, 1000] N m/rad";
     else if (s.max_iterations < 1 || s.max_iterations > 64) o << "max_iterations = " << s.max_iterations << ": expected 1..64";
     else if (s.solver_steps < 1 || s.solver_steps > 1000) o << "solver_steps = " << s.solver_steps << ": expected 1..1000";
+    else if (s.release_after_ticks < 1 || s.release_after_ticks > 100000)
+        o << "release_after_ticks = " << s.release_after_ticks << ": expected 1..100000";
     return o.str();
 }
 
@@ -28,6 +31,26 @@ ToolProxy::ToolProxy(const ToolDesc& tool, const ToolProxySettings& settings)
     if (const std::string p = tool_problem(tool); !p.empty()) throw std::invalid_argument("tool '" + tool.name + "': " + p);
     if (const std::string p = tool_proxy_settings_problem(settings); !p.empty())
         throw std::invalid_argument("tool proxy: " + p);
+}
+
+void ToolProxy::release_if_stranded(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                                    const Bvh& bvh, const Vec3& device_m, const Quat& device_q) {
+    escaped_ = false;
+    // at the device's pose already (within a skin, and turned by at most a skin at the tool's
+    // extent): nothing to release
+    const double turn_m = extent_m_ * orientation_.angularDistance(device_q);
+    if (!closed_surface_ || ((position_ - device_m).norm() <= settings_.skin_m && turn_m <= settings_.skin_m)) {
+        stranded_ticks_ = 0;
+        return;
+    }
+    const bool device_clear = tool_clear_of_surface(tool_, device_m, device_q, 2.0 * settings_.skin_m, positions,
+                                                    triangles, bvh, std::span<int>(candidate_));
+    stranded_ticks_ = device_clear ? stranded_ticks_ + 1 : 0;
+    if (stranded_ticks_ < settings_.release_after_ticks) return;
+    reset(device_m, device_q);
+    stranded_ticks_ = 0;
+    escaped_ = true;
+    ++escapes_;
 }
 
 void ToolProxy::reset(const Vec3& position_m, const Quat& orientation) {
@@ -380,6 +403,7 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         }
     }
     spread_shares();
+    release_if_stranded(positions, triangles, bvh, device_m, goal_q);  // after the tick's motion
 }
 
 // The active-set multipliers are one sparse choice among many when contacts are redundant (a

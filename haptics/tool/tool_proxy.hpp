@@ -50,6 +50,9 @@ struct ToolProxySettings {
                                    ///< deforming box closes around can take five)
     int solver_steps = 200;        ///< active-set steps per solve, 1..1000 (a solve takes about
                                    ///< twice its active rows; the bound is never reached in tests)
+    /// A stranded tool is released after this many ticks in a row (1..100000; the session sets
+    /// kStrandedRelease_s at its rate): see ToolProxy::escaped().
+    int release_after_ticks = 10;
 };
 
 /// "" when usable, else "field = value: expected ...".
@@ -101,6 +104,20 @@ public:
     ToolContact merged(int i) const;
     /// Some contact carries a push (λ > 0).
     bool in_contact() const { return in_contact_; }
+    /// The surface is closed and consistently oriented, so it has an inside: only then can a
+    /// stranded tool (escaped(), below) be told from a pressing one. Off by default.
+    void set_closed_surface(bool closed) { closed_surface_ = closed; }
+    /// This tick released a stranded tool: for release_after_ticks ticks in a row the proxy was
+    /// away from the device's pose (farther than a skin, or turned by more than a skin at the
+    /// tool's extent) while the tool at that pose was clear of a closed surface and outside it
+    /// (tool_clear_of_surface, margin two skins). An unobstructed god-object reaches such a pose
+    /// within a few ticks, so a tool still away is on the wrong side of the object (a reading
+    /// jumped through it; its surface swept over the tool; the tool sank into it where a soft
+    /// coupling let the surface through) and its coupling would pull the user back into the
+    /// object. It is put at the device's pose with no contacts instead. (A free tool lagging a
+    /// hand faster than reach_m per tick is put there too: its lag was a drag in free air.)
+    bool escaped() const { return escaped_; }
+    long escapes() const { return escapes_; }
     /// The contact with the largest push (valid while in_contact()).
     int primary_contact() const { return primary_; }
     int last_iterations() const { return iterations_; }
@@ -126,6 +143,8 @@ private:
     void mark_implied();
     void hold_pushing_rows();
     void spread_shares();
+    void release_if_stranded(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                             const Bvh& bvh, const Vec3& device_m, const Quat& device_q);
     struct FacePlane {
         Vec3 normal = Vec3::UnitY();
         double offset_m = 0.0;  ///< normal · x on the triangle's plane
@@ -157,6 +176,10 @@ private:
     long held_ticks_ = 0;
     bool solver_failed_ = false;   ///< the last solve found no pose holding every row
     long solver_failures_ = 0;
+    bool closed_surface_ = false;
+    bool escaped_ = false;
+    int stranded_ticks_ = 0;       ///< consecutive ticks pushing while the device's pose is clear
+    long escapes_ = 0;
     static constexpr int kCandidates = 512;  ///< triangle ids a tick's search may hold
     std::array<int, kCandidates> candidate_{};
 };

@@ -1,0 +1,36 @@
+#include "haptics/tool/tool_clearance.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "haptics/tool/segment_triangle.hpp"
+
+namespace oph::haptics {
+
+bool tool_clear_of_surface(const ToolDesc& tool, const Vec3& grip_m, const Quat& q, double margin_m,
+                           const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                           const Bvh& bvh, std::span<int> scratch) {
+    const Mat3 r = q.normalized().toRotationMatrix();
+    Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+    for (const ToolPart& part : tool.parts) {
+        const Vec3 a = grip_m + r * part.a_m, b = grip_m + r * part.b_m;
+        const double reach = part.radius_m + margin_m;
+        lo = lo.cwiseMin(a.cwiseMin(b) - Vec3::Constant(reach));
+        hi = hi.cwiseMax(a.cwiseMax(b) + Vec3::Constant(reach));
+    }
+    const std::size_t n = bvh.overlap_box(positions, lo, hi, scratch);
+    if (n > scratch.size()) return false;
+    for (const ToolPart& part : tool.parts) {
+        const Vec3 a = grip_m + r * part.a_m, b = grip_m + r * part.b_m;
+        const double reach = part.radius_m + margin_m;
+        for (std::size_t c = 0; c < n; ++c) {
+            const auto& t = triangles[static_cast<std::size_t>(scratch[c])];
+            const SegmentTriangleClosest cl = closest_segment_triangle(a, b, positions[t[0]], positions[t[1]], positions[t[2]]);
+            if (!(cl.distance_sq > reach * reach)) return false;  // within reach (a NaN counts as within)
+        }
+        if (bvh.winding(positions, a) != 0) return false;
+    }
+    return true;
+}
+
+}  // namespace oph::haptics
