@@ -33,6 +33,24 @@ Trajectory jump_through(const Vec3& top, double jump_m, int jump_ms) {
     return t;
 }
 
+// `path` played on `world` with the coupling `kind` and `tool` for `seconds`: every tick, and
+// how often the proxy (or the tool's proxy) was released.
+struct Played {
+    std::vector<TickRecord> ticks;
+    long escapes = 0;
+};
+Played play(World& world, const Trajectory& path, CouplingDesc::Kind kind, const ToolDesc& tool, double seconds) {
+    TrajectoryDevice device(path, virtual_capabilities("jump"));
+    SessionSettings ss;
+    ss.coupling.kind = kind;
+    ss.tool = tool;
+    HapticSession session(world, device, ss);
+    Played p;
+    session.run_lockstep(seconds, &p.ticks);
+    p.escapes = session.tool_proxy() ? session.tool_proxy()->escapes() : session.proxy().escapes();
+    return p;
+}
+
 struct Lift {
     double free_since_s = -1.0;   ///< first tick of the final lift with the device 1 mm clear of the rest top
     double quiet_after_s = -1.0;  ///< from then, when |F| fell below 0.05 N for good
@@ -43,22 +61,19 @@ struct Lift {
 Lift run_jump(const char* scene, CouplingDesc::Kind kind, double jump_m, int jump_ms) {
     World world = make_world(find_scene(scene), true);
     const Vec3 top = top_of(world.objects.front().model);
-    TrajectoryDevice device(jump_through(top, jump_m, jump_ms), virtual_capabilities("jump"));
-    SessionSettings ss;
-    ss.coupling.kind = kind;
-    HapticSession session(world, device, ss);
-    std::vector<TickRecord> ticks;
-    session.run_lockstep(3.4, &ticks);
+    const Played played = play(world, jump_through(top, jump_m, jump_ms), kind, ToolDesc{}, 3.4);
+    const std::vector<TickRecord>& ticks = played.ticks;
+    const double proxy_radius_m = CouplingDesc{}.proxy_radius_m;
     Lift l;
     for (const TickRecord& t : ticks) {
         if (t.time_s < 2.0) continue;
-        const bool clear = t.device_m.y() > top.y() + ss.coupling.proxy_radius_m + 1e-3;
+        const bool clear = t.device_m.y() > top.y() + proxy_radius_m + 1e-3;
         if (clear && l.free_since_s < 0.0) l.free_since_s = t.time_s;
         if (l.free_since_s >= 0.0 && t.force_N.norm() >= 0.05) l.quiet_after_s = -1.0;
         if (l.free_since_s >= 0.0 && t.force_N.norm() < 0.05 && l.quiet_after_s < 0.0) l.quiet_after_s = t.time_s;
     }
     l.final_force_N = ticks.back().force_N.norm();
-    l.escapes = session.proxy().escapes();
+    l.escapes = played.escapes;
     return l;
 }
 
@@ -149,15 +164,9 @@ ToolJump run_tool_jump(CouplingDesc::Kind kind) {
         t.time_s.push_back(s);
         t.position_m.push_back(Vec3(top.x(), y, top.z()));
     }
-    TrajectoryDevice device(t, virtual_capabilities("jump"));
-    SessionSettings ss;
-    ss.coupling.kind = kind;
-    ss.tool = builtin_capsule();
-    HapticSession session(world, device, ss);
-    std::vector<TickRecord> ticks;
-    session.run_lockstep(2.5, &ticks);
+    const Played played = play(world, t, kind, builtin_capsule(), 2.5);
     ToolJump j;
-    for (const TickRecord& r : ticks) {
+    for (const TickRecord& r : played.ticks) {
         if (r.time_s < 1.5) continue;
         if (r.device_m.y() < top.y() - 0.035 && j.clear_since_s < 0.0) j.clear_since_s = r.time_s;
         if (j.clear_since_s < 0.0) continue;
@@ -165,7 +174,7 @@ ToolJump run_tool_jump(CouplingDesc::Kind kind) {
         if (r.force_N.norm() < 0.05 && j.quiet_after_s < 0.0) j.quiet_after_s = r.time_s;
         if (j.quiet_after_s < 0.0) j.pull_N = std::max(j.pull_N, r.force_N.norm());
     }
-    j.escapes = session.tool_proxy()->escapes();
+    j.escapes = played.escapes;
     return j;
 }
 

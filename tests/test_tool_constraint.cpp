@@ -36,6 +36,19 @@ TopContact top_contact(const Model& m) {
     return {};
 }
 
+// A contact message at the top contact with the proxy `lift_m` above its point and the device
+// `device_offset_m` from the proxy.
+ContactMessage message_at(const TopContact& tc, double lift_m, const Vec3& device_offset_m) {
+    ContactMessage msg;
+    msg.contact = true;
+    msg.triangle = tc.triangle;
+    msg.barycentric = tc.bary;
+    msg.point_m = tc.point;
+    msg.proxy_m = tc.point + Vec3(0, lift_m, 0);
+    msg.device_m = msg.proxy_m + device_offset_m;
+    return msg;
+}
+
 // Runs a coupling's hook for n_s iterations on the rest state's prediction.
 Predicted project(const Model& m, const State& s, Coupling& coupling, const CouplingDesc& desc, const ContactMessage& msg) {
     Predicted pred{s.position_m, s.orientation};
@@ -52,13 +65,7 @@ TEST(ToolConstraint, OneSphereOnTheGripIsTheThreeDofConstraint) {
     const State& s = world.objects.front().state;
     const TopContact tc = top_contact(m);
     ASSERT_GE(tc.triangle, 0);
-    ContactMessage sphere;
-    sphere.contact = true;
-    sphere.triangle = tc.triangle;
-    sphere.barycentric = tc.bary;
-    sphere.point_m = tc.point;
-    sphere.proxy_m = tc.point + Vec3(0, 0.002, 0);
-    sphere.device_m = sphere.proxy_m + Vec3(0.0003, -0.0015, 0.0001);  // in, and a little across
+    const ContactMessage sphere = message_at(tc, 0.002, Vec3(0.0003, -0.0015, 0.0001));  // in, and a little across
     ContactMessage tool = sphere;
     tool.tool_contacts = 1;
     tool.tool[0] = {tc.triangle, tc.bary, tc.point, sphere.proxy_m, 1.0, Vec3::Zero()};
@@ -134,13 +141,7 @@ TEST(ToolConstraint, TheContactsOrderDoesNotMatterAndABarelyBoundContactBarelyCo
     const TopContact tc = top_contact(m);
     const auto& tri = m.rest_surface.triangles[static_cast<std::size_t>(tc.triangle)];
     // three contacts on one triangle (they share its particles), each pushed in a little
-    ContactMessage msg;
-    msg.contact = true;
-    msg.triangle = tc.triangle;
-    msg.barycentric = tc.bary;
-    msg.point_m = tc.point;
-    msg.proxy_m = tc.point + Vec3(0, 0.003, 0);
-    msg.device_m = msg.proxy_m + Vec3(0.0002, -0.001, 0.0);
+    ContactMessage msg = message_at(tc, 0.003, Vec3(0.0002, -0.001, 0.0));
     msg.tool_contacts = 3;
     const Vec3 bary[3] = {Vec3(0.6, 0.2, 0.2), Vec3(0.2, 0.6, 0.2), Vec3(0.2, 0.2, 0.6)};
     for (int i = 0; i < 3; ++i) {
