@@ -41,6 +41,7 @@ using oph::Vec3;
 struct Options {
     std::string scene = "bunny";
     std::string device;      ///< a device table kind ("" = the app's default, spidar-sim)
+    std::string tool;        ///< sphere|capsule|FILE ("" = the scene's [tool])
     oph::app::StudyStart study;  ///< --study: a person's session (protocol_path set)
     bool study_start = false;    ///< --start: skip the session dialog
     bool participant_view = false;
@@ -103,6 +104,9 @@ void add_options(CLI::App& app, Options& o) {
     app.add_option("--device", o.device, "the device (a kind of the device table; default spidar-sim, the simulated "
                                          "SPIDAR-G6 on the mouse)")
         ->type_name("KIND");
+    app.add_option("--tool", o.tool, "what the grip holds: sphere, capsule or a tool FILE.toml (docs/tools.md); "
+                                     "default the scene's [tool]; shift + drag turns a 6-DOF tool")
+        ->type_name("TOOL");
     app.add_option("--study", o.study.protocol_path, "run a study session of this protocol (the study mode)")
         ->type_name("PROTOCOL.toml")
         ->check(CLI::ExistingFile);
@@ -263,6 +267,7 @@ int run(const Options& opt) {
     oph::app::AppCore core(oph::app::Runtime::Threaded);
     oph::app::AppParams params = oph::app::AppCore::defaults_for(opt.scene);
     if (!opt.device.empty()) params.device = opt.device;
+    params.tool = opt.tool;
     core.load(params);  // before the window: a bad scene or device fails fast
     if (!opt.compare.empty() && !opt.study.protocol_path.empty()) {
         std::fprintf(stderr, "op-haptics: --compare and --study do not go together (a study shows one session)\n");
