@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 
 #include "app/core/app_core.hpp"
 #include "engine/scenes.hpp"
@@ -148,6 +150,39 @@ TEST(AppTool, TurningTheMouseTurnsTheGripAndATippedCapsuleFeelsARestoringTorque)
         std::printf("coupling %d: tipped 0.1 rad, proxy %.4f rad, torque %.4f N m\n", static_cast<int>(kind), proxy_tip,
                     tau.z());
     }
+}
+
+}  // namespace
+
+namespace {
+
+// The window's runtime: the shift drag's orientation crosses to the real 1 kHz thread through
+// the mouse target's sequence lock, and the simulated SPIDAR-G6's hand turns the grip there
+// (its rotational spring, 177 rad/s); the tool's proxy turns with it in the air. Polled with a
+// deadline, so it holds beside busy loops.
+TEST(AppTool, ThreadedTheMouseTurnReachesTheHapticThreadAndTheSpidarGripTurns) {
+    AppCore core(Runtime::Threaded);
+    AppParams p = AppCore::defaults_for("paper-box");
+    p.tool = "capsule";  // the default device: the simulated SPIDAR-G6 on the mouse
+    core.load(p);
+    const Quat turn(Eigen::AngleAxisd(0.5, Vec3::UnitY()));
+    core.mouse_target().set_orientation(turn);
+    using clock = std::chrono::steady_clock;
+    const auto deadline = clock::now() + std::chrono::seconds(5);
+    double grip_off = 1.0, proxy_off = 1.0;
+    render::DrawList list;
+    while (clock::now() < deadline && !(grip_off < 0.01 && proxy_off < 0.01)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        core.poll();
+        grip_off = core.device_orientation().angularDistance(turn);
+        proxy_off = core.proxy_orientation().angularDistance(turn);
+    }
+    EXPECT_LT(grip_off, 0.01) << "the grip's pose, read back through the strings (rad)";
+    EXPECT_LT(proxy_off, 0.01) << "free: the tool's proxy turns with it (rad)";
+    core.fill_draw_list(list, render::ShowFlags{});
+    ASSERT_EQ(list.tool_at_proxy.size(), 1u);
+    const Vec3 axis = (v3(list.tool_at_proxy[0].b_m) - v3(list.tool_at_proxy[0].a_m)).normalized();
+    EXPECT_NEAR(axis.dot(turn * Vec3::UnitX()), 1.0, 1e-3) << "drawn turned";
 }
 
 }  // namespace
