@@ -48,10 +48,11 @@ private:
     void draw_surface(const DrawList& list, const float rgba[4]);
     void draw_sphere(const F3& center, float radius_m, const float rgba[4]);
     void draw_spring(const DrawList& list, float coil_radius_m, const float rgba[4], const float device_rgba[4]);
-    /// An arrow from `from` along `vector` (its length in m), the shaft `shaft_m` in radius.
+    /// Two spheres and the cylinder between them (m).
     void draw_capsule(const Capsule& capsule, const float rgba[4]);
     /// A 6-DOF tool's two poses (DrawList::tool_at_proxy solid, tool_at_device a ghost).
     void draw_tool(const DrawList& list, const float proxy_rgba[4], const float device_rgba[4]);
+    /// An arrow from `from` along `vector` (its length in m), the shaft `shaft_m` in radius.
     void draw_arrow(const F3& from, const Eigen::Vector3f& vector, float shaft_m, const float rgba[4]);
     void draw_teaching_marks(const DrawList& list);  ///< goals, the contact normal, the drop line
 

@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
 #include <stdexcept>
 #include <thread>
 
@@ -70,6 +73,50 @@ TEST(AppTool, APressedCapsuleIsDrawnOutsideTheSurfaceAtTheProxyAndInsideItAtTheD
     EXPECT_GT(clearance(list, at_proxy), -2e-4);
     EXPECT_LT(clearance(list, at_device), -1e-3);
     EXPECT_GT(list.proxy_m[1] - list.device_m[1], 1e-3f);
+}
+
+// A scene that is refused (here its device) leaves everything of the running one: its [tool]
+// too, so a later rebuild (a new press depth) still holds the running scene's tool. And a new
+// scene keeps the tool the user picked, where the user picked one.
+TEST(AppTool, ARefusedSceneLeavesTheRunningToolAndANewSceneKeepsThePickedOne) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("oph_app_tool_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string box = std::string(OPH_ASSET_DIR) + "/meshes/box.obj";
+    const std::string scene = (dir / "capsule-box.toml").string();
+    std::ofstream(scene) << "[scene]\nname = \"capsule-box\"\n[[object]]\nname = \"box\"\nmesh = \"" << box
+                         << "\"\nfit_height_m = 0.02\nparticles = 25\n[tool]\nbuiltin = \"capsule\"\n";
+    AppCore core(Runtime::Lockstep);
+    AppParams p = pressed_capsule();
+    p.tool.clear();  // the paper box's own: the sphere
+    core.load(p);
+    ASSERT_TRUE(core.tool().three_dof());
+    AppParams other = AppCore::defaults_for(scene);
+    other.device = "no-such-device";
+    EXPECT_THROW(core.load(other), std::invalid_argument);
+    EXPECT_TRUE(core.tool().three_dof()) << "the running session's tool";
+    const std::string no_mesh = (dir / "no-mesh.toml").string();  // refused while its world is made
+    std::ofstream(no_mesh) << "[scene]\nname = \"no-mesh\"\n[[object]]\nname = \"box\"\nmesh = \"" << box
+                           << ".missing\"\nparticles = 25\n[tool]\nbuiltin = \"capsule\"\n";
+    AppParams missing = p;
+    missing.scene = no_mesh;
+    EXPECT_ANY_THROW(core.load(missing));
+    AppParams deeper = p;
+    deeper.press_depth_m = 0.004;
+    EXPECT_EQ(core.apply(deeper), Applied::Rebuilt);
+    EXPECT_TRUE(core.tool().three_dof()) << "the rebuild takes the running scene's [tool], not the refused one's";
+    other.device = "trajectory";
+    core.load(other);
+    EXPECT_EQ(core.tool().name, "capsule") << "the new scene's [tool]";
+
+    AppParams picked = p;
+    picked.tool = "capsule";
+    core.load(picked);
+    AppParams next = core.params();
+    next.scene = "bunny";
+    EXPECT_EQ(core.apply(next), Applied::Rebuilt);
+    EXPECT_EQ(core.params().tool, "capsule") << "the user's pick stays across scenes";
+    EXPECT_EQ(core.tool().name, "capsule");
+    std::filesystem::remove_all(dir);
 }
 
 TEST(AppTool, TheSphereDrawsNoToolAndANewToolRestartsTheSessionOrIsRefusedByName) {

@@ -424,6 +424,18 @@ TEST(CliJson, NonFiniteNumbersAreNull) {
 
 // The paper's evaluation writes summary.json as one object a strict parser reads: three
 // identification rows for the published k_f, and both couplings of tests 1 and 2.
+// A tool that cannot be read is a usage error naming --tool, before the sensitivity study runs.
+TEST(Cli, ExperimentPaperRefusesABadToolFirst) {
+    const fs::path dir = fs::temp_directory_path() / ("oph_test_experiment_tool_" + std::to_string(::getpid()));
+    const Result r = run("experiment paper --tool /nonexistent/stylus.toml --out " + dir.string());
+    EXPECT_EQ(r.status, 2) << r.out;
+    EXPECT_NE(r.out.find("--tool"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("stylus.toml"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("sensitivity:"), std::string::npos) << "the sensitivity study ran first: " << r.out;
+    EXPECT_EQ(r.out.find("identification on"), std::string::npos) << "nothing ran: " << r.out;
+    fs::remove_all(dir);
+}
+
 TEST(Cli, ExperimentPaperWritesOneJsonObject) {
     const fs::path dir = fs::temp_directory_path() / ("oph_test_experiment_" + std::to_string(::getpid()));
     fs::remove_all(dir);
@@ -462,6 +474,7 @@ TEST(Cli, ExperimentPaperWritesOneJsonObject) {
         EXPECT_TRUE(run.at("pop_through").is_number_integer()) << run.dump();
         for (const char* key : {"k_f", "k_c", "stiffness", "p2p_force_N", "zeta", "passivity_J", "max_penetration_m"})
             EXPECT_TRUE(run.at(key).is_number() || run.at(key).is_null()) << key << ": " << run.dump();
+        EXPECT_EQ(run.at("max_torque_Nm"), 0.0) << "the sphere feels no torque";
     }
     EXPECT_EQ(test1, 6);
     EXPECT_EQ(force, 6);

@@ -190,6 +190,29 @@ TEST(StrandedProxy, AStrandedToolIsReleasedAndTheForceFallsWithin50ms) {
     EXPECT_EQ(j.escapes, 1);
 }
 
+// A tool that is not stranded is not released: pressed 2 mm into the box's top and slid off its
+// side (the device carried 3 cm sideways in 1 s, then down beside the box), then jerked 6 mm up
+// in one tick in the air there. The proxy, which moves at most 2 mm a tick, is away from the
+// device's clear pose for two ticks after the jerk: a release after 1 tick would take it (seen),
+// the 10 ms one does not. Every coupling.
+TEST(StrandedProxy, AToolSlidOffTheEdgeAndJerkedInTheAirIsNotReleased) {
+    for (const CouplingDesc::Kind kind : {CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::Xpbd}) {
+        World world = make_world(find_scene("paper-box"), true);
+        const Vec3 top = top_of(world.objects.front().model);
+        Trajectory t;
+        for (int k = 0; k <= 3000; ++k) {
+            const double s = 1e-3 * k;
+            const double x = 0.03 * std::clamp(s - 1.0, 0.0, 1.0);
+            const double y = 0.01 - 0.012 * std::min(s, 1.0) - 0.01 * std::clamp(s - 2.0, 0.0, 0.5) + (k >= 2700 ? 0.006 : 0.0);
+            t.time_s.push_back(s);
+            t.position_m.push_back(top + Vec3(x, y, 0.0));
+        }
+        const Played p = play(world, t, kind, builtin_capsule(), 3.0);
+        EXPECT_EQ(p.escapes, 0) << to_string(kind);
+        EXPECT_LT(p.ticks.back().force_N.norm(), 0.05) << to_string(kind) << ": off the box, nothing is felt";
+    }
+}
+
 // A tool that presses is never released: the capsule pressed into the box and the bunny.
 TEST(StrandedProxy, AnOrdinaryToolPressIsNeverReleased) {
     for (const char* scene : {"paper-box", "bunny"})

@@ -190,7 +190,6 @@ const TinyRun& tiny_run() {
     return run;
 }
 
-// The issue's columns, by name (not the code's own csv_header()).
 // The tool scenario (issue 17): the paper box pressed by the built-in capsule records the
 // torque the user feels at every window step; the sphere's press feels none. A run compared
 // with itself has no torque error; a coarser one has some, and its errors fall with substeps
@@ -217,6 +216,7 @@ TEST(StudyScenario, TheCapsulePressRecordsTheTorqueAndItsErrorFallsWithSubsteps)
     EXPECT_LT(mid_err, coarse_err);
 }
 
+// The issue's columns, by name (not the code's own csv_header()).
 TEST(StudyCsv, HeaderHasTheIssuesColumns) {
     const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("oph_test_study_header_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);

@@ -2,6 +2,8 @@
 // that name the file, the line and the field.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "engine/scenes.hpp"
 #include "haptics/scene/haptic_scene.hpp"
 #include "haptics/tool/tool.hpp"
@@ -32,10 +34,10 @@ TEST(ToolFile, ReadsCapsulesAndSpheresInTheGripsFrame) {
     EXPECT_FALSE(t.three_dof());
     EXPECT_EQ(tool_problem(t), "");
     EXPECT_NEAR(t.reach_below_grip_m(0.001), 0.068, 1e-15) << "the sphere's bottom, 65 + 3 mm below the grip";
-    EXPECT_EQ(t.thinnest_radius_m(0.001), 0.002);
+    EXPECT_EQ(t.pop_through_radius_m(0.001), std::numeric_limits<double>::infinity()) << "not counted for a tool";
     EXPECT_NEAR(builtin_capsule().reach_below_grip_m(0.001), 0.003, 1e-15) << "flat along x: its radius";
     EXPECT_EQ(ToolDesc{}.reach_below_grip_m(0.0015), 0.0015) << "the built-in sphere: the proxy radius";
-    EXPECT_EQ(ToolDesc{}.thinnest_radius_m(0.0015), 0.0015);
+    EXPECT_EQ(ToolDesc{}.pop_through_radius_m(0.0015), 0.0015);
 }
 
 TEST(ToolFile, ErrorsNameTheFileLineAndField) {

@@ -315,9 +315,18 @@ TEST(ToolClearance, ClearOnlyOutsideAndBeyondTheRadiusAndMargin) {
     EXPECT_TRUE(clear(above + Vec3(0.0, 0.0055, 0.0), upright, 0.0));
     EXPECT_FALSE(clear(Vec3::Constant(0.01), Quat::Identity(), 0.0)) << "wholly inside: clear of the faces, not outside";
     EXPECT_TRUE(clear(Vec3(0.01, -0.01, 0.01), Quat::Identity(), 0.001)) << "below the cube";
+    // along the top front edge (z), 1 mm out from it on the diagonal: the grown boxes overlap the
+    // top and the side faces' triangles, so the exact distance (1 mm from the edge) decides
+    ToolDesc along_z;
+    along_z.parts.push_back({Vec3(0.0, 0.0, -0.005), Vec3(0.0, 0.0, 0.005), 0.0005});
+    const Vec3 off_edge = Vec3(0.02, 0.02, 0.01) + 0.001 * Vec3(1.0, 1.0, 0.0).normalized();
+    const auto clear_z = [&](double margin, std::span<int> s) {
+        return tool_clear_of_surface(along_z, off_edge, Quat::Identity(), margin, c.v, c.t, c.bvh, s);
+    };
+    EXPECT_TRUE(clear_z(0.00049, scratch)) << "1 mm from the edge > 0.5 + 0.49 mm";
+    EXPECT_FALSE(clear_z(0.00051, scratch));
     std::array<int, 1> tiny{};
-    EXPECT_FALSE(tool_clear_of_surface(stylus, Vec3(0.01, 0.021, 0.01), Quat::Identity(), 0.02, c.v, c.t, c.bvh, tiny))
-        << "more candidates than the scratch holds: not proved clear";
+    EXPECT_FALSE(clear_z(0.00049, tiny)) << "more candidates than the scratch holds: not proved clear";
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include "app/experiment/paper_experiment.hpp"
 #include "app/experiment/paper_tests.hpp"
 #include "app/experiment/parallel_for.hpp"
+#include "haptics/session/session.hpp"
 #include "engine/scenes.hpp"
 
 namespace oph::cli {
@@ -277,15 +278,17 @@ int run_paper(const ExperimentOptions& o) {
     const fs::path out = o.out;
     fs::create_directories(out);
     const haptics::HapticScene scene = haptics::find_haptic_scene(o.scene);
-    std::pair<std::string, Json> sensitivity;
-    if (o.sensitivity) sensitivity = run_sensitivity(o);
-
-    PressSpec base;
+    PressSpec base;  // the tool is checked before anything runs
     try {
         base.tool = haptics::resolve_tool(o.tool);
     } catch (const SceneError& e) {
         throw UsageError(std::string("--tool: ") + e.what());
     }
+    if (const std::string e = haptics::tool_coupling_problem(base.tool, scene.coupling); !e.empty())
+        throw UsageError("--tool " + o.tool + ": " + e);
+    std::pair<std::string, Json> sensitivity;
+    if (o.sensitivity) sensitivity = run_sensitivity(o);
+
     std::vector<haptics::Identification> ids(3);
     std::printf("identification on %s (static equilibrium, device held %.1f mm below the top, stiffness %.2f, mass scale %g):\n",
                 scene.name.c_str(), 1e3 * base.depth_m, base.stiffness, scene.coupling.force_mass_scale);

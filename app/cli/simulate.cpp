@@ -199,7 +199,7 @@ haptics::SessionSettings session_settings(const SimulatePlan& p) {
 }
 
 haptics::RunMetrics measure(const std::vector<haptics::TickRecord>& ticks, const SimulatePlan& p) {
-    return haptics::measure_run(ticks, Vec3::UnitY(), p.tool.thinnest_radius_m(p.coupling.proxy_radius_m), press_hold_start(p.press),
+    return haptics::measure_run(ticks, Vec3::UnitY(), p.tool.pop_through_radius_m(p.coupling.proxy_radius_m), press_hold_start(p.press),
                                 press_hold_end(p.press));
 }
 

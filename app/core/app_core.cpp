@@ -231,8 +231,6 @@ void AppCore::load(const AppParams& p) {
                              std::to_string(kMaxParticles) + "]");
         scene.objects.front().placement.particles = p.particles;
     }
-    scene_path_ = scene.source_path;
-    const haptics::ToolDesc old_scene_tool = std::exchange(scene_tool_, scene.tool);
     auto world = std::make_unique<World>(haptics::make_haptic_world(scene, true));
     set_solver(world->objects.front(), p.solver);  // validated: ModelError names the field
     const Model& m = world->objects.front().model;
@@ -246,12 +244,16 @@ void AppCore::load(const AppParams& p) {
     const Quat old_turn = mouse_.orientation();
     mouse_.set(home);
     mouse_.set_orientation(Quat::Identity());  // a new session starts at the calibration pose
+    // the new scene's file and [tool] (build_session reads the tool), put back if it is refused
+    std::string old_scene_path = std::exchange(scene_path_, scene.source_path);
+    haptics::ToolDesc old_scene_tool = std::exchange(scene_tool_, scene.tool);
     try {
         build_session(*world, p);
     } catch (...) {
         mouse_.set(old_mouse);
         mouse_.set_orientation(old_turn);
-        scene_tool_ = old_scene_tool;
+        scene_path_ = std::move(old_scene_path);
+        scene_tool_ = std::move(old_scene_tool);
         record_path_.clear();  // the old session comes back unrecorded
         if (world_) {  // back to what ran before
             build_session(*world_, params_);
@@ -539,6 +541,7 @@ AppParams with_device_of(AppParams to, const AppParams& from) {
     to.press_at_xz_m[1] = from.press_at_xz_m[1];
     to.spidar_frame = from.spidar_frame;
     to.spidar_port = from.spidar_port;
+    to.tool = from.tool;  // what the user holds ("": each scene's own [tool])
     return to;
 }
 

@@ -62,8 +62,9 @@ struct AppParams {
     std::string tool;
 };
 
-/// `to` with `from`'s device and press options (device, trajectory, press depth and point,
-/// SPIDAR-G6 frame and port): what stays the user's when a new scene's defaults come in.
+/// `to` with `from`'s device, press and tool options (device, trajectory, press depth and
+/// point, SPIDAR-G6 frame and port, tool): what stays the user's when a new scene's defaults
+/// come in.
 AppParams with_device_of(AppParams to, const AppParams& from);
 
 /// The surface point the built-in press starts over (see AppParams::press_at).

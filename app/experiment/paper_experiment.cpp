@@ -152,7 +152,7 @@ PressRun run_press(const haptics::HapticScene& scene, const PressSpec& spec, con
         if (after_step && run.steps.size() > before) after_step(o, run.records.back());
     }
     const double sphere_r = ss.coupling.proxy_radius_m;
-    run.metrics = measure_run(run.records, Vec3::UnitY(), spec.tool.thinnest_radius_m(sphere_r), run.hold_start_s,
+    run.metrics = measure_run(run.records, Vec3::UnitY(), spec.tool.pop_through_radius_m(sphere_r), run.hold_start_s,
                               run.hold_end_s);
     // the surface under the proxy: its rest height is the top (the proxy rests radius +
     // skin above it; a tool, its reach below the grip); average over the second half of the hold

@@ -106,7 +106,8 @@ void tool_combo(AppCore& core, PanelState& st) {
     }
     if (ImGui::IsItemHovered())
         ImGui::SetTooltip("what the grip holds: sphere = the 3-DOF proxy; capsule = a 30 mm stylus (6-DOF: "
-                          "shift + drag turns it, the torque is felt); a tool file comes from the scene's [tool]");
+                          "shift + drag turns it, the torque is felt); a tool file comes from the scene's [tool] "
+                          "or the command line's --tool FILE");
 }
 
 // the "Device" header

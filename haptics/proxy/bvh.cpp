@@ -550,16 +550,18 @@ int ray_crossing(const Vec3& p, const Vec3& d, const Vec3& v0, const Vec3& v1, c
 
 }  // namespace
 
-int Bvh::winding(const std::vector<Vec3>& positions, const Vec3& p) const {
+int Bvh::winding(const std::vector<Vec3>& positions, const Vec3& p, bool* ambiguous) const {
     static const std::array<Vec3, 3> dirs = {Vec3(0.2113, 0.9561, 0.2031).normalized(),
                                              Vec3(-0.6737, 0.3119, 0.6699).normalized(),
                                              Vec3(0.5378, -0.7423, -0.3997).normalized()};
     int w = 0;
+    bool unsure = true;
     for (const Vec3& d : dirs) {
-        bool ambiguous = false;
-        w = ray_winding(positions, p, d, ambiguous);
-        if (!ambiguous) break;
+        unsure = false;
+        w = ray_winding(positions, p, d, unsure);
+        if (!unsure) break;
     }
+    if (ambiguous) *ambiguous = unsure;
     return w;
 }
 

@@ -109,8 +109,9 @@ public:
     int ray_winding(const std::vector<Vec3>& positions, const Vec3& p, const Vec3& dir, bool& ambiguous) const;
     /// The winding number about p from ray_winding along up to three generic directions (an
     /// axis-aligned or diagonal ray would run along a box's edges), the first that passes clear
-    /// of every edge and vertex: 0 outside a closed surface. No allocation.
-    int winding(const std::vector<Vec3>& positions, const Vec3& p) const;
+    /// of every edge and vertex: 0 outside a closed surface. When all three were ambiguous the
+    /// last count is returned and `*ambiguous` (if given) is set. No allocation.
+    int winding(const std::vector<Vec3>& positions, const Vec3& p, bool* ambiguous = nullptr) const;
 
     bool empty() const { return nodes_.empty(); }
     std::size_t num_nodes() const { return nodes_.size(); }

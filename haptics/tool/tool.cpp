@@ -1,6 +1,8 @@
 #include "haptics/tool/tool.hpp"
 
+#include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "engine/scene_reader.hpp"
@@ -21,11 +23,8 @@ double ToolDesc::reach_below_grip_m(double sphere_radius_m) const {
     return reach;
 }
 
-double ToolDesc::thinnest_radius_m(double sphere_radius_m) const {
-    if (parts.empty()) return sphere_radius_m;
-    double r = 1e300;
-    for (const ToolPart& p : parts) r = std::min(r, p.radius_m);
-    return r;
+double ToolDesc::pop_through_radius_m(double sphere_radius_m) const {
+    return parts.empty() ? sphere_radius_m : std::numeric_limits<double>::infinity();
 }
 
 ToolDesc builtin_capsule() {

@@ -50,9 +50,12 @@ struct ToolDesc {
     /// lowest part's lowest point. The built-in sphere's is sphere_radius_m (the coupling's
     /// proxy radius). A press's rest height of the grip is the top plus this.
     double reach_below_grip_m(double sphere_radius_m) const;
-    /// The thinnest part's radius (m; the built-in sphere's is sphere_radius_m): a part's axis
-    /// below the surface has popped through it (RunMetrics::pop_through).
-    double thinnest_radius_m(double sphere_radius_m) const;
+    /// The radius RunMetrics::pop_through tests the record's penetration against (m): the
+    /// built-in sphere's, sphere_radius_m (its centre below the surface). A 6-DOF tool's
+    /// penetration comes from unsigned distances to its parts' axes, so it cannot show an axis
+    /// below the surface: infinity, pop-through is not counted for a tool (its "outside"
+    /// invariants and the stranded release watch it instead).
+    double pop_through_radius_m(double sphere_radius_m) const;
 };
 
 /// The built-in stylus: a capsule 30 mm long along the grip's x axis, centred on the grip,

@@ -17,8 +17,9 @@ namespace oph::haptics {
 /// query of the whole tool grown by those margins, then each candidate's exact
 /// segment-triangle distance), and the winding number at each part's first axis point is 0
 /// (a part clear of the surface lies wholly inside or wholly outside, so one point decides).
-/// More candidates than `scratch` holds reads as not clear: a release is never made that was
-/// not proved. No allocation, bounded by scratch.size() candidates.
+/// More candidates than `scratch` holds, or a winding number no ray could count cleanly, reads
+/// as not clear: a release is never made that was not proved. No allocation, bounded by
+/// scratch.size() candidates.
 bool tool_clear_of_surface(const ToolDesc& tool, const Vec3& grip_m, const Quat& q, double margin_m,
                            const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                            const Bvh& bvh, std::span<int> scratch);

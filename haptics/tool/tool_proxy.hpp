@@ -178,7 +178,7 @@ private:
     long solver_failures_ = 0;
     bool closed_surface_ = false;
     bool escaped_ = false;
-    int stranded_ticks_ = 0;       ///< consecutive ticks pushing while the device's pose is clear
+    int stranded_ticks_ = 0;       ///< consecutive ticks away from a device pose proved clear
     long escapes_ = 0;
     static constexpr int kCandidates = 512;  ///< triangle ids a tick's search may hold
     std::array<int, kCandidates> candidate_{};
