@@ -155,6 +155,39 @@ TEST_F(BoxFixture, ACapsulePressedFlatAndCentredFeelsNoTorque) {
     EXPECT_NEAR(p.penetration_m(), settings.skin_m, 1e-12);
 }
 
+// The object is pushed where the tool rests on it. Four spheres flat on the face are one
+// contact more than the wrench needs (a force and two torques): the active set carries the
+// pad on the three it added first, but the shares are the minimum-norm spread of the same
+// wrench over every touching row, a quarter each, and sum to the spring's force.
+TEST_F(BoxFixture, AFlatPadIsCarriedOnAllItsSpheresNotOnTheThreeTheSolverPicked) {
+    const double r = 0.001;
+    ToolDesc pad;
+    for (const Vec3& c : {Vec3(-0.003, 0, -0.003), Vec3(0.003, 0, -0.003), Vec3(-0.003, 0, 0.003), Vec3(0.003, 0, 0.003)})
+        pad.parts.push_back({c, c, r});
+    ToolProxy p(pad, settings);
+    p.reset(Vec3(0.001, 0.01 + r + 0.002, 0.002), Quat::Identity());
+    const Vec3 u(0.001, 0.01 + r - 0.002, 0.002);
+    Vec3 f, tau;
+    settle(p, u, Quat::Identity(), 50, f, tau);
+    ASSERT_TRUE(p.in_contact());
+    double total = 0.0;
+    int pushing = 0;
+    for (int i = 0; i < p.num_contacts(); ++i) pushing += p.contact(i).force_N > 0.0 ? 1 : 0;
+    EXPECT_LE(pushing, 3);  // the solver's own choice: independent rows only
+    for (int i = 0; i < p.num_pairs(); ++i) {
+        const ToolContact c = p.merged(i);
+        if (c.gap_m > settings.skin_m) continue;  // (a pair with another triangle of the face, beside)
+        total += c.share;
+    }
+    EXPECT_NEAR(total, f.norm(), 1e-9);
+    for (int k = 0; k < 4; ++k) {
+        double of_sphere = 0.0;
+        for (int i = 0; i < p.num_pairs(); ++i)
+            if (p.merged(i).part == k) of_sphere += p.merged(i).share;
+        EXPECT_NEAR(of_sphere, 0.25 * f.norm(), 1e-9) << "sphere " << k;
+    }
+}
+
 TEST_F(BoxFixture, ACapsuleLeveredOnTheBoxEdgeFeelsTheTorqueOfItsContactForce) {
     // the grip beyond the box's edge x = 0.01, the capsule reaching back over the top: pressed
     // down, it pivots on the edge, and the torque about the grip is r x F of that contact
@@ -265,6 +298,106 @@ TEST(ToolProxyBunny, ASixteenSphereToolNeverEndsInsideTheSurface) {
     }
     EXPECT_GT(contacts, 500);  // it was pressed into the bunny for much of the walk
     EXPECT_EQ(p.held_ticks(), 0);
+}
+
+// A capsule (16 mm, r 2 mm) wandering over the bunny: down at 0.1 mm a tick to 8 mm inside its
+// back, then about in it (0.05 mm and `turn_rad` a tick), beside the same tool searching the
+// full reach every tick (where the short one widened, the full one is put at its pose and the
+// walk goes on from there).
+struct CapsuleWalk {
+    int compared = 0, same = 0, touching = 0;
+    long widened = 0, full_widened = 0;
+    double worst_energy = 0.0;     ///< relative, over the compared ticks
+    double worst_clearance_m = INFINITY;
+    int worst_tick = -1;
+};
+CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
+    const TriMesh bunny = asset("bunny.obj", 0.1);
+    Bvh bvh;
+    bvh.build(bunny.positions, bunny.triangles);
+    ToolDesc tool;
+    tool.parts.push_back({Vec3(-0.008, 0, 0), Vec3(0.008, 0, 0), 0.002});
+    ToolProxySettings full_settings;
+    full_settings.first_reach_m = full_settings.reach_m;
+    const ToolProxySettings settings;
+    ToolProxy short_first(tool, settings), full(tool, full_settings);
+    const Vec3 start(0.0, 0.03, 0.0);  // 1.8 cm above the bunny's back (y = 0.012 there)
+    short_first.reset(start, Quat::Identity());
+    full.reset(start, Quat::Identity());
+    Vec3 u = start;
+    Quat q = Quat::Identity();
+    std::mt19937 rng(5);
+    std::normal_distribution<double> n(0.0, 1.0);
+    // the coupling's energy at the proxy's pose (J): what the god-object minimises
+    const auto energy = [&](const ToolProxy& t) {
+        return 0.5 * settings.k_f_N_per_m * (t.position() - u).squaredNorm() +
+               0.5 * settings.k_t_Nm_per_rad * quat_log_short(t.orientation() * q.conjugate()).squaredNorm();
+    };
+    std::vector<int> near(4096);
+    const auto clearance = [&](const ToolProxy& t) {  // the capsule's, by exact distance to each triangle within 3 mm
+        const Vec3 a = t.position() + t.orientation() * tool.parts[0].a_m, b = t.position() + t.orientation() * tool.parts[0].b_m;
+        const std::size_t k = bvh.overlap_box(bunny.positions, a.cwiseMin(b) - Vec3::Constant(0.003),
+                                              a.cwiseMax(b) + Vec3::Constant(0.003), std::span<int>(near));
+        EXPECT_LE(k, near.size());
+        double d2 = 0.003 * 0.003;
+        for (std::size_t c = 0; c < std::min(k, near.size()); ++c) {
+            const auto& tri = bunny.triangles[static_cast<std::size_t>(near[c])];
+            d2 = std::min(d2, closest_segment_triangle(a, b, bunny.positions[tri[0]], bunny.positions[tri[1]], bunny.positions[tri[2]]).distance_sq);
+        }
+        return std::sqrt(d2) - tool.parts[0].radius_m;  // (outside: the walk never takes it through)
+    };
+    CapsuleWalk w;
+    for (int i = 0; i < 4000; ++i) {
+        u += (i < 260 ? Vec3(0, -1e-4, 0) : Vec3::Zero()) + 5e-5 * Vec3(n(rng), n(rng), n(rng));
+        q = (quat_exp(turn_rad * random_unit(rng)) * q).normalized();
+        const long widened = short_first.widened_ticks();
+        short_first.update(bunny.positions, bunny.triangles, bvh, u, q);
+        full.update(bunny.positions, bunny.triangles, bvh, u, q);
+        if (const double c = short_first.in_contact() ? clearance(short_first) : INFINITY; c < w.worst_clearance_m) {
+            w.worst_clearance_m = c;
+            w.worst_tick = i;
+        }
+        w.touching += short_first.in_contact() ? 1 : 0;
+        if (short_first.widened_ticks() == widened) {
+            ++w.compared;
+            const bool equal = (short_first.position() - full.position()).norm() < 1e-12 &&
+                               short_first.orientation().angularDistance(full.orientation()) < 1e-12;
+            w.same += equal ? 1 : 0;
+            w.worst_energy = std::max(w.worst_energy, std::abs(energy(short_first) - energy(full)) / energy(full));
+        } else {
+            full.reset(short_first.position(), short_first.orientation());
+        }
+    }
+    w.widened = short_first.widened_ticks();
+    w.full_widened = full.widened_ticks();
+    return w;
+}
+
+// The short first search (first_reach_m) is an economy, not an approximation: a row beyond the
+// first reach cannot bind within its budget, so a tick that never searches farther solves the
+// same problems as the full search. The two agree to round-off in almost every tick; where the
+// contacts are redundant (the capsule across several faces of a curved patch) the active set
+// may pick other multipliers, so other rows are held and the tick's iterations end at another
+// pose of the same coupling energy.
+TEST(ToolProxyBunny, TheShortFirstSearchTakesTheFullSearchsSteps) {
+    const CapsuleWalk w = walk_capsule_over_the_bunny(0.005);
+    EXPECT_GT(w.compared, 3900);
+    EXPECT_GT(w.touching, 3500);     // pressed into the bunny for most of the walk
+    EXPECT_GT(w.widened, 0);         // the fall onto it widens (0.1 mm a tick, 0.2 mm reached)
+    EXPECT_EQ(w.full_widened, 0);
+    EXPECT_GT(w.same, 0.95 * w.compared);  // to round-off (1e-12 m and rad)
+    EXPECT_LT(w.worst_energy, 1e-3);
+    EXPECT_GE(w.worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.worst_tick;
+}
+
+// Turned fast (0.02 rad a tick) across the bunny's creases, no point of the capsule's axis ends
+// inside it beyond the skin: the rows at both of the axis's ends see an end turned onto a face
+// beyond an edge the closest point lies across (with the farther end's row alone it ended
+// 113 um inside).
+TEST(ToolProxyBunny, ACapsuleTurnedFastAcrossCreasesNeverEndsInsideTheSurface) {
+    const CapsuleWalk w = walk_capsule_over_the_bunny(0.02);
+    EXPECT_GT(w.touching, 3500);
+    EXPECT_GE(w.worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.worst_tick;
 }
 
 }  // namespace

@@ -15,6 +15,8 @@ std::string tool_proxy_settings_problem(const ToolProxySettings& s) {
     std::ostringstream o;
     if (!(s.skin_m > 0.0 && s.skin_m <= 1e-3)) o << "skin_m = " << s.skin_m << ": expected (0, 0.001] m";
     else if (!(s.reach_m > s.skin_m && s.reach_m <= 0.05)) o << "reach_m = " << s.reach_m << ": expected (skin_m, 0.05] m";
+    else if (!(s.first_reach_m > s.skin_m && s.first_reach_m <= s.reach_m))
+        o << "first_reach_m = " << s.first_reach_m << ": expected (skin_m, reach_m] m";
     else if (!(s.k_f_N_per_m > 0.0 && s.k_f_N_per_m <= 1e6)) o << "k_f_N_per_m = " << s.k_f_N_per_m << ": expected (0, 1e6] N/m";
     else if (!(s.k_t_Nm_per_rad > 0.0 && s.k_t_Nm_per_rad <= 1e3))
         o << "k_t_Nm_per_rad = " << s.k_t_Nm_per_rad << ": expected (0, 1000] N m/rad";
@@ -71,10 +73,11 @@ Axis world_axis(const ToolPart& p, const Vec3& x, const Quat& q) { return {x + q
 
 }  // namespace
 
-// Every (part, triangle) pair within reach of the current pose, the nearest kMaxToolContacts
-// kept; the tick's motion budget is reach_m, less where a pair was left out.
+// Every (part, triangle) pair within `reach` (m) of the current pose, the nearest
+// kMaxToolContacts kept; the motion budget is `reach`, less where a pair was left out
+// (then limited_ is set: a wider search would not let the tool move farther).
 void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
-                       const Bvh& bvh) {
+                       const Bvh& bvh, double reach_m) {
     struct Pair {
         double gap;
         int part, triangle;
@@ -82,7 +85,8 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
     std::array<Pair, kCandidates> pairs;
     int num_pairs = 0;
     bool overflow = false;
-    budget_m_ = settings_.reach_m;
+    budget_m_ = reach_m;
+    limited_ = false;
     // one BVH query for the whole tool (its parts' boxes grown by their reach), then each part
     // against each candidate's own box before the exact distance
     std::array<Vec3, kMaxToolParts> part_lo, part_hi;
@@ -93,7 +97,7 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
         const ToolPart& part = tool_.parts[static_cast<std::size_t>(k)];
         const auto kk = static_cast<std::size_t>(k);
         axes[kk] = world_axis(part, position_, orientation_);
-        const double reach = part.radius_m + settings_.skin_m + settings_.reach_m;
+        const double reach = part.radius_m + settings_.skin_m + reach_m;
         part_lo[kk] = axes[kk].a.cwiseMin(axes[kk].b) - Vec3::Constant(reach);
         part_hi[kk] = axes[kk].a.cwiseMax(axes[kk].b) + Vec3::Constant(reach);
         lo = lo.cwiseMin(part_lo[kk]);
@@ -111,7 +115,7 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
             const ToolPart& part = tool_.parts[kk];
             const SegmentTriangleClosest cl = closest_segment_triangle(axes[kk].a, axes[kk].b, v0, v1, v2);
             const double gap = std::sqrt(cl.distance_sq) - part.radius_m - settings_.skin_m;
-            if (!(gap <= settings_.reach_m)) continue;  // beyond reach (a NaN is kept out too)
+            if (!(gap <= reach_m)) continue;  // beyond reach (a NaN is kept out too)
             if (num_pairs == kCandidates) {
                 overflow = true;
                 break;
@@ -122,36 +126,41 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
     if (num_pairs > kMaxToolContacts) {
         std::nth_element(pairs.begin(), pairs.begin() + kMaxToolContacts, pairs.begin() + num_pairs,
                          [](const Pair& x, const Pair& y) { return x.gap < y.gap; });
-        double nearest_left_out = settings_.reach_m;
+        double nearest_left_out = reach_m;
         for (int i = kMaxToolContacts; i < num_pairs; ++i) nearest_left_out = std::min(nearest_left_out, pairs[static_cast<std::size_t>(i)].gap);
         budget_m_ = std::max(0.0, std::min(budget_m_, nearest_left_out));
         num_pairs = kMaxToolContacts;
+        limited_ = true;
     }
     if (overflow) {  // a triangle may have been missed: no motion is safe
         budget_m_ = 0.0;
+        limited_ = true;
         ++held_ticks_;
     }
     // by part (then triangle): each part's contacts in one run, for mark_implied
     std::sort(pairs.begin(), pairs.begin() + num_pairs,
               [](const Pair& x, const Pair& y) { return x.part != y.part ? x.part < y.part : x.triangle < y.triangle; });
     num_pairs_ = num_pairs;
-    for (int i = 0; i < 2 * num_pairs; ++i) {
+    for (int i = 0; i < kRowsPerPair * num_pairs; ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
         c = ToolContact{};
-        c.part = pairs[static_cast<std::size_t>(i / 2)].part;
-        c.triangle = pairs[static_cast<std::size_t>(i / 2)].triangle;
+        c.part = pairs[static_cast<std::size_t>(i / kRowsPerPair)].part;
+        c.triangle = pairs[static_cast<std::size_t>(i / kRowsPerPair)].triangle;
         held_[static_cast<std::size_t>(i)] = false;
     }
 }
 
 // Each gathered pair's exact closest points at the current pose: normal, gap, row. A capsule
-// gets a second row: at a line contact (its axis parallel to the face or an edge) the other end
-// of the tie, else the axis end farther from the closest point, against the same triangle. One
-// row at whichever end is nearest would let a step that tilts the tool put the other end in
-// (a tool nearly level on a face rocking between its ends); both are true constraints.
+// gets more rows against the same triangle: at a line contact (its axis parallel to the face
+// or an edge) the other end of the tie; else the axis end farther from the closest point and,
+// where the closest point lies inside the axis (across an edge or a vertex), the nearer end
+// too. One row at the closest point would let a step that tilts the tool put an end in (a
+// tool nearly level on a face rocking between its ends; a tool across an edge turned until
+// an end meets the face beyond it, which the distance, straight along the axis from a held
+// point, does not see); every row is a true constraint.
 void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles) {
     penetration_m_ = settings_.reach_m + settings_.skin_m;
-    for (int i = 0; i < num_contacts(); i += 2) {
+    for (int i = 0; i < num_contacts(); i += kRowsPerPair) {
         const ToolPart& part = tool_.parts[static_cast<std::size_t>(contacts_[static_cast<std::size_t>(i)].part)];
         const Axis ax = world_axis(part, position_, orientation_);
         const auto& t = triangles[static_cast<std::size_t>(contacts_[static_cast<std::size_t>(i)].triangle)];
@@ -159,21 +168,36 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
         const SegmentTriangleClosest cl = closest_segment_triangle(ax.a, ax.b, v0, v1, v2);
         const bool line = cl.s_hi > cl.s_lo;
         const bool point = part.a_m == part.b_m;  // a sphere: one row
+        const bool inside = !point && !line && cl.s > 0.0 && cl.s < 1.0;  // the closest point within the axis
         evaluate_row(i, part, line ? closest_at(ax.a, ax.b, cl.s_lo, v0, v1, v2) : cl, v0, v1, v2);
-        single_[static_cast<std::size_t>(i + 1)] = point;  // a sphere's second row is never used
-        if (point) {  // (zeroed, so that a sum over every row reads no stale or unset values)
-            rows_[static_cast<std::size_t>(i + 1)].setZero();
-            behind_[static_cast<std::size_t>(i + 1)] = false;
+        if (point) {
+            unused_row(i + 1);
         } else {
             evaluate_row(i + 1, part, closest_at(ax.a, ax.b, line ? cl.s_hi : cl.s < 0.5 ? 1.0 : 0.0, v0, v1, v2), v0, v1, v2);
+        }
+        if (inside) {
+            evaluate_row(i + 2, part, closest_at(ax.a, ax.b, cl.s < 0.5 ? 0.0 : 1.0, v0, v1, v2), v0, v1, v2);
+        } else {
+            unused_row(i + 2);
         }
     }
     mark_implied();
 }
 
+// A row a pair does not use this step (a sphere's second and third; a capsule's third unless
+// its closest point lies inside the axis): no constraint, no force, no share. Zeroed, so that
+// a sum over every row reads no stale or unset values.
+void ToolProxy::unused_row(int i) {
+    const auto k = static_cast<std::size_t>(i);
+    unused_[k] = true;
+    rows_[k].setZero();
+    behind_[k] = false;
+}
+
 void ToolProxy::evaluate_row(int i, const ToolPart& part, const SegmentTriangleClosest& cl, const Vec3& v0,
                              const Vec3& v1, const Vec3& v2) {
     const auto k = static_cast<std::size_t>(i);
+    unused_[k] = false;
     ToolContact& c = contacts_[k];
     const Vec3 face = (v1 - v0).cross(v2 - v0).normalized();
     Vec3 axis_point = cl.on_segment;
@@ -236,7 +260,7 @@ void ToolProxy::hold_pushing_rows() {
 void ToolProxy::mark_implied() {
     for (int i = 0; i < num_contacts(); ++i) {
         const ToolContact& c = contacts_[static_cast<std::size_t>(i)];
-        implied_[static_cast<std::size_t>(i)] = single_[static_cast<std::size_t>(i)] && i % 2 == 1;
+        implied_[static_cast<std::size_t>(i)] = unused_[static_cast<std::size_t>(i)];
         // a held row (it pushed this tick) stays: its plane is its own, not the face's
         if (implied_[static_cast<std::size_t>(i)] || c.feature == TriFeature::Face || held_[static_cast<std::size_t>(i)]) continue;
         const FacePlane& fi = face_[static_cast<std::size_t>(i)];
@@ -244,7 +268,7 @@ void ToolProxy::mark_implied() {
         while (first > 0 && contacts_[static_cast<std::size_t>(first - 1)].part == c.part) --first;
         for (int j = first; j < num_contacts() && contacts_[static_cast<std::size_t>(j)].part == c.part; ++j) {
             const ToolContact& o = contacts_[static_cast<std::size_t>(j)];
-            if (j == i || o.feature != TriFeature::Face || (single_[static_cast<std::size_t>(j)] && j % 2 == 1)) continue;
+            if (j == i || o.feature != TriFeature::Face || unused_[static_cast<std::size_t>(j)]) continue;
             const FacePlane& fj = face_[static_cast<std::size_t>(j)];
             if (fi.normal.dot(fj.normal) > 1.0 - 1e-12 && std::abs(fi.offset_m - fj.offset_m) <= 1e-12) {
                 implied_[static_cast<std::size_t>(i)] = true;
@@ -350,7 +374,15 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     const Quat goal_q = device_orientation.normalized();
     in_contact_ = false;
     iterations_ = 0;
-    gather(positions, triangles, bvh);
+    // First the pairs within first_reach_m, which a tool sliding or resting on the surface
+    // seldom leaves in a tick (most ticks gather a fifth of the pairs the full reach would):
+    // rows beyond the reach have gaps larger than any motion its budget allows
+    // (|J Δ| <= |Δx| + |Δθ| extent), so they cannot bind, and the steps are those the full
+    // search gives. The first step the reach holds back searches the full reach from there,
+    // with what is left of reach_m (a tick that widens at its first step is the full search).
+    double reach_m = settings_.first_reach_m;
+    double moved_m = 0.0;
+    gather(positions, triangles, bvh, reach_m);
     for (int i = 0; i < num_contacts(); ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
     for (int it = 0; it < settings_.max_iterations; ++it) {
         evaluate(positions, triangles);
@@ -378,6 +410,15 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         if (extent_m_ > 0.0 && turn * turn * extent_m_ > settings_.skin_m) delta *= std::sqrt(settings_.skin_m / extent_m_) / turn;
         double motion_m = delta.head<3>().norm() + delta.tail<3>().norm() * extent_m_;
         if (!std::isfinite(motion_m)) break;
+        if (motion_m > budget_m_ && !limited_ && reach_m < settings_.reach_m) {
+            // the first reach holds the step back: search the rest of reach_m from here, once
+            // (not counted as an iteration)
+            reach_m = settings_.reach_m;
+            gather(positions, triangles, bvh, settings_.reach_m - moved_m);
+            ++widened_ticks_;
+            --it;
+            continue;
+        }
         if (motion_m > budget_m_) {
             delta *= budget_m_ / motion_m;
             motion_m = budget_m_;
@@ -388,6 +429,7 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         position_ += delta.head<3>();
         orientation_ = (quat_exp(delta.tail<3>()) * orientation_).normalized();
         budget_m_ -= motion_m;
+        moved_m += motion_m;
         ++iterations_;
         if (motion_m < 1e-12 || budget_m_ <= 0.0) break;
     }
@@ -414,26 +456,35 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
 // multipliers are kept instead: both give the wrench exactly.
 bool ToolProxy::touching(int i) const {
     const auto k = static_cast<std::size_t>(i);
-    if (single_[k] && i % 2 == 1) return false;  // a point contact's unused second row
+    if (unused_[k]) return false;
     return !behind_[k] && (contacts_[k].gap_m <= settings_.skin_m || contacts_[k].force_N > 0.0);
 }
 
 ToolContact ToolProxy::merged(int i) const {
-    const ToolContact& lo = contacts_[static_cast<std::size_t>(2 * i)];
-    const ToolContact& hi = contacts_[static_cast<std::size_t>(2 * i + 1)];
-    if (single_[static_cast<std::size_t>(2 * i + 1)]) return lo;  // a sphere's pair: one row
-    ToolContact c = lo;
-    c.force_N = lo.force_N + hi.force_N;
-    c.share = lo.share + hi.share;
-    c.gap_m = std::min(lo.gap_m, hi.gap_m);
-    if (hi.share > 0.0 && c.share > 0.0) {  // the share-weighted point and normal of a line contact
-        const double u = hi.share / c.share;
-        const Vec3 n = (1.0 - u) * lo.normal + u * hi.normal;
-        if (n.norm() > 0.0) c.normal = n.normalized();
-        c.point_m = (1.0 - u) * lo.point_m + u * hi.point_m;
-        c.axis_point_m = (1.0 - u) * lo.axis_point_m + u * hi.axis_point_m;
-        c.barycentric = (1.0 - u) * lo.barycentric + u * hi.barycentric;
+    const int first = kRowsPerPair * i;
+    ToolContact c = contacts_[static_cast<std::size_t>(first)];
+    double force = 0.0, share = 0.0;
+    Vec3 normal = Vec3::Zero(), point = Vec3::Zero(), axis_point = Vec3::Zero(), barycentric = Vec3::Zero();
+    for (int r = first; r < first + kRowsPerPair; ++r) {
+        const ToolContact& row = contacts_[static_cast<std::size_t>(r)];
+        if (unused_[static_cast<std::size_t>(r)]) continue;
+        force += row.force_N;
+        share += row.share;
+        c.gap_m = std::min(c.gap_m, row.gap_m);
+        normal += row.share * row.normal;
+        point += row.share * row.point_m;
+        axis_point += row.share * row.axis_point_m;
+        barycentric += row.share * row.barycentric;
     }
+    const double primary = contacts_[static_cast<std::size_t>(first)].share;
+    if (share > 0.0 && primary < share) {  // the share-weighted point and normal of several rows
+        if (normal.norm() > 0.0) c.normal = normal.normalized();
+        c.point_m = point / share;
+        c.axis_point_m = axis_point / share;
+        c.barycentric = barycentric / share;
+    }
+    c.force_N = force;
+    c.share = share;
     return c;
 }
 
@@ -449,6 +500,14 @@ void ToolProxy::spread_shares() {
         if (touching(i)) m.noalias() += rows_[k] * rows_[k].transpose();
     }
     if (!(total > 0.0)) return;
+    // every touching row pushes: they are the solve's active rows, linearly independent, so
+    // the active set's multipliers are the only ones giving the wrench (most ticks)
+    bool all_push = true;
+    for (int i = 0; i < num_contacts() && all_push; ++i) all_push = !touching(i) || contacts_[static_cast<std::size_t>(i)].force_N > 0.0;
+    if (all_push) {
+        for (int i = 0; i < num_contacts(); ++i) contacts_[static_cast<std::size_t>(i)].share = contacts_[static_cast<std::size_t>(i)].force_N;
+        return;
+    }
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(m);
     Vec6 y = Vec6::Zero();  // (J_T J_Tᵀ)⁺ w
     const double top = eig.eigenvalues().maxCoeff();

@@ -35,14 +35,19 @@ namespace oph::haptics {
 /// The most contacts ((part, triangle) pairs) a tool keeps in a tick: the nearest ones; the
 /// tick's motion is bounded by the nearest one left out.
 inline constexpr int kMaxToolContacts = 48;
-/// Each contact is one row, or two at a line contact (a capsule's axis parallel to a face or an
-/// edge: one at each end of the interval where the distance ties).
-inline constexpr int kMaxToolRows = 2 * kMaxToolContacts;
+/// Each contact is one row for a sphere; for a capsule two or three (ToolProxy::evaluate): a
+/// line contact's two ends of the interval where the distance ties, or the closest point, the
+/// axis end farther from it and, where the closest point lies inside the axis, the nearer end.
+inline constexpr int kRowsPerPair = 3;
+inline constexpr int kMaxToolRows = kRowsPerPair * kMaxToolContacts;
 
 struct ToolProxySettings {
     double skin_m = 1e-5;          ///< gap kept between the tool and the surface (m), > 0
     double reach_m = 0.002;        ///< the farthest any tool point moves in one tick (m): the
                                    ///< contact search's margin (2 m/s at 1 kHz)
+    double first_reach_m = 2.5e-4; ///< the tick's first search (m), in (skin_m, reach_m]: the
+                                   ///< rest of reach_m is searched only once a step needs it
+                                   ///< (0.25 m/s at 1 kHz; reach_m: always the full search)
     double k_f_N_per_m = 300.0;    ///< the metric's translational weight: the coupling's k_f
     double k_t_Nm_per_rad = 0.1;   ///< ... and rotational: the coupling's k_t
     int max_iterations = 8;        ///< gather-once, solve-and-move iterations per tick, 1..64 (most
@@ -92,15 +97,16 @@ public:
     const Quat& orientation() const { return orientation_; }
     const ToolDesc& tool() const { return tool_; }
     const ToolProxySettings& settings() const { return settings_; }
-    /// The rows: pair i's are 2i and 2i + 1. For a capsule 2i + 1 is a live row (a line
-    /// contact's other end, or the axis end farther from the closest point); for a sphere it
-    /// is unused (force and share 0).
-    int num_contacts() const { return 2 * num_pairs_; }
+    /// The rows: pair i's are 3i, 3i + 1 and 3i + 2 (kRowsPerPair). For a capsule 3i + 1 is a
+    /// live row (a line contact's other end, or the axis end farther from the closest point)
+    /// and 3i + 2 the nearer end where the closest point lies inside the axis; a row a pair
+    /// does not use has force and share 0 (a sphere's 3i + 1 and 3i + 2).
+    int num_contacts() const { return kRowsPerPair * num_pairs_; }
     const ToolContact& contact(int i) const { return contacts_[static_cast<std::size_t>(i)]; }
     /// (Part, triangle) pairs kept this tick, at most kMaxToolContacts.
     int num_pairs() const { return num_pairs_; }
-    /// Pair i's two rows as one contact: force and share summed, the points (and barycentric)
-    /// share-weighted, so r × (share n) about any point is the two rows' together.
+    /// Pair i's rows as one contact: force and share summed, the points (and barycentric)
+    /// share-weighted, so r × (share n) about any point is the rows' together.
     ToolContact merged(int i) const;
     /// Some contact carries a push (λ > 0).
     bool in_contact() const { return in_contact_; }
@@ -128,6 +134,8 @@ public:
     /// Ticks whose contact search overflowed its buffers (the proxy was held still: no motion
     /// can be proved safe). Counted, never expected on the shipped scenes.
     long held_ticks() const { return held_ticks_; }
+    /// Ticks that searched beyond first_reach_m (a step the first reach held back).
+    long widened_ticks() const { return widened_ticks_; }
     /// Solves that found no pose clearing every contact (the tool jammed between surfaces
     /// closing on it): it was solved again with the penetrations held (no gap below zero
     /// asked back), so it slides but goes no deeper; if even that fails it holds still. Counted.
@@ -135,11 +143,13 @@ public:
 
 private:
     using Vec6 = Eigen::Matrix<double, 6, 1>;
-    void gather(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh);
+    void gather(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh,
+                double reach_m);
     void evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles);
     void evaluate_row(int i, const ToolPart& part, const SegmentTriangleClosest& cl, const Vec3& v0, const Vec3& v1,
                       const Vec3& v2);
     Vec6 solve(const Vec6& target);
+    void unused_row(int i);
     void mark_implied();
     void hold_pushing_rows();
     void spread_shares();
@@ -161,12 +171,14 @@ private:
     Vec3 position_ = Vec3::Zero();
     Quat orientation_ = Quat::Identity();
     std::array<ToolContact, kMaxToolRows> contacts_{};
-    std::array<bool, kMaxToolRows> single_{};     ///< row 2i + 1 of a sphere's pair: unused
+    std::array<bool, kMaxToolRows> unused_{};     ///< a row its pair does not use this step
     std::array<bool, kMaxToolRows> held_{};       ///< a row that pushed this tick keeps its point and plane
     std::array<Vec3, kMaxToolRows> held_point_{}; ///< ... its tool point, in the tool's frame (m)
     std::array<double, kMaxToolRows> held_offset_{};  ///< ... its plane: normal · x = offset (m)
     int num_pairs_ = 0;
     double budget_m_ = 0.0;         ///< how far tool points may still move this tick
+    bool limited_ = false;          ///< the last gather's budget is less than its reach (pairs left
+                                    ///< out, or an overflow): a wider one would not raise it
     std::array<Vec6, kMaxToolRows> rows_{};  ///< J_i = [n_i; a_i × n_i]
     std::array<double, kMaxToolRows> lambda_{};
     bool in_contact_ = false;
@@ -174,6 +186,7 @@ private:
     int iterations_ = 0;
     double penetration_m_ = 0.0;
     long held_ticks_ = 0;
+    long widened_ticks_ = 0;
     bool solver_failed_ = false;   ///< the last solve found no pose holding every row
     long solver_failures_ = 0;
     bool closed_surface_ = false;
