@@ -112,6 +112,28 @@ TEST(BvhBoxQuery, HoldsExactlyTheTrianglesWhoseBoxesOverlap) {
     }
 }
 
+TEST(ToolProxySettingsCheck, EachFieldOutOfRangeIsNamedWithItsValue) {
+    EXPECT_EQ(tool_proxy_settings_problem(ToolProxySettings{}), "");
+    const auto problem = [](auto set) {
+        ToolProxySettings s;
+        set(s);
+        return tool_proxy_settings_problem(s);
+    };
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.skin_m = 0.0; }).rfind("skin_m = 0", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.reach_m = 1e-6; }).rfind("reach_m = 1e-06", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.first_reach_m = 0.003; }).rfind("first_reach_m = 0.003", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.first_reach_m = 1e-5; }).rfind("first_reach_m = 1e-05", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.first_reach_m = NAN; }).rfind("first_reach_m = nan", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.first_reach_m = s.reach_m; }), "");  // the full search every tick
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.k_t_Nm_per_rad = -1.0; }).rfind("k_t_Nm_per_rad = -1", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.max_iterations = 0; }).rfind("max_iterations = 0", 0), 0u);
+    ToolDesc sphere;
+    sphere.parts.push_back({Vec3::Zero(), Vec3::Zero(), 0.001});
+    ToolProxySettings bad;
+    bad.first_reach_m = 0.01;
+    EXPECT_THROW(ToolProxy(sphere, bad), std::invalid_argument);
+}
+
 // The 2 cm box of the paper, centred: its top face is y = 0.01, x and z in [-0.01, 0.01].
 struct BoxFixture : ::testing::Test {
     TriMesh box = asset("box.obj", 0.02);
