@@ -217,7 +217,7 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
             want_paths.push_back(p);
         }
     for (const char* c : {"full_bunny_step", "big_scene", "tick_full_bunny", "tick_back_full_bunny", "tool16_tick_full_bunny",
-                          "proxy_full_bunny", "refit_full_bunny"}) {
+                          "fixed_work_7us", "proxy_full_bunny", "refit_full_bunny"}) {
         want_names.push_back(c);
         want_paths.push_back("default");
     }
@@ -241,7 +241,7 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
         EXPECT_LE(median, p99);
         EXPECT_GE(e.at("samples").get<long>(), 2);
         EXPECT_EQ(e.at("samples").get<long>() % 2, 0) << "rounds x calls";
-        if (e.at("case") == "proxy_full_bunny") {  // shown beside the tick, with no target of its own
+        if (e.at("case") == "proxy_full_bunny" || e.at("case") == "fixed_work_7us") {  // shown beside the tick, with no target of its own
             EXPECT_FALSE(e.contains("target_us") || e.contains("target_on") || e.contains("target_ratio"));
             continue;
         }

@@ -149,21 +149,27 @@ struct SessionTickOnFullBunny {
     std::unique_ptr<haptics::HapticSession> session;
     long k = 0;
     // on_back: round the middle of the bunny's back (the bounding box's centre seen from above)
-    // instead of the ear's tip, where a 6 mm tool would straddle the ear
+    // instead of the ear's tip, where a 6 mm tool would straddle the ear. The ear overhangs a
+    // quarter of that circle 16 mm up, so there each knot is found sweeping down from 5 mm
+    // above the back's centre, not from above the whole bunny (which put the hand on the ear
+    // for a quarter of the loop and jumped it 16 and 20 mm on and off it)
     static std::unique_ptr<LoopDevice> circle_under(const Model& model, bool on_back) {
         haptics::Bvh bvh;
         bvh.build(model.rest_surface.positions, model.rest_surface.triangles);
         Vec3 top = haptics::top_of(model);
+        double from_y = top.y() + 0.1;
+        const auto sweep_down = [&](double x, double z, double y) {
+            const haptics::SweepHit h = bvh.sweep_sphere(model.rest_surface.positions, Vec3(x, y, z),
+                                                         Vec3(x, top.y() - 0.2, z), 0.001);
+            return h.hit ? h.center.y() : top.y();
+        };
         if (on_back) {
             const Aabb box = bounds(model.rest_surface.positions);
             top.x() = box.center().x();
             top.z() = box.center().z();
+            from_y = sweep_down(top.x(), top.z(), from_y) + 0.005;
         }
-        const auto under = [&](double x, double z) {
-            const haptics::SweepHit h = bvh.sweep_sphere(model.rest_surface.positions, Vec3(x, top.y() + 0.1, z),
-                                                         Vec3(x, top.y() - 0.2, z), 0.001);
-            return Vec3(x, (h.hit ? h.center.y() : top.y()) - 0.002, z);
-        };
+        const auto under = [&](double x, double z) { return Vec3(x, sweep_down(x, z, from_y) - 0.002, z); };
         const int approach = 300, period = 2000;  // knots, 1 ms apart
         std::vector<Vec3> down, loop;
         const Vec3 start = under(top.x() + 0.005, top.z());
@@ -192,6 +198,33 @@ struct SessionTickOnFullBunny {
     void step_if_due() {
         if ((k + 1) % session->ticks_per_step() == 0) session->physics_step();
     }
+};
+
+// The machine's own tail: a dependent chain of multiply-adds (no memory, no branch but the
+// loop's), its length fixed once at start-up to take about `target_us`. Every call does the
+// same work, so its p99 over its median is what interrupts and the hypervisor add to any call
+// that long on this machine: the haptic ticks' tails read against it.
+struct FixedWork {
+    long iterations = 1;
+    double sink = 0.0;
+    explicit FixedWork(double target_us) {
+        using clock = std::chrono::steady_clock;
+        const long trial = 20000;
+        double fastest_us = INFINITY;
+        for (int k = 0; k < 20; ++k) {
+            const auto t0 = clock::now();
+            run(trial);
+            fastest_us = std::min(fastest_us, std::chrono::duration<double, std::micro>(clock::now() - t0).count());
+        }
+        iterations = std::max(1L, std::lround(static_cast<double>(trial) * target_us / std::max(fastest_us, 1e-3)));
+    }
+    void run(long n) {
+        double x = 1.0;
+        for (long i = 0; i < n; ++i) x = x * 1.0000001 + 1e-9;
+        sink += x;
+        asm volatile("" : : "g"(&sink) : "memory");  // the result is used: the loop stays
+    }
+    void operator()() { run(iterations); }
 };
 
 // The 6-DOF tick's tool: 16 spheres of 1 mm in a 4 x 4 pad 6 mm across, in the grip's plane.
@@ -269,6 +302,13 @@ std::vector<BenchCase> headline_cases(bool quick) {
                          "the same tick with a 6-DOF tool of 16 spheres (1 mm, a 6 mm pad): the 6-DOF proxy, the "
                          "wrench, the contacts' shares, the haptic constraint for a tool",
                          20.0, true, 500 * scale, [s] { s->tick(); }, [s] { s->step_if_due(); }});
+    }
+    {
+        auto s = std::make_shared<FixedWork>(7.0);
+        cases.push_back({"fixed_work_7us", "default",
+                         "a fixed arithmetic loop of about 7 us (the 6-DOF tick's median): every call the same work, so "
+                         "its p99 is this machine's own tail for a call that long",
+                         0.0, true, 500 * scale, [s] { (*s)(); }, {}});
     }
     {
         auto s = std::make_shared<TickOnDeformingBunny>();
