@@ -329,6 +329,8 @@ TEST(ToolProxyBunny, ASixteenSphereToolNeverEndsInsideTheSurface) {
 struct CapsuleWalk {
     int compared = 0, same = 0, touching = 0;
     long widened = 0, full_widened = 0;
+    int widened_same = 0;          ///< widened ticks that ended where the full search did
+    double worst_lost_N = 0.0;     ///< push on rows that no merged contact carries
     double worst_energy = 0.0;     ///< relative, over the compared ticks
     double worst_clearance_m = INFINITY;
     int worst_tick = -1;
@@ -356,7 +358,11 @@ CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
                0.5 * settings.k_t_Nm_per_rad * quat_log_short(t.orientation() * q.conjugate()).squaredNorm();
     };
     std::vector<int> near(4096);
-    const auto clearance = [&](const ToolProxy& t) {  // the capsule's, by exact distance to each triangle within 3 mm
+    // the capsule's signed clearance (m): the exact distance of its axis to each triangle within
+    // 3 mm, less the radius; negative beyond the radius where its axis is inside the closed
+    // bunny (by the winding number at the axis's middle: an axis partly inside crosses the
+    // surface and is at distance 0)
+    const auto clearance = [&](const ToolProxy& t) {
         const Vec3 a = t.position() + t.orientation() * tool.parts[0].a_m, b = t.position() + t.orientation() * tool.parts[0].b_m;
         const std::size_t k = bvh.overlap_box(bunny.positions, a.cwiseMin(b) - Vec3::Constant(0.003),
                                               a.cwiseMax(b) + Vec3::Constant(0.003), std::span<int>(near));
@@ -366,7 +372,9 @@ CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
             const auto& tri = bunny.triangles[static_cast<std::size_t>(near[c])];
             d2 = std::min(d2, closest_segment_triangle(a, b, bunny.positions[tri[0]], bunny.positions[tri[1]], bunny.positions[tri[2]]).distance_sq);
         }
-        return std::sqrt(d2) - tool.parts[0].radius_m;  // (outside: the walk never takes it through)
+        bool ambiguous = false;
+        const bool in = bvh.winding(bunny.positions, 0.5 * (a + b), &ambiguous) != 0 && !ambiguous;
+        return (in ? -std::sqrt(d2) : std::sqrt(d2)) - tool.parts[0].radius_m;
     };
     CapsuleWalk w;
     for (int i = 0; i < 4000; ++i) {
@@ -375,7 +383,18 @@ CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
         const long widened = short_first.widened_ticks();
         short_first.update(bunny.positions, bunny.triangles, bvh, u, q);
         full.update(bunny.positions, bunny.triangles, bvh, u, q);
-        if (const double c = short_first.in_contact() ? clearance(short_first) : INFINITY; c < w.worst_clearance_m) {
+        // every push a row carries reaches its pair's merged contact (the session sends only those)
+        double rows = 0.0, pairs = 0.0, row_force = 0.0, pair_force = 0.0;
+        for (int r = 0; r < short_first.num_contacts(); ++r) {
+            rows += short_first.contact(r).share;
+            row_force += short_first.contact(r).force_N;
+        }
+        for (int p = 0; p < short_first.num_pairs(); ++p) {
+            pairs += short_first.merged(p).share;
+            pair_force += short_first.merged(p).force_N;
+        }
+        w.worst_lost_N = std::max({w.worst_lost_N, std::abs(rows - pairs), std::abs(row_force - pair_force)});
+        if (const double c = clearance(short_first); c < w.worst_clearance_m) {
             w.worst_clearance_m = c;
             w.worst_tick = i;
         }
@@ -387,6 +406,9 @@ CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
             w.same += equal ? 1 : 0;
             w.worst_energy = std::max(w.worst_energy, std::abs(energy(short_first) - energy(full)) / energy(full));
         } else {
+            const bool equal = (short_first.position() - full.position()).norm() < 1e-12 &&
+                               short_first.orientation().angularDistance(full.orientation()) < 1e-12;
+            w.widened_same += equal ? 1 : 0;
             full.reset(short_first.position(), short_first.orientation());
         }
     }
@@ -409,7 +431,10 @@ TEST(ToolProxyBunny, TheShortFirstSearchTakesTheFullSearchsSteps) {
     EXPECT_EQ(w.full_widened, 0);
     EXPECT_GT(w.same, 0.95 * w.compared);  // to round-off (1e-12 m and rad)
     EXPECT_LT(w.worst_energy, 1e-3);
+    EXPECT_LT(w.worst_lost_N, 1e-12);
     EXPECT_GE(w.worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.worst_tick;
+    // most widen at their first step, where the search is the full one from the same pose
+    EXPECT_GE(w.widened_same, 0.8 * static_cast<double>(w.widened));
 }
 
 // Turned fast (0.02 rad a tick) across the bunny's creases, no point of the capsule's axis ends
@@ -419,6 +444,7 @@ TEST(ToolProxyBunny, TheShortFirstSearchTakesTheFullSearchsSteps) {
 TEST(ToolProxyBunny, ACapsuleTurnedFastAcrossCreasesNeverEndsInsideTheSurface) {
     const CapsuleWalk w = walk_capsule_over_the_bunny(0.02);
     EXPECT_GT(w.touching, 3500);
+    EXPECT_LT(w.worst_lost_N, 1e-12);
     EXPECT_GE(w.worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.worst_tick;
 }
 

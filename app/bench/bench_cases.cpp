@@ -178,6 +178,12 @@ struct SessionTickOnFullBunny {
         for (int i = 0; i < period; ++i) {
             const double a = 2.0 * M_PI * i / period;
             loop.push_back(under(top.x() + 0.005 * std::cos(a), top.z() + 0.005 * std::sin(a)));
+            // on the back, a continuous path (16 um a knot round the circle): a jump is a sweep
+            // that found another surface (an ear above, or started inside the mesh). (Round the
+            // ear's tip the circle leaves the thin ear for the head 30 mm below and comes back:
+            // docs/benchmarks.md.)
+            if (on_back && i > 0 && (loop[loop.size() - 1] - loop[loop.size() - 2]).norm() > 1e-3)
+                throw std::logic_error("bench: the circle's sweep jumped more than 1 mm between two knots");
         }
         return std::make_unique<LoopDevice>(std::move(down), std::move(loop));
     }

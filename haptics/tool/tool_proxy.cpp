@@ -175,7 +175,10 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
         } else {
             evaluate_row(i + 1, part, closest_at(ax.a, ax.b, line ? cl.s_hi : cl.s < 0.5 ? 1.0 : 0.0, v0, v1, v2), v0, v1, v2);
         }
-        if (inside) {
+        // the nearer end: also while the closest point's own row is held at an older point (the
+        // end may have become the closest), and while this row is held (it keeps its point)
+        const auto k = static_cast<std::size_t>(i);
+        if (inside || (!point && (held_[k] || held_[k + 2]))) {
             evaluate_row(i + 2, part, closest_at(ax.a, ax.b, cl.s < 0.5 ? 0.0 : 1.0, v0, v1, v2), v0, v1, v2);
         } else {
             unused_row(i + 2);
@@ -185,7 +188,8 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
 }
 
 // A row a pair does not use this step (a sphere's second and third; a capsule's third unless
-// its closest point lies inside the axis): no constraint, no force, no share. Zeroed, so that
+// its closest point lies inside the axis or its first or third row is held): no constraint,
+// no force, no share. Zeroed, so that
 // a sum over every row reads no stale or unset values.
 void ToolProxy::unused_row(int i) {
     const auto k = static_cast<std::size_t>(i);
@@ -437,7 +441,9 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     double best = 0.0;
     for (int i = 0; i < num_contacts(); ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
-        c.force_N = lambda_[static_cast<std::size_t>(i)];
+        // (a row unused at the final pose carries nothing: only after a failed solve, whose
+        // pushing rows are not held, can one have pushed)
+        c.force_N = unused_[static_cast<std::size_t>(i)] ? 0.0 : lambda_[static_cast<std::size_t>(i)];
         if (c.force_N > best) {
             best = c.force_N;
             primary_ = i;

@@ -13,9 +13,9 @@
 // given each contact's share. The small QP (6 unknowns, up to kMaxToolRows rows) is
 // solved exactly by the dual active-set method of Goldfarb & Idnani (1983), so symmetric
 // contacts give a torque of round-off. Instead of continuous collision detection for rotations, motion is
-// bounded (conservative advancement): the tick gathers every triangle within reach_m of each
-// part, and no point of the tool moves farther than reach_m in a tick, so no triangle that
-// was not gathered can be crossed. Cost is bounded: kMaxToolParts parts, kMaxToolContacts
+// bounded (conservative advancement): the tick gathers every triangle within a reach of each
+// part (first_reach_m, then the rest of reach_m once a step needs it), and no point of the
+// tool moves farther than that reach, so no triangle that was not gathered can be crossed. Cost is bounded: kMaxToolParts parts, kMaxToolContacts
 // pairs (kMaxToolRows rows), max_iterations iterations, solver_steps active-set steps.
 //
 // update() runs in the 1 kHz loop: it allocates nothing, takes no lock and logs nothing.
@@ -63,7 +63,7 @@ struct ToolProxySettings {
 /// "" when usable, else "field = value: expected ...".
 std::string tool_proxy_settings_problem(const ToolProxySettings& s);
 
-/// One contact row of the tool with the surface (a line contact is two: ToolProxy::merged).
+/// One contact row of the tool with the surface (a pair has up to kRowsPerPair: ToolProxy::merged).
 struct ToolContact {
     int part = 0;                  ///< which part of the tool
     int triangle = -1;
@@ -129,7 +129,8 @@ public:
     int last_iterations() const { return iterations_; }
     /// The smallest distance of a contact's surface point to its part's axis minus the part's
     /// radius (m): about +skin resting, negative when the tool reaches below the surface;
-    /// reach_m + skin when nothing is within reach.
+    /// reach_m + skin when no pair was gathered (nothing within the tick's reach: first_reach_m
+    /// unless the tick widened, so a tool 0.25 to 2 mm from the surface reads that too).
     double penetration_m() const { return penetration_m_; }
     /// Ticks whose contact search overflowed its buffers (the proxy was held still: no motion
     /// can be proved safe). Counted, never expected on the shipped scenes.
@@ -161,7 +162,7 @@ private:
     };
     std::array<FacePlane, kMaxToolRows> face_{};  ///< each row's triangle's plane
     std::array<bool, kMaxToolRows> implied_{};    ///< a coplanar face row implies this row, or it is
-                                                  ///< the unused second row of a point contact
+                                                  ///< a row its pair does not use
     std::array<bool, kMaxToolRows> behind_{};     ///< the far side of a thin part: no row
     bool touching(int i) const;
 
