@@ -189,8 +189,7 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
 
 // A row a pair does not use this step (a sphere's second and third; a capsule's third unless
 // its closest point lies inside the axis or its first or third row is held): no constraint,
-// no force, no share. Zeroed, so that
-// a sum over every row reads no stale or unset values.
+// no force, no share. Zeroed, so that a sum over every row reads no stale or unset values.
 void ToolProxy::unused_row(int i) {
     const auto k = static_cast<std::size_t>(i);
     unused_[k] = true;
@@ -381,9 +380,10 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     // First the pairs within first_reach_m, which a tool sliding or resting on the surface
     // seldom leaves in a tick (most ticks gather a fifth of the pairs the full reach would):
     // rows beyond the reach have gaps larger than any motion its budget allows
-    // (|J Δ| <= |Δx| + |Δθ| extent), so they cannot bind, and the steps are those the full
-    // search gives. The first step the reach holds back searches the full reach from there,
-    // with what is left of reach_m (a tick that widens at its first step is the full search).
+    // (|J Δ| <= |Δx| + |Δθ| extent), so they cannot bind, and a step that fits the budget is
+    // the full search's (one the turn limit scaled down to fit is safe, but left-out rows
+    // could have bent it). The first step the reach holds back searches the rest of reach_m
+    // from there (a tick that widens at its first step is the full search).
     double reach_m = settings_.first_reach_m;
     double moved_m = 0.0;
     gather(positions, triangles, bvh, reach_m);

@@ -15,8 +15,9 @@
 // contacts give a torque of round-off. Instead of continuous collision detection for rotations, motion is
 // bounded (conservative advancement): the tick gathers every triangle within a reach of each
 // part (first_reach_m, then the rest of reach_m once a step needs it), and no point of the
-// tool moves farther than that reach, so no triangle that was not gathered can be crossed. Cost is bounded: kMaxToolParts parts, kMaxToolContacts
-// pairs (kMaxToolRows rows), max_iterations iterations, solver_steps active-set steps.
+// tool moves farther than that reach, so no triangle that was not gathered can be crossed.
+// Cost is bounded: kMaxToolParts parts, kMaxToolContacts pairs (kMaxToolRows rows), one
+// widening, max_iterations iterations, solver_steps active-set steps.
 //
 // update() runs in the 1 kHz loop: it allocates nothing, takes no lock and logs nothing.
 #pragma once
