@@ -216,7 +216,7 @@ TEST(Cli, BenchReportsEveryHeadlineCaseInOneJsonObject) {
             want_names.push_back(c);
             want_paths.push_back(p);
         }
-    for (const char* c : {"full_bunny_step", "big_scene", "tick_full_bunny", "tick_back_full_bunny", "tool16_tick_full_bunny",
+    for (const char* c : {"full_bunny_step", "big_scene", "tick_full_bunny", "tick_ear_full_bunny", "tool16_tick_full_bunny",
                           "fixed_work_7us", "proxy_full_bunny", "refit_full_bunny"}) {
         want_names.push_back(c);
         want_paths.push_back("default");

@@ -140,20 +140,29 @@ private:
 // The whole haptic tick as the 1 kHz loop runs it (HapticSide::tick: device read, the proxy
 // on the closed surface with its stranded-proxy check, the haptic constraint's coupling
 // force, the record's penetration query) on the bunny-full scene (3,674 triangles, 1 mm
-// proxy) under its real physics: the device goes round a 5 mm circle 2 mm below the rest
-// surface once every 2 s, so the proxy slides over creases on a surface the press deforms.
-// The physics step (and its refit) every tenth tick runs untimed, in `before`.
+// proxy) under its real physics: the device goes round a circle 2 mm below the rest surface
+// once every 2 s, so the proxy slides over creases on a surface the press deforms. The
+// physics step (and its refit) every tenth tick runs untimed, in `before`.
+enum class TickPath {
+    // round the middle of the bunny's back (the bounding box's centre seen from above), 5 mm
+    // in radius: in contact at every tick. The ear overhangs a quarter of that circle 16 mm
+    // up, so each knot is found sweeping down from 5 mm above the back's centre, not from
+    // above the whole bunny (which put the hand on the ear for a quarter of the loop)
+    Back,
+    // round the ear's tip, 2 mm in radius (the ear is about 5 mm thick there: a 5 mm circle,
+    // as until 24 December, left it for the head 30-40 mm below). The proxy rolls over the
+    // tip's creases; the thin ear bends away from the scripted press, so it is in contact on
+    // about half the ticks
+    EarTip,
+};
+
 struct SessionTickOnFullBunny {
     World world;
     std::unique_ptr<LoopDevice> device;
     std::unique_ptr<haptics::HapticSession> session;
     long k = 0;
-    // on_back: round the middle of the bunny's back (the bounding box's centre seen from above)
-    // instead of the ear's tip, where a 6 mm tool would straddle the ear. The ear overhangs a
-    // quarter of that circle 16 mm up, so there each knot is found sweeping down from 5 mm
-    // above the back's centre, not from above the whole bunny (which put the hand on the ear
-    // for a quarter of the loop and jumped it 16 and 20 mm on and off it)
-    static std::unique_ptr<LoopDevice> circle_under(const Model& model, bool on_back) {
+    static std::unique_ptr<LoopDevice> circle_under(const Model& model, TickPath path) {
+        const bool on_back = path == TickPath::Back;
         haptics::Bvh bvh;
         bvh.build(model.rest_surface.positions, model.rest_surface.triangles);
         Vec3 top = haptics::top_of(model);
@@ -171,25 +180,25 @@ struct SessionTickOnFullBunny {
         }
         const auto under = [&](double x, double z) { return Vec3(x, sweep_down(x, z, from_y) - 0.002, z); };
         const int approach = 300, period = 2000;  // knots, 1 ms apart
+        const double radius_m = on_back ? 0.005 : 0.002;
         std::vector<Vec3> down, loop;
-        const Vec3 start = under(top.x() + 0.005, top.z());
+        const Vec3 start = under(top.x() + radius_m, top.z());
         for (int i = 0; i < approach; ++i)  // from 12 mm above the start down onto it
             down.push_back(start + Vec3(0.0, 0.012 * (1.0 - static_cast<double>(i) / approach), 0.0));
         for (int i = 0; i < period; ++i) {
             const double a = 2.0 * M_PI * i / period;
-            loop.push_back(under(top.x() + 0.005 * std::cos(a), top.z() + 0.005 * std::sin(a)));
-            // on the back, a continuous path (16 um a knot round the circle): a jump is a sweep
-            // that found another surface (an ear above, or started inside the mesh). (Round the
-            // ear's tip the circle leaves the thin ear for the head 30 mm below and comes back:
-            // docs/benchmarks.md.)
-            if (on_back && i > 0 && (loop[loop.size() - 1] - loop[loop.size() - 2]).norm() > 1e-3)
+            loop.push_back(under(top.x() + radius_m * std::cos(a), top.z() + radius_m * std::sin(a)));
+            // a continuous path (16 um and 6 um a knot round the circles, 32 um at most in
+            // height round the ear's tip): a jump is a sweep that found another surface (an
+            // ear above, the head below a thin ear, or one started inside the mesh)
+            if (i > 0 && (loop[loop.size() - 1] - loop[loop.size() - 2]).norm() > 1e-3)
                 throw std::logic_error("bench: the circle's sweep jumped more than 1 mm between two knots");
         }
         return std::make_unique<LoopDevice>(std::move(down), std::move(loop));
     }
-    explicit SessionTickOnFullBunny(const haptics::ToolDesc& tool = {}, bool on_back = false)
+    explicit SessionTickOnFullBunny(TickPath path, const haptics::ToolDesc& tool = {})
         : world(make_world(builtin_scene("bunny-full"), true)) {
-        device = circle_under(world.objects.at(0).model, on_back);
+        device = circle_under(world.objects.at(0).model, path);
         haptics::SessionSettings ss;
         ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
         ss.tool = tool;
@@ -197,7 +206,7 @@ struct SessionTickOnFullBunny {
         session->run_lockstep(1.3);  // onto the surface and round the first half circle
         const bool touching = session->tool_proxy() ? session->tool_proxy()->in_contact() : session->proxy().in_contact();
         if (!touching)  // the case would time a free proxy: say so, not a figure
-            throw std::logic_error("bench: tick_full_bunny: the device path does not reach the bunny-full surface");
+            throw std::logic_error("bench: the tick cases' device path does not reach the bunny-full surface");
         k = std::lround(session->time_s() / session->tick_period_s());
     }
     void tick() { session->tick(static_cast<double>(++k) * session->tick_period_s()); }
@@ -284,26 +293,27 @@ std::vector<BenchCase> headline_cases(bool quick) {
                          7000.0, false, scale, [s] { (*s)(); }, {}});
     }
     {
-        auto s = std::make_shared<SessionTickOnFullBunny>();
+        auto s = std::make_shared<SessionTickOnFullBunny>(TickPath::Back);
         cases.push_back({"tick_full_bunny", "default",
                          "the whole 1 kHz tick on the bunny-full scene (3,674 triangles, 1 mm proxy, haptic constraint) "
-                         "sliding round a 5 mm circle 2 mm deep on the deforming surface; the physics step untimed",
+                         "sliding round a 5 mm circle 2 mm deep on the bunny's deforming back, in contact at every tick; "
+                         "the physics step untimed; the 3-DOF baseline of tool16_tick_full_bunny",
                          5.0, true, 500 * scale, [s] { s->tick(); },
                          // untimed, between ticks: the physics step every tenth tick (its
                          // refit is the physics side's work, timed as refit_full_bunny)
                          [s] { s->step_if_due(); }});
     }
+    {
+        auto s = std::make_shared<SessionTickOnFullBunny>(TickPath::EarTip);
+        cases.push_back({"tick_ear_full_bunny", "default",
+                         "that tick round the ear's tip (a circle 2 mm in radius, 2 mm deep): rolling over its creases, "
+                         "the thin ear bending away from the scripted press (in contact on about half the ticks)",
+                         5.0, true, 500 * scale, [s] { s->tick(); }, [s] { s->step_if_due(); }});
+    }
     // the 6-DOF tick beside the 3-DOF one on the same path (the bunny's back): their p99s' ratio
     // is what the extra degrees cost
     {
-        auto s = std::make_shared<SessionTickOnFullBunny>(haptics::ToolDesc{}, true);
-        cases.push_back({"tick_back_full_bunny", "default",
-                         "tick_full_bunny's tick on the bunny's back (the circle tool16_tick_full_bunny takes): the 3-DOF "
-                         "baseline of the 6-DOF tick",
-                         5.0, true, 500 * scale, [s] { s->tick(); }, [s] { s->step_if_due(); }});
-    }
-    {
-        auto s = std::make_shared<SessionTickOnFullBunny>(sixteen_sphere_pad(), true);
+        auto s = std::make_shared<SessionTickOnFullBunny>(TickPath::Back, sixteen_sphere_pad());
         cases.push_back({"tool16_tick_full_bunny", "default",
                          "the same tick with a 6-DOF tool of 16 spheres (1 mm, a 6 mm pad): the 6-DOF proxy, the "
                          "wrench, the contacts' shares, the haptic constraint for a tool",

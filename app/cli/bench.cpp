@@ -20,9 +20,9 @@ const char* kBenchAbout =
     "Runs the headline cases (bunny_step: Deform + Blend of the default bunny; particles_10000;\n"
     "full_bunny_step and big_scene: the bunny-full and bunny-dense scenes, 1,839 and 117,570\n"
     "vertices; tick_full_bunny: the whole 1 kHz tick on the bunny-full scene, sliding in\n"
-    "contact on its deforming surface, the physics step untimed between ticks;\n"
-    "tick_back_full_bunny and tool16_tick_full_bunny: that tick on the bunny's back with the sphere\n"
-    "and with a 6-DOF tool of 16 spheres, whose ratio is what the extra degrees cost;\n"
+    "contact on its deforming back, the physics step untimed between ticks; tick_ear_full_bunny:\n"
+    "that tick round the ear's tip; tool16_tick_full_bunny: the back's tick with a 6-DOF tool of\n"
+    "16 spheres, whose ratio to tick_full_bunny is what the extra degrees cost;\n"
     "proxy_full_bunny: the proxy's part of the 3-DOF tick alone; refit_full_bunny) in one\n"
     "process: in each round every case runs its calls, each timed alone, so the cases see the\n"
     "same machine. Prints each case's median and p99 (us), its target (median, or p99 for the\n"
@@ -74,18 +74,18 @@ int run_bench(const BenchOptions& o) {
     }
     std::printf("bench: %d rounds; simd: %s (the app's and the step's default; this CPU's widest: %s)\n", rounds,
                 simd.c_str(), widest.c_str());
-    std::printf("%-18s %-8s %12s %12s %14s %7s %10s %8s\n", "case", "path", "median us", "p99 us", "target us", "ratio",
+    std::printf("%-22s %-8s %12s %12s %14s %7s %10s %8s\n", "case", "path", "median us", "p99 us", "target us", "ratio",
                 "vs sse2", "samples");
     for (const bench::BenchResult& r : results) {
         const double speedup = bench::speedup_over(results, r, "sse2");
         char vs[16] = "-";
         if (speedup > 0.0) std::snprintf(vs, sizeof vs, "%.2fx", speedup);
         if (r.target_us > 0.0)
-            std::printf("%-18s %-8s %12.2f %12.2f %9.0f %-4s %7.2f %10s %8ld\n", r.name.c_str(), r.path.c_str(),
+            std::printf("%-22s %-8s %12.2f %12.2f %9.0f %-4s %7.2f %10s %8ld\n", r.name.c_str(), r.path.c_str(),
                         r.median_us, r.p99_us, r.target_us, r.target_is_p99 ? "p99" : "med", r.target_ratio(), vs,
                         r.samples);
         else
-            std::printf("%-18s %-8s %12.2f %12.2f %14s %7s %10s %8ld\n", r.name.c_str(), r.path.c_str(), r.median_us,
+            std::printf("%-22s %-8s %12.2f %12.2f %14s %7s %10s %8ld\n", r.name.c_str(), r.path.c_str(), r.median_us,
                         r.p99_us, "-", "-", vs, r.samples);
     }
     for (std::size_t i = 0; i < results.size(); ++i)  // each case's workload once
