@@ -205,6 +205,67 @@ TEST(ProxyConvex, WrapsRoundAnEdgeAndAVertexAtRadiusPlusSkin) {
     EXPECT_GE(s.penetration(p), 0.0);
 }
 
+// A shallow convex crease: the floor z = 0 over x <= 0 and, past the edge x = 0, a face
+// sloping down by alpha (its normal (sin alpha, 0, cos alpha)).
+constexpr double kCrease = 0.15;  // rad
+Scene crease(double h = 0.02) {
+    Scene s;
+    const double drop = h * std::tan(kCrease);
+    s.add_quad(Vec3(-h, -h, 0), Vec3(0, -h, 0), Vec3(0, h, 0), Vec3(-h, h, 0));
+    s.add_quad(Vec3(0, -h, 0), Vec3(h, -h, -drop), Vec3(h, h, -drop), Vec3(0, h, 0));
+    s.build();
+    return s;
+}
+const Vec3 kSlopeNormal(std::sin(kCrease), 0.0, std::cos(kCrease));
+
+// The device slides slowly (10 um a tick) across the crease 1.4 mm below the floor: once it is
+// past the edge, the god-object's answer is the device pushed out along the slope's normal to
+// r + skin in front of it (its foot is on the slope). The proxy is there at every tick, not
+// creeping round the edge on tangent planes a tick behind, and never below its skin.
+TEST(ProxyConvex, SlidingDeepOverACreaseIsOnTheNextFaceAtEveryTick) {
+    const Scene s = crease();
+    Proxy p;
+    p.reset(Vec3(-0.0003, 0.0, 0.005));
+    s.tick(p, Vec3(-0.0003, 0.0, -0.0014));
+    expect_vec(p.position(), Vec3(-0.0003, 0.0, kRest), 1e-15);
+    int checked = 0, longest = 0;
+    for (int i = 0; i <= 70; ++i) {
+        const Vec3 u(-0.0003 + 1e-5 * i, 0.0, -0.0014);
+        s.tick(p, u);
+        ASSERT_GE(s.penetration(p), -kSkin) << "tick " << i;
+        if (u.x() < 2e-5) {  // the hand-over, within two ticks of the edge
+            longest = std::max(longest, p.last_iterations());
+            continue;
+        }
+        EXPECT_LE(p.last_iterations(), 2) << "tick " << i;  // a move and a check
+        const Vec3 want = u + (kRest - kSlopeNormal.dot(u)) * kSlopeNormal;
+        expect_vec(p.position(), want, 1e-12);
+        ++checked;
+    }
+    EXPECT_EQ(checked, 39);
+    EXPECT_LE(longest, 4);
+}
+
+// The device just outside the crease, inside the cylinder of radius r + skin round its edge,
+// in the wedge between the faces' normals: the answer is the device pushed radially out from
+// the edge to r + skin, found in the tick (the tangent planes halve the error an iteration).
+TEST(ProxyConvex, ADeviceOverTheCreasesEdgeIsPushedRadiallyOutInOneTick) {
+    const Scene s = crease();
+    Proxy p;
+    p.reset(Vec3(-0.0005, 0.0, 0.005));
+    s.tick(p, Vec3(-0.0005, 0.0, 0.0005));
+    for (int i = 0; i <= 30; ++i) {
+        const double theta = kCrease * (0.1 + 0.8 * i / 30.0);
+        const Vec3 dir(std::sin(theta), 0.0, std::cos(theta));
+        // sliding onto the edge from over the floor first
+        const Vec3 u = i == 0 ? Vec3(-1e-5, 0.0, 0.5 * kRest) : Vec3(0.5 * kRest * dir);
+        s.tick(p, u);
+        ASSERT_GE(s.penetration(p), -kSkin) << "tick " << i;
+        if (i == 0) continue;
+        expect_vec(p.position(), kRest * dir, 1e-12);
+    }
+}
+
 TEST(ProxyMoving, RidesATranslatedFloorByExactlyTheTranslation) {
     Scene s = floor_patch();
     ProxySettings set;

@@ -92,6 +92,7 @@ bool Proxy::evaluate(const std::vector<Vec3>& positions, const std::vector<std::
         return false;
     fn /= fl;
     c.feature = tc.feature;
+    c.across = -1;  // found again by the search that follows, while it still touches
     c.barycentric = tc.barycentric;
     c.point = tc.point;
     c.normal = fn;
@@ -144,7 +145,12 @@ void Proxy::acquire(const std::vector<Vec3>& positions, const std::vector<std::a
         bool known = false;
         for (int i = 0; i < num_contacts_ && !known; ++i) known = contacts_[i].triangle == c.triangle;
         if (known || !evaluate(positions, triangles, c)) continue;
-        for (int i = 0; i < num_contacts_ && !known; ++i) known = same_plane(contacts_[i], c);
+        for (int i = 0; i < num_contacts_ && !known; ++i) {
+            known = same_plane(contacts_[i], c);
+            // the same tangent plane at the same edge point: the triangle across that edge
+            if (known && c.feature == TriFeature::Edge && contacts_[i].feature == TriFeature::Edge)
+                contacts_[i].across = c.triangle;
+        }
         if (known) continue;
         const double dc = (position_ - c.point).squaredNorm();
         int dup = -1;
@@ -379,6 +385,74 @@ void Proxy::finish(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
     if (num_contacts_ == 0) sliding_ = false;
 }
 
+// One contact, at an edge: on its linearised tangent plane the sphere creeps round the edge
+// a small step an iteration (each step leaves the cylinder the edge's clearance makes and the
+// next re-linearises; for a target deeper than r + skin beyond the edge the steps even grow),
+// where the exact goal is one step away. Near the edge the surface the centre must stay on is
+// the plane of each of the two faces at r + skin, over its face, and between them the cylinder
+// of radius r + skin round the edge. The goal is the nearest of those pieces' points nearest
+// the target (the target pushed out along a face's normal, or radially from the edge), among
+// those that lie on their piece; none: the tangent plane's goal stands. The sweep still stops
+// the sphere at anything in the way.
+namespace {
+
+struct EdgeFace {
+    Vec3 a, b, d, n;  // corners and unit normal
+};
+
+bool edge_face(const std::vector<Vec3>& positions, const std::array<int, 3>& t, EdgeFace& f) {
+    f.a = positions[t[0]];
+    f.b = positions[t[1]];
+    f.d = positions[t[2]];
+    f.n = (f.b - f.a).cross(f.d - f.a);
+    const double l = f.n.norm();
+    if (!(l > 0.0)) return false;
+    f.n /= l;
+    return true;
+}
+
+}  // namespace
+
+bool Proxy::exact_edge_goal(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                            const ProxyContact& c, const Vec3& target, Vec3& goal) const {
+    if (!c.tangent_plane || c.feature != TriFeature::Edge) return false;
+    EdgeFace faces[2];
+    int nf = 0;
+    if (edge_face(positions, triangles[c.triangle], faces[0])) ++nf;
+    if (nf == 1 && c.across >= 0 && edge_face(positions, triangles[c.across], faces[1])) ++nf;
+    if (nf == 0) return false;
+    const double clearance = settings_.radius_m + settings_.skin_m;
+    double best = std::numeric_limits<double>::infinity();
+    Vec3 best_goal = goal;
+    for (int i = 0; i < nf; ++i) {  // a face's plane, over the face
+        const EdgeFace& f = faces[i];
+        const double beyond = clearance - f.n.dot(target - f.a);
+        if (!(beyond > 0.0)) continue;
+        const Vec3 over = target + beyond * f.n;
+        if (closest_on_triangle(over, f.a, f.b, f.d).feature != TriFeature::Face) continue;
+        if (beyond < best) best = beyond, best_goal = over;
+    }
+    // the cylinder round the edge (the corners the contact point weighs), between the faces
+    const auto& t = triangles[c.triangle];
+    int lo = 0;
+    for (int k = 1; k < 3; ++k)
+        if (c.barycentric[k] < c.barycentric[lo]) lo = k;
+    const Vec3& e0 = positions[t[(lo + 1) % 3]];
+    const Vec3 e = positions[t[(lo + 2) % 3]] - e0;
+    const double ee = e.squaredNorm();
+    if (ee > 0.0) {
+        const double s = (target - e0).dot(e) / ee;
+        const Vec3 v = target - (e0 + s * e);
+        const double len = v.norm();
+        bool between = s > 0.0 && s < 1.0 && len > 0.0 && len < clearance && v.dot(c.normal) > 0.0;
+        for (int i = 0; i < nf && between; ++i) between = faces[i].n.dot(v) >= 0.0;
+        if (between && clearance - len < best) best = clearance - len, best_goal = target + ((clearance - len) / len) * v;
+    }
+    if (best == std::numeric_limits<double>::infinity()) return false;
+    goal = best_goal;
+    return true;
+}
+
 void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& normals,
                    const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh,
                    const Vec3& device_position_m) {
@@ -397,6 +471,7 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
     Vec3 target = device_position_m;
     bool target_fixed = false;  // shading and friction adjust the target once per tick
     bool held = false;          // the target is friction's: contacts are kept while touching
+    bool exact_blocked = false; // the exact edge goal made no way this tick
     for (int it = 0; it < settings_.max_iterations; ++it) {
         iterations_ = it + 1;
         const bool dropped = refresh(positions, triangles);
@@ -408,6 +483,8 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
         if (it == 0 || dropped || at_feature) acquire(positions, triangles, bvh);
         Vec3 goal = position_;
         if (!solve(target, !target_fixed, goal, held)) goal = position_;
+        const bool exact = num_contacts_ == 1 && !held && !exact_blocked &&
+                           exact_edge_goal(positions, triangles, contacts_[0], target, goal);
         if (!target_fixed && num_contacts_ > 0) {
             target_fixed = true;
             // (3) Ruspini et al. 1997 force shading: the sub-goal is the target projected on
@@ -447,6 +524,9 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
         }
         if ((goal - position_).norm() <= move_eps && !dropped) break;
         const SweepHit hit = bvh.sweep_sphere(positions, position_, goal, r_hit);
+        // the straight way to the exact goal cut the edge's cylinder at once (a roll of more
+        // than about 0.2 rad): the tangent plane's steps for the rest of this tick
+        if (exact && hit.hit && !(hit.t > 0.0)) exact_blocked = true;
         if (hit.hit) {
             position_ = hit.center;
             add_contact(hit);

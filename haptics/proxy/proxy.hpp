@@ -15,8 +15,11 @@
 // with radius r + skin/2 (half a skin inside the planes, so sliding on a plane never hits
 // it again); a hit stops it there and adds that triangle. The sweep, not the planes, is
 // what keeps the sphere out: the proxy is never below the surface by more than its skin.
-// Known cost: where the device pushes straight into a rounded convex crease the proxy rolls
-// off it over several iterations (about 1 % of ticks reach max_iterations on the bunny).
+// With one contact at an edge, the goal is exact instead of the tangent plane's (the nearest
+// point of the faces' planes over their faces and of the edge's cylinder between them:
+// Proxy::exact_edge_goal), so rolling over a crease takes one step, not a creep of several.
+// Known cost: two edge contacts at once (a vertex's fan) still creep on their tangent planes
+// (0.3 % of ticks reach max_iterations on the bunny's back, 1.0 % before the exact step).
 //
 // Units: metres. update() runs in the 1 kHz loop: it allocates nothing, takes no lock and
 // logs nothing; everything is double precision.
@@ -66,6 +69,8 @@ struct ProxyContact {
                                             ///< (v0->v1, n x (v0->v1), n), for riding
     bool tangent_plane = false;             ///< the plane is the sphere's tangent plane at an
                                             ///< edge or vertex (false: the face's own plane)
+    int across = -1;                        ///< at an edge: the triangle on its other side, when
+                                            ///< the last search found it touching (else -1)
 };
 
 class Proxy {
@@ -142,6 +147,8 @@ private:
     // held: the target is friction's, keep planes the goal is within a skin of; drop = false:
     // only record the multipliers as depths, keeping every contact
     bool solve(const Vec3& target, bool record_depth, Vec3& goal, bool held = false, bool drop = true);
+    bool exact_edge_goal(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
+                         const ProxyContact& c, const Vec3& target, Vec3& goal) const;
     void add_contact(const SweepHit& hit);
     void depenetrate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                      const Bvh& bvh);

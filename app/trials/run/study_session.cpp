@@ -262,7 +262,9 @@ void StudySession::replay_row(const std::vector<std::string>& cols, const std::s
     if (std::abs(level - s.level()) > 1e-9 * std::max(1.0, std::abs(level)))
         throw std::runtime_error(where + ": level = " + col("level") + ": the " + std::string(to_string(t.procedure)) +
                                  " rebuilt from the rows before is at " + num(s.level()));
-    s.respond(level, col("correct") == "1");
+    // the row prints the level to 9 digits; the track goes on from the level it had itself, so
+    // a resumed session's next levels are the uninterrupted one's to the last bit
+    s.respond(s.level(), col("correct") == "1");
 }
 
 double StudySession::level() const {
