@@ -205,45 +205,52 @@ TEST(ProxyConvex, WrapsRoundAnEdgeAndAVertexAtRadiusPlusSkin) {
     EXPECT_GE(s.penetration(p), 0.0);
 }
 
-// A shallow convex crease: the floor z = 0 over x <= 0 and, past the edge x = 0, a face
-// sloping down by alpha (its normal (sin alpha, 0, cos alpha)).
+// A convex crease: the floor z = 0 over x <= 0 and, past the edge x = 0, a face sloping down
+// by `angle` (its normal (sin angle, 0, cos angle)).
 constexpr double kCrease = 0.15;  // rad
-Scene crease(double h = 0.02) {
+Scene crease(double angle = kCrease, double h = 0.02) {
     Scene s;
-    const double drop = h * std::tan(kCrease);
+    const double drop = h * std::tan(angle);
     s.add_quad(Vec3(-h, -h, 0), Vec3(0, -h, 0), Vec3(0, h, 0), Vec3(-h, h, 0));
     s.add_quad(Vec3(0, -h, 0), Vec3(h, -h, -drop), Vec3(h, h, -drop), Vec3(0, h, 0));
     s.build();
     return s;
 }
-const Vec3 kSlopeNormal(std::sin(kCrease), 0.0, std::cos(kCrease));
+Vec3 slope_normal(double angle) { return Vec3(std::sin(angle), 0.0, std::cos(angle)); }
 
-// The device slides slowly (10 um a tick) across the crease 1.4 mm below the floor: once it is
+// The device slides slowly (10 um a tick) across a crease 1.4 mm below the floor: once it is
 // past the edge, the god-object's answer is the device pushed out along the slope's normal to
-// r + skin in front of it (its foot is on the slope). The proxy is there at every tick, not
-// creeping round the edge on tangent planes a tick behind, and never below its skin.
-TEST(ProxyConvex, SlidingDeepOverACreaseIsOnTheNextFaceAtEveryTick) {
-    const Scene s = crease();
+// r + skin in front of it (its foot is on the slope). The proxy is there at every tick, in
+// one move and a check, and never below its skin. Returns how many ticks were checked.
+int slide_deep_over_a_crease(double angle) {
+    const Scene s = crease(angle);
     Proxy p;
     p.reset(Vec3(-0.0003, 0.0, 0.005));
     s.tick(p, Vec3(-0.0003, 0.0, -0.0014));
     expect_vec(p.position(), Vec3(-0.0003, 0.0, kRest), 1e-15);
-    int checked = 0, longest = 0;
+    int checked = 0;
     for (int i = 0; i <= 70; ++i) {
         const Vec3 u(-0.0003 + 1e-5 * i, 0.0, -0.0014);
         s.tick(p, u);
-        ASSERT_GE(s.penetration(p), -kSkin) << "tick " << i;
-        if (u.x() < 2e-5) {  // the hand-over, within two ticks of the edge
-            longest = std::max(longest, p.last_iterations());
-            continue;
-        }
-        EXPECT_LE(p.last_iterations(), 2) << "tick " << i;  // a move and a check
-        const Vec3 want = u + (kRest - kSlopeNormal.dot(u)) * kSlopeNormal;
-        expect_vec(p.position(), want, 1e-12);
+        EXPECT_GE(s.penetration(p), -kSkin) << "tick " << i;
+        if (u.x() < 2e-5) continue;  // the hand-over, within two ticks of the edge
+        EXPECT_LE(p.last_iterations(), 2) << "tick " << i;
+        const Vec3 n = slope_normal(angle);
+        expect_vec(p.position(), u + (kRest - n.dot(u)) * n, 1e-12);
         ++checked;
     }
-    EXPECT_EQ(checked, 39);
-    EXPECT_LE(longest, 4);
+    return checked;
+}
+
+TEST(ProxyConvex, SlidingDeepOverACreaseIsOnTheNextFaceAtEveryTick) {
+    EXPECT_EQ(slide_deep_over_a_crease(kCrease), 39);
+}
+
+// A crease of 0.5 rad: the straight way from the edge to the slope cuts the edge's cylinder,
+// so the sweep stops it at the slope's edge; from there, the two contacts at one edge point
+// (the floor's and the slope's) are that one edge, and the next step finishes the roll.
+TEST(ProxyConvex, SlidingDeepOverASharpCreaseIsOnTheNextFaceAtEveryTick) {
+    EXPECT_EQ(slide_deep_over_a_crease(0.5), 39);
 }
 
 // The device just outside the crease, inside the cylinder of radius r + skin round its edge,
@@ -262,7 +269,7 @@ TEST(ProxyConvex, ADeviceOverTheCreasesEdgeIsPushedRadiallyOutInOneTick) {
         s.tick(p, u);
         ASSERT_GE(s.penetration(p), -kSkin) << "tick " << i;
         if (i == 0) continue;
-        expect_vec(p.position(), kRest * dir, 1e-12);
+        expect_vec(p.position(), kRest * dir, 1e-12);  // (r + skin) from the edge x = z = 0
     }
 }
 

@@ -414,25 +414,14 @@ bool edge_face(const std::vector<Vec3>& positions, const std::array<int, 3>& t, 
 }  // namespace
 
 bool Proxy::exact_edge_goal(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
-                            const ProxyContact& c, const Vec3& target, Vec3& goal) const {
+                            const ProxyContact& c, const Vec3& target, EdgeStep& step) const {
     if (!c.tangent_plane || c.feature != TriFeature::Edge) return false;
     EdgeFace faces[2];
     int nf = 0;
     if (edge_face(positions, triangles[c.triangle], faces[0])) ++nf;
     if (nf == 1 && c.across >= 0 && edge_face(positions, triangles[c.across], faces[1])) ++nf;
     if (nf == 0) return false;
-    const double clearance = settings_.radius_m + settings_.skin_m;
-    double best = std::numeric_limits<double>::infinity();
-    Vec3 best_goal = goal;
-    for (int i = 0; i < nf; ++i) {  // a face's plane, over the face
-        const EdgeFace& f = faces[i];
-        const double beyond = clearance - f.n.dot(target - f.a);
-        if (!(beyond > 0.0)) continue;
-        const Vec3 over = target + beyond * f.n;
-        if (closest_on_triangle(over, f.a, f.b, f.d).feature != TriFeature::Face) continue;
-        if (beyond < best) best = beyond, best_goal = over;
-    }
-    // the cylinder round the edge (the corners the contact point weighs), between the faces
+    // the edge: between the corners the contact point weighs
     const auto& t = triangles[c.triangle];
     int lo = 0;
     for (int k = 1; k < 3; ++k)
@@ -440,17 +429,60 @@ bool Proxy::exact_edge_goal(const std::vector<Vec3>& positions, const std::vecto
     const Vec3& e0 = positions[t[(lo + 1) % 3]];
     const Vec3 e = positions[t[(lo + 2) % 3]] - e0;
     const double ee = e.squaredNorm();
-    if (ee > 0.0) {
-        const double s = (target - e0).dot(e) / ee;
-        const Vec3 v = target - (e0 + s * e);
-        const double len = v.norm();
-        bool between = s > 0.0 && s < 1.0 && len > 0.0 && len < clearance && v.dot(c.normal) > 0.0;
-        for (int i = 0; i < nf && between; ++i) between = faces[i].n.dot(v) >= 0.0;
-        if (between && clearance - len < best) best = clearance - len, best_goal = target + ((clearance - len) / len) * v;
+    if (!(ee > 0.0)) return false;
+    const double clearance = settings_.radius_m + settings_.skin_m;
+    const Vec3 here = e0 + std::clamp((position_ - e0).dot(e) / ee, 0.0, 1.0) * e;  // the edge point rolled round
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < nf; ++i) {  // a face's plane, over the face: rolled onto it, then slid
+        const EdgeFace& f = faces[i];
+        const double beyond = clearance - f.n.dot(target - f.a);
+        if (!(beyond > 0.0)) continue;
+        const Vec3 over = target + beyond * f.n;
+        if (closest_on_triangle(over, f.a, f.b, f.d).feature != TriFeature::Face) continue;
+        if (beyond < best) best = beyond, step = {over, here, here, f.n};
     }
-    if (best == std::numeric_limits<double>::infinity()) return false;
-    goal = best_goal;
-    return true;
+    // the cylinder round the edge, between the faces: rolled round to the target's direction
+    const double s = (target - e0).dot(e) / ee;
+    const Vec3 foot = e0 + s * e;
+    const Vec3 v = target - foot;
+    const double len = v.norm();
+    bool between = s > 0.0 && s < 1.0 && len > 0.0 && len < clearance && v.dot(c.normal) > 0.0;
+    for (int i = 0; i < nf && between; ++i) between = faces[i].n.dot(v) >= 0.0;
+    if (between && clearance - len < best) {
+        best = clearance - len;
+        step = {foot + (clearance / len) * v, here, foot, v / len};
+    }
+    return best < std::numeric_limits<double>::infinity();
+}
+
+// Rolls the sphere round the edge from where it is towards step.edge_to + (r + skin)
+// step.towards, in equal chords, each short enough to stay within 0.45 skin of the cylinder
+// (a chord across angle a dips (r + skin)(1 - cos(a / 2)) inside it), so that no chord's sweep
+// (at r + skin / 2) meets the edge itself; the last chord is left to the straight sweep to the
+// goal, which from there stays as far out. Each chord is swept: the first hit stops the roll
+// (returned). At most 64 chords; a longer roll goes on in the next iteration.
+SweepHit Proxy::roll_round_edge(const std::vector<Vec3>& positions, const Bvh& bvh, double r_hit,
+                                const EdgeStep& step) {
+    const double clearance = settings_.radius_m + settings_.skin_m;
+    SweepHit none;
+    Vec3 from = position_ - step.edge_from;
+    const double from_len = from.norm();
+    if (!(from_len > 0.0)) return none;
+    from /= from_len;
+    const double angle = std::atan2(from.cross(step.towards).norm(), from.dot(step.towards));
+    const double chord = 2.0 * std::acos(std::max(0.0, 1.0 - 0.45 * settings_.skin_m / clearance));
+    const int n = std::min(64, static_cast<int>(std::ceil(angle / chord)));
+    const double sin_angle = std::sin(angle);
+    if (n < 2 || !(sin_angle > 1e-12)) return none;  // one chord: the straight sweep
+    for (int k = 1; k < n; ++k) {
+        const double f = static_cast<double>(k) / n;  // slerp from `from` to `towards`
+        const Vec3 dir = (std::sin((1.0 - f) * angle) * from + std::sin(f * angle) * step.towards) / sin_angle;
+        const Vec3 next = step.edge_from + f * (step.edge_to - step.edge_from) + clearance * dir;
+        const SweepHit hit = bvh.sweep_sphere(positions, position_, next, r_hit);
+        if (hit.hit) return hit;
+        position_ = next;
+    }
+    return none;
 }
 
 void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& normals,
@@ -471,7 +503,7 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
     Vec3 target = device_position_m;
     bool target_fixed = false;  // shading and friction adjust the target once per tick
     bool held = false;          // the target is friction's: contacts are kept while touching
-    bool exact_blocked = false; // the exact edge goal made no way this tick
+    bool exact_blocked = false; // the exact edge step made no way this tick
     for (int it = 0; it < settings_.max_iterations; ++it) {
         iterations_ = it + 1;
         const bool dropped = refresh(positions, triangles);
@@ -483,8 +515,10 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
         if (it == 0 || dropped || at_feature) acquire(positions, triangles, bvh);
         Vec3 goal = position_;
         if (!solve(target, !target_fixed, goal, held)) goal = position_;
-        const bool exact = num_contacts_ == 1 && !held && !exact_blocked &&
-                           exact_edge_goal(positions, triangles, contacts_[0], target, goal);
+        EdgeStep roll;
+        const bool exact = !friction && !exact_blocked && num_contacts_ == 1 &&
+                           exact_edge_goal(positions, triangles, contacts_[0], target, roll);
+        if (exact) goal = roll.goal;
         if (!target_fixed && num_contacts_ > 0) {
             target_fixed = true;
             // (3) Ruspini et al. 1997 force shading: the sub-goal is the target projected on
@@ -523,10 +557,13 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
             }
         }
         if ((goal - position_).norm() <= move_eps && !dropped) break;
-        const SweepHit hit = bvh.sweep_sphere(positions, position_, goal, r_hit);
-        // the straight way to the exact goal cut the edge's cylinder at once (a roll of more
-        // than about 0.2 rad): the tangent plane's steps for the rest of this tick
-        if (exact && hit.hit && !(hit.t > 0.0)) exact_blocked = true;
+        const Vec3 start = position_;
+        SweepHit hit;
+        if (exact) hit = roll_round_edge(positions, bvh, r_hit, roll);  // round the edge first
+        if (!hit.hit) hit = bvh.sweep_sphere(positions, position_, goal, r_hit);
+        // the exact step met something within a skin of where it began: the tangent plane's
+        // steps for the rest of this tick
+        if (exact && hit.hit && (hit.center - start).norm() < settings_.skin_m) exact_blocked = true;
         if (hit.hit) {
             position_ = hit.center;
             add_contact(hit);

@@ -17,9 +17,10 @@
 // what keeps the sphere out: the proxy is never below the surface by more than its skin.
 // With one contact at an edge, the goal is exact instead of the tangent plane's (the nearest
 // point of the faces' planes over their faces and of the edge's cylinder between them:
-// Proxy::exact_edge_goal), so rolling over a crease takes one step, not a creep of several.
-// Known cost: two edge contacts at once (a vertex's fan) still creep on their tangent planes
-// (0.3 % of ticks reach max_iterations on the bunny's back, 1.0 % before the exact step).
+// Proxy::exact_edge_goal), reached by rolling round the edge in swept chords and then going
+// straight, so crossing a crease takes one step, not a creep of several. Known cost: two or
+// three contacts at edges or vertices at once still creep on their tangent planes (0.08 % of
+// ticks reach max_iterations on the bunny's back, 1.0 % before the exact step).
 //
 // Units: metres. update() runs in the 1 kHz loop: it allocates nothing, takes no lock and
 // logs nothing; everything is double precision.
@@ -147,8 +148,14 @@ private:
     // held: the target is friction's, keep planes the goal is within a skin of; drop = false:
     // only record the multipliers as depths, keeping every contact
     bool solve(const Vec3& target, bool record_depth, Vec3& goal, bool held = false, bool drop = true);
+    /// One contact's exact step round its edge (Proxy::exact_edge_goal): roll from the edge
+    /// point edge_from round to edge_to + (r + skin) towards, then go straight to goal.
+    struct EdgeStep {
+        Vec3 goal, edge_from, edge_to, towards;
+    };
     bool exact_edge_goal(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
-                         const ProxyContact& c, const Vec3& target, Vec3& goal) const;
+                         const ProxyContact& c, const Vec3& target, EdgeStep& step) const;
+    SweepHit roll_round_edge(const std::vector<Vec3>& positions, const Bvh& bvh, double r_hit, const EdgeStep& step);
     void add_contact(const SweepHit& hit);
     void depenetrate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                      const Bvh& bvh);
