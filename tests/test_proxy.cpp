@@ -220,8 +220,9 @@ Vec3 slope_normal(double angle) { return Vec3(std::sin(angle), 0.0, std::cos(ang
 
 // The device slides slowly (10 um a tick) across a crease 1.4 mm below the floor: once it is
 // past the edge, the god-object's answer is the device pushed out along the slope's normal to
-// r + skin in front of it (its foot is on the slope). The proxy is there at every tick, in
-// one move and a check, and never below its skin. Returns how many ticks were checked.
+// r + skin in front of it (its foot is on the slope). The proxy is there at every tick from
+// the one that crosses the edge, and never below its skin; after the crossing, in one move
+// and a check. Returns how many ticks were checked.
 int slide_deep_over_a_crease(double angle) {
     const Scene s = crease(angle);
     Proxy p;
@@ -230,11 +231,13 @@ int slide_deep_over_a_crease(double angle) {
     expect_vec(p.position(), Vec3(-0.0003, 0.0, kRest), 1e-15);
     int checked = 0;
     for (int i = 0; i <= 70; ++i) {
-        const Vec3 u(-0.0003 + 1e-5 * i, 0.0, -0.0014);
+        const Vec3 u(1e-5 * (i - 30), 0.0, -0.0014);
         s.tick(p, u);
         EXPECT_GE(s.penetration(p), -kSkin) << "tick " << i;
-        if (u.x() < 2e-5) continue;  // the hand-over, within two ticks of the edge
-        EXPECT_LE(p.last_iterations(), 2) << "tick " << i;
+        if (i < 30) continue;  // under the floor (checked by the tests above); then under the edge
+        if (u.x() > 1.5e-5) {
+            EXPECT_LE(p.last_iterations(), 2) << "tick " << i;
+        }
         const Vec3 n = slope_normal(angle);
         expect_vec(p.position(), u + (kRest - n.dot(u)) * n, 1e-12);
         ++checked;
@@ -243,14 +246,58 @@ int slide_deep_over_a_crease(double angle) {
 }
 
 TEST(ProxyConvex, SlidingDeepOverACreaseIsOnTheNextFaceAtEveryTick) {
-    EXPECT_EQ(slide_deep_over_a_crease(kCrease), 39);
+    EXPECT_EQ(slide_deep_over_a_crease(kCrease), 41);
 }
 
-// A crease of 0.5 rad: the straight way from the edge to the slope cuts the edge's cylinder,
-// so the sweep stops it at the slope's edge; from there, the two contacts at one edge point
-// (the floor's and the slope's) are that one edge, and the next step finishes the roll.
+// Creases of 0.5 and 1 rad: the straight way from the edge to the slope would cut the
+// edge's cylinder (the sweep would stop it at the edge), so the sphere rolls round in chords.
 TEST(ProxyConvex, SlidingDeepOverASharpCreaseIsOnTheNextFaceAtEveryTick) {
-    EXPECT_EQ(slide_deep_over_a_crease(0.5), 39);
+    EXPECT_EQ(slide_deep_over_a_crease(0.5), 41);
+    EXPECT_EQ(slide_deep_over_a_crease(1.0), 41);
+}
+
+// One iteration a tick: at the edge, a device over the floor within r + skin of the edge (and
+// above the floor by less) is answered on the floor's plane, not on the edge's cylinder: the
+// cylinder's point nearest it lies over the floor, inside the floor's r + skin.
+TEST(ProxyConvex, ATargetOverAFaceNearItsEdgeIsAnsweredOnTheFaceNotTheCylinder) {
+    const Scene s = crease();
+    ProxySettings one;
+    one.max_iterations = 1;
+    Proxy p(one);
+    p.reset(Vec3(-0.0005, 0.0, 0.005));
+    s.tick(p, Vec3(-0.0005, 0.0, 0.0005));
+    s.tick(p, Vec3(-1e-5, 0.0, 0.5 * kRest));
+    for (int i = 0; i < 3; ++i) s.tick(p, 0.5 * kRest * slope_normal(0.5 * kCrease));  // on the edge
+    ASSERT_TRUE(p.in_contact());
+    ASSERT_EQ(p.primary_contact().feature, TriFeature::Edge);
+    const Vec3 u(-0.5 * kR, 0.0, 0.1 * kR);
+    s.tick(p, u);
+    EXPECT_GE(s.penetration(p), -kSkin);
+    expect_vec(p.position(), Vec3(u.x(), 0.0, kRest), 1e-12);
+}
+
+// From the edge, a device far down the slope (2 mm along it, 1.4 mm under it) is reached in
+// one move: round the edge onto the slope's plane, then straight along it (a straight line
+// from the edge to there would pass the edge nearer than r + skin / 2 and be stopped).
+TEST(ProxyConvex, FromTheEdgeADeviceFarDownTheSlopeIsReachedInOneMove) {
+    for (const double angle : {0.12, 0.17, 0.5}) {
+        const Scene s = crease(angle);
+        ProxySettings two;
+        two.max_iterations = 2;  // the move, and the check that it is done
+        Proxy p(two);
+        p.reset(Vec3(-0.0005, 0.0, 0.005));
+        s.tick(p, Vec3(-0.0005, 0.0, 0.0005));
+        s.tick(p, Vec3(-1e-5, 0.0, 0.5 * kRest));
+        for (int i = 0; i < 3; ++i) s.tick(p, 0.5 * kRest * slope_normal(0.5 * angle));  // on the edge
+        ASSERT_TRUE(p.in_contact());
+        ASSERT_EQ(p.primary_contact().feature, TriFeature::Edge);
+        const Vec3 n = slope_normal(angle);
+        const Vec3 along(std::cos(angle), 0.0, -std::sin(angle));
+        const Vec3 u = 0.002 * along - 0.0014 * n;
+        s.tick(p, u);
+        EXPECT_GE(s.penetration(p), -kSkin) << angle;
+        expect_vec(p.position(), u + (kRest - n.dot(u)) * n, 1e-12);
+    }
 }
 
 // The device just outside the crease, inside the cylinder of radius r + skin round its edge,

@@ -447,7 +447,11 @@ bool Proxy::exact_edge_goal(const std::vector<Vec3>& positions, const std::vecto
     const Vec3 v = target - foot;
     const double len = v.norm();
     bool between = s > 0.0 && s < 1.0 && len > 0.0 && len < clearance && v.dot(c.normal) > 0.0;
-    for (int i = 0; i < nf && between; ++i) between = faces[i].n.dot(v) >= 0.0;
+    for (int i = 0; i < nf && between; ++i) {  // over neither face: v points away from each
+        Vec3 into = faces[i].n.cross(e);         // in face i's plane, across the edge
+        if (into.dot((faces[i].a + faces[i].b + faces[i].d) / 3.0 - e0) < 0.0) into = -into;
+        between = into.dot(v) <= 0.0;
+    }
     if (between && clearance - len < best) {
         best = clearance - len;
         step = {foot + (clearance / len) * v, here, foot, v / len};
@@ -455,34 +459,40 @@ bool Proxy::exact_edge_goal(const std::vector<Vec3>& positions, const std::vecto
     return best < std::numeric_limits<double>::infinity();
 }
 
-// Rolls the sphere round the edge from where it is towards step.edge_to + (r + skin)
-// step.towards, in equal chords, each short enough to stay within 0.45 skin of the cylinder
-// (a chord across angle a dips (r + skin)(1 - cos(a / 2)) inside it), so that no chord's sweep
-// (at r + skin / 2) meets the edge itself; the last chord is left to the straight sweep to the
-// goal, which from there stays as far out. Each chord is swept: the first hit stops the roll
-// (returned). At most 64 chords; a longer roll goes on in the next iteration.
-SweepHit Proxy::roll_round_edge(const std::vector<Vec3>& positions, const Bvh& bvh, double r_hit,
-                                const EdgeStep& step) {
+// Rolls the sphere round the edge from where it is to step.edge_to + (r + skin) step.towards:
+// out from the edge to r + skin first, then in equal chords, each short enough to stay within
+// 0.45 skin of the cylinder (a chord across angle a dips (r + skin)(1 - cos(a / 2)) inside
+// it), so that no chord's sweep (at r + skin / 2) meets the edge itself. The straight sweep to
+// the goal that follows runs along the face's plane, or is nil on the cylinder. Each move is
+// swept: the first hit stops the roll (returned). False: a roll of more than 64 chords (a skin
+// under about 1e-4 of the radius), left to the tangent plane.
+bool Proxy::roll_round_edge(const std::vector<Vec3>& positions, const Bvh& bvh, double r_hit, const EdgeStep& step,
+                            SweepHit& hit) {
     const double clearance = settings_.radius_m + settings_.skin_m;
-    SweepHit none;
     Vec3 from = position_ - step.edge_from;
     const double from_len = from.norm();
-    if (!(from_len > 0.0)) return none;
+    if (!(from_len > 0.0)) return false;
     from /= from_len;
     const double angle = std::atan2(from.cross(step.towards).norm(), from.dot(step.towards));
     const double chord = 2.0 * std::acos(std::max(0.0, 1.0 - 0.45 * settings_.skin_m / clearance));
-    const int n = std::min(64, static_cast<int>(std::ceil(angle / chord)));
+    if (!(chord > 0.0) || !(angle <= 64.0 * chord)) return false;
+    const int n = std::max(1, static_cast<int>(std::ceil(angle / chord)));
     const double sin_angle = std::sin(angle);
-    if (n < 2 || !(sin_angle > 1e-12)) return none;  // one chord: the straight sweep
-    for (int k = 1; k < n; ++k) {
+    if (from_len < clearance) {  // a hit left it nearer the edge: out to the cylinder
+        const Vec3 out = step.edge_from + clearance * from;
+        hit = bvh.sweep_sphere(positions, position_, out, r_hit);
+        if (hit.hit) return true;
+        position_ = out;
+    }
+    for (int k = 1; k <= n && sin_angle > 1e-12; ++k) {
         const double f = static_cast<double>(k) / n;  // slerp from `from` to `towards`
         const Vec3 dir = (std::sin((1.0 - f) * angle) * from + std::sin(f * angle) * step.towards) / sin_angle;
         const Vec3 next = step.edge_from + f * (step.edge_to - step.edge_from) + clearance * dir;
-        const SweepHit hit = bvh.sweep_sphere(positions, position_, next, r_hit);
-        if (hit.hit) return hit;
+        hit = bvh.sweep_sphere(positions, position_, next, r_hit);
+        if (hit.hit) return true;
         position_ = next;
     }
-    return none;
+    return true;
 }
 
 void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& normals,
@@ -516,8 +526,9 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
         Vec3 goal = position_;
         if (!solve(target, !target_fixed, goal, held)) goal = position_;
         EdgeStep roll;
-        const bool exact = !friction && !exact_blocked && num_contacts_ == 1 &&
-                           exact_edge_goal(positions, triangles, contacts_[0], target, roll);
+        bool exact = !friction && !exact_blocked && num_contacts_ == 1 &&
+                     exact_edge_goal(positions, triangles, contacts_[0], target, roll);
+        const Vec3 plane_goal = goal;
         if (exact) goal = roll.goal;
         if (!target_fixed && num_contacts_ > 0) {
             target_fixed = true;
@@ -559,8 +570,12 @@ void Proxy::update(const std::vector<Vec3>& positions, const std::vector<Vec3>& 
         if ((goal - position_).norm() <= move_eps && !dropped) break;
         const Vec3 start = position_;
         SweepHit hit;
-        if (exact) hit = roll_round_edge(positions, bvh, r_hit, roll);  // round the edge first
-        if (!hit.hit) hit = bvh.sweep_sphere(positions, position_, goal, r_hit);
+        if (exact && !roll_round_edge(positions, bvh, r_hit, roll, hit)) {  // round the edge first
+            exact = false;
+            goal = plane_goal;  // too long a roll: the tangent plane's step
+        }
+        if (!hit.hit && (goal - position_).norm() > move_eps)  // (the roll may end at the goal)
+            hit = bvh.sweep_sphere(positions, position_, goal, r_hit);
         // the exact step met something within a skin of where it began: the tangent plane's
         // steps for the rest of this tick
         if (exact && hit.hit && (hit.center - start).norm() < settings_.skin_m) exact_blocked = true;

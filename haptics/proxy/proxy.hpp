@@ -19,7 +19,7 @@
 // point of the faces' planes over their faces and of the edge's cylinder between them:
 // Proxy::exact_edge_goal), reached by rolling round the edge in swept chords and then going
 // straight, so crossing a crease takes one step, not a creep of several. Known cost: two or
-// three contacts at edges or vertices at once still creep on their tangent planes (0.08 % of
+// three contacts at edges or vertices at once still creep on their tangent planes (0.03 % of
 // ticks reach max_iterations on the bunny's back, 1.0 % before the exact step).
 //
 // Units: metres. update() runs in the 1 kHz loop: it allocates nothing, takes no lock and
@@ -155,7 +155,8 @@ private:
     };
     bool exact_edge_goal(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                          const ProxyContact& c, const Vec3& target, EdgeStep& step) const;
-    SweepHit roll_round_edge(const std::vector<Vec3>& positions, const Bvh& bvh, double r_hit, const EdgeStep& step);
+    bool roll_round_edge(const std::vector<Vec3>& positions, const Bvh& bvh, double r_hit, const EdgeStep& step,
+                         SweepHit& hit);
     void add_contact(const SweepHit& hit);
     void depenetrate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                      const Bvh& bvh);
