@@ -256,6 +256,15 @@ TEST(ProxyConvex, SlidingDeepOverASharpCreaseIsOnTheNextFaceAtEveryTick) {
     EXPECT_EQ(slide_deep_over_a_crease(1.0), 41);
 }
 
+// Onto the floor, slid to the crease's edge, then held just outside it in the middle of the
+// wedge: the proxy rests on the edge, at r + skin from it.
+void put_on_the_edge(const Scene& s, double angle, Proxy& p) {
+    p.reset(Vec3(-0.0005, 0.0, 0.005));
+    s.tick(p, Vec3(-0.0005, 0.0, 0.0005));
+    s.tick(p, Vec3(-1e-5, 0.0, 0.5 * kRest));
+    for (int i = 0; i < 3; ++i) s.tick(p, 0.5 * kRest * slope_normal(0.5 * angle));
+}
+
 // One iteration a tick: at the edge, a device over the floor within r + skin of the edge (and
 // above the floor by less) is answered on the floor's plane, not on the edge's cylinder: the
 // cylinder's point nearest it lies over the floor, inside the floor's r + skin.
@@ -264,10 +273,7 @@ TEST(ProxyConvex, ATargetOverAFaceNearItsEdgeIsAnsweredOnTheFaceNotTheCylinder) 
     ProxySettings one;
     one.max_iterations = 1;
     Proxy p(one);
-    p.reset(Vec3(-0.0005, 0.0, 0.005));
-    s.tick(p, Vec3(-0.0005, 0.0, 0.0005));
-    s.tick(p, Vec3(-1e-5, 0.0, 0.5 * kRest));
-    for (int i = 0; i < 3; ++i) s.tick(p, 0.5 * kRest * slope_normal(0.5 * kCrease));  // on the edge
+    put_on_the_edge(s, kCrease, p);
     ASSERT_TRUE(p.in_contact());
     ASSERT_EQ(p.primary_contact().feature, TriFeature::Edge);
     const Vec3 u(-0.5 * kR, 0.0, 0.1 * kR);
@@ -277,18 +283,14 @@ TEST(ProxyConvex, ATargetOverAFaceNearItsEdgeIsAnsweredOnTheFaceNotTheCylinder) 
 }
 
 // From the edge, a device far down the slope (2 mm along it, 1.4 mm under it) is reached in
-// one move: round the edge onto the slope's plane, then straight along it (a straight line
-// from the edge to there would pass the edge nearer than r + skin / 2 and be stopped).
+// one move: round the edge onto the slope's plane, then straight along it.
 TEST(ProxyConvex, FromTheEdgeADeviceFarDownTheSlopeIsReachedInOneMove) {
     for (const double angle : {0.12, 0.17, 0.5}) {
         const Scene s = crease(angle);
         ProxySettings two;
         two.max_iterations = 2;  // the move, and the check that it is done
         Proxy p(two);
-        p.reset(Vec3(-0.0005, 0.0, 0.005));
-        s.tick(p, Vec3(-0.0005, 0.0, 0.0005));
-        s.tick(p, Vec3(-1e-5, 0.0, 0.5 * kRest));
-        for (int i = 0; i < 3; ++i) s.tick(p, 0.5 * kRest * slope_normal(0.5 * angle));  // on the edge
+        put_on_the_edge(s, angle, p);
         ASSERT_TRUE(p.in_contact());
         ASSERT_EQ(p.primary_contact().feature, TriFeature::Edge);
         const Vec3 n = slope_normal(angle);
