@@ -63,6 +63,23 @@ struct GroupSolveArgs {
     double tolerance_rad = 1e-13;
 };
 
+/// The centre turn of one projection (method.md §1): for each group g in order, its centre
+/// particle's orientation q_c turned toward the goal R_G ⊗ R̄_c by k' with the normalised
+/// lerp on the short arc (step.cpp's `toward`), L consecutive groups at a time. A lane whose
+/// turn exceeds the lerp's range (q_c · goal ≤ 0.9999, about 1.6 degrees), or every lane of
+/// a batch in which two groups share a centre, is handed to `scalar_turn` instead, in group
+/// order and before the next batch is read, so the result is the scalar loop's.
+struct CentreTurnArgs {
+    int groups = 0;
+    const int* centre = nullptr;            ///< groups: the particle group g turns
+    const double* group_q = nullptr;        ///< groups x 4 R_G (x, y, z, w)
+    const double* rest_orientation = nullptr;  ///< n x 4 R̄_i (x, y, z, w)
+    double* orientation = nullptr;          ///< n x 4 q_i* (x, y, z, w), turned in place
+    double k_lin = 0.0;                     ///< k' in (0, 1)
+    void (*scalar_turn)(void* user, int group) = nullptr;
+    void* user = nullptr;
+};
+
 /// The blend's skin laid out S = stride lanes wide (engine/skin_layout.hpp): batch b holds
 /// vertices b S .. b S + S - 1 and slots batch_slots[b] .. batch_slots[b + 1]; slot s holds,
 /// in lane l, that vertex's s-th influence in the model's order, or padding (valid 0) past
@@ -98,6 +115,7 @@ struct GroupKernel {
     /// n vectors (n x 3) in place: each to v / sqrt((x x + y y) + z z), or (0, 1, 0) where that
     /// length is 0 or not finite (engine/mesh.hpp normalize_or_up's operations).
     void (*normalize)(int n, double* v) = nullptr;
+    void (*turn)(const CentreTurnArgs&) = nullptr;
 };
 
 /// The kernels of a path; solve == nullptr where this build did not compile it.

@@ -596,6 +596,70 @@ long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
     return total;
 }
 
+// ---- the centres' turn ---------------------------------------------------------------------
+
+/// Groups g0 .. g0 + L - 1 (the tail repeats the last group, not stored): their centres'
+/// q_c <- nlerp(q_c, R_G ⊗ R̄_c, k') on the short arc, in the operation order of Eigen's
+/// SSE2 quaternion product, dot product and normalisation (step.cpp's scalar `toward`).
+template <class T>
+void turn_batch(const CentreTurnArgs& a, int g0) {
+    using IO = Io<T>;
+    constexpr int L = IO::L;
+    const int lanes = a.groups - g0 < L ? a.groups - g0 : L;
+    std::int32_t cq[L], gq[L];
+    for (int l = 0; l < L; ++l) {
+        const int g = g0 + (l < lanes ? l : lanes - 1);
+        cq[l] = 4 * a.centre[g];
+        gq[l] = 4 * g;
+    }
+    bool shared = false;  // a lane reading the orientation another lane writes
+    for (int l = 1; l < lanes; ++l)
+        for (int e = 0; e < l; ++e) shared = shared || cq[l] == cq[e];
+    if (shared) {
+        for (int l = 0; l < lanes; ++l) a.scalar_turn(a.user, g0 + l);
+        return;
+    }
+    T rg[4], rc[4], qc[4];
+    IO::template gather_rows<4>(a.group_q, gq, rg);
+    IO::template gather_rows<4>(a.rest_orientation, cq, rc);
+    IO::template gather_rows<4>(a.orientation, cq, qc);
+    const T &ax = rg[0], &ay = rg[1], &az = rg[2], &aw = rg[3];
+    const T &bx = rc[0], &by = rc[1], &bz = rc[2], &bw = rc[3];
+    T gx = (aw * bx + ay * bz) - (az * by - ax * bw);
+    T gy = (aw * by + ay * bw) + (az * bx - ax * bz);
+    T gz = (aw * bz - ay * bx) + (az * bw + ax * by);
+    T gw = (aw * bw - ay * by) - (az * bz + ax * bx);
+    const T &qx = qc[0], &qy = qc[1], &qz = qc[2], &qw = qc[3];
+    T d = (qx * gx + qz * gz) + (qy * gy + qw * gw);
+    const Mask<T> flip = d < T(0.0);
+    gx = select(flip, -gx, gx);
+    gy = select(flip, -gy, gy);
+    gz = select(flip, -gz, gz);
+    gw = select(flip, -gw, gw);
+    d = select(flip, -d, d);
+    const Mask<T> near = d > T(0.9999);
+    const T t(a.k_lin), u(1.0 - a.k_lin);
+    const T rx = u * qx + t * gx, ry = u * qy + t * gy, rz = u * qz + t * gz, rw = u * qw + t * gw;
+    const T n2 = (rx * rx + rz * rz) + (ry * ry + rw * rw);
+    const T n = sqrt_lanes(n2);
+    const Mask<T> scaled = n2 > T(0.0);
+    const T out[4] = {select(scaled, rx / n, rx), select(scaled, ry / n, ry), select(scaled, rz / n, rz),
+                      select(scaled, rw / n, rw)};
+    for (int l = 0; l < lanes; ++l) {
+        if (IO::lane(near, l)) {
+            double* q = a.orientation + cq[l];
+            for (int c = 0; c < 4; ++c) q[c] = IO::value(out[c], l);
+        } else {  // more than 1.6 degrees apart: the slerp
+            a.scalar_turn(a.user, g0 + l);
+        }
+    }
+}
+
+template <class T>
+void turn_centres(const CentreTurnArgs& a) {
+    for (int g0 = 0; g0 < a.groups; g0 += Io<T>::L) turn_batch<T>(a, g0);
+}
+
 // ---- the blend --------------------------------------------------------------------------
 
 /// Block q of batch b, L vertices: p = Σ_k w_k (x_j + R_j o_k), slot by slot in the model's
@@ -664,10 +728,11 @@ void normalize_vectors(int n, double* v) {
     }
 }
 
-template <class T, bool kInLaneMoments>
+/// TTurn: the centres' turn's lane type (by default the solve's).
+template <class T, bool kInLaneMoments, class TTurn = T>
 constexpr GroupKernel make_kernel() {
     return GroupKernel{Io<T>::L,       kInLaneMoments,     &solve_groups<T, kInLaneMoments>, &extract_batches<T>,
-                       &particle_moments, &skin_vertices<T>, &normalize_vectors<T>};
+                       &particle_moments, &skin_vertices<T>, &normalize_vectors<T>, &turn_centres<TTurn>};
 }
 
 }  // namespace oph::kernels::OPH_KERNEL_NS

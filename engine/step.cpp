@@ -6,7 +6,6 @@
 
 #include "engine/group_kernel.hpp"
 #include "engine/rotation.hpp"
-#include "engine/simd.hpp"
 
 namespace oph {
 
@@ -68,87 +67,49 @@ Quat toward(const Quat& a, Quat b, double t) {
 // A_i, and only adds into its members' goal sums). The group solve (c, A, R_G and the
 // goals, engine/group_kernel.hpp) runs on the Workspace's SIMD path, L groups at a time;
 // every path adds the goals in group order and gives bit-identical sums. The centres are
-// then turned toward their groups' rotations, four at a time.
-
-constexpr int kLanes = 4;
+// then turned toward their groups' rotations on the same path's lanes.
 
 // The group solve reads the particle arrays as plain doubles.
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Mat3) == 9 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
 
-/// The group rotations R_G of a batch of four, as (x, y, z, w) lanes.
-struct GroupBatch {
-    double q[4][kLanes];
+/// What the centres' turn hands back to scalar code: a lane of more than 1.6 degrees (the
+/// slerp), or a batch whose groups share a centre.
+struct TurnContext {
+    const Model* m;
+    const State* s;
+    Predicted* p;
+    double k_lin;
 };
 
-/// The centre particles of groups g0 .. g0+lanes-1 turned toward their goal orientations
-/// R_G R̄_c by k' (method.md section 1), the four lanes at once: q_c <- toward(q_c, goal, k').
-/// Each lane is bit-identical to the scalar `toward` of one group after another: the
-/// quaternion product, the dot product and the normalisation sum in Eigen's SSE2 order, and a
-/// lane whose turn is too large for the normalised lerp takes the scalar slerp.
-void turn_centres(const Model& m, Predicted& p, double k_lin, int g0, int lanes, const GroupBatch& b) {
-    using simd::F4;
-    using simd::M4;
-    int ci[kLanes];
-    for (int l = 0; l < kLanes; ++l) ci[l] = m.group_center[g0 + std::min(l, lanes - 1)];
-    // a lane reading the orientation another lane writes must go after it: one at a time
-    bool shared = false;
-    for (int l = 1; l < lanes; ++l)
-        for (int e = 0; e < l; ++e) shared = shared || ci[l] == ci[e];
-    if (shared || k_lin >= 1.0) {
-        for (int l = 0; l < lanes; ++l) {
-            const Quat qg(b.q[3][l], b.q[0][l], b.q[1][l], b.q[2][l]);
-            const Quat goal = qg * m.rest_orientation[ci[l]];
-            Quat& qc = p.orientation[ci[l]];
-            qc = k_lin >= 1.0 ? goal : toward(qc, goal, k_lin);
-        }
+/// Group g's centre particle turned toward its goal orientation R_G R̄_c by k' (method.md
+/// section 1): q_c <- toward(q_c, goal, k'), one group.
+void turn_centre(void* user, int g) {
+    const TurnContext& c = *static_cast<const TurnContext*>(user);
+    const int i = c.m->group_center[g];
+    const Quat goal = c.s->group_rotation[g] * c.m->rest_orientation[i];
+    Quat& q = c.p->orientation[i];
+    q = c.k_lin >= 1.0 ? goal : toward(q, goal, c.k_lin);
+}
+
+/// Every group's centre turned, in group order: the path's lanes where k' < 1 (bit-identical
+/// to turn_centre one group after another), else one at a time.
+void turn_centres(const Model& m, const State& s, Predicted& p, double k_lin, const GroupKernel& kernel) {
+    TurnContext context{&m, &s, &p, k_lin};
+    const int groups = m.num_groups();
+    if (k_lin >= 1.0 || kernel.turn == nullptr) {
+        for (int g = 0; g < groups; ++g) turn_centre(&context, g);
         return;
     }
-    // gather R̄_c and q_c as (x, y, z, w) lanes
-    double rest[4][kLanes], cur[4][kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-        const double* r = m.rest_orientation[ci[l]].coeffs().data();
-        const double* c = p.orientation[ci[l]].coeffs().data();
-        for (int j = 0; j < 4; ++j) {
-            rest[j][l] = r[j];
-            cur[j][l] = c[j];
-        }
-    }
-    // goal = R_G ⊗ R̄_c, as Eigen's SSE2 quaternion product orders it
-    const F4 ax = F4::load(b.q[0]), ay = F4::load(b.q[1]), az = F4::load(b.q[2]), aw = F4::load(b.q[3]);
-    const F4 bx = F4::load(rest[0]), by = F4::load(rest[1]), bz = F4::load(rest[2]), bw = F4::load(rest[3]);
-    F4 gx = (aw * bx + ay * bz) - (az * by - ax * bw);
-    F4 gy = (aw * by + ay * bw) + (az * bx - ax * bz);
-    F4 gz = (aw * bz - ay * bx) + (az * bw + ax * by);
-    F4 gw = (aw * bw - ay * by) - (az * bz + ax * bx);
-    const F4 qx = F4::load(cur[0]), qy = F4::load(cur[1]), qz = F4::load(cur[2]), qw = F4::load(cur[3]);
-    // toward(): the short arc (flip the goal where q_c · goal < 0), then the normalised lerp
-    F4 d = (qx * gx + qz * gz) + (qy * gy + qw * gw);
-    const M4 flip = d < F4(0.0);
-    gx = simd::select(flip, -gx, gx);
-    gy = simd::select(flip, -gy, gy);
-    gz = simd::select(flip, -gz, gz);
-    gw = simd::select(flip, -gw, gw);
-    d = simd::select(flip, -d, d);
-    const M4 near = d > F4(0.9999);
-    const F4 t(k_lin), u(1.0 - k_lin);
-    const F4 rx = u * qx + t * gx, ry = u * qy + t * gy, rz = u * qz + t * gz, rw = u * qw + t * gw;
-    const F4 n2 = (rx * rx + rz * rz) + (ry * ry + rw * rw);
-    const F4 n = simd::sqrt_lanes(n2);
-    const M4 scaled = n2 > F4(0.0);
-    double out[4][kLanes];
-    simd::select(scaled, rx / n, rx).store(out[0]);
-    simd::select(scaled, ry / n, ry).store(out[1]);
-    simd::select(scaled, rz / n, rz).store(out[2]);
-    simd::select(scaled, rw / n, rw).store(out[3]);
-    for (int l = 0; l < lanes; ++l) {
-        Quat& qc = p.orientation[ci[l]];
-        if (simd::lane(near, l)) {
-            qc = Quat(out[3][l], out[0][l], out[1][l], out[2][l]);
-        } else {  // more than 1.6 degrees apart: the slerp
-            const Quat qg(b.q[3][l], b.q[0][l], b.q[1][l], b.q[2][l]);
-            qc = toward(qc, qg * m.rest_orientation[ci[l]], k_lin);
-        }
-    }
+    CentreTurnArgs a;
+    a.groups = groups;
+    a.centre = m.group_center.data();
+    a.group_q = s.group_rotation.data()->coeffs().data();
+    a.rest_orientation = m.rest_orientation.data()->coeffs().data();
+    a.orientation = p.orientation.data()->coeffs().data();
+    a.k_lin = k_lin;
+    a.scalar_turn = &turn_centre;
+    a.user = &context;
+    kernel.turn(a);
 }
 
 void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin,
@@ -170,16 +131,7 @@ void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin
     args.rotation_iterations = m.solver.rotation_iterations;
     args.tolerance_rad = kRotationTolerance_rad;
     stats.rotation_iterations += static_cast<int>(kernel.solve(w.groups.view(), args));
-    const int groups = m.num_groups();
-    GroupBatch b;
-    for (int g0 = 0; g0 < groups; g0 += kLanes) {
-        const int lanes = std::min(kLanes, groups - g0);
-        for (int l = 0; l < kLanes; ++l) {
-            const double* q = s.group_rotation[static_cast<std::size_t>(g0 + std::min(l, lanes - 1))].coeffs().data();
-            for (int c = 0; c < 4; ++c) b.q[c][l] = q[c];
-        }
-        turn_centres(m, w.predicted, k_lin, g0, lanes, b);
-    }
+    turn_centres(m, s, w.predicted, k_lin, kernel);
     std::vector<Vec3>& p = w.predicted.position_m;
     for (int i = 0; i < n; ++i)  // p_i += k' (ḡ_i - p_i)
         p[i] += k_lin * (m.inv_group_count[i] * w.goal_sum_m[i] - p[i]);

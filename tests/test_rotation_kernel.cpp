@@ -12,6 +12,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <Eigen/SVD>
@@ -379,6 +380,105 @@ TEST(StepRotationKernel, BatchedLaneDoesNotDependOnItsNeighbours) {
                 EXPECT_TRUE(same_bits(r.q, alone.q));
                 EXPECT_EQ(r.iterations, alone.iterations);
             }
+    }
+}
+
+// ---- the centres' turn (GroupKernel::turn) ----------------------------------------------------
+
+// The reference, with Eigen, one group after another: q_c <- toward(q_c, R_G R̄_c, k'), the
+// normalised lerp on the short arc within 0.9999 of the goal, else Eigen's slerp.
+void reference_turn(const std::vector<int>& centre, const std::vector<Quat>& group_q, const std::vector<Quat>& rest,
+                    double k, std::vector<Quat>& q) {
+    for (std::size_t g = 0; g < centre.size(); ++g) {
+        Quat& qc = q[static_cast<std::size_t>(centre[g])];
+        Quat goal = group_q[g] * rest[static_cast<std::size_t>(centre[g])];
+        double d = qc.dot(goal);
+        if (d < 0.0) {
+            goal.coeffs() = -goal.coeffs();
+            d = -d;
+        }
+        if (d > 0.9999) {
+            Quat r;
+            r.coeffs() = (1.0 - k) * qc.coeffs() + k * goal.coeffs();
+            qc = r.normalized();
+        } else {
+            qc = qc.slerp(k, goal).normalized();
+        }
+    }
+}
+
+struct TurnCase {
+    std::vector<int> centre;
+    std::vector<Quat> group_q, rest, q;
+    double k;
+};
+
+// The slerp lanes go back to the caller, as step.cpp hands them to its scalar `toward`.
+void slerp_back(void* user, int g) {
+    TurnCase& c = *static_cast<TurnCase*>(user);
+    std::vector<Quat> one(c.q);
+    reference_turn({c.centre[static_cast<std::size_t>(g)]}, {c.group_q[static_cast<std::size_t>(g)]}, c.rest, c.k, one);
+    c.q[static_cast<std::size_t>(c.centre[static_cast<std::size_t>(g)])] = one[static_cast<std::size_t>(c.centre[static_cast<std::size_t>(g)])];
+}
+
+// Every path's turn equals the reference bit for bit: turns small (the lerp) and large (the
+// slerp, handed back) mixed in a batch, goals on the far arc (flipped), groups sharing a
+// centre (the batch handed back whole, in order), and counts that leave a short last batch.
+TEST(StepCentreTurn, EveryPathTurnsTheCentresAsTheScalarLoopBitForBit) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const auto random_quat = [&] { return Quat(u(rng), u(rng), u(rng), u(rng)).normalized(); };
+    const auto near_quat = [&](const Quat& q, double angle) {  // q turned by up to `angle` rad
+        const Vec3 axis = Vec3(u(rng), u(rng), u(rng)).normalized();
+        return (Quat(Eigen::AngleAxisd(angle * (0.5 + 0.5 * u(rng)), axis)) * q).normalized();
+    };
+    for (int groups : {1, 7, 8, 13, 40}) {
+        for (bool share : {false, true}) {
+            TurnCase base;
+            const int particles = groups + 3;
+            for (int i = 0; i < particles; ++i) {
+                base.rest.push_back(random_quat());
+                base.q.push_back(random_quat());
+            }
+            for (int g = 0; g < groups; ++g) base.centre.push_back(share && g % 5 == 3 ? g - 1 : g + 1);  // g and g - 2 share g - 1
+            int lerps = 0, slerps = 0, flipped = 0;
+            for (int g = 0; g < groups; ++g) {
+                // R_G such that R_G R̄_c lies within 0.5 degree of q_c (the lerp) or 10 degrees off
+                const int c = base.centre[static_cast<std::size_t>(g)];
+                const double angle = g % 3 == 2 ? 0.17 : 0.009;
+                Quat goal = near_quat(base.q[static_cast<std::size_t>(c)], angle);
+                if (g % 4 == 1) goal.coeffs() = -goal.coeffs();  // the same turn on the far arc
+                base.group_q.push_back((goal * base.rest[static_cast<std::size_t>(c)].conjugate()).normalized());
+                const double d = std::abs(base.q[static_cast<std::size_t>(c)].dot(goal));
+                (d > 0.9999 ? lerps : slerps) += 1;
+                flipped += g % 4 == 1 ? 1 : 0;
+            }
+            EXPECT_GT(lerps, 0);
+            if (groups > 2) {
+                EXPECT_GT(slerps, 0);
+            }
+            base.k = 0.37;
+            std::vector<Quat> want = base.q;
+            reference_turn(base.centre, base.group_q, base.rest, base.k, want);
+            for (SimdPath path : supported_paths()) {
+                SCOPED_TRACE(std::string(simd_path_name(path)) + " groups " + std::to_string(groups) + (share ? " shared" : ""));
+                TurnCase c = base;
+                CentreTurnArgs a;
+                a.groups = groups;
+                a.centre = c.centre.data();
+                a.group_q = c.group_q.data()->coeffs().data();
+                a.rest_orientation = c.rest.data()->coeffs().data();
+                a.orientation = c.q.data()->coeffs().data();
+                a.k_lin = c.k;
+                a.scalar_turn = &slerp_back;
+                a.user = &c;
+                group_kernel(path).turn(a);
+                for (int i = 0; i < particles; ++i)
+                    EXPECT_TRUE(same_bits(c.q[static_cast<std::size_t>(i)], want[static_cast<std::size_t>(i)]))
+                        << "particle " << i << ": " << c.q[static_cast<std::size_t>(i)].coeffs().transpose() << " vs "
+                        << want[static_cast<std::size_t>(i)].coeffs().transpose();
+            }
+        }
     }
 }
 
