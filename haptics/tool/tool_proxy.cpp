@@ -435,7 +435,9 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         budget_m_ -= motion_m;
         moved_m += motion_m;
         ++iterations_;
-        if (motion_m < 1e-12 || budget_m_ <= 0.0) break;
+        // each re-linearised step is about a hundredth of the last on a curved surface: after
+        // one under 1e-4 skin what is left (~1e-6 skin) is the next tick's (docs/tools.md)
+        if (motion_m < 1e-4 * settings_.skin_m || budget_m_ <= 0.0) break;
     }
     evaluate(positions, triangles);  // the final pose's contacts, for the wrench's shares and the record
     double best = 0.0;

@@ -51,9 +51,10 @@ struct ToolProxySettings {
                                    ///< (0.25 m/s at 1 kHz; reach_m: always the full search)
     double k_f_N_per_m = 300.0;    ///< the metric's translational weight: the coupling's k_f
     double k_t_Nm_per_rad = 0.1;   ///< ... and rotational: the coupling's k_t
-    int max_iterations = 8;        ///< gather-once, solve-and-move iterations per tick, 1..64 (most
-                                   ///< ticks stop after one or two; the tool in a pit the
-                                   ///< deforming box closes around can take five)
+    int max_iterations = 8;        ///< gather-once, solve-and-move iterations per tick, 1..64 (a
+                                   ///< tick stops after a move under 1e-4 skin_m: two or three
+                                   ///< sliding on the bunny; the tool in a pit the deforming box
+                                   ///< closes around can take more)
     int solver_steps = 200;        ///< active-set steps per solve, 1..1000 (a solve takes about
                                    ///< twice its active rows; the bound is never reached in tests)
     /// A stranded tool is released after this many ticks in a row (1..100000; the session sets
