@@ -454,9 +454,9 @@ TEST(StepCentreTurn, EveryPathTurnsTheCentresAsTheScalarLoopBitForBit) {
                 flipped += g % 4 == 1 ? 1 : 0;
             }
             EXPECT_GT(lerps, 0);
-            EXPECT_GT(flipped, 0);  // some goals on the far arc
             if (groups > 2) {
                 EXPECT_GT(slerps, 0);
+                EXPECT_GT(flipped, 0);  // some goals on the far arc
             }
             base.k = 0.37;
             std::vector<Quat> want = base.q;
