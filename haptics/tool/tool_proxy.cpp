@@ -22,6 +22,8 @@ std::string tool_proxy_settings_problem(const ToolProxySettings& s) {
         o << "k_t_Nm_per_rad = " << s.k_t_Nm_per_rad << ": expected (0, 1000] N m/rad";
     else if (s.max_iterations < 1 || s.max_iterations > 64) o << "max_iterations = " << s.max_iterations << ": expected 1..64";
     else if (s.solver_steps < 1 || s.solver_steps > 1000) o << "solver_steps = " << s.solver_steps << ": expected 1..1000";
+    else if (s.fresh_sphere_steps < 1 || s.fresh_sphere_steps > 64)
+        o << "fresh_sphere_steps = " << s.fresh_sphere_steps << ": expected 1..64";
     else if (s.release_after_ticks < 1 || s.release_after_ticks > 100000)
         o << "release_after_ticks = " << s.release_after_ticks << ": expected 1..100000";
     return o.str();
@@ -244,22 +246,35 @@ void ToolProxy::evaluate_row(int i, const ToolPart& part, const SegmentTriangleC
     face_[k] = {face, face.dot(v0)};
 }
 
-// Rows that pushed in this step keep their tool point and plane (evaluate_row).
-void ToolProxy::hold_pushing_rows() {
+// Rows that pushed in step `step` keep their tool point and plane (evaluate_row) from the next
+// step on; a sphere's only from step fresh_sphere_steps on. A sphere's point is its centre at
+// every pose and its distance to a triangle is convex in it, so a row found afresh is again a
+// conservative bound (it cannot rock as a capsule's sliding closest point can), and over a
+// convex facet edge it lets the sphere roll on where the held plane, the face's beyond its edge,
+// would stop it short (docs/tools.md, "Sliding over facet edges").
+void ToolProxy::hold_pushing_rows(int step) {
+    const bool hold_spheres = step + 1 >= settings_.fresh_sphere_steps;
     for (int i = 0; i < num_contacts(); ++i) {
         const auto k = static_cast<std::size_t>(i);
         if (held_[k] || !(lambda_[k] > 0.0)) continue;
         const ToolContact& c = contacts_[k];
+        const ToolPart& part = tool_.parts[static_cast<std::size_t>(c.part)];
+        if (!hold_spheres && part.a_m == part.b_m) continue;
         held_[k] = true;
         held_point_[k] = orientation_.conjugate() * (c.axis_point_m - position_);
-        held_offset_[k] = c.normal.dot(c.axis_point_m) - (c.gap_m + tool_.parts[static_cast<std::size_t>(c.part)].radius_m + settings_.skin_m);
+        held_offset_[k] = c.normal.dot(c.axis_point_m) - (c.gap_m + part.radius_m + settings_.skin_m);
     }
 }
 
 // An edge or vertex row is implied by a face row of the same part whose triangle lies in the
-// same plane (a flat surface's tessellation): the distance to the neighbour is never less
-// than to their common plane. Such rows would otherwise hold the tool back where it slides
-// across a flat region (their linearisation is conservative).
+// same plane (a flat surface's tessellation) at a point no higher above that plane than its
+// own: its point is then at least as far from the plane, and the distance to its triangle is
+// never less than that. Such rows would otherwise hold the tool back where it slides across a
+// flat region (their linearisation is conservative). A sphere's rows are all at its centre; a
+// capsule's are at different points of its axis, and a face row at an end higher above the
+// plane says nothing of the points below it (a capsule tilted across a sheet's open edge, its
+// upper end over the sheet: with its edge rows implied by that end's face row of the same
+// triangle, its axis sank onto the edge).
 void ToolProxy::mark_implied() {
     for (int i = 0; i < num_contacts(); ++i) {
         const ToolContact& c = contacts_[static_cast<std::size_t>(i)];
@@ -273,6 +288,7 @@ void ToolProxy::mark_implied() {
             const ToolContact& o = contacts_[static_cast<std::size_t>(j)];
             if (j == i || o.feature != TriFeature::Face || unused_[static_cast<std::size_t>(j)]) continue;
             const FacePlane& fj = face_[static_cast<std::size_t>(j)];
+            if (fj.normal.dot(o.axis_point_m - c.axis_point_m) > 1e-12) continue;  // higher: bounds nothing below
             if (fi.normal.dot(fj.normal) > 1.0 - 1e-12 && std::abs(fi.offset_m - fj.offset_m) <= 1e-12) {
                 implied_[static_cast<std::size_t>(i)] = true;
                 break;
@@ -429,7 +445,7 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         }
         // at the pose the rows were found at, from their true gaps: not after a failed solve,
         // whose gaps were clamped (the plane would move by the penetration)
-        if (!failed) hold_pushing_rows();
+        if (!failed) hold_pushing_rows(it);
         position_ += delta.head<3>();
         orientation_ = (quat_exp(delta.tail<3>()) * orientation_).normalized();
         budget_m_ -= motion_m;

@@ -57,6 +57,13 @@ struct ToolProxySettings {
                                    ///< closes around can take more)
     int solver_steps = 200;        ///< active-set steps per solve, 1..1000 (a solve takes about
                                    ///< twice its active rows; the bound is never reached in tests)
+    /// The steps of a tick, 1..64, whose rows a sphere finds afresh before the rows that pushed
+    /// are held at their planes (a capsule's are held after the first step, always). 4 lets a
+    /// sphere roll over a convex facet edge within the tick: the pad on a 24-facet sphere ends
+    /// 2.9 um from where a second tick would take it, against 22 um with 1 (held from the
+    /// second step), at one or two more steps in 1-2 % of ticks (docs/tools.md, "Sliding over
+    /// facet edges").
+    int fresh_sphere_steps = 4;
     /// A stranded tool is released after this many ticks in a row (1..100000; the session sets
     /// kStrandedRelease_s at its rate): see ToolProxy::escaped().
     int release_after_ticks = 10;
@@ -154,7 +161,7 @@ private:
     Vec6 solve(const Vec6& target);
     void unused_row(int i);
     void mark_implied();
-    void hold_pushing_rows();
+    void hold_pushing_rows(int step);
     void spread_shares();
     void release_if_stranded(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
                              const Bvh& bvh, const Vec3& device_m, const Quat& device_q);
