@@ -32,8 +32,12 @@ bool tool_clear_of_surface(const ToolDesc& tool, const Vec3& grip_m, const Quat&
             const SegmentTriangleClosest cl = closest_segment_triangle(a, b, v0, v1, v2);
             if (!(cl.distance_sq > reach * reach)) return false;  // within reach (a NaN counts as within)
         }
+    }
+    // every part clear of the surface; then each one's side (the rays cost more than all the
+    // distances, and a tool pressed into the object usually has a part within reach)
+    for (const ToolPart& part : tool.parts) {
         bool ambiguous = false;  // every ray grazed an edge or a vertex: outside is not proved
-        if (bvh.winding(positions, a, &ambiguous) != 0 || ambiguous) return false;
+        if (bvh.winding(positions, grip_m + r * part.a_m, &ambiguous) != 0 || ambiguous) return false;
     }
     return true;
 }
