@@ -52,16 +52,16 @@ ToolDesc pad() {  // 16 spheres of 1 mm on a 6 mm square, in the grip's xz plane
 }
 
 // The largest motion (|dx| + |dθ| extent, m) a second update at the same device pose makes,
-// over a device circling the sphere's equator pressed `depth_m` in, `step_rad` a tick.
-double worst_second_update(const TriMesh& sphere, const ToolProxySettings& settings, double depth_m, double step_rad,
-                           int ticks) {
+// over a device circling the sphere's equator pressed `depth_m` in, `step_rad` a tick, with the
+// tool's y axis along the sphere's normal.
+double worst_second_update(const TriMesh& sphere, const ToolDesc& tool, const ToolProxySettings& settings,
+                           double depth_m, double step_rad, int ticks) {
     Bvh bvh;
     bvh.build(sphere.positions, sphere.triangles);
-    const ToolDesc tool = pad();
     ToolProxy p(tool, settings);
     const double extent = tool.extent_m();
     const double r = 0.02 + 0.001 - depth_m;  // the grip's distance from the centre
-    auto device = [&](int i, Vec3& x, Quat& q) {  // the pad's plane tangent to the sphere
+    auto device = [&](int i, Vec3& x, Quat& q) {
         const double ph = step_rad * i;
         const Vec3 out = Vec3(std::cos(ph), 0.05, std::sin(ph)).normalized();
         x = r * out;
@@ -85,19 +85,30 @@ double worst_second_update(const TriMesh& sphere, const ToolProxySettings& setti
     return worst;
 }
 
-// The pad slid round a 24-facet sphere at 40 mm/s, pressed 0.5 mm in. With a sphere's pushing
-// rows held at their planes from the second step, a tick that crosses a facet edge stops where
-// the face's plane, beyond its edge, holds it, and the next tick carries it on; found afresh
-// for four steps, the tick rolls over the edge itself.
-TEST(ToolProxyFacets, SpheresFoundAfreshRollOverFacetEdgesWithinTheTick) {
+// Slid round a 24-facet sphere at 40 mm/s, pressed 0.5 mm in: the bench's pad of spheres, a
+// capsule lying along the path and one standing on its end. With the pushing rows held at their
+// planes from the second step, a tick that crosses a facet edge stops where the face's plane,
+// beyond its edge, holds it, and the next tick carries it on; found afresh for the first four
+// steps, the tick rolls over the edge itself.
+TEST(ToolProxyFacets, RowsFoundAfreshRollOverFacetEdgesWithinTheTick) {
     const TriMesh sphere = faceted_sphere(0.02, 16, 24);
     ToolProxySettings held, fresh;  // fresh: the default, 4 steps
-    held.fresh_sphere_steps = 1;
-    ASSERT_EQ(fresh.fresh_sphere_steps, 4);
-    const double lag_held = worst_second_update(sphere, held, 0.0005, 0.002, 1500);
-    const double lag_fresh = worst_second_update(sphere, fresh, 0.0005, 0.002, 1500);
-    EXPECT_LT(lag_fresh, 4e-6);  // 2.9 um (22 um held)
-    EXPECT_LT(lag_fresh, 0.25 * lag_held);
+    held.fresh_steps = 1;
+    ASSERT_EQ(fresh.fresh_steps, 4);
+    ToolDesc lying, standing;
+    lying.parts.push_back({Vec3(-0.008, 0, 0), Vec3(0.008, 0, 0), 0.001});
+    standing.parts.push_back({Vec3(0, 0, 0), Vec3(0, 0.016, 0), 0.001});
+    const struct {
+        const char* name;
+        ToolDesc tool;
+        double bound_m;  // measured: 2.9, 3.7, 2.5 um (22, 24, 22 um held)
+    } cases[] = {{"pad", pad(), 4e-6}, {"lying capsule", lying, 5e-6}, {"standing capsule", standing, 4e-6}};
+    for (const auto& c : cases) {
+        const double lag_held = worst_second_update(sphere, c.tool, held, 0.0005, 0.002, 1500);
+        const double lag_fresh = worst_second_update(sphere, c.tool, fresh, 0.0005, 0.002, 1500);
+        EXPECT_LT(lag_fresh, c.bound_m) << c.name;
+        EXPECT_LT(lag_fresh, 0.25 * lag_held) << c.name;
+    }
 }
 
 // A capsule tilted across the open edge of a flat sheet, its upper end over the sheet and its

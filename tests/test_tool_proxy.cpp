@@ -127,8 +127,8 @@ TEST(ToolProxySettingsCheck, EachFieldOutOfRangeIsNamedWithItsValue) {
     EXPECT_EQ(problem([](ToolProxySettings& s) { s.first_reach_m = s.reach_m; }), "");  // the full search every tick
     EXPECT_EQ(problem([](ToolProxySettings& s) { s.k_t_Nm_per_rad = -1.0; }).rfind("k_t_Nm_per_rad = -1", 0), 0u);
     EXPECT_EQ(problem([](ToolProxySettings& s) { s.max_iterations = 0; }).rfind("max_iterations = 0", 0), 0u);
-    EXPECT_EQ(problem([](ToolProxySettings& s) { s.fresh_sphere_steps = 0; }).rfind("fresh_sphere_steps = 0", 0), 0u);
-    EXPECT_EQ(problem([](ToolProxySettings& s) { s.fresh_sphere_steps = 65; }).rfind("fresh_sphere_steps = 65", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.fresh_steps = 0; }).rfind("fresh_steps = 0", 0), 0u);
+    EXPECT_EQ(problem([](ToolProxySettings& s) { s.fresh_steps = 65; }).rfind("fresh_steps = 65", 0), 0u);
     ToolDesc sphere;
     sphere.parts.push_back({Vec3::Zero(), Vec3::Zero(), 0.001});
     ToolProxySettings bad;

@@ -22,8 +22,7 @@ std::string tool_proxy_settings_problem(const ToolProxySettings& s) {
         o << "k_t_Nm_per_rad = " << s.k_t_Nm_per_rad << ": expected (0, 1000] N m/rad";
     else if (s.max_iterations < 1 || s.max_iterations > 64) o << "max_iterations = " << s.max_iterations << ": expected 1..64";
     else if (s.solver_steps < 1 || s.solver_steps > 1000) o << "solver_steps = " << s.solver_steps << ": expected 1..1000";
-    else if (s.fresh_sphere_steps < 1 || s.fresh_sphere_steps > 64)
-        o << "fresh_sphere_steps = " << s.fresh_sphere_steps << ": expected 1..64";
+    else if (s.fresh_steps < 1 || s.fresh_steps > 64) o << "fresh_steps = " << s.fresh_steps << ": expected 1..64";
     else if (s.release_after_ticks < 1 || s.release_after_ticks > 100000)
         o << "release_after_ticks = " << s.release_after_ticks << ": expected 1..100000";
     return o.str();
@@ -247,19 +246,19 @@ void ToolProxy::evaluate_row(int i, const ToolPart& part, const SegmentTriangleC
 }
 
 // Rows that pushed in step `step` keep their tool point and plane (evaluate_row) from the next
-// step on; a sphere's only from step fresh_sphere_steps on. A sphere's point is its centre at
-// every pose and its distance to a triangle is convex in it, so a row found afresh is again a
-// conservative bound (it cannot rock as a capsule's sliding closest point can), and over a
-// convex facet edge it lets the sphere roll on where the held plane, the face's beyond its edge,
-// would stop it short (docs/tools.md, "Sliding over facet edges").
+// step on, once the tick's first fresh_steps steps are done. Found afresh at the closest
+// points, a row follows the surface round a convex facet edge, where the held plane (the face's,
+// beyond its edge) would stop the tool short; a sphere's is a conservative bound (its point is
+// its centre, and the distance to a triangle is convex in it). Held, the rows cannot rock the
+// tool between two poses, as fresh closest points sliding on a capsule's axis can
+// (docs/tools.md, "Sliding over facet edges").
 void ToolProxy::hold_pushing_rows(int step) {
-    const bool hold_spheres = step + 1 >= settings_.fresh_sphere_steps;
+    if (step + 1 < settings_.fresh_steps) return;
     for (int i = 0; i < num_contacts(); ++i) {
         const auto k = static_cast<std::size_t>(i);
         if (held_[k] || !(lambda_[k] > 0.0)) continue;
         const ToolContact& c = contacts_[k];
         const ToolPart& part = tool_.parts[static_cast<std::size_t>(c.part)];
-        if (!hold_spheres && part.a_m == part.b_m) continue;
         held_[k] = true;
         held_point_[k] = orientation_.conjugate() * (c.axis_point_m - position_);
         held_offset_[k] = c.normal.dot(c.axis_point_m) - (c.gap_m + part.radius_m + settings_.skin_m);
@@ -469,6 +468,15 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         }
     }
     spread_shares();
+    // the primary contact is the largest share, where the object is pushed hardest: with
+    // redundant contacts the largest multiplier is the active set's pick (a capsule flat on the
+    // box's top: an end one tick, the middle another, as the rows' order falls)
+    best = 0.0;
+    for (int i = 0; i < num_contacts(); ++i)
+        if (contacts_[static_cast<std::size_t>(i)].share > best) {
+            best = contacts_[static_cast<std::size_t>(i)].share;
+            primary_ = i;
+        }
     release_if_stranded(positions, triangles, bvh, device_m, goal_q);  // after the tick's motion
 }
 

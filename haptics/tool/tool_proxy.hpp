@@ -57,13 +57,12 @@ struct ToolProxySettings {
                                    ///< closes around can take more)
     int solver_steps = 200;        ///< active-set steps per solve, 1..1000 (a solve takes about
                                    ///< twice its active rows; the bound is never reached in tests)
-    /// The steps of a tick, 1..64, whose rows a sphere finds afresh before the rows that pushed
-    /// are held at their planes (a capsule's are held after the first step, always). 4 lets a
-    /// sphere roll over a convex facet edge within the tick: the pad on a 24-facet sphere ends
-    /// 2.9 um from where a second tick would take it, against 22 um with 1 (held from the
-    /// second step), at one or two more steps in 1-2 % of ticks (docs/tools.md, "Sliding over
-    /// facet edges").
-    int fresh_sphere_steps = 4;
+    /// The steps of a tick, 1..64, whose rows are found afresh before the rows that pushed are
+    /// held at their planes. 4 lets a tool roll over a convex facet edge within the tick: on a
+    /// 24-facet sphere a pad of spheres ends 2.9 um, a capsule 3.7 um from where a second tick
+    /// would take it, against 22 and 24 um with 1 (held from the second step), at one or two
+    /// more steps in 1-2 % of the bench's ticks (docs/tools.md, "Sliding over facet edges").
+    int fresh_steps = 4;
     /// A stranded tool is released after this many ticks in a row (1..100000; the session sets
     /// kStrandedRelease_s at its rate): see ToolProxy::escaped().
     int release_after_ticks = 10;
@@ -133,7 +132,8 @@ public:
     /// hand faster than reach_m per tick is put there too: its lag was a drag in free air.)
     bool escaped() const { return escaped_; }
     long escapes() const { return escapes_; }
-    /// The contact with the largest push (valid while in_contact()).
+    /// The contact with the largest share of the push (valid while in_contact()): where the
+    /// object is pushed hardest.
     int primary_contact() const { return primary_; }
     int last_iterations() const { return iterations_; }
     /// The smallest distance of a contact's surface point to its part's axis minus the part's
