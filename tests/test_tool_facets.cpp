@@ -1,7 +1,7 @@
-// The 6-DOF tool proxy at facet edges (haptics/tool/tool_proxy.hpp): a pad of spheres sliding
-// over a faceted convex surface, where a tick should end where the god-object belongs for the
-// device's pose (a second update at the same pose then barely moves it), not short of it at a
-// held plane; and a capsule across a sheet's open edge, which must rest on the edge.
+// The 6-DOF tool proxy at facet edges (haptics/tool/tool_proxy.hpp): a pad of spheres and two
+// capsules sliding over a faceted convex surface, where a tick should end where the god-object
+// belongs for the device's pose (a second update at the same pose then barely moves it), not
+// short of it at a held plane; and a capsule across a sheet's open edge, which must rest on it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,7 +16,8 @@ namespace oph::haptics {
 namespace {
 
 // A UV sphere of `rings` latitude bands and `segments` longitudes (radius m, centre 0),
-// wound outward: its facets meet at convex edges of 7.5° to 15°.
+// wound outward: its facets meet at convex edges of up to 15° (11.25° between rings at 16,
+// 15° sin θ between longitudes at 24; each quad's diagonal is flat).
 TriMesh faceted_sphere(double radius_m, int rings, int segments) {
     TriMesh m;
     const double pi = std::acos(-1.0);
@@ -86,7 +87,8 @@ double worst_second_update(const TriMesh& sphere, const ToolDesc& tool, const To
 }
 
 // Slid round a 24-facet sphere at 40 mm/s, pressed 0.5 mm in: the bench's pad of spheres, a
-// capsule lying along the path and one standing on its end. With the pushing rows held at their
+// capsule lying on the sphere (across the path at the start, along it a quarter of the way
+// round: the grip's turn from y to the normal carries its x round) and one standing on its end. With the pushing rows held at their
 // planes from the second step, a tick that crosses a facet edge stops where the face's plane,
 // beyond its edge, holds it, and the next tick carries it on; found afresh for the first four
 // steps, the tick rolls over the edge itself.

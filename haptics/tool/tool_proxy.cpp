@@ -148,6 +148,7 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
         c.part = pairs[static_cast<std::size_t>(i / kRowsPerPair)].part;
         c.triangle = pairs[static_cast<std::size_t>(i / kRowsPerPair)].triangle;
         held_[static_cast<std::size_t>(i)] = false;
+        lambda_[static_cast<std::size_t>(i)] = 0.0;  // (a third row that pushed is kept in use)
     }
 }
 
@@ -177,9 +178,10 @@ void ToolProxy::evaluate(const std::vector<Vec3>& positions, const std::vector<s
             evaluate_row(i + 1, part, closest_at(ax.a, ax.b, line ? cl.s_hi : cl.s < 0.5 ? 1.0 : 0.0, v0, v1, v2), v0, v1, v2);
         }
         // the nearer end: also while the closest point's own row is held at an older point (the
-        // end may have become the closest), and while this row is held (it keeps its point)
+        // end may have become the closest), while this row is held (it keeps its point), and
+        // while it pushed in the last solve (its push stays in the wrench and the shares)
         const auto k = static_cast<std::size_t>(i);
-        if (inside || (!point && (held_[k] || held_[k + 2]))) {
+        if (inside || (!point && (held_[k] || held_[k + 2] || lambda_[k + 2] > 0.0))) {
             evaluate_row(i + 2, part, closest_at(ax.a, ax.b, cl.s < 0.5 ? 0.0 : 1.0, v0, v1, v2), v0, v1, v2);
         } else {
             unused_row(i + 2);
@@ -207,10 +209,11 @@ void ToolProxy::evaluate_row(int i, const ToolPart& part, const SegmentTriangleC
     Vec3 axis_point = cl.on_segment;
     double signed_m;
     if (held_[k]) {
-        // A row that pushed keeps, for the rest of the tick, its tool point and its plane: the
-        // closest points slide as the tool turns, and re-linearising them each step can rock the
-        // tool between two poses (a face and its neighbour's edge) without converging, each
-        // undoing the other. The point against the plane is smooth in the pose: the steps converge.
+        // Once the tick's first fresh_steps steps are done, a row that pushed keeps, for the rest
+        // of the tick, its tool point and its plane: the closest points slide as the tool turns,
+        // and re-linearising them at every step can rock the tool between two poses (a face and
+        // its neighbour's edge) without converging, each undoing the other. The point against
+        // the plane is smooth in the pose: the steps converge (hold_pushing_rows).
         axis_point = position_ + orientation_ * held_point_[k];
         signed_m = c.normal.dot(axis_point) - held_offset_[k];
         const TriClosest on = closest_on_triangle(axis_point - signed_m * c.normal, v0, v1, v2);
@@ -278,7 +281,7 @@ void ToolProxy::mark_implied() {
     for (int i = 0; i < num_contacts(); ++i) {
         const ToolContact& c = contacts_[static_cast<std::size_t>(i)];
         implied_[static_cast<std::size_t>(i)] = unused_[static_cast<std::size_t>(i)];
-        // a held row (it pushed this tick) stays: its plane is its own, not the face's
+        // a held row (it pushed after the fresh steps) stays: its plane is its own, not the face's
         if (implied_[static_cast<std::size_t>(i)] || c.feature == TriFeature::Face || held_[static_cast<std::size_t>(i)]) continue;
         const FacePlane& fi = face_[static_cast<std::size_t>(i)];
         int first = i;  // the part's run (gather sorts the contacts by part)
@@ -402,7 +405,6 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     double reach_m = settings_.first_reach_m;
     double moved_m = 0.0;
     gather(positions, triangles, bvh, reach_m);
-    for (int i = 0; i < num_contacts(); ++i) lambda_[static_cast<std::size_t>(i)] = 0.0;
     for (int it = 0; it < settings_.max_iterations; ++it) {
         evaluate(positions, triangles);
         Vec6 target;
@@ -458,8 +460,8 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     double best = 0.0;
     for (int i = 0; i < num_contacts(); ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
-        // (a row unused at the final pose carries nothing: only after a failed solve, whose
-        // pushing rows are not held, can one have pushed)
+        // (a row its pair does not use carries nothing; one that pushed in the last solve is
+        // kept in use by evaluate, so no push is dropped from the wrench with its row)
         c.force_N = unused_[static_cast<std::size_t>(i)] ? 0.0 : lambda_[static_cast<std::size_t>(i)];
         if (c.force_N > best) {
             best = c.force_N;

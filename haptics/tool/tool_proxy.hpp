@@ -182,7 +182,7 @@ private:
     Quat orientation_ = Quat::Identity();
     std::array<ToolContact, kMaxToolRows> contacts_{};
     std::array<bool, kMaxToolRows> unused_{};     ///< a row its pair does not use this step
-    std::array<bool, kMaxToolRows> held_{};       ///< a row that pushed this tick keeps its point and plane
+    std::array<bool, kMaxToolRows> held_{};       ///< a row that pushed after the tick's fresh steps keeps its point and plane
     std::array<Vec3, kMaxToolRows> held_point_{}; ///< ... its tool point, in the tool's frame (m)
     std::array<double, kMaxToolRows> held_offset_{};  ///< ... its plane: normal · x = offset (m)
     int num_pairs_ = 0;
