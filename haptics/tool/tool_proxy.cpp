@@ -457,23 +457,18 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         if (motion_m < 1e-4 * settings_.skin_m || budget_m_ <= 0.0) break;
     }
     evaluate(positions, triangles);  // the final pose's contacts, for the wrench's shares and the record
-    double best = 0.0;
     for (int i = 0; i < num_contacts(); ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
         // (a row its pair does not use carries nothing; one that pushed in the last solve is
         // kept in use by evaluate, so no push is dropped from the wrench with its row)
         c.force_N = unused_[static_cast<std::size_t>(i)] ? 0.0 : lambda_[static_cast<std::size_t>(i)];
-        if (c.force_N > best) {
-            best = c.force_N;
-            primary_ = i;
-            in_contact_ = true;
-        }
+        in_contact_ = in_contact_ || c.force_N > 0.0;
     }
     spread_shares();
     // the primary contact is the largest share, where the object is pushed hardest: with
     // redundant contacts the largest multiplier is the active set's pick (a capsule flat on the
     // box's top: an end one tick, the middle another, as the rows' order falls)
-    best = 0.0;
+    double best = 0.0;
     for (int i = 0; i < num_contacts(); ++i)
         if (contacts_[static_cast<std::size_t>(i)].share > best) {
             best = contacts_[static_cast<std::size_t>(i)].share;
