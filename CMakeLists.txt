@@ -81,7 +81,7 @@ function(oph_module name dir)
   if(NOT M_SOURCES AND NOT M_HEADERS_ONLY)
     file(GLOB M_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*.cpp)
   endif()
-  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*.hpp)
+  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*.hpp ${CMAKE_SOURCE_DIR}/${dir}/*.inc)
   set(root ${CMAKE_BINARY_DIR}/include/${name})
   file(REMOVE_RECURSE ${root})
   file(MAKE_DIRECTORY ${root}/${dir})
@@ -114,10 +114,12 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_avx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-ffp-contract=off")
 endif()
-# ... and the blend's and the normals' plain loops, which the kernels must equal bit for bit
-# (a build with FMA, -march=native or another architecture, would otherwise contract them)
+# ... and the blend's and the normals' plain loops and the step's scalar turn (math.hpp's
+# copy of engine/trig_series.inc), which the kernels must equal bit for bit (a build with
+# FMA, -march=native or another architecture, would otherwise contract them)
 set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_scalar.cpp
                             ${CMAKE_SOURCE_DIR}/engine/group_kernel_sse2.cpp
+                            ${CMAKE_SOURCE_DIR}/engine/step.cpp
                             ${CMAKE_SOURCE_DIR}/engine/blend.cpp
                             ${CMAKE_SOURCE_DIR}/engine/mesh.cpp PROPERTIES
                             COMPILE_OPTIONS "-ffp-contract=off")
@@ -242,8 +244,9 @@ if(OPH_BUILD_TESTS)
   # tests/rt_probe.cpp defines malloc, operator new, the pthread locks and the write family
   # (counted in the real-time tests): in oph_tests alone, never in an archive others link
   add_executable(oph_tests ${OPH_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/tests/rt_probe.cpp)
-  # test_blend.cpp's reference loops must not contract into FMAs either (as engine/blend.cpp, mesh.cpp)
-  set_source_files_properties(${CMAKE_SOURCE_DIR}/tests/test_blend.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+  # the reference loops of these tests must not contract into FMAs either (as engine/blend.cpp, step.cpp)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/tests/test_blend.cpp ${CMAKE_SOURCE_DIR}/tests/test_rotation_kernel.cpp
+                              ${CMAKE_SOURCE_DIR}/tests/test_trig_series.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
   target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_trials oph_trials_run
     oph_snapshot oph_imgui_gl3 oph_fuzz_checks GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
   if(NOT OPH_SANITIZE)

@@ -64,11 +64,11 @@ struct GroupSolveArgs {
 };
 
 /// The centre turn of one projection (method.md §1): for each group g in order, its centre
-/// particle's orientation q_c turned toward the goal R_G ⊗ R̄_c by k' with the normalised
-/// lerp on the short arc (step.cpp's `toward`), L consecutive groups at a time. A lane whose
-/// turn exceeds the lerp's range (q_c · goal ≤ 0.9999, about 1.6 degrees), or every lane of
-/// a batch in which two groups share a centre, is handed to `scalar_turn` instead, in group
-/// order and before the next batch is read, so the result is the scalar loop's.
+/// particle's orientation q_c turned toward the goal R_G ⊗ R̄_c by k' on the short arc
+/// (engine/trig_series.inc's turn_short_arc: the normalised lerp within about 1.6 degrees,
+/// else the slerp), L consecutive groups at a time. Every lane of a batch in which two groups
+/// share a centre is handed to `scalar_turn` instead, in group order and before the next
+/// batch is read, so the result is the scalar loop's.
 struct CentreTurnArgs {
     int groups = 0;
     const int* centre = nullptr;            ///< groups: the particle group g turns

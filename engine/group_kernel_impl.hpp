@@ -222,6 +222,13 @@ inline bool any(const PMask<D, K>& m) {
     return r != 0;
 }
 template <class D, int K>
+inline bool all_lanes(const PMask<D, K>& m) {
+    for (int k = 0; k < K; ++k)
+        for (int l = 0; l < Reg<D>::W; ++l)
+            if (m.v[k][l] == 0) return false;
+    return true;
+}
+template <class D, int K>
 inline Pack<D, K> sqrt_lanes(const Pack<D, K>& a) {
     Pack<D, K> r;
     for (int k = 0; k < K; ++k) r.v[k] = Reg<D>::sqrt(a.v[k]);
@@ -275,6 +282,7 @@ struct Io<Pack<D, K>> {
 inline double select(bool m, double a, double b) { return m ? a : b; }
 inline bool select(bool m, bool a, bool b) { return m ? a : b; }
 inline bool any(bool m) { return m; }
+inline bool all_lanes(bool m) { return m; }
 inline double sqrt_lanes(double a) { return __builtin_sqrt(a); }
 inline double abs_lanes(double a) { return __builtin_fabs(a); }
 template <>
@@ -295,6 +303,9 @@ struct Io<double> {
 };
 
 template <class T> using Mask = typename Io<T>::M;
+
+// sin, cos and atan by + - * / and sqrt, and the centres' turn (this path's own copy)
+#include "engine/trig_series.inc"
 
 /// Neither NaN nor infinite.
 template <class T>
@@ -599,8 +610,9 @@ long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
 // ---- the centres' turn ---------------------------------------------------------------------
 
 /// Groups g0 .. g0 + L - 1 (the tail repeats the last group, not stored): their centres'
-/// q_c <- nlerp(q_c, R_G ⊗ R̄_c, k') on the short arc, in the operation order of Eigen's
-/// SSE2 quaternion product, dot product and normalisation (step.cpp's scalar `toward`).
+/// q_c <- turn_short_arc(q_c, R_G ⊗ R̄_c, k') (engine/trig_series.inc: the normalised lerp
+/// within 1.6 degrees, else the slerp), the product in the operation order of Eigen's SSE2
+/// quaternion product, as step.cpp's scalar turn forms it.
 template <class T>
 void turn_batch(const CentreTurnArgs& a, int g0) {
     using IO = Io<T>;
@@ -625,33 +637,15 @@ void turn_batch(const CentreTurnArgs& a, int g0) {
     IO::template gather_rows<4>(a.orientation, cq, qc);
     const T &ax = rg[0], &ay = rg[1], &az = rg[2], &aw = rg[3];
     const T &bx = rc[0], &by = rc[1], &bz = rc[2], &bw = rc[3];
-    T gx = (aw * bx + ay * bz) - (az * by - ax * bw);
-    T gy = (aw * by + ay * bw) + (az * bx - ax * bz);
-    T gz = (aw * bz - ay * bx) + (az * bw + ax * by);
-    T gw = (aw * bw - ay * by) - (az * bz + ax * bx);
-    const T &qx = qc[0], &qy = qc[1], &qz = qc[2], &qw = qc[3];
-    T d = (qx * gx + qz * gz) + (qy * gy + qw * gw);
-    const Mask<T> flip = d < T(0.0);
-    gx = select(flip, -gx, gx);
-    gy = select(flip, -gy, gy);
-    gz = select(flip, -gz, gz);
-    gw = select(flip, -gw, gw);
-    d = select(flip, -d, d);
-    const Mask<T> near = d > T(0.9999);
-    const T t(a.k_lin), u(1.0 - a.k_lin);
-    const T rx = u * qx + t * gx, ry = u * qy + t * gy, rz = u * qz + t * gz, rw = u * qw + t * gw;
-    const T n2 = (rx * rx + rz * rz) + (ry * ry + rw * rw);
-    const T n = sqrt_lanes(n2);
-    const Mask<T> scaled = n2 > T(0.0);
-    const T out[4] = {select(scaled, rx / n, rx), select(scaled, ry / n, ry), select(scaled, rz / n, rz),
-                      select(scaled, rw / n, rw)};
+    const T gx = (aw * bx + ay * bz) - (az * by - ax * bw);
+    const T gy = (aw * by + ay * bw) + (az * bx - ax * bz);
+    const T gz = (aw * bz - ay * bx) + (az * bw + ax * by);
+    const T gw = (aw * bw - ay * by) - (az * bz + ax * bx);
+    T goal[4] = {gx, gy, gz, gw}, out[4];
+    turn_short_arc(qc, goal, a.k_lin, out);
     for (int l = 0; l < lanes; ++l) {
-        if (IO::lane(near, l)) {
-            double* q = a.orientation + cq[l];
-            for (int c = 0; c < 4; ++c) q[c] = IO::value(out[c], l);
-        } else {  // more than 1.6 degrees apart: the slerp
-            a.scalar_turn(a.user, g0 + l);
-        }
+        double* q = a.orientation + cq[l];
+        for (int c = 0; c < 4; ++c) q[c] = IO::value(out[c], l);
     }
 }
 

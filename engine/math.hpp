@@ -23,14 +23,43 @@ inline Mat3 skew(const Vec3& a) {
     return m;
 }
 
+/// The scalar copy of engine/trig_series.inc: sin, cos, atan and the short-arc turn by
+/// + - * / and sqrt alone, the same bits on every CPU and on every SIMD path's lanes.
+namespace trig {
+inline double sqrt_lanes(double a) { return std::sqrt(a); }
+inline double select(bool m, double a, double b) { return m ? a : b; }
+inline bool all_lanes(bool m) { return m; }
+#include "engine/trig_series.inc"
+}  // namespace trig
+
 /// Quaternion of the rotation vector w (axis * angle, rad): exp(w/2) as a unit quaternion.
-/// Exact for all |w|; uses the series near zero so no threshold depends on units.
+/// Exact for all |w|: the series of engine/trig_series.inc up to a half angle of pi/2 (their
+/// first terms below 1e-4 rad, where the rest is below 1e-18), libm's sin and cos beyond.
 inline Quat quat_exp(const Vec3& w) {
+    constexpr double kHalfPi = 1.5707963267948966;
     const double angle = w.norm();
     const double half = 0.5 * angle;
-    // sin(half)/angle, with its Taylor series below 1e-4 rad (error < 1e-17).
-    const double s = angle < 1e-4 ? 0.5 - angle * angle / 48.0 : std::sin(half) / angle;
+    if (half < 1e-4) {  // the series' first terms: truncation below 1e-18
+        const double h2 = half * half;
+        const double s = 0.5 * (1.0 - h2 / 6.0);  // sin(half) / angle
+        return Quat(1.0 - h2 / 2.0 + h2 * h2 / 24.0, s * w.x(), s * w.y(), s * w.z());
+    }
+    if (half <= kHalfPi) {
+        const double s = 0.5 * trig::sinc_series(half);  // sin(half) / angle
+        return Quat(trig::cos_series(half), s * w.x(), s * w.y(), s * w.z());
+    }
+    const double s = std::sin(half) / angle;  // also where w is not finite: NaN
     return Quat(std::cos(half), s * w.x(), s * w.y(), s * w.z());
+}
+
+/// From a toward b by t in [0, 1] on the short arc, normalised: the normalised lerp within
+/// about 1.6 degrees, else the slerp (trig::turn_short_arc; the SIMD paths' lanes give the
+/// same bits).
+inline Quat quat_toward(const Quat& a, const Quat& b, double t) {
+    const double q[4] = {a.x(), a.y(), a.z(), a.w()};
+    double g[4] = {b.x(), b.y(), b.z(), b.w()}, out[4];
+    trig::turn_short_arc(q, g, t, out);
+    return Quat(out[3], out[0], out[1], out[2]);
 }
 
 /// Rotation vector (axis * angle, rad) of a unit quaternion, taking the short arc:
@@ -41,8 +70,12 @@ inline Vec3 quat_log_short(Quat q) {
     const Vec3 v = q.vec();
     const double s = v.norm();
     if (s < 1e-12) return 2.0 * v / std::max(q.w(), 1e-300);  // angle ~ 2 s / w
-    const double angle = 2.0 * std::atan2(s, q.w());
-    return v * (angle / s);
+    // angle = 2 atan2(s, w) = 4 atan(z), z = tan(angle / 4) = s / (|q| + w) in (0, 1]
+    const double z = s / (std::sqrt(s * s + q.w() * q.w()) + q.w());
+    const double z2 = z * z;
+    const double atan_z = z < 1e-3 ? z + z * z2 * (-1.0 / 3.0 + z2 / 5.0)  // truncation < 2e-19 z
+                                   : trig::atan_unit(z);
+    return v * (4.0 * atan_z / s);
 }
 
 }  // namespace oph

@@ -45,22 +45,6 @@ void predict(const Model& m, State& s, Predicted& p, double h, const StepInput& 
     }
 }
 
-// Slerp from a toward b by t in [0, 1], on the short arc. Below 1.6 degrees apart the
-// normalised lerp equals it to 1e-8 of the angle and costs no acos or sin.
-Quat toward(const Quat& a, Quat b, double t) {
-    double d = a.dot(b);
-    if (d < 0.0) {
-        b.coeffs() = -b.coeffs();
-        d = -d;
-    }
-    if (d > 0.9999) {
-        Quat r;
-        r.coeffs() = (1.0 - t) * a.coeffs() + t * b.coeffs();
-        return r.normalized();
-    }
-    return a.slerp(t, b).normalized();
-}
-
 // ---- 2a. generalized shape matching, Jacobi over overlapping groups ----------------------
 //
 // Groups are independent within one projection (Jacobi: every group reads the same p_i and
@@ -72,8 +56,7 @@ Quat toward(const Quat& a, Quat b, double t) {
 // The group solve reads the particle arrays as plain doubles.
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Mat3) == 9 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
 
-/// What the centres' turn hands back to scalar code: a lane of more than 1.6 degrees (the
-/// slerp), or a batch whose groups share a centre.
+/// What the centres' turn hands back to scalar code: a batch whose groups share a centre.
 struct TurnContext {
     const Model* m;
     const State* s;
@@ -82,13 +65,13 @@ struct TurnContext {
 };
 
 /// Group g's centre particle turned toward its goal orientation R_G R̄_c by k' (method.md
-/// section 1): q_c <- toward(q_c, goal, k'), one group.
+/// section 1): q_c <- quat_toward(q_c, goal, k'), one group.
 void turn_centre(void* user, int g) {
     const TurnContext& c = *static_cast<const TurnContext*>(user);
     const int i = c.m->group_center[g];
     const Quat goal = c.s->group_rotation[g] * c.m->rest_orientation[i];
     Quat& q = c.p->orientation[i];
-    q = c.k_lin >= 1.0 ? goal : toward(q, goal, c.k_lin);
+    q = c.k_lin >= 1.0 ? goal : quat_toward(q, goal, c.k_lin);
 }
 
 /// Every group's centre turned, in group order: the path's lanes where k' < 1 (bit-identical

@@ -201,19 +201,19 @@ TEST(StepDeterminism, FixedRunsOfTheShippedScenesEndOnTheCommittedHashes) {
     // A change to the physics updates these constants on purpose; say so in the commit.
     const HashCase cases[] = {
         {"paper-box, its bottom held, a fixed force on the top",
-         [] { return fixed_force_on_top("paper-box"); }, 0x3507bb0ce2e403bfull},
+         [] { return fixed_force_on_top("paper-box"); }, 0x695992af9d1882f9ull},
         {"bunny, its base held, a fixed force on the top",
-         [] { return fixed_force_on_top("bunny"); }, 0xa6f6f2cba865b204ull},
+         [] { return fixed_force_on_top("bunny"); }, 0xb155b6b59fd5dd8bull},
         {"paper-box, the top particle pressed by a moving anchor",
-         [] { return anchor_press("paper-box"); }, 0xd83436f7da86097cull},
+         [] { return anchor_press("paper-box"); }, 0xf8944d1248b7adb4ull},
         {"bunny, the top particle pressed by a moving anchor",
-         [] { return anchor_press("bunny"); }, 0xa4b818286c75d7ebull},
+         [] { return anchor_press("bunny"); }, 0xfe1347b51960237full},
         {"bunny, pressed through the haptic constraint hook",
-         [] { return coupled_press("bunny", Kind::HapticConstraint); }, 0xa58f3dbcce905448ull},
+         [] { return coupled_press("bunny", Kind::HapticConstraint); }, 0x7d03ed4f9b92467eull},
         {"paper-box, pressed through the XPBD coupling hook",
-         [] { return coupled_press("paper-box", Kind::Xpbd); }, 0x487effd4a96e12ccull},
+         [] { return coupled_press("paper-box", Kind::Xpbd); }, 0x7eca3ad2bb9fee5eull},
         {"box-drop, gravity onto the ball and the floor",
-         [] { return scene_effects_only("box-drop"); }, 0x852f20d4bc92c833ull},
+         [] { return scene_effects_only("box-drop"); }, 0xcebb5fcd89c6d81eull},
     };
     // every path this CPU has ends on the same committed hashes (engine/simd_path.hpp: each
     // lane performs the scalar path's operations in its order)

@@ -385,25 +385,14 @@ TEST(StepRotationKernel, BatchedLaneDoesNotDependOnItsNeighbours) {
 
 // ---- the centres' turn (GroupKernel::turn) ----------------------------------------------------
 
-// The reference, with Eigen, one group after another: q_c <- toward(q_c, R_G R̄_c, k'), the
-// normalised lerp on the short arc within 0.9999 of the goal, else Eigen's slerp.
+// The reference, one group after another: q_c <- quat_toward(q_c, R_G R̄_c, k') (math.hpp's
+// scalar copy of engine/trig_series.inc: the normalised lerp on the short arc within 0.9999
+// of the goal, else the slerp), the goal formed by Eigen's product.
 void reference_turn(const std::vector<int>& centre, const std::vector<Quat>& group_q, const std::vector<Quat>& rest,
                     double k, std::vector<Quat>& q) {
     for (std::size_t g = 0; g < centre.size(); ++g) {
         Quat& qc = q[static_cast<std::size_t>(centre[g])];
-        Quat goal = group_q[g] * rest[static_cast<std::size_t>(centre[g])];
-        double d = qc.dot(goal);
-        if (d < 0.0) {
-            goal.coeffs() = -goal.coeffs();
-            d = -d;
-        }
-        if (d > 0.9999) {
-            Quat r;
-            r.coeffs() = (1.0 - k) * qc.coeffs() + k * goal.coeffs();
-            qc = r.normalized();
-        } else {
-            qc = qc.slerp(k, goal).normalized();
-        }
+        qc = quat_toward(qc, group_q[g] * rest[static_cast<std::size_t>(centre[g])], k);
     }
 }
 
@@ -413,8 +402,8 @@ struct TurnCase {
     double k;
 };
 
-// The slerp lanes go back to the caller, as step.cpp hands them to its scalar `toward`.
-void slerp_back(void* user, int g) {
+// A batch with a shared centre goes back to the caller, as step.cpp hands it to its scalar turn.
+void turn_back(void* user, int g) {
     TurnCase& c = *static_cast<TurnCase*>(user);
     std::vector<Quat> one(c.q);
     reference_turn({c.centre[static_cast<std::size_t>(g)]}, {c.group_q[static_cast<std::size_t>(g)]}, c.rest, c.k, one);
@@ -422,7 +411,7 @@ void slerp_back(void* user, int g) {
 }
 
 // Every path's turn equals the reference bit for bit: turns small (the lerp) and large (the
-// slerp, handed back) mixed in a batch, goals on the far arc (flipped), groups sharing a
+// slerp, in the lanes too) mixed in a batch, goals on the far arc (flipped), groups sharing a
 // centre (the batch handed back whole, in order), and counts that leave a short last batch.
 TEST(StepCentreTurn, EveryPathTurnsTheCentresAsTheScalarLoopBitForBit) {
     std::mt19937 rng(11);
@@ -443,9 +432,10 @@ TEST(StepCentreTurn, EveryPathTurnsTheCentresAsTheScalarLoopBitForBit) {
             for (int g = 0; g < groups; ++g) base.centre.push_back(share && g % 5 == 3 ? g - 1 : g + 1);  // g and g - 2 share g - 1
             int lerps = 0, slerps = 0, flipped = 0;
             for (int g = 0; g < groups; ++g) {
-                // R_G such that R_G R̄_c lies within 0.5 degree of q_c (the lerp) or 10 degrees off
+                // R_G such that R_G R̄_c lies within 0.5 degree of q_c (the lerp), or 5-10 or 89-178
+                // degrees off (the slerp)
                 const int c = base.centre[static_cast<std::size_t>(g)];
-                const double angle = g % 3 == 2 ? 0.17 : 0.009;
+                const double angle = g % 3 == 2 ? (g % 2 == 1 ? 3.1 : 0.17) : 0.009;
                 Quat goal = near_quat(base.q[static_cast<std::size_t>(c)], angle);
                 if (g % 4 == 1) goal.coeffs() = -goal.coeffs();  // the same turn on the far arc
                 base.group_q.push_back((goal * base.rest[static_cast<std::size_t>(c)].conjugate()).normalized());
@@ -471,7 +461,7 @@ TEST(StepCentreTurn, EveryPathTurnsTheCentresAsTheScalarLoopBitForBit) {
                 a.rest_orientation = c.rest.data()->coeffs().data();
                 a.orientation = c.q.data()->coeffs().data();
                 a.k_lin = c.k;
-                a.scalar_turn = &slerp_back;
+                a.scalar_turn = &turn_back;
                 a.user = &c;
                 group_kernel(path).turn(a);
                 for (int i = 0; i < particles; ++i)
