@@ -1,7 +1,7 @@
 // Trigonometry by + - * / and sqrt alone, written once over a lane type T (double, or a
 // SIMD path's Pack of lanes), so that every lane performs the same IEEE operations in the
 // same order as the scalar code and gives its bits. libm's sin, acos and atan2 are neither
-// lane-wise nor the same on every CPU (glibc picks an FMA or a plain variant at load time);
+// lane-wise nor sure to agree between CPUs (glibc picks an FMA or a plain variant at load time);
 // these are, and agree with libm to a few ulp (tests/test_trig_series.cpp).
 //
 // Included INSIDE a namespace, once per translation unit (no include guard, no includes):
