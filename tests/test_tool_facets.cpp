@@ -150,5 +150,31 @@ TEST(ToolProxyFacets, ACapsuleTiltedAcrossAnOpenEdgeRestsOnTheEdge) {
     EXPECT_NEAR(rest, r + settings.skin_m, 1e-9);
 }
 
+// Behind a flat sheet (more than half a radius behind its plane: the far side of a thin part,
+// which the proxy does not feel from there), a sphere slid under the sheet's inner diagonal
+// is not pushed: the diagonal's edge rows are implied by the coplanar face the sphere is
+// behind. Pushed by them, it would meet a ridge along the diagonal alone.
+TEST(ToolProxyFacets, BehindAFlatSheetTheInnerEdgesPushNoMoreThanItsFaces) {
+    TriMesh sheet;  // 4 cm square in y = 0, facing up; its diagonal x = z is an inner edge
+    sheet.positions = {Vec3(-0.02, 0, -0.02), Vec3(0.02, 0, -0.02), Vec3(0.02, 0, 0.02), Vec3(-0.02, 0, 0.02)};
+    sheet.triangles = {{0, 2, 1}, {0, 3, 2}};
+    Bvh bvh;
+    bvh.build(sheet.positions, sheet.triangles);
+    ToolDesc tool;
+    const double r = 0.002;
+    tool.parts.push_back({Vec3::Zero(), Vec3::Zero(), r});
+    ToolProxy p(tool, ToolProxySettings{});
+    const Quat q = Quat::Identity();
+    p.reset(Vec3(-0.005, -0.0012, 0.005), q);
+    double worst_lag = 0.0;
+    for (int i = 0; i <= 200; ++i) {  // 1.2 mm under the sheet, across the diagonal and back out
+        const double t = -0.005 + 0.01 * i / 200.0;
+        const Vec3 u(t, -0.0012, -t);
+        p.update(sheet.positions, sheet.triangles, bvh, u, q);
+        worst_lag = std::max(worst_lag, (p.position() - u).norm());
+    }
+    EXPECT_LT(worst_lag, 1e-12);  // pushed by the diagonal's rows: about 0.5 mm under it
+}
+
 }  // namespace
 }  // namespace oph::haptics

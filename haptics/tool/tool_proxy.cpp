@@ -225,14 +225,19 @@ void ToolProxy::evaluate_row(int i, const ToolPart& part, const SegmentTriangleC
         signed_m = d;
         // on the face (or crossing it), the face's own normal and signed distance, so an axis
         // behind the face is pushed back out; at an edge or a vertex the direction from it
-        // (outward at a convex crease, where the axis may lie behind one face's plane)
-        if (cl.feature == TriFeature::Face || !(d > 1e-9 * part.radius_m)) {
+        // (outward at a convex crease, where the axis may lie behind one face's plane). An
+        // edge or vertex straight above or below the axis point (its projection on the plane
+        // falls on the triangle's boundary) is the face's row, behind it included: over a
+        // flat region's inner edge both triangles report the edge.
+        const bool face_like = cl.feature == TriFeature::Face || !(d > 1e-9 * part.radius_m) ||
+                               std::abs(face.dot(diff)) >= (1.0 - 1e-12) * d;
+        if (face_like) {
             c.normal = face;
             signed_m = face.dot(diff);
         } else {
             c.normal = diff / d;
         }
-        c.feature = cl.feature;
+        c.feature = face_like ? TriFeature::Face : cl.feature;
         c.barycentric = cl.barycentric;
         c.point_m = cl.on_triangle;
     }
@@ -243,7 +248,7 @@ void ToolProxy::evaluate_row(int i, const ToolPart& part, const SegmentTriangleC
     // one-sided, as the 3-DOF sweep: an axis more than half a radius behind a face is on
     // the far side of a thin part (a bunny's ear), not inside it; pushing it out along that
     // face's normal would push it through the near side
-    behind_[k] = !held_[k] && cl.feature == TriFeature::Face && signed_m < -0.5 * part.radius_m;
+    behind_[k] = !held_[k] && c.feature == TriFeature::Face && signed_m < -0.5 * part.radius_m;
     if (!behind_[k]) penetration_m_ = std::min(penetration_m_, signed_m - part.radius_m);
     face_[k] = {face, face.dot(v0)};
 }
@@ -276,7 +281,9 @@ void ToolProxy::hold_pushing_rows(int step) {
 // capsule's are at different points of its axis, and a face row at an end higher above the
 // plane says nothing of the points below it (a capsule tilted across a sheet's open edge, its
 // upper end over the sheet: with its edge rows implied by that end's face row of the same
-// triangle, its axis sank onto the edge).
+// triangle, its axis sank onto the edge). A face row the part is behind (one-sided, not in
+// the solve) still implies: behind a flat sheet its coplanar triangles' edges are no more a
+// surface than its faces, and pushing on them would raise a ridge along each inner edge.
 void ToolProxy::mark_implied() {
     for (int i = 0; i < num_contacts(); ++i) {
         const ToolContact& c = contacts_[static_cast<std::size_t>(i)];

@@ -62,6 +62,8 @@ struct ToolProxySettings {
     /// 24-facet sphere a pad of spheres ends 2.9 um, a capsule 3.7 um from where a second tick
     /// would take it, against 22 and 24 um with 1 (held from the second step), at one or two
     /// more steps in 1-2 % of the bench's ticks (docs/tools.md, "Sliding over facet edges").
+    /// At max_iterations or more no row is ever held: every step finds them afresh (the rule
+    /// docs/tools.md tried and dropped).
     int fresh_steps = 4;
     /// A stranded tool is released after this many ticks in a row (1..100000; the session sets
     /// kStrandedRelease_s at its rate): see ToolProxy::escaped().
