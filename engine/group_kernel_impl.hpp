@@ -62,6 +62,12 @@ template <> struct Reg<D2> {
     static void gather_rows(const double* base, const std::int32_t* idx, D2 (&out)[C]) {
         for (int c = 0; c < C; ++c) out[c] = gather(base + c, idx);
     }
+    /// base[idx + c] = lane's in[c], c < C, for the first `lanes` lanes: gather_rows' inverse
+    template <int C>
+    static void scatter_rows(double* base, const std::int32_t* idx, const D2 (&in)[C], int lanes) {
+        for (int l = 0; l < 2 && l < lanes; ++l)
+            for (int c = 0; c < C; ++c) base[idx[l] + c] = in[c][l];
+    }
 };
 #if defined(__AVX__)
 template <> struct Reg<D4> {
@@ -88,6 +94,22 @@ template <> struct Reg<D4> {
         out[1] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t1, t3, 0x20));
         out[2] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t0, t2, 0x31));
         if constexpr (C == 4) out[3] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t1, t3, 0x31));
+    }
+    /// base[idx + c] = lane's in[c], c < 4, for the first `lanes` lanes: the 4x4 transpose
+    /// back, then one plain 4-double store per lane (a 3-double row would need masked stores,
+    /// which made the blend 9 % slower on Zen 5)
+    template <int C>
+    static void scatter_rows(double* base, const std::int32_t* idx, const D4 (&in)[C], int lanes) {
+        static_assert(C == 4);
+        const __m256d x = reinterpret_cast<__m256d>(in[0]), y = reinterpret_cast<__m256d>(in[1]),
+                      z = reinterpret_cast<__m256d>(in[2]), w = reinterpret_cast<__m256d>(in[3]);
+        const __m256d t0 = _mm256_unpacklo_pd(x, y);  // x0 y0 x2 y2
+        const __m256d t1 = _mm256_unpackhi_pd(x, y);  // x1 y1 x3 y3
+        const __m256d t2 = _mm256_unpacklo_pd(z, w);  // z0 w0 z2 w2
+        const __m256d t3 = _mm256_unpackhi_pd(z, w);  // z1 w1 z3 w3
+        const __m256d r[4] = {_mm256_permute2f128_pd(t0, t2, 0x20), _mm256_permute2f128_pd(t1, t3, 0x20),
+                              _mm256_permute2f128_pd(t0, t2, 0x31), _mm256_permute2f128_pd(t1, t3, 0x31)};
+        for (int l = 0; l < 4 && l < lanes; ++l) _mm256_storeu_pd(base + idx[l], r[l]);
     }
 };
 #endif
@@ -130,6 +152,28 @@ template <> struct Reg<D8> {
         out[1] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u0, high, u2));
         out[2] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u1, low, u3));
         if constexpr (C == 4) out[3] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u1, high, u3));
+    }
+    /// base[idx + c] = lane's in[c], c < 4, for the first `lanes` lanes: gather_rows'
+    /// permutes run backwards (an 8x4 transpose), then one plain 4-double store per lane
+    template <int C>
+    static void scatter_rows(double* base, const std::int32_t* idx, const D8 (&in)[C], int lanes) {
+        static_assert(C == 4);
+        const __m512d x = reinterpret_cast<__m512d>(in[0]), y = reinterpret_cast<__m512d>(in[1]),
+                      z = reinterpret_cast<__m512d>(in[2]), w = reinterpret_cast<__m512d>(in[3]);
+        const __m512i low = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0);
+        const __m512i high = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
+        const __m512d u0 = _mm512_permutex2var_pd(x, low, y);   // x0..x3 y0..y3
+        const __m512d u1 = _mm512_permutex2var_pd(z, low, w);   // z0..z3 w0..w3
+        const __m512d u2 = _mm512_permutex2var_pd(x, high, y);  // x4..x7 y4..y7
+        const __m512d u3 = _mm512_permutex2var_pd(z, high, w);  // z4..z7 w4..w7
+        const __m512i even = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);  // lanes 0, 1 of a half
+        const __m512i odd = _mm512_set_epi64(15, 11, 7, 3, 14, 10, 6, 2);  // lanes 2, 3
+        const __m512d pairs[4] = {_mm512_permutex2var_pd(u0, even, u1), _mm512_permutex2var_pd(u0, odd, u1),
+                                  _mm512_permutex2var_pd(u2, even, u3), _mm512_permutex2var_pd(u2, odd, u3)};
+        for (int k = 0; k < 4; ++k) {  // pairs[k] = lane 2k's (x y z w), lane 2k+1's
+            if (2 * k < lanes) _mm256_storeu_pd(base + idx[2 * k], _mm512_castpd512_pd256(pairs[k]));
+            if (2 * k + 1 < lanes) _mm256_storeu_pd(base + idx[2 * k + 1], _mm512_extractf64x4_pd(pairs[k], 1));
+        }
     }
 };
 #endif
@@ -274,6 +318,15 @@ struct Io<Pack<D, K>> {
             for (int c = 0; c < C; ++c) out[c].v[k] = rows[c];
         }
     }
+    /// base[idx + c] = lane's in[c], c < C, for the first `lanes` lanes
+    template <int C>
+    static void scatter_rows(double* base, const std::int32_t* idx, const T (&in)[C], int lanes) {
+        for (int k = 0; k < K && k * Reg<D>::W < lanes; ++k) {
+            D rows[C];
+            for (int c = 0; c < C; ++c) rows[c] = in[c].v[k];
+            Reg<D>::template scatter_rows<C>(base, idx + k * Reg<D>::W, rows, lanes - k * Reg<D>::W);
+        }
+    }
     static bool lane(const M& m, int l) { return m.v[l / Reg<D>::W][l % Reg<D>::W] != 0; }
     static double value(const T& a, int l) { return a.v[l / Reg<D>::W][l % Reg<D>::W]; }
 };
@@ -297,6 +350,11 @@ struct Io<double> {
     template <int C>
     static void gather_rows(const double* base, const std::int32_t* idx, double (&out)[C]) {
         for (int c = 0; c < C; ++c) out[c] = base[*idx + c];
+    }
+    template <int C>
+    static void scatter_rows(double* base, const std::int32_t* idx, const double (&in)[C], int lanes) {
+        if (lanes > 0)
+            for (int c = 0; c < C; ++c) base[*idx + c] = in[c];
     }
     static bool lane(bool m, int) { return m; }
     static double value(double a, int) { return a; }
@@ -643,10 +701,7 @@ void turn_batch(const CentreTurnArgs& a, int g0) {
     const T gw = (aw * bw - ay * by) - (az * bz + ax * bx);
     T goal[4] = {gx, gy, gz, gw}, out[4];
     turn_short_arc(qc, goal, a.k_lin, out);
-    for (int l = 0; l < lanes; ++l) {
-        double* q = a.orientation + cq[l];
-        for (int c = 0; c < 4; ++c) q[c] = IO::value(out[c], l);
-    }
+    IO::template scatter_rows<4>(a.orientation, cq, out, lanes);
 }
 
 template <class T>
