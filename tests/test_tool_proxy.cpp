@@ -336,6 +336,13 @@ struct CapsuleWalk {
     double worst_energy = 0.0;     ///< relative, over the compared ticks
     double worst_clearance_m = INFINITY;
     int worst_tick = -1;
+    // a third proxy told the (static) surface's version, so it keeps its searches between ticks,
+    // against the short first search made afresh every tick
+    int kept_compared = 0, kept_same = 0;
+    long kept_searches = 0;
+    double kept_worst_energy = 0.0;
+    double kept_worst_clearance_m = INFINITY;
+    int kept_worst_tick = -1;
 };
 CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
     const TriMesh bunny = asset("bunny.obj", 0.1);
@@ -346,10 +353,12 @@ CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
     ToolProxySettings full_settings;
     full_settings.first_reach_m = full_settings.reach_m;
     const ToolProxySettings settings;
-    ToolProxy short_first(tool, settings), full(tool, full_settings);
+    ToolProxy short_first(tool, settings), full(tool, full_settings), kept(tool, settings);
     const Vec3 start(0.0, 0.03, 0.0);  // 1.8 cm above the bunny's back (y = 0.012 there)
     short_first.reset(start, Quat::Identity());
     full.reset(start, Quat::Identity());
+    kept.reset(start, Quat::Identity());
+    constexpr long kSurfaceVersion = 7;  // the bunny never moves
     Vec3 u = start;
     Quat q = Quat::Identity();
     std::mt19937 rng(5);
@@ -385,6 +394,20 @@ CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
         const long widened = short_first.widened_ticks();
         short_first.update(bunny.positions, bunny.triangles, bvh, u, q);
         full.update(bunny.positions, bunny.triangles, bvh, u, q);
+        const long kept_before = kept.kept_searches();
+        kept.update(bunny.positions, bunny.triangles, bvh, u, q, kSurfaceVersion);
+        if (const double c = clearance(kept); c < w.kept_worst_clearance_m) {
+            w.kept_worst_clearance_m = c;
+            w.kept_worst_tick = i;
+        }
+        if (kept.kept_searches() > kept_before) {
+            ++w.kept_compared;
+            const bool equal = (kept.position() - short_first.position()).norm() < 1e-12 &&
+                               kept.orientation().angularDistance(short_first.orientation()) < 1e-12;
+            w.kept_same += equal ? 1 : 0;
+            w.kept_worst_energy = std::max(w.kept_worst_energy, std::abs(energy(kept) - energy(short_first)) / energy(short_first));
+            if (!equal) kept.reset(short_first.position(), short_first.orientation());  // (and it searches again)
+        }
         // every push a row carries reaches its pair's merged contact (the session sends only those)
         double rows = 0.0, pairs = 0.0, row_force = 0.0, pair_force = 0.0;
         for (int r = 0; r < short_first.num_contacts(); ++r) {
@@ -416,6 +439,7 @@ CapsuleWalk walk_capsule_over_the_bunny(double turn_rad) {
     }
     w.widened = short_first.widened_ticks();
     w.full_widened = full.widened_ticks();
+    w.kept_searches = kept.kept_searches();
     return w;
 }
 
@@ -439,6 +463,18 @@ TEST(ToolProxyBunny, TheShortFirstSearchTakesTheFullSearchsSteps) {
     EXPECT_GE(w.widened_same, 0.8 * static_cast<double>(w.widened));
 }
 
+// On a surface that has not moved (its version unchanged), a tick that starts from the last
+// tick's search is the same economy: every pair it left out was beyond a budget the tool has
+// not used up. So it takes the fresh search's steps, to round-off, in almost every tick.
+TEST(ToolProxyBunny, ASearchKeptOnAStandingSurfaceTakesTheFreshSearchsSteps) {
+    const CapsuleWalk w = walk_capsule_over_the_bunny(0.005);
+    EXPECT_GT(w.kept_searches, 1500);  // half the walk's ticks (0.05 mm and 0.04 mm of turn a tick, a 0.25 mm reach)
+    EXPECT_EQ(w.kept_compared, w.kept_searches);
+    EXPECT_GT(w.kept_same, 0.95 * w.kept_compared);  // to round-off (1e-12 m and rad)
+    EXPECT_LT(w.kept_worst_energy, 1e-3);
+    EXPECT_GE(w.kept_worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.kept_worst_tick;
+}
+
 // Turned fast (0.02 rad a tick) across the bunny's creases, no point of the capsule's axis ends
 // inside it beyond the skin: the rows at both of the axis's ends see an end turned onto a face
 // beyond an edge the closest point lies across (with the farther end's row alone it ended
@@ -448,6 +484,59 @@ TEST(ToolProxyBunny, ACapsuleTurnedFastAcrossCreasesNeverEndsInsideTheSurface) {
     EXPECT_GT(w.touching, 3500);
     EXPECT_LT(w.worst_lost_N, 1e-12);
     EXPECT_GE(w.worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.worst_tick;
+    EXPECT_GE(w.kept_worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.kept_worst_tick;
+}
+
+// A new version of the surface is searched afresh: a ledge 0.2 mm high, out of the search's
+// reach when the tool came to rest beside it, is slid under the resting sphere. Told the new
+// version, the tool stands on the ledge after one tick; a search kept across the change would
+// not know the ledge's triangles and leave the sphere 0.2 mm into it.
+TEST(ToolProxySearch, ANewSurfaceVersionIsSearchedAfresh) {
+    const double r = 0.001, ledge = 2e-4;
+    // the floor y = 0 (x, z in [-1, 1] cm), and the ledge's square 5 mm to the side
+    std::vector<Vec3> positions = {{-0.01, 0, -0.01}, {0.01, 0, -0.01}, {0.01, 0, 0.01}, {-0.01, 0, 0.01},
+                                   {0.004, ledge, -0.002}, {0.008, ledge, -0.002}, {0.008, ledge, 0.002}, {0.004, ledge, 0.002}};
+    const std::vector<std::array<int, 3>> triangles = {{0, 2, 1}, {0, 3, 2}, {4, 6, 5}, {4, 7, 6}};  // normals +y
+    Bvh bvh;
+    bvh.build(positions, triangles);
+    ToolDesc tool;
+    tool.parts.push_back({Vec3::Zero(), Vec3::Zero(), r});
+    const ToolProxySettings settings;
+    ToolProxy p(tool, settings);
+    p.reset(Vec3(0, r + settings.skin_m, 0), Quat::Identity());
+    const Vec3 device(0, r - 5e-4, 0);  // pressing 0.5 mm into the floor
+    for (int i = 0; i < 5; ++i) p.update(positions, triangles, bvh, device, Quat::Identity(), 1);
+    ASSERT_NEAR(p.position().y(), r + settings.skin_m, 1e-12);
+    ASSERT_GT(p.kept_searches(), 0);  // it rested on its first search
+    for (int v = 4; v < 8; ++v) positions[static_cast<std::size_t>(v)].x() -= 0.006;  // the ledge under the sphere
+    bvh.refit(positions);
+    p.update(positions, triangles, bvh, device, Quat::Identity(), 2);
+    EXPECT_NEAR(p.position().y(), ledge + r + settings.skin_m, 1e-9);
+    EXPECT_TRUE(p.in_contact());
+}
+
+// A kept search holds only what is left of its budget: a sphere slid along a floor at 0.1 mm a
+// tick towards a wall 0.4 mm beyond the first search's 0.25 mm reach searches again once less
+// than half that reach is left, finds the wall and stops at it. A kept search that counted a
+// fresh budget every tick would never search again and slide through the wall.
+TEST(ToolProxySearch, AKeptSearchIsSearchedAgainBeforeItsBudgetRunsOut) {
+    const ToolProxySettings settings;
+    const double r = 0.001, h = 0.004, a = 0.004;
+    const double wall = r + settings.skin_m + 4e-4;  // x of the wall, facing -x
+    const std::vector<Vec3> positions = {{-0.01, 0, -0.01}, {0.01, 0, -0.01}, {0.01, 0, 0.01}, {-0.01, 0, 0.01},
+                                         {wall, 0, -a},     {wall, 0, a},     {wall, h, a},    {wall, h, -a}};
+    const std::vector<std::array<int, 3>> triangles = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}};  // +y, -x
+    Bvh bvh;
+    bvh.build(positions, triangles);
+    ToolDesc tool;
+    tool.parts.push_back({Vec3::Zero(), Vec3::Zero(), r});
+    ToolProxy p(tool, settings);
+    p.reset(Vec3(0, r + settings.skin_m, 0), Quat::Identity());
+    for (int i = 1; i <= 30; ++i)  // the device 0.2 mm into the floor, 0.1 mm further each tick
+        p.update(positions, triangles, bvh, Vec3(1e-4 * i, r - 2e-4, 0), Quat::Identity(), 1);
+    EXPECT_GT(p.kept_searches(), 0);
+    EXPECT_LE(p.position().x(), wall - r - settings.skin_m + 1e-9);
+    EXPECT_GT(p.position().x(), wall - r - settings.skin_m - 1e-6);  // it slid up to the wall
 }
 
 }  // namespace

@@ -180,7 +180,8 @@ TickRecord HapticSide::tick(double t, const SurfaceSnapshot& surf, ContactMessag
         accepted_time_s_ = t;
     }
     if (tool_proxy_) {
-        tool_proxy_->update(surf.positions_m, model_.rest_surface.triangles, surf.bvh, device_m_, device_orientation_);
+        tool_proxy_->update(surf.positions_m, model_.rest_surface.triangles, surf.bvh, device_m_, device_orientation_,
+                            surf.version);
     } else {
         // normals not blended this step are none: the proxy shades only with current ones
         proxy_.update(surf.positions_m, surf.normals_current ? surf.normals : no_normals_,

@@ -62,6 +62,7 @@ void ToolProxy::reset(const Vec3& position_m, const Quat& orientation) {
     num_pairs_ = 0;
     in_contact_ = false;
     penetration_m_ = settings_.reach_m + settings_.skin_m;
+    searched_version_ = -1;
 }
 
 namespace {
@@ -144,11 +145,23 @@ void ToolProxy::gather(const std::vector<Vec3>& positions, const std::vector<std
     num_pairs_ = num_pairs;
     for (int i = 0; i < kRowsPerPair * num_pairs; ++i) {
         ToolContact& c = contacts_[static_cast<std::size_t>(i)];
-        c = ToolContact{};
         c.part = pairs[static_cast<std::size_t>(i / kRowsPerPair)].part;
         c.triangle = pairs[static_cast<std::size_t>(i / kRowsPerPair)].triangle;
+    }
+    restart_rows();
+}
+
+// The pairs' rows as a search leaves them: nothing held, no push (a third row that pushed is
+// kept in use), every field but the pair cleared for evaluate.
+void ToolProxy::restart_rows() {
+    for (int i = 0; i < num_contacts(); ++i) {
+        ToolContact& c = contacts_[static_cast<std::size_t>(i)];
+        const int part = c.part, triangle = c.triangle;
+        c = ToolContact{};
+        c.part = part;
+        c.triangle = triangle;
         held_[static_cast<std::size_t>(i)] = false;
-        lambda_[static_cast<std::size_t>(i)] = 0.0;  // (a third row that pushed is kept in use)
+        lambda_[static_cast<std::size_t>(i)] = 0.0;
     }
 }
 
@@ -398,7 +411,7 @@ ToolProxy::Vec6 ToolProxy::solve(const Vec6& target) {
 }
 
 void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles,
-                       const Bvh& bvh, const Vec3& device_m, const Quat& device_orientation) {
+                       const Bvh& bvh, const Vec3& device_m, const Quat& device_orientation, long surface_version) {
     const Quat goal_q = device_orientation.normalized();
     in_contact_ = false;
     iterations_ = 0;
@@ -409,9 +422,23 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     // the full search's (one the turn limit scaled down to fit is safe, but left-out rows
     // could have bent it). The first step the reach holds back searches the rest of reach_m
     // from there (a tick that widens at its first step is the full search).
-    double reach_m = settings_.first_reach_m;
+    // On a surface that has not changed since the last search, that search's pairs are still
+    // every pair within what is left of its budget (one it left out was farther than its
+    // budget, which the tool's motion since has used up in part, at most point for point), so
+    // the tick starts from them while enough of it is left; on a new surface it searches.
+    double covered_m = settings_.first_reach_m;  // the tick's motion the pairs gathered so far cover
+    const bool keep = surface_version >= 0 && surface_version == searched_version_ && !limited_ &&
+                      budget_m_ >= 0.5 * settings_.first_reach_m;
+    if (keep) {
+        covered_m = budget_m_;
+        restart_rows();
+        ++kept_searches_;
+    } else {
+        gather(positions, triangles, bvh, covered_m);
+    }
+    searched_version_ = surface_version;
     double moved_m = 0.0;
-    gather(positions, triangles, bvh, reach_m);
+    int widenings = 0;
     for (int it = 0; it < settings_.max_iterations; ++it) {
         evaluate(positions, triangles);
         Vec6 target;
@@ -438,12 +465,18 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
         if (extent_m_ > 0.0 && turn * turn * extent_m_ > settings_.skin_m) delta *= std::sqrt(settings_.skin_m / extent_m_) / turn;
         double motion_m = delta.head<3>().norm() + delta.tail<3>().norm() * extent_m_;
         if (!std::isfinite(motion_m)) break;
-        if (motion_m > budget_m_ && !limited_ && reach_m < settings_.reach_m) {
-            // the first reach holds the step back: search the rest of reach_m from here, once
-            // (not counted as an iteration)
-            reach_m = settings_.reach_m;
-            gather(positions, triangles, bvh, settings_.reach_m - moved_m);
-            ++widened_ticks_;
+        if (motion_m > budget_m_ && !limited_ && covered_m < settings_.reach_m) {
+            // the reach holds the step back: search farther from here (not counted as an
+            // iteration). A step no longer than first_reach_m (the tool following a surface a
+            // physics step moved) first to twice first_reach_m; a longer one (a tool the
+            // surface swept over, pushed out over several long steps) or one held back again
+            // the rest of reach_m, whose rows the long steps need from the start
+            const double rest_m = settings_.reach_m - moved_m;
+            const double short_m = 2.0 * settings_.first_reach_m;
+            const double reach_m = widenings == 0 && motion_m <= settings_.first_reach_m ? std::min(rest_m, short_m) : rest_m;
+            gather(positions, triangles, bvh, reach_m);
+            covered_m = reach_m < rest_m ? moved_m + reach_m : settings_.reach_m;
+            if (widenings++ == 0) ++widened_ticks_;
             --it;
             continue;
         }

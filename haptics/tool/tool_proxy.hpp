@@ -95,13 +95,24 @@ public:
 
     /// The proxy at this pose, with no contacts.
     void reset(const Vec3& position_m, const Quat& orientation);
-    /// New settings (a live k_f, k_t), keeping the pose.
-    void configure(const ToolProxySettings& settings) { settings_ = settings; }
+    /// New settings (a live k_f, k_t), keeping the pose (the next tick searches afresh).
+    void configure(const ToolProxySettings& settings) {
+        settings_ = settings;
+        searched_version_ = -1;
+    }
 
     /// One haptic tick against the current surface (bvh built on `triangles`, refitted to
-    /// `positions`), towards the device's pose.
+    /// `positions`), towards the device's pose. `surface_version` names the state of the
+    /// surface that `positions` holds (SurfaceSnapshot::version: it changes whenever the
+    /// surface does), or is -1 where unknown. While it names the surface the last search
+    /// was made on, a tick starts from that search's pairs instead of searching again, as
+    /// long as what is left of its motion budget is at least half of first_reach_m: a pair
+    /// it left out was farther than that budget then, and neither the surface nor, beyond
+    /// the budget, the tool has moved since (docs/tools.md, "A search kept while the surface
+    /// stands"). A wrong version (the surface changed, the version did not) lets the tool
+    /// through a surface: pass -1 when unsure.
     void update(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh,
-                const Vec3& device_m, const Quat& device_orientation);
+                const Vec3& device_m, const Quat& device_orientation, long surface_version = -1);
 
     const Vec3& position() const { return position_; }
     const Quat& orientation() const { return orientation_; }
@@ -148,6 +159,8 @@ public:
     long held_ticks() const { return held_ticks_; }
     /// Ticks that searched beyond first_reach_m (a step the first reach held back).
     long widened_ticks() const { return widened_ticks_; }
+    /// Ticks that started from the last tick's search (the surface's version unchanged).
+    long kept_searches() const { return kept_searches_; }
     /// Solves that found no pose clearing every contact (the tool jammed between surfaces
     /// closing on it): it was solved again with the penetrations held (no gap below zero
     /// asked back), so it slides but goes no deeper; if even that fails it holds still. Counted.
@@ -157,6 +170,7 @@ private:
     using Vec6 = Eigen::Matrix<double, 6, 1>;
     void gather(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles, const Bvh& bvh,
                 double reach_m);
+    void restart_rows();
     void evaluate(const std::vector<Vec3>& positions, const std::vector<std::array<int, 3>>& triangles);
     void evaluate_row(int i, const ToolPart& part, const SegmentTriangleClosest& cl, const Vec3& v0, const Vec3& v1,
                       const Vec3& v2);
@@ -198,6 +212,8 @@ private:
     int iterations_ = 0;
     double penetration_m_ = 0.0;
     long held_ticks_ = 0;
+    long searched_version_ = -1;  ///< the surface version the pairs were gathered on (-1: none)
+    long kept_searches_ = 0;
     long widened_ticks_ = 0;
     bool solver_failed_ = false;   ///< the last solve found no pose holding every row
     long solver_failures_ = 0;
