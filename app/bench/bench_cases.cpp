@@ -322,7 +322,7 @@ std::vector<BenchCase> headline_cases(bool quick) {
     {
         auto s = std::make_shared<FixedWork>(7.0);
         cases.push_back({"fixed_work_7us", "default",
-                         "a fixed arithmetic loop of about 7 us (the 6-DOF tick's median): every call the same work, so "
+                         "a fixed arithmetic loop of about 7 us (the 6-DOF tick's median until 25 December): every call the same work, so "
                          "its p99 is this machine's own tail for a call that long",
                          0.0, true, 500 * scale, [s] { (*s)(); }, {}});
     }
