@@ -169,38 +169,42 @@ TEST(ToolSession, ACapsuleLeveredOffCentreUnderTheConstraintCouplingsFeelsTheTor
     }
 }
 
-// Ten seconds of pressing, turning and sliding a capsule over the box with the haptic
-// constraint (the passivity controller off): the observer (energy the user put in, force
-// and torque) never goes negative, and no
-// part of the tool ends inside the surface beyond the skin.
+// Ten seconds of pressing, turning and sliding a capsule over the box with each constraint
+// coupling (the passivity controller off): the observer (energy the user put in, force and
+// torque) never goes negative, and no part of the tool ends inside the surface beyond the
+// skin. (The force-based coupling is the paper's baseline: on this 8 g box it diverges, 886
+// guard restores and 3.3 mm inside, as its 3-DOF form does; docs/experiment.md.)
 TEST(ToolSession, TenSecondsOfPressingTurningAndSlidingStayPassiveAndOutside) {
-    World world = make_world(find_scene("paper-box"), true);
-    const double r = 0.003, top = top_of(world.objects.front().model).y();
-    PoseDevice device(
-        [=](double t) {
-            const double depth = 0.002 * ramp(t, 0.2, 1.5);
-            return Vec3(0.004 * std::sin(0.9 * t), top + r + 0.004 - 0.004 * ramp(t, 0.0, 1.0) - depth, 0.003 * std::sin(1.3 * t));
-        },
-        [](double t) { return quat_exp(Vec3(0.1 * std::sin(0.7 * t), 0.3 * std::sin(0.5 * t), 0.2 * std::sin(1.1 * t))); });
-    SessionSettings ss = force_coupling(capsule(Vec3(-0.008, 0, 0), Vec3(0.008, 0, 0), r), CouplingDesc::Kind::HapticConstraint);
-    ss.passivity.enabled = false;  // the coupling's own passivity, not the controller's
-    HapticSession session(world, device, ss);
-    std::vector<TickRecord> ticks;
-    session.run_lockstep(10.0, &ticks);
-    double min_energy = 0.0, deepest = 1.0, max_torque = 0.0;
-    int touching = 0;
-    for (const TickRecord& t : ticks) {
-        min_energy = std::min(min_energy, t.passivity_energy_J);
-        deepest = std::min(deepest, t.penetration_m);
-        max_torque = std::max(max_torque, t.torque_Nm.norm());
-        touching += t.contact ? 1 : 0;
-        ASSERT_TRUE(t.force_N.allFinite() && t.torque_Nm.allFinite());
+    for (const CouplingDesc::Kind kind : {CouplingDesc::Kind::HapticConstraint, CouplingDesc::Kind::Xpbd}) {
+        SCOPED_TRACE(to_string(kind));
+        World world = make_world(find_scene("paper-box"), true);
+        const double r = 0.003, top = top_of(world.objects.front().model).y();
+        PoseDevice device(
+            [=](double t) {
+                const double depth = 0.002 * ramp(t, 0.2, 1.5);
+                return Vec3(0.004 * std::sin(0.9 * t), top + r + 0.004 - 0.004 * ramp(t, 0.0, 1.0) - depth, 0.003 * std::sin(1.3 * t));
+            },
+            [](double t) { return quat_exp(Vec3(0.1 * std::sin(0.7 * t), 0.3 * std::sin(0.5 * t), 0.2 * std::sin(1.1 * t))); });
+        SessionSettings ss = force_coupling(capsule(Vec3(-0.008, 0, 0), Vec3(0.008, 0, 0), r), kind);
+        ss.passivity.enabled = false;  // the coupling's own passivity, not the controller's
+        HapticSession session(world, device, ss);
+        std::vector<TickRecord> ticks;
+        session.run_lockstep(10.0, &ticks);
+        double min_energy = 0.0, deepest = 1.0, max_torque = 0.0;
+        int touching = 0;
+        for (const TickRecord& t : ticks) {
+            min_energy = std::min(min_energy, t.passivity_energy_J);
+            deepest = std::min(deepest, t.penetration_m);
+            max_torque = std::max(max_torque, t.torque_Nm.norm());
+            touching += t.contact ? 1 : 0;
+            ASSERT_TRUE(t.force_N.allFinite() && t.torque_Nm.allFinite());
+        }
+        EXPECT_GT(touching, 5000);
+        EXPECT_GT(max_torque, 1e-3);
+        EXPECT_GE(min_energy, 0.0);
+        EXPECT_GE(deepest, -1e-5);  // within a skin
+        EXPECT_EQ(session.guard_restores(), 0);
     }
-    EXPECT_GT(touching, 5000);
-    EXPECT_GT(max_torque, 1e-3);
-    EXPECT_GE(min_energy, 0.0);
-    EXPECT_GE(deepest, -1e-5);  // within a skin
-    EXPECT_EQ(session.guard_restores(), 0);
 }
 
 TEST(ToolSession, AToolThatCannotBeHeldIsRefusedByField) {
