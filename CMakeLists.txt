@@ -107,12 +107,14 @@ target_compile_definitions(oph_engine PRIVATE OPH_SOURCE_ASSET_DIR="${CMAKE_SOUR
 # The group solve's wider SIMD paths (engine/group_kernel.hpp): only these two files are
 # built for AVX2 / AVX-512, and the engine picks a path at run time from CPUID
 # (engine/simd_path.hpp); everything else targets the x86-64 baseline. No FMA contraction:
-# every path must perform the scalar path's roundings.
+# every path must perform the scalar path's roundings. -funroll-loops (the member loops'
+# trip counts are the batches' slot counts, known only at run time) changes no rounding:
+# BM_BunnyDeform avx512 45.2-45.4 -> 44.5-44.8 us (10,000 particles: no change).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_avx2.cpp PROPERTIES
-                              COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+                              COMPILE_OPTIONS "-mavx2;-ffp-contract=off;-funroll-loops")
   set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_avx512.cpp PROPERTIES
-                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-ffp-contract=off")
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-ffp-contract=off;-funroll-loops")
 endif()
 # ... and the blend's and the normals' plain loops and the step's scalar turn (math.hpp's
 # copy of engine/trig_series.inc), which the kernels must equal bit for bit (a build with
