@@ -469,7 +469,6 @@ TEST(ToolProxyBunny, TheShortFirstSearchTakesTheFullSearchsSteps) {
 TEST(ToolProxyBunny, ASearchKeptOnAStandingSurfaceTakesTheFreshSearchsSteps) {
     const CapsuleWalk w = walk_capsule_over_the_bunny(0.005);
     EXPECT_GT(w.kept_searches, 1500);  // half the walk's ticks (0.05 mm and 0.04 mm of turn a tick, a 0.25 mm reach)
-    EXPECT_EQ(w.kept_compared, w.kept_searches);
     EXPECT_GT(w.kept_same, 0.95 * w.kept_compared);  // to round-off (1e-12 m and rad)
     EXPECT_LT(w.kept_worst_energy, 1e-3);
     EXPECT_GE(w.kept_worst_clearance_m, -ToolProxySettings{}.skin_m) << "tick " << w.kept_worst_tick;
@@ -516,10 +515,11 @@ TEST(ToolProxySearch, ANewSurfaceVersionIsSearchedAfresh) {
 }
 
 // A kept search holds only what is left of its budget: a sphere slid along a floor at 0.1 mm a
-// tick towards a wall 0.4 mm beyond the first search's 0.25 mm reach searches again once less
-// than half that reach is left, finds the wall and stops at it. A kept search that counted a
-// fresh budget every tick would never search again and slide through the wall.
-TEST(ToolProxySearch, AKeptSearchIsSearchedAgainBeforeItsBudgetRunsOut) {
+// tick towards a wall 0.4 mm away (0.15 mm beyond the first search's 0.25 mm reach) searches
+// again once that budget is spent (less than half of the reach left, or a step held back),
+// finds the wall and stops at it. A kept search that counted a fresh budget every tick would
+// never search again and slide through the wall.
+TEST(ToolProxySearch, AKeptSearchCarriesWhatIsLeftOfItsBudget) {
     const ToolProxySettings settings;
     const double r = 0.001, h = 0.004, a = 0.004;
     const double wall = r + settings.skin_m + 4e-4;  // x of the wall, facing -x

@@ -233,6 +233,7 @@ Equilibrium equilibrium_press(const haptics::HapticScene& scene, const PressSpec
         surface.normals = o.surface.normals;
         surface.particles_m = o.state.position_m;
         surface.bvh.refit(surface.positions_m);
+        surface.version = -1;  // a surface written here, not published: no version names it
         const double depth = rest_particle_y - o.state.position_m[static_cast<std::size_t>(pressed)].y();
         eq.iterations = it + 1;
         eq.depth_m = depth;

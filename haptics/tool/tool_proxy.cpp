@@ -420,8 +420,8 @@ void ToolProxy::update(const std::vector<Vec3>& positions, const std::vector<std
     // rows beyond the reach have gaps larger than any motion its budget allows
     // (|J Δ| <= |Δx| + |Δθ| extent), so they cannot bind, and a step that fits the budget is
     // the full search's (one the turn limit scaled down to fit is safe, but left-out rows
-    // could have bent it). The first step the reach holds back searches the rest of reach_m
-    // from there (a tick that widens at its first step is the full search).
+    // could have bent it). A step the reach holds back searches farther from there (below; a
+    // fresh tick held back at its first step, by more than first_reach_m, is the full search).
     // On a surface that has not changed since the last search, that search's pairs are still
     // every pair within what is left of its budget (one it left out was farther than its
     // budget, which the tool's motion since has used up in part, at most point for point), so

@@ -14,10 +14,11 @@
 // solved exactly by the dual active-set method of Goldfarb & Idnani (1983), so symmetric
 // contacts give a torque of round-off. Instead of continuous collision detection for rotations, motion is
 // bounded (conservative advancement): the tick gathers every triangle within a reach of each
-// part (first_reach_m, then the rest of reach_m once a step needs it), and no point of the
-// tool moves farther than that reach, so no triangle that was not gathered can be crossed.
-// Cost is bounded: kMaxToolParts parts, kMaxToolContacts pairs (kMaxToolRows rows), one
-// widening, max_iterations iterations, solver_steps active-set steps.
+// part (first_reach_m; farther, in at most two widenings, once a step needs it; or the last
+// tick's pairs on an unchanged surface while their budget lasts), and no point of the tool
+// moves farther than that reach, so no triangle that was not gathered can be crossed.
+// Cost is bounded: kMaxToolParts parts, kMaxToolContacts pairs (kMaxToolRows rows), two
+// widenings, max_iterations iterations, solver_steps active-set steps.
 //
 // update() runs in the 1 kHz loop: it allocates nothing, takes no lock and logs nothing.
 #pragma once
@@ -151,13 +152,15 @@ public:
     int last_iterations() const { return iterations_; }
     /// The smallest distance of a contact's surface point to its part's axis minus the part's
     /// radius (m): about +skin resting, negative when the tool reaches below the surface;
-    /// reach_m + skin when no pair was gathered (nothing within the tick's reach: first_reach_m
-    /// unless the tick widened, so a tool 0.25 to 2 mm from the surface reads that too).
+    /// reach_m + skin when no pair was gathered (nothing within the search's reach: first_reach_m
+    /// unless it widened, or what is left of a kept search's budget, so a tool 0.25 to 2 mm from
+    /// the surface reads that too).
     double penetration_m() const { return penetration_m_; }
     /// Ticks whose contact search overflowed its buffers (the proxy was held still: no motion
     /// can be proved safe). Counted, never expected on the shipped scenes.
     long held_ticks() const { return held_ticks_; }
-    /// Ticks that searched beyond first_reach_m (a step the first reach held back).
+    /// Ticks that searched farther than they first did (a step the first search's budget held
+    /// back: first_reach_m, or what was left of a kept search's).
     long widened_ticks() const { return widened_ticks_; }
     /// Ticks that started from the last tick's search (the surface's version unchanged).
     long kept_searches() const { return kept_searches_; }
@@ -202,7 +205,8 @@ private:
     std::array<Vec3, kMaxToolRows> held_point_{}; ///< ... its tool point, in the tool's frame (m)
     std::array<double, kMaxToolRows> held_offset_{};  ///< ... its plane: normal · x = offset (m)
     int num_pairs_ = 0;
-    double budget_m_ = 0.0;         ///< how far tool points may still move this tick
+    double budget_m_ = 0.0;         ///< how far tool points may still move on the last search's pairs
+                                    ///< (carried to the next tick while its search is kept)
     bool limited_ = false;          ///< the last gather's budget is less than its reach (pairs left
                                     ///< out, or an overflow): a wider one would not raise it
     std::array<Vec6, kMaxToolRows> rows_{};  ///< J_i = [n_i; a_i × n_i]
