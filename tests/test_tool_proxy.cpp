@@ -514,6 +514,43 @@ TEST(ToolProxySearch, ANewSurfaceVersionIsSearchedAfresh) {
     EXPECT_TRUE(p.in_contact());
 }
 
+// A step held back that is no longer than first_reach_m widens the search to twice that reach,
+// not to all of reach_m: on a floor of 1 mm cells, a sphere slid 0.1 mm on a fresh search and
+// then 0.2 mm on the kept one (0.15 mm of budget left) gathers the triangles within 0.5 mm,
+// where the full 2 mm would have met more than the 48 kept, and ends where the device puts it.
+TEST(ToolProxySearch, AShortStepHeldBackWidensTheSearchToTwiceTheFirstReach) {
+    const ToolProxySettings settings;
+    const double r = 0.001, cell = 1e-3;
+    const int n = 12;  // cells a side: x, z in [-6, 6] mm
+    std::vector<Vec3> positions;
+    std::vector<std::array<int, 3>> triangles;
+    for (int i = 0; i <= n; ++i)
+        for (int k = 0; k <= n; ++k) positions.push_back(Vec3(cell * (i - n / 2), 0.0, cell * (k - n / 2)));
+    for (int i = 0; i < n; ++i)
+        for (int k = 0; k < n; ++k) {
+            const int a = i * (n + 1) + k, b = a + n + 1;
+            triangles.push_back({a, a + 1, b + 1});  // normals +y
+            triangles.push_back({a, b + 1, b});
+        }
+    Bvh bvh;
+    bvh.build(positions, triangles);
+    ToolDesc tool;
+    tool.parts.push_back({Vec3::Zero(), Vec3::Zero(), r});
+    ToolProxy p(tool, settings);
+    const double rest_y = r + settings.skin_m;
+    p.reset(Vec3(0, rest_y, 0), Quat::Identity());
+    p.update(positions, triangles, bvh, Vec3(1e-4, r - 2e-4, 0), Quat::Identity(), 1);  // 0.1 mm, fresh
+    ASSERT_NEAR(p.position().x(), 1e-4, 1e-12);
+    ASSERT_EQ(p.widened_ticks(), 0);
+    p.update(positions, triangles, bvh, Vec3(3e-4, r - 2e-4, 0), Quat::Identity(), 1);  // 0.2 mm, kept
+    EXPECT_EQ(p.kept_searches(), 1);
+    EXPECT_EQ(p.widened_ticks(), 1);
+    EXPECT_GT(p.num_pairs(), 8);
+    EXPECT_LT(p.num_pairs(), kMaxToolContacts);  // the full reach: more than kMaxToolContacts
+    EXPECT_NEAR(p.position().x(), 3e-4, 1e-12);
+    EXPECT_NEAR(p.position().y(), rest_y, 1e-12);
+}
+
 // A kept search holds only what is left of its budget: a sphere slid along a floor at 0.1 mm a
 // tick towards a wall 0.4 mm away (0.15 mm beyond the first search's 0.25 mm reach) searches
 // again once that budget is spent (less than half of the reach left, or a step held back),
