@@ -118,7 +118,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
 endif()
 # ... and the blend's and the normals' plain loops and the step's scalar turn (math.hpp's
 # copy of engine/trig_series.inc), which the kernels must equal bit for bit (a build with
-# FMA, -march=native or another architecture, would otherwise contract them)
+# FMA, a native-CPU target or another architecture, would otherwise contract them)
 set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/group_kernel_scalar.cpp
                             ${CMAKE_SOURCE_DIR}/engine/group_kernel_sse2.cpp
                             ${CMAKE_SOURCE_DIR}/engine/step.cpp
