@@ -35,12 +35,10 @@ struct GroupLayoutView {
     const std::uint8_t* batch_full = nullptr;  ///< per batch: 1 when no slot is padding
     const int* member = nullptr;            ///< particle index (0 in padding)
     const std::int32_t* index3 = nullptr;   ///< 3 member: p's first double
-    const std::int32_t* index4 = nullptr;   ///< 4 member: q_i's first double
     const std::int32_t* index9 = nullptr;   ///< 9 member: A_i's first double
     const std::int64_t* valid = nullptr;    ///< ~0 for a member, 0 for padding
     const double* weight = nullptr;         ///< w_i = m_i / n_i (kg), 0 in padding
     const double* rest = nullptr;           ///< x̄_i - c̄ (m), [(s 3 + d) L + l], 0 in padding
-    const double* moment_rest = nullptr;    ///< the member's Model::moment_rest, [(s 9 + j) L + l]
     const double* group_mass = nullptr;     ///< M (kg), [b L + l], 1 in empty lanes
     /// CSR over particles: particle i's goals are at scratch + goal_cells[k] for k in
     /// goal_offsets[i] .. goal_offsets[i + 1], in group order (cell s 3 L + l: slot s, lane l)
@@ -49,13 +47,12 @@ struct GroupLayoutView {
 };
 
 /// The particle data one projection's group solve reads and writes. Each member's ellipsoid
-/// moment A_i = R(q_i) moment_rest_i is either formed in its lane from q_i (in_lane_moments)
-/// or gathered from `moment`, which moments() fills for every particle first; both give
-/// the same bits.
+/// moment A_i = R(q_i) moment_rest_i is gathered from `moment`, which moments() fills for
+/// every particle first (once a particle, not once a member: each is in about 9 groups).
 struct GroupSolveArgs {
     const double* p = nullptr;       ///< n x 3 predicted positions p_i (m)
     const double* orientation = nullptr;  ///< n x 4 predicted orientations q_i* (x, y, z, w)
-    const double* moment = nullptr;       ///< n x 9 A_i, column-major (kg m²), where !in_lane_moments
+    const double* moment = nullptr;       ///< n x 9 A_i, column-major (kg m²)
     double* goal_sum = nullptr;      ///< n x 3 Σ goals (m), written
     double* group_q = nullptr;       ///< groups x 4 R_G as (x, y, z, w): warm start in, R_G out
     double* scratch = nullptr;            ///< slots x 3 x L doubles: each member's goal
@@ -103,7 +100,6 @@ struct SkinLayoutView {
 /// moments: A_i of n particles from q (n x 4) and moment_rest (n x 9) into moment (n x 9).
 struct GroupKernel {
     int lanes = 1;
-    bool in_lane_moments = false;
     long (*solve)(const GroupLayoutView&, const GroupSolveArgs&) = nullptr;
     void (*extract)(int count, const double* A, double* q, int max_iterations, double tolerance_rad,
                     int* iterations, bool* converged) = nullptr;

@@ -5,7 +5,7 @@
 
 namespace oph::kernels {
 #if defined(__AVX2__)
-constinit const GroupKernel avx2_kernel = avx2_path::make_kernel<avx2_path::Pack<avx2_path::D4, 1>, false>();
+constinit const GroupKernel avx2_kernel = avx2_path::make_kernel<avx2_path::Pack<avx2_path::D4, 1>>();
 #else
 constinit const GroupKernel avx2_kernel = {};
 #endif

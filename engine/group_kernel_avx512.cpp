@@ -6,7 +6,7 @@
 
 namespace oph::kernels {
 #if defined(__AVX512F__)
-constinit const GroupKernel avx512_kernel = avx512_path::make_kernel<avx512_path::Pack<avx512_path::D8, 1>, true>();
+constinit const GroupKernel avx512_kernel = avx512_path::make_kernel<avx512_path::Pack<avx512_path::D8, 1>>();
 #else
 constinit const GroupKernel avx512_kernel = {};
 #endif

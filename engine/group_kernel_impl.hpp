@@ -82,7 +82,18 @@ template <> struct Reg<D4> {
     /// so nothing past a member's C doubles is touched), then a 4x4 transpose
     template <int C>
     static void gather_rows(const double* base, const std::int32_t* idx, D4 (&out)[C]) {
-        static_assert(C == 3 || C == 4);
+        static_assert(C == 3 || C == 4 || C == 9);
+        if constexpr (C == 9) {  // two 4x4 transposes (doubles 0-3, 4-7), the ninth lane by lane
+            D4 lo[4], hi[4];
+            gather_rows<4>(base, idx, lo);
+            gather_rows<4>(base + 4, idx, hi);
+            for (int c = 0; c < 4; ++c) {
+                out[c] = lo[c];
+                out[4 + c] = hi[c];
+            }
+            out[8] = gather(base + 8, idx);
+            return;
+        } else {
         const __m256i mask = _mm256_set_epi64x(C == 4 ? -1 : 0, -1, -1, -1);
         __m256d r[4];
         for (int l = 0; l < 4; ++l) r[l] = _mm256_maskload_pd(base + idx[l], mask);
@@ -94,13 +105,21 @@ template <> struct Reg<D4> {
         out[1] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t1, t3, 0x20));
         out[2] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t0, t2, 0x31));
         if constexpr (C == 4) out[3] = reinterpret_cast<D4>(_mm256_permute2f128_pd(t1, t3, 0x31));
+        }
     }
     /// base[idx + c] = lane's in[c], c < 4, for the first `lanes` lanes: the 4x4 transpose
     /// back, then one plain 4-double store per lane (a 3-double row would need masked stores,
     /// which made the blend 9 % slower on Zen 5)
     template <int C>
     static void scatter_rows(double* base, const std::int32_t* idx, const D4 (&in)[C], int lanes) {
-        static_assert(C == 4);
+        static_assert(C == 4 || C == 9);
+        if constexpr (C == 9) {  // doubles 0-3 and 4-7 by the transposes, the ninth lane by lane
+            const D4 lo[4] = {in[0], in[1], in[2], in[3]}, hi[4] = {in[4], in[5], in[6], in[7]};
+            scatter_rows<4>(base, idx, lo, lanes);
+            scatter_rows<4>(base + 4, idx, hi, lanes);
+            for (int l = 0; l < 4 && l < lanes; ++l) base[idx[l] + 8] = in[8][l];
+            return;
+        } else {
         const __m256d x = reinterpret_cast<__m256d>(in[0]), y = reinterpret_cast<__m256d>(in[1]),
                       z = reinterpret_cast<__m256d>(in[2]), w = reinterpret_cast<__m256d>(in[3]);
         const __m256d t0 = _mm256_unpacklo_pd(x, y);  // x0 y0 x2 y2
@@ -110,6 +129,7 @@ template <> struct Reg<D4> {
         const __m256d r[4] = {_mm256_permute2f128_pd(t0, t2, 0x20), _mm256_permute2f128_pd(t1, t3, 0x20),
                               _mm256_permute2f128_pd(t0, t2, 0x31), _mm256_permute2f128_pd(t1, t3, 0x31)};
         for (int l = 0; l < 4 && l < lanes; ++l) _mm256_storeu_pd(base + idx[l], r[l]);
+        }
     }
 };
 #endif
@@ -126,12 +146,40 @@ template <> struct Reg<D8> {
         return D8{base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]],
                   base[idx[4]], base[idx[5]], base[idx[6]], base[idx[7]]};
     }
+    /// r[j][k] <- r[k][j]: pairs of doubles, then pairs of pairs, then halves
+    static void transpose8(__m512d (&r)[8]) {
+        __m512d t[8];
+        for (int k = 0; k < 4; ++k) {
+            t[2 * k] = _mm512_unpacklo_pd(r[2 * k], r[2 * k + 1]);      // a0 b0 a2 b2 a4 b4 a6 b6
+            t[2 * k + 1] = _mm512_unpackhi_pd(r[2 * k], r[2 * k + 1]);  // a1 b1 a3 b3 a5 b5 a7 b7
+        }
+        const __m512i even = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);  // pairs 0, 2 of a, b
+        const __m512i odd = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);  // pairs 1, 3
+        __m512d u[8];
+        for (int h = 0; h < 2; ++h)  // rows 4h .. 4h + 3
+            for (int k = 0; k < 2; ++k) {
+                u[4 * h + k] = _mm512_permutex2var_pd(t[4 * h + k], even, t[4 * h + 2 + k]);      // column k, k + 4
+                u[4 * h + 2 + k] = _mm512_permutex2var_pd(t[4 * h + k], odd, t[4 * h + 2 + k]);  // column k + 2, k + 6
+            }
+        for (int c = 0; c < 4; ++c) {
+            r[c] = _mm512_shuffle_f64x2(u[c], u[4 + c], 0x44);      // column c: rows 0-3 of u[c], 4-7 of u[4 + c]
+            r[c + 4] = _mm512_shuffle_f64x2(u[c], u[4 + c], 0xee);  // column c + 4
+        }
+    }
     /// out[c] = lanes' base[idx + c], c < C <= 4: one masked 4-double load per lane (nothing
     /// past a member's C doubles is touched), two lanes a register, then two rounds of
     /// two-source permutes (an 8x4 transpose)
     template <int C>
     static void gather_rows(const double* base, const std::int32_t* idx, D8 (&out)[C]) {
-        static_assert(C == 3 || C == 4);
+        static_assert(C == 3 || C == 4 || C == 9);
+        if constexpr (C == 9) {  // one 8-double load per lane and an 8x8 transpose, the ninth lane by lane
+            __m512d r[8];
+            for (int l = 0; l < 8; ++l) r[l] = _mm512_loadu_pd(base + idx[l]);
+            transpose8(r);
+            for (int c = 0; c < 8; ++c) out[c] = reinterpret_cast<D8>(r[c]);
+            out[8] = gather(base + 8, idx);
+            return;
+        } else {
         const __mmask8 mask = C == 4 ? 0x0f : 0x07;
         __m512d z[4];
         for (int k = 0; k < 4; ++k) {
@@ -152,12 +200,23 @@ template <> struct Reg<D8> {
         out[1] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u0, high, u2));
         out[2] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u1, low, u3));
         if constexpr (C == 4) out[3] = reinterpret_cast<D8>(_mm512_permutex2var_pd(u1, high, u3));
+        }
     }
     /// base[idx + c] = lane's in[c], c < 4, for the first `lanes` lanes: gather_rows'
     /// permutes run backwards (an 8x4 transpose), then one plain 4-double store per lane
     template <int C>
     static void scatter_rows(double* base, const std::int32_t* idx, const D8 (&in)[C], int lanes) {
-        static_assert(C == 4);
+        static_assert(C == 4 || C == 9);
+        if constexpr (C == 9) {  // the 8x8 transpose, one 8-double store per lane, the ninth lane by lane
+            __m512d r[8];
+            for (int c = 0; c < 8; ++c) r[c] = reinterpret_cast<__m512d>(in[c]);
+            transpose8(r);
+            for (int l = 0; l < 8 && l < lanes; ++l) {
+                _mm512_storeu_pd(base + idx[l], r[l]);
+                base[idx[l] + 8] = in[8][l];
+            }
+            return;
+        } else {
         const __m512d x = reinterpret_cast<__m512d>(in[0]), y = reinterpret_cast<__m512d>(in[1]),
                       z = reinterpret_cast<__m512d>(in[2]), w = reinterpret_cast<__m512d>(in[3]);
         const __m512i low = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0);
@@ -173,6 +232,7 @@ template <> struct Reg<D8> {
         for (int k = 0; k < 4; ++k) {  // pairs[k] = lane 2k's (x y z w), lane 2k+1's
             if (2 * k < lanes) _mm256_storeu_pd(base + idx[2 * k], _mm512_castpd512_pd256(pairs[k]));
             if (2 * k + 1 < lanes) _mm256_storeu_pd(base + idx[2 * k + 1], _mm512_extractf64x4_pd(pairs[k], 1));
+        }
         }
     }
 };
@@ -515,28 +575,38 @@ void extract_batches(int count, const double* A, double* q, int max_iterations, 
 // ---- the group solve -------------------------------------------------------------------------
 
 /// The ellipsoid moment A_i = R(q_i) moment_rest_i (method.md §1), column-major, with
-/// moment_rest entry j at mr[j stride]: rows 0-1 summed (R_r0 v_0 + R_r1 v_1) + R_r2 v_2,
+/// moment_rest as mr: rows 0-1 summed (R_r0 v_0 + R_r1 v_1) + R_r2 v_2,
 /// row 2 R_20 v_0 + (R_21 v_1 + R_22 v_2), the order of the Eigen code it replaced.
 template <class T>
-inline void member_moment(const T (&q)[4], const double* mr, int stride, T (&Ai)[9]) {
+inline void moment_of(const T (&q)[4], const T (&mr)[9], T (&Ai)[9]) {
     T R[9];
     rotation_matrix(q, R);
     for (int j = 0; j < 3; ++j) {
-        const T v0 = Io<T>::load(mr + (3 * j) * stride), v1 = Io<T>::load(mr + (3 * j + 1) * stride),
-                v2 = Io<T>::load(mr + (3 * j + 2) * stride);
+        const T &v0 = mr[3 * j], &v1 = mr[3 * j + 1], &v2 = mr[3 * j + 2];
         Ai[3 * j] = (R[0] * v0 + R[3] * v1) + R[6] * v2;
         Ai[3 * j + 1] = (R[1] * v0 + R[4] * v1) + R[7] * v2;
         Ai[3 * j + 2] = R[2] * v0 + (R[5] * v1 + R[8] * v2);
     }
 }
 
-/// Every particle's A_i into moment (n x 9), for the paths that gather it.
-inline void particle_moments(int n, const double* q, const double* moment_rest, double* moment) {
-    for (int i = 0; i < n; ++i) {
-        const double qi[4] = {q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]};
-        double Ai[9];
-        member_moment<double>(qi, moment_rest + 9 * i, 1, Ai);
-        for (int j = 0; j < 9; ++j) moment[9 * i + j] = Ai[j];
+/// Every particle's A_i into moment (n x 9), which the group solve gathers for each member:
+/// L consecutive particles at a time (the last block's spare lanes repeat its last particle,
+/// not stored).
+template <class T>
+void particle_moments(int n, const double* q, const double* moment_rest, double* moment) {
+    constexpr int L = Io<T>::L;
+    for (int first = 0; first < n; first += L) {
+        std::int32_t i4[L], i9[L];
+        for (int l = 0; l < L; ++l) {
+            const int i = first + l < n ? first + l : n - 1;
+            i4[l] = 4 * i;
+            i9[l] = 9 * i;
+        }
+        T qi[4], mr[9], Ai[9];
+        Io<T>::template gather_rows<4>(q, i4, qi);
+        Io<T>::template gather_rows<9>(moment_rest, i9, mr);
+        moment_of(qi, mr, Ai);
+        Io<T>::template scatter_rows<9>(moment, i9, Ai, n - first);
     }
 }
 
@@ -552,11 +622,9 @@ inline void keep_if(const Mask<T>& valid, T& e, const T& v) {
 }
 
 /// Batch b of the layout: c, A, R_G and the goals of its L groups (see group_kernel.hpp).
-/// kInLaneMoments: each member's A_i formed in its lane from q_i (a 4-double gather and
-/// 45 flops) rather than gathered from the precomputed moment array (9 doubles).
 /// kFull: every slot of every lane holds a member (no padding to mask).
 /// Returns the batch's extraction iterations.
-template <class T, bool kInLaneMoments, bool kFull>
+template <class T, bool kFull>
 long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
     using IO = Io<T>;
     constexpr int L = IO::L;
@@ -585,13 +653,7 @@ long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
     for (int s = s0; s < s1; ++s) {
         const Mask<T> valid = IO::load_mask(G.valid + s * L);
         T Ai[9];
-        if constexpr (kInLaneMoments) {
-            T qi[4];
-            IO::template gather_rows<4>(a.orientation, G.index4 + s * L, qi);
-            member_moment(qi, G.moment_rest + s * 9 * L, L, Ai);
-        } else {
-            for (int j = 0; j < 9; ++j) Ai[j] = IO::gather(a.moment + j, G.index9 + s * L);
-        }
+        IO::template gather_rows<9>(a.moment, G.index9 + s * L, Ai);
         const T w = IO::load(G.weight + s * L);
         const double* cache = a.scratch + s * 3 * L;
         const T d[3] = {w * (IO::load(cache) - cx), w * (IO::load(cache + L) - cy), w * (IO::load(cache + 2 * L) - cz)};
@@ -656,11 +718,11 @@ inline void sum_goals(const GroupLayoutView& G, const GroupSolveArgs& a) {
     }
 }
 
-template <class T, bool kInLaneMoments>
+template <class T>
 long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
     long total = 0;
     for (int b = 0; b < G.batches; ++b)
-        total += G.batch_full[b] ? solve_batch<T, kInLaneMoments, true>(G, a, b) : solve_batch<T, kInLaneMoments, false>(G, a, b);
+        total += G.batch_full[b] ? solve_batch<T, true>(G, a, b) : solve_batch<T, false>(G, a, b);
     sum_goals(G, a);
     return total;
 }
@@ -778,10 +840,10 @@ void normalize_vectors(int n, double* v) {
 }
 
 /// TTurn: the centres' turn's lane type (by default the solve's).
-template <class T, bool kInLaneMoments, class TTurn = T>
+template <class T, class TTurn = T>
 constexpr GroupKernel make_kernel() {
-    return GroupKernel{Io<T>::L,       kInLaneMoments,     &solve_groups<T, kInLaneMoments>, &extract_batches<T>,
-                       &particle_moments, &skin_vertices<T>, &normalize_vectors<T>, &turn_centres<TTurn>};
+    return GroupKernel{Io<T>::L,         &solve_groups<T>,  &extract_batches<T>,    &particle_moments<T>,
+                       &skin_vertices<T>, &normalize_vectors<T>, &turn_centres<TTurn>};
 }
 
 }  // namespace oph::kernels::OPH_KERNEL_NS

@@ -16,12 +16,10 @@ GroupLayoutView GroupLayout::view() const {
     v.batch_full = batch_full.data();
     v.member = member.data();
     v.index3 = index3.data();
-    v.index4 = index4.data();
     v.index9 = index9.data();
     v.valid = valid.data();
     v.weight = weight.data();
     v.rest = rest.data();
-    v.moment_rest = moment_rest.data();
     v.group_mass = group_mass.data();
     v.particles = particles;
     v.goal_offsets = goal_offsets.data();
@@ -37,7 +35,8 @@ bool GroupLayout::fits(const Model& m) const {
 namespace {
 
 // The slots of every batch (the longest group of its L), checked against the kernels' 32-bit
-// indices: the largest is 9 x (cells = slots x L), into moment_rest.
+// indices: the largest are 3 x (cells = slots x L), into the rest offsets and the scratch,
+// and index9 = 9 x particle (checked in fill_group_layout).
 void lay_out_batches(const Model& m, GroupLayout& G) {
     const int L = G.lanes;
     const int batches = (G.groups + L - 1) / L;
@@ -51,7 +50,7 @@ void lay_out_batches(const Model& m, GroupLayout& G) {
             slots = std::max(slots, m.group_offsets[g + 1] - m.group_offsets[g]);
         }
         total += slots;
-        if (total * L * 9 > std::numeric_limits<std::int32_t>::max())
+        if (total * L * 3 > std::numeric_limits<std::int32_t>::max())
             throw std::length_error("group layout: " + std::to_string(m.group_members.size()) +
                                     " group members exceed the kernels' 32-bit indices");
         G.batch_slots.push_back(static_cast<int>(total));
@@ -83,6 +82,9 @@ void fill_group_layout(const Model& m, int lanes, GroupLayout& G) {
     const int L = G.lanes;
     G.groups = m.num_groups();
     G.particles = m.num_particles();
+    if (9LL * G.particles > std::numeric_limits<std::int32_t>::max())
+        throw std::length_error("group layout: " + std::to_string(G.particles) +
+                                " particles exceed the kernels' 32-bit indices");
     lay_out_batches(m, G);
     const int batches = static_cast<int>(G.batch_slots.size()) - 1;
     const auto cells = static_cast<std::size_t>(G.batch_slots.back()) * static_cast<std::size_t>(L);
@@ -90,7 +92,6 @@ void fill_group_layout(const Model& m, int lanes, GroupLayout& G) {
     G.valid.assign(cells, 0);
     G.weight.assign(cells, 0.0);
     G.rest.assign(3 * cells, 0.0);
-    G.moment_rest.assign(9 * cells, 0.0);
     G.group_mass.assign(static_cast<std::size_t>(batches) * static_cast<std::size_t>(L), 1.0);
     G.batch_full.assign(static_cast<std::size_t>(batches), 1);
     for (int g = 0; g < G.groups; ++g) {
@@ -105,18 +106,14 @@ void fill_group_layout(const Model& m, int lanes, GroupLayout& G) {
             G.valid[cell] = ~std::int64_t{0};
             G.weight[cell] = m.member_weight_kg[k];
             for (int d = 0; d < 3; ++d) G.rest[static_cast<std::size_t>((s * 3 + d) * L + l)] = m.member_rest_offset_m[k](d);
-            for (int j = 0; j < 9; ++j)
-                G.moment_rest[static_cast<std::size_t>((s * 9 + j) * L + l)] = m.moment_rest[m.group_members[k]].data()[j];
         }
     }
     if (G.groups % L != 0 && batches > 0) G.batch_full.back() = 0;  // empty lanes at the end
     lay_out_goal_gather(m, G);
     G.index3.resize(cells);
-    G.index4.resize(cells);
     G.index9.resize(cells);
     for (std::size_t c = 0; c < cells; ++c) {
         G.index3[c] = 3 * G.member[c];
-        G.index4[c] = 4 * G.member[c];
         G.index9[c] = 9 * G.member[c];
     }
 }

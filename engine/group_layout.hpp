@@ -19,9 +19,9 @@ struct GroupLayout {
     std::vector<int> batch_slots;
     std::vector<std::uint8_t> batch_full;
     std::vector<int> member;
-    std::vector<std::int32_t> index3, index4, index9;
+    std::vector<std::int32_t> index3, index9;
     std::vector<std::int64_t> valid;
-    std::vector<double> weight, rest, moment_rest, group_mass;
+    std::vector<double> weight, rest, group_mass;
     std::vector<int> goal_offsets, goal_cells;
     /// Doubles of scratch the group solve needs (every member's goal).
     std::size_t scratch_size() const { return member.size() * 3; }
@@ -36,7 +36,8 @@ struct GroupLayout {
 
 /// The model's groups for `lanes` lanes (>= 1), into `layout`, reusing its storage (no
 /// allocation when it was laid out for a model of the same size). Throws std::length_error
-/// when the layout would outgrow the kernels' 32-bit indices (about 238 million cells).
+/// when the layout would outgrow the kernels' 32-bit indices (about 715 million cells, or
+/// 238 million particles).
 void fill_group_layout(const Model& model, int lanes, GroupLayout& layout);
 /// The same into a new layout.
 GroupLayout make_group_layout(const Model& model, int lanes);

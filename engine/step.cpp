@@ -99,11 +99,10 @@ void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin
                             StepStats& stats) {
     const int n = m.num_particles();
     const GroupKernel& kernel = group_kernel(w.path);
-    // A_i = (w_i/5) R_i diag(a², b², c²) R̄_iᵀ = R_i * moment_rest_i, once per particle, for
-    // the paths that gather it (the wide paths form it in each member's lane instead)
-    if (!kernel.in_lane_moments)
-        kernel.moments(n, w.predicted.orientation.data()->coeffs().data(), m.moment_rest.data()->data(),
-                       w.moment.data()->data());
+    // A_i = (w_i/5) R_i diag(a², b², c²) R̄_iᵀ = R_i * moment_rest_i, once per particle (the
+    // group solve gathers it for each member)
+    kernel.moments(n, w.predicted.orientation.data()->coeffs().data(), m.moment_rest.data()->data(),
+                   w.moment.data()->data());
     GroupSolveArgs args;
     args.p = w.predicted.position_m.data()->data();
     args.orientation = w.predicted.orientation.data()->coeffs().data();

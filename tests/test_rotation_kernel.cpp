@@ -473,5 +473,42 @@ TEST(StepCentreTurn, EveryPathTurnsTheCentresAsTheScalarLoopBitForBit) {
     }
 }
 
+// Every path's per-particle moments A_i = R(q_i) moment_rest_i (the group solve gathers them
+// for each member) equal a plain loop's bit for bit: R(q) by Eigen's toRotationMatrix, each
+// column's rows 0-1 summed (R_r0 v_0 + R_r1 v_1) + R_r2 v_2 and row 2 R_20 v_0 + (R_21 v_1 +
+// R_22 v_2), with counts that leave a short last block; nothing past the n-th is written.
+TEST(StepMoments, EveryPathFormsTheParticleMomentsAsAPlainLoopBitForBit) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int n : {1, 3, 7, 8, 9, 13, 40}) {
+        std::vector<Quat> q;
+        std::vector<Mat3> rest, want;
+        for (int i = 0; i < n; ++i) {
+            q.push_back(Quat(u(rng), u(rng), u(rng), u(rng)).normalized());
+            Mat3 m;
+            for (int j = 0; j < 9; ++j) m.data()[j] = 1e-6 * u(rng);
+            rest.push_back(m);
+            const Mat3 R = q.back().toRotationMatrix();
+            Mat3 a;
+            for (int c = 0; c < 3; ++c) {
+                const Vec3 v = m.col(c);
+                for (int r = 0; r < 2; ++r) a(r, c) = (R(r, 0) * v(0) + R(r, 1) * v(1)) + R(r, 2) * v(2);
+                a(2, c) = R(2, 0) * v(0) + (R(2, 1) * v(1) + R(2, 2) * v(2));
+            }
+            want.push_back(a);
+        }
+        for (SimdPath path : supported_paths()) {
+            SCOPED_TRACE(std::string(simd_path_name(path)) + " n " + std::to_string(n));
+            std::vector<Mat3> got(static_cast<std::size_t>(n) + 1, Mat3::Constant(-7.0));  // one past the end
+            group_kernel(path).moments(n, q.data()->coeffs().data(), rest.data()->data(), got.data()->data());
+            for (int i = 0; i < n; ++i)
+                for (int j = 0; j < 9; ++j)
+                    EXPECT_TRUE(same_bits(got[static_cast<std::size_t>(i)].data()[j], want[static_cast<std::size_t>(i)].data()[j]))
+                        << "particle " << i << " entry " << j;
+            EXPECT_TRUE(got[static_cast<std::size_t>(n)] == Mat3::Constant(-7.0)) << "written past the last particle";
+        }
+    }
+}
+
 }  // namespace
 }  // namespace oph
