@@ -68,6 +68,15 @@ template <> struct Reg<D2> {
         for (int l = 0; l < 2 && l < lanes; ++l)
             for (int c = 0; c < C; ++c) base[idx[l] + c] = in[c][l];
     }
+    /// out[c] = lanes' p[3 l + c]: W consecutive 3-vectors, transposed
+    static void load_vectors3(const double* p, D2 (&out)[3]) {
+        for (int c = 0; c < 3; ++c) out[c] = D2{p[c], p[3 + c]};
+    }
+    /// p[3 l + c] = lane l's in[c]: load_vectors3's inverse
+    static void store_vectors3(double* p, const D2 (&in)[3]) {
+        for (int l = 0; l < 2; ++l)
+            for (int c = 0; c < 3; ++c) p[3 * l + c] = in[c][l];
+    }
 };
 #if defined(__AVX__)
 template <> struct Reg<D4> {
@@ -78,12 +87,26 @@ template <> struct Reg<D4> {
     static D4 gather(const double* base, const std::int32_t* idx) {
         return D4{base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]]};
     }
+    static void load_vectors3(const double* p, D4 (&out)[3]) {
+        for (int c = 0; c < 3; ++c) out[c] = D4{p[c], p[3 + c], p[6 + c], p[9 + c]};
+    }
+    static void store_vectors3(double* p, const D4 (&in)[3]) {
+        for (int l = 0; l < 4; ++l)
+            for (int c = 0; c < 3; ++c) p[3 * l + c] = in[c][l];
+    }
     /// out[c] = lanes' base[idx + c], c < C <= 4: one 4-double load per lane (masked to C,
     /// so nothing past a member's C doubles is touched), then a 4x4 transpose
     template <int C>
     static void gather_rows(const double* base, const std::int32_t* idx, D4 (&out)[C]) {
-        static_assert(C == 3 || C == 4 || C == 9);
-        if constexpr (C == 9) {  // two 4x4 transposes (doubles 0-3, 4-7), the ninth lane by lane
+        static_assert(C == 3 || C == 4 || C == 9 || C == 12);
+        if constexpr (C == 12) {  // three 4x4 transposes
+            for (int k = 0; k < 3; ++k) {
+                D4 part[4];
+                gather_rows<4>(base + 4 * k, idx, part);
+                for (int c = 0; c < 4; ++c) out[4 * k + c] = part[c];
+            }
+            return;
+        } else if constexpr (C == 9) {  // two 4x4 transposes (doubles 0-3, 4-7), the ninth lane by lane
             D4 lo[4], hi[4];
             gather_rows<4>(base, idx, lo);
             gather_rows<4>(base + 4, idx, hi);
@@ -146,6 +169,31 @@ template <> struct Reg<D8> {
         return D8{base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]],
                   base[idx[4]], base[idx[5]], base[idx[6]], base[idx[7]]};
     }
+    /// out[c] = lanes' p[3 l + c]: 8 consecutive 3-vectors (24 doubles, three loads), each
+    /// component picked from the first two loads by one two-source permute and its last two or
+    /// three lanes from the third by a masked one
+    static void load_vectors3(const double* p, D8 (&out)[3]) {
+        alignas(64) static constexpr long long first[3][8] = {{0, 3, 6, 9, 12, 15, 0, 0}, {1, 4, 7, 10, 13, 0, 0, 0}, {2, 5, 8, 11, 14, 0, 0, 0}};
+        alignas(64) static constexpr long long last[3][8] = {{0, 0, 0, 0, 0, 0, 2, 5}, {0, 0, 0, 0, 0, 0, 3, 6}, {0, 0, 0, 0, 0, 1, 4, 7}};
+        static constexpr __mmask8 from_last[3] = {0xc0, 0xe0, 0xe0};
+        const __m512d a = _mm512_loadu_pd(p), b = _mm512_loadu_pd(p + 8), c = _mm512_loadu_pd(p + 16);
+        for (int k = 0; k < 3; ++k) {
+            const __m512d t = _mm512_permutex2var_pd(a, _mm512_load_si512(first[k]), b);
+            out[k] = reinterpret_cast<D8>(_mm512_mask_permutexvar_pd(t, from_last[k], _mm512_load_si512(last[k]), c));
+        }
+    }
+    /// p[3 l + c] = lane l's in[c]: load_vectors3's inverse (each 8-double store's x and y
+    /// lanes by a two-source permute, its z lanes by a masked one)
+    static void store_vectors3(double* p, const D8 (&in)[3]) {
+        alignas(64) static constexpr long long xy[3][8] = {{0, 8, 0, 1, 9, 0, 2, 10}, {0, 3, 11, 0, 4, 12, 0, 5}, {13, 0, 6, 14, 0, 7, 15, 0}};
+        alignas(64) static constexpr long long zs[3][8] = {{0, 0, 0, 0, 0, 1, 0, 0}, {2, 0, 0, 3, 0, 0, 4, 0}, {0, 5, 0, 0, 6, 0, 0, 7}};
+        static constexpr __mmask8 z_lanes[3] = {0x24, 0x49, 0x92};
+        const __m512d x = reinterpret_cast<__m512d>(in[0]), y = reinterpret_cast<__m512d>(in[1]), z = reinterpret_cast<__m512d>(in[2]);
+        for (int k = 0; k < 3; ++k) {
+            const __m512d t = _mm512_permutex2var_pd(x, _mm512_load_si512(xy[k]), y);
+            _mm512_storeu_pd(p + 8 * k, _mm512_mask_permutexvar_pd(t, z_lanes[k], _mm512_load_si512(zs[k]), z));
+        }
+    }
     /// r[j][k] <- r[k][j]: pairs of doubles, then pairs of pairs, then halves
     static void transpose8(__m512d (&r)[8]) {
         __m512d t[8];
@@ -171,8 +219,17 @@ template <> struct Reg<D8> {
     /// two-source permutes (an 8x4 transpose)
     template <int C>
     static void gather_rows(const double* base, const std::int32_t* idx, D8 (&out)[C]) {
-        static_assert(C == 3 || C == 4 || C == 9);
-        if constexpr (C == 9) {  // one 8-double load per lane and an 8x8 transpose, the ninth lane by lane
+        static_assert(C == 3 || C == 4 || C == 9 || C == 12);
+        if constexpr (C == 12) {  // an 8x8 transpose (doubles 0-7), an 8x4 one (8-11)
+            __m512d r[8];
+            for (int l = 0; l < 8; ++l) r[l] = _mm512_loadu_pd(base + idx[l]);
+            transpose8(r);
+            for (int c = 0; c < 8; ++c) out[c] = reinterpret_cast<D8>(r[c]);
+            D8 tail[4];
+            gather_rows<4>(base + 8, idx, tail);
+            for (int c = 0; c < 4; ++c) out[8 + c] = tail[c];
+            return;
+        } else if constexpr (C == 9) {  // one 8-double load per lane and an 8x8 transpose, the ninth lane by lane
             __m512d r[8];
             for (int l = 0; l < 8; ++l) r[l] = _mm512_loadu_pd(base + idx[l]);
             transpose8(r);
@@ -387,6 +444,21 @@ struct Io<Pack<D, K>> {
             Reg<D>::template scatter_rows<C>(base, idx + k * Reg<D>::W, rows, lanes - k * Reg<D>::W);
         }
     }
+    /// out[c] = lanes' p[3 l + c]: L consecutive 3-vectors
+    static void load_vectors3(const double* p, T (&out)[3]) {
+        for (int k = 0; k < K; ++k) {
+            D part[3];
+            Reg<D>::load_vectors3(p + 3 * k * Reg<D>::W, part);
+            for (int c = 0; c < 3; ++c) out[c].v[k] = part[c];
+        }
+    }
+    /// p[3 l + c] = lane l's in[c], l < L
+    static void store_vectors3(double* p, const T (&in)[3]) {
+        for (int k = 0; k < K; ++k) {
+            const D part[3] = {in[0].v[k], in[1].v[k], in[2].v[k]};
+            Reg<D>::store_vectors3(p + 3 * k * Reg<D>::W, part);
+        }
+    }
     static bool lane(const M& m, int l) { return m.v[l / Reg<D>::W][l % Reg<D>::W] != 0; }
     static double value(const T& a, int l) { return a.v[l / Reg<D>::W][l % Reg<D>::W]; }
 };
@@ -415,6 +487,12 @@ struct Io<double> {
     static void scatter_rows(double* base, const std::int32_t* idx, const double (&in)[C], int lanes) {
         if (lanes > 0)
             for (int c = 0; c < C; ++c) base[*idx + c] = in[c];
+    }
+    static void load_vectors3(const double* p, double (&out)[3]) {
+        for (int c = 0; c < 3; ++c) out[c] = p[c];
+    }
+    static void store_vectors3(double* p, const double (&in)[3]) {
+        for (int c = 0; c < 3; ++c) p[c] = in[c];
     }
     static bool lane(bool m, int) { return m; }
     static double value(double a, int) { return a; }
@@ -505,13 +583,13 @@ inline void extraction_kernel(const T (&A)[9], T (&q)[4], int max_iterations, do
         const T det = h00 * c00 + h01 * c01 + h02 * c02;
         // Newton's step -H⁻¹ m where H is positive definite (near the maximum: quadratic
         // convergence); elsewhere the gradient step of Mueller et al. (2016), -m / |tr M|.
-        // Both are formed and one is selected per lane (the other may be inf/NaN, unused).
+        // Both are formed and one is selected per lane (the other may be inf/NaN, unused); one
+        // divide serves both: -1 / det (H⁻¹ = adj(H) / det) or -1 / (|tr M| + eps).
         const Mask<T> newton = (h00 > eps1) & (c22 > eps2) & (det > eps3);
-        const T fn = T(-1.0) / det;  // H⁻¹ = adj(H) / det
-        const T fg = T(-1.0) / (abs_lanes(tr) + eps1);
-        const T d0 = select(newton, fn * (c00 * m0 + c01 * m1 + c02 * m2), m0 * fg);
-        const T d1 = select(newton, fn * (c01 * m0 + c11 * m1 + c12 * m2), m1 * fg);
-        const T d2 = select(newton, fn * (c02 * m0 + c12 * m1 + c22 * m2), m2 * fg);
+        const T f = T(-1.0) / select(newton, det, abs_lanes(tr) + eps1);
+        const T d0 = select(newton, f * (c00 * m0 + c01 * m1 + c02 * m2), m0 * f);
+        const T d1 = select(newton, f * (c01 * m0 + c11 * m1 + c12 * m2), m1 * f);
+        const T d2 = select(newton, f * (c02 * m0 + c12 * m1 + c22 * m2), m2 * f);
         const T angle2 = (d0 * d0 + d1 * d1) + d2 * d2;
         iterations = select(active, T(it + 1.0), iterations);
         // a step below the tolerance (or NaN) is never applied: that lane is done
@@ -786,11 +864,12 @@ void skin_block(const SkinLayoutView& S, const double* frames, double* positions
     for (int s = S.batch_slots[b]; s < S.batch_slots[b + 1]; ++s) {
         const int cell = s * S.stride + q * L;
         const std::int32_t* idx = S.index12 + cell;
-        T c0[3], c1[3], c2[3], x[3];
-        IO::template gather_rows<3>(frames, idx, c0);
-        IO::template gather_rows<3>(frames + 3, idx, c1);
-        IO::template gather_rows<3>(frames + 6, idx, c2);
-        IO::template gather_rows<3>(frames + 9, idx, x);
+        T f[12];  // R_j's columns, then x_j
+        IO::template gather_rows<12>(frames, idx, f);
+        const T* c0 = f;
+        const T* c1 = f + 3;
+        const T* c2 = f + 6;
+        const T* x = f + 9;
         const T w = IO::load(S.weight + cell);
         const T o0 = IO::load(S.offset + (s * 3 + 0) * S.stride + q * L);
         const T o1 = IO::load(S.offset + (s * 3 + 1) * S.stride + q * L);
@@ -804,6 +883,10 @@ void skin_block(const SkinLayoutView& S, const double* frames, double* positions
                 p[i] = select(IO::load_mask(S.valid + cell), p[i] + term, p[i]);
             }
         }
+    }
+    if (first + L <= S.vertices) {
+        IO::store_vectors3(positions + 3 * first, p);
+        return;
     }
     for (int l = 0; l < L && first + l < S.vertices; ++l)
         for (int i = 0; i < 3; ++i) positions[3 * (first + l) + i] = IO::value(p[i], l);
@@ -826,14 +909,23 @@ void normalize_vectors(int n, double* v) {
     using IO = Io<T>;
     constexpr int L = IO::L;
     for (int first = 0; first < n; first += L) {
-        std::int32_t idx[L];
-        for (int l = 0; l < L; ++l) idx[l] = 3 * (first + l < n ? first + l : n - 1);
+        const bool whole = first + L <= n;
         T c[3];
-        IO::template gather_rows<3>(v, idx, c);
+        if (whole) {
+            IO::load_vectors3(v + 3 * first, c);
+        } else {
+            std::int32_t idx[L];
+            for (int l = 0; l < L; ++l) idx[l] = 3 * (first + l < n ? first + l : n - 1);
+            IO::template gather_rows<3>(v, idx, c);
+        }
         const T len = sqrt_lanes((c[0] * c[0] + c[1] * c[1]) + c[2] * c[2]);
         const Mask<T> usable = (len > T(0.0)) & is_finite(len);
         const T out[3] = {select(usable, c[0] / len, T(0.0)), select(usable, c[1] / len, T(1.0)),
                           select(usable, c[2] / len, T(0.0))};
+        if (whole) {
+            IO::store_vectors3(v + 3 * first, out);
+            continue;
+        }
         for (int l = 0; l < L && first + l < n; ++l)
             for (int i = 0; i < 3; ++i) v[3 * (first + l) + i] = IO::value(out[i], l);
     }
