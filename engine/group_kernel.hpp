@@ -50,12 +50,15 @@ struct GroupLayoutView {
 /// moment A_i = R(q_i) moment_rest_i is gathered from `moment`, which moments() fills for
 /// every particle first (once a particle, not once a member: each is in about 9 groups).
 struct GroupSolveArgs {
-    const double* p = nullptr;       ///< n x 3 predicted positions p_i (m)
+    /// n x 3 predicted positions p_i (m): read by every group, then each moved toward the
+    /// mean of its goals by k', p_i += k' (ḡ_i - p_i) (method.md §1), in particle order
+    double* p = nullptr;
     const double* orientation = nullptr;  ///< n x 4 predicted orientations q_i* (x, y, z, w)
     const double* moment = nullptr;       ///< n x 9 A_i, column-major (kg m²)
-    double* goal_sum = nullptr;      ///< n x 3 Σ goals (m), written
+    const double* inv_group_count = nullptr;  ///< n: 1 / the groups particle i is in
+    double k_lin = 1.0;              ///< k' in (0, 1]
     double* group_q = nullptr;       ///< groups x 4 R_G as (x, y, z, w): warm start in, R_G out
-    double* scratch = nullptr;            ///< slots x 3 x L doubles: each member's goal
+    double* scratch = nullptr;            ///< slots x 3 x L doubles: each member's p_i, then its goal
     int rotation_iterations = 1;     ///< bound per group
     double tolerance_rad = 1e-13;
 };

@@ -777,10 +777,12 @@ long solve_batch(const GroupLayoutView& G, const GroupSolveArgs& a, int b) {
     return total;
 }
 
-/// Each particle's goal sum: its goals added in group order onto zero, the order in which
-/// one group at a time would have added them into the sum (a gather per particle, not a
-/// scatter per member: no read-modify-write chains through memory).
-inline void sum_goals(const GroupLayoutView& G, const GroupSolveArgs& a) {
+/// Every particle moved toward its goals, in particle order: their sum (its goals added in
+/// group order onto zero, the order in which one group at a time would have added them: a
+/// gather per particle, not a scatter per member, so no read-modify-write chains through
+/// memory), then p_i + k' (ḡ_i - p_i) with ḡ_i = (1 / n_i) times the sum, component by
+/// component.
+inline void move_toward_goals(const GroupLayoutView& G, const GroupSolveArgs& a) {
     const int L = G.lanes;
     for (int i = 0; i < G.particles; ++i) {
         double x = 0.0, y = 0.0, z = 0.0;
@@ -790,9 +792,11 @@ inline void sum_goals(const GroupLayoutView& G, const GroupSolveArgs& a) {
             y = y + goal[L];
             z = z + goal[2 * L];
         }
-        a.goal_sum[3 * i] = x;
-        a.goal_sum[3 * i + 1] = y;
-        a.goal_sum[3 * i + 2] = z;
+        const double inv = a.inv_group_count[i];
+        double* p = a.p + 3 * i;
+        p[0] = p[0] + a.k_lin * (inv * x - p[0]);
+        p[1] = p[1] + a.k_lin * (inv * y - p[1]);
+        p[2] = p[2] + a.k_lin * (inv * z - p[2]);
     }
 }
 
@@ -801,7 +805,7 @@ long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
     long total = 0;
     for (int b = 0; b < G.batches; ++b)
         total += G.batch_full[b] ? solve_batch<T, true>(G, a, b) : solve_batch<T, false>(G, a, b);
-    sum_goals(G, a);
+    move_toward_goals(G, a);
     return total;
 }
 

@@ -31,7 +31,6 @@ void Workspace::resize_for(const Model& model, SimdPath simd) {
     group_scratch.assign(groups.scratch_size(), 0.0);
     predicted.position_m = model.rest_position_m;
     predicted.orientation = model.rest_orientation;
-    goal_sum_m.assign(n, Vec3::Zero());
     moment.assign(n, Mat3::Zero());
 }
 

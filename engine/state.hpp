@@ -37,11 +37,10 @@ struct Predicted {
 /// Its contents never carry from one step to the next.
 struct Workspace {
     Predicted predicted;           ///< p_i and q_i* (at rest after resize_for)
-    std::vector<Vec3> goal_sum_m;  ///< Σ over groups of each particle's goal
     std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration (paths that gather it)
     SimdPath path = SimdPath::Scalar;   ///< the group solve's kernels (engine/simd_path.hpp)
     GroupLayout groups;                 ///< the model's groups laid out for path's lanes
-    std::vector<double> group_scratch;  ///< the group solve's goal of every member
+    std::vector<double> group_scratch;  ///< the group solve's p_i and goal of every member
     /// Sizes everything for the model, the group solve on `path` (throws
     /// std::invalid_argument naming it when this CPU or build cannot run it). The group
     /// layout copies the model's group constants: call it again after editing a model.

@@ -50,8 +50,9 @@ void predict(const Model& m, State& s, Predicted& p, double h, const StepInput& 
 // Groups are independent within one projection (Jacobi: every group reads the same p_i and
 // A_i, and only adds into its members' goal sums). The group solve (c, A, R_G and the
 // goals, engine/group_kernel.hpp) runs on the Workspace's SIMD path, L groups at a time;
-// every path adds the goals in group order and gives bit-identical sums. The centres are
-// then turned toward their groups' rotations on the same path's lanes.
+// every path adds the goals in group order and gives bit-identical sums, then moves each
+// p_i toward their mean. The centres are then turned toward their groups' rotations on the
+// same path's lanes.
 
 // The group solve reads the particle arrays as plain doubles.
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Mat3) == 9 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
@@ -107,16 +108,14 @@ void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin
     args.p = w.predicted.position_m.data()->data();
     args.orientation = w.predicted.orientation.data()->coeffs().data();
     args.moment = w.moment.data()->data();
-    args.goal_sum = w.goal_sum_m.data()->data();
+    args.inv_group_count = m.inv_group_count.data();
+    args.k_lin = k_lin;
     args.group_q = s.group_rotation.data()->coeffs().data();
     args.scratch = w.group_scratch.data();
     args.rotation_iterations = m.solver.rotation_iterations;
     args.tolerance_rad = kRotationTolerance_rad;
     stats.rotation_iterations += static_cast<int>(kernel.solve(w.groups.view(), args));
     turn_centres(m, s, w.predicted, k_lin, kernel);
-    std::vector<Vec3>& p = w.predicted.position_m;
-    for (int i = 0; i < n; ++i)  // p_i += k' (ḡ_i - p_i)
-        p[i] += k_lin * (m.inv_group_count[i] * w.goal_sum_m[i] - p[i]);
 }
 
 // Support distance of particle i's ellipsoid along the unit direction n: sqrt(nᵀ R D² Rᵀ n).

@@ -26,7 +26,6 @@ void poison(Workspace& w) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     for (Vec3& p : w.predicted.position_m) p.setConstant(nan);
     for (Quat& q : w.predicted.orientation) q.coeffs().setConstant(nan);
-    for (Vec3& g : w.goal_sum_m) g.setConstant(nan);
     for (double& x : w.group_scratch) x = nan;
     for (Mat3& a : w.moment) a.setConstant(nan);
 }
