@@ -248,7 +248,7 @@ if(OPH_BUILD_TESTS)
   add_executable(oph_tests ${OPH_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/tests/rt_probe.cpp)
   # the reference loops of these tests must not contract into FMAs either (as engine/blend.cpp, step.cpp)
   set_source_files_properties(${CMAKE_SOURCE_DIR}/tests/test_blend.cpp ${CMAKE_SOURCE_DIR}/tests/test_rotation_kernel.cpp
-                              ${CMAKE_SOURCE_DIR}/tests/test_trig_series.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+                              ${CMAKE_SOURCE_DIR}/tests/test_trig_series.cpp ${CMAKE_SOURCE_DIR}/tests/test_motion_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
   target_link_libraries(oph_tests PRIVATE oph_test_support oph_haptics oph_report oph_experiment oph_study oph_hardcases oph_trials oph_trials_run
     oph_snapshot oph_imgui_gl3 oph_fuzz_checks GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
   if(NOT OPH_SANITIZE)

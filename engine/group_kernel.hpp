@@ -80,6 +80,30 @@ struct CentreTurnArgs {
     void* user = nullptr;
 };
 
+/// The particles' prediction and integration (method.md §1, steps 1 and 3), L consecutive
+/// particles at a time, each lane performing the scalar step's operations in its order
+/// (engine/step.cpp, engine/math.hpp's quat_exp and quat_log_short: Eigen's SSE2 quaternion
+/// product and normalisation, the series of engine/trig_series.inc):
+/// - predict: p = x + h v, q* = (exp(h ω) ⊗ q) normalised. A block with a lane whose half
+///   angle h |ω| / 2 exceeds pi / 2 (or is not finite: libm's sin and cos serve there) goes
+///   to `scalar_predict`, one particle at a time;
+/// - integrate: v = (p - x) / h as (p - x) (1 / h), x = p, ω = log_short(q* ⊗ q̄) (1 / h),
+///   q = q*.
+/// Positions and velocities n x 3, orientations n x 4 (x, y, z, w).
+struct ParticleMotionArgs {
+    int n = 0;
+    double h = 0.0;      ///< the substep (s)
+    double inv_h = 0.0;  ///< 1 / h (1/s), as the scalar step forms it
+    double* x = nullptr;      ///< positions x_i (m)
+    double* v = nullptr;      ///< velocities v_i (m/s)
+    double* q = nullptr;      ///< orientations q_i
+    double* omega = nullptr;  ///< angular velocities ω_i (rad/s)
+    double* p = nullptr;      ///< predicted positions p_i (m)
+    double* pq = nullptr;     ///< predicted orientations q_i*
+    void (*scalar_predict)(void* user, int i) = nullptr;
+    void* user = nullptr;
+};
+
 /// The blend's skin laid out S = stride lanes wide (engine/skin_layout.hpp): batch b holds
 /// vertices b S .. b S + S - 1 and slots batch_slots[b] .. batch_slots[b + 1]; slot s holds,
 /// in lane l, that vertex's s-th influence in the model's order, or padding (valid 0) past
@@ -115,6 +139,9 @@ struct GroupKernel {
     /// length is 0 or not finite (engine/mesh.hpp normalize_or_up's operations).
     void (*normalize)(int n, double* v) = nullptr;
     void (*turn)(const CentreTurnArgs&) = nullptr;
+    /// nullptr where the step's scalar loops serve (scalar, sse2)
+    void (*predict)(const ParticleMotionArgs&) = nullptr;
+    void (*integrate)(const ParticleMotionArgs&) = nullptr;
 };
 
 /// The kernels of a path; solve == nullptr where this build did not compile it.

@@ -18,6 +18,7 @@
 // it as maybe uninitialised where they inline; every lane used here is written first.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 #include "engine/group_kernel.hpp"
@@ -811,6 +812,17 @@ long solve_groups(const GroupLayoutView& G, const GroupSolveArgs& a) {
 
 // ---- the centres' turn ---------------------------------------------------------------------
 
+/// out = a ⊗ b, (x, y, z, w), in the operation order of Eigen's SSE2 quaternion product.
+template <class T>
+inline void quat_product(const T (&a)[4], const T (&b)[4], T (&out)[4]) {
+    const T &ax = a[0], &ay = a[1], &az = a[2], &aw = a[3];
+    const T &bx = b[0], &by = b[1], &bz = b[2], &bw = b[3];
+    out[0] = (aw * bx + ay * bz) - (az * by - ax * bw);
+    out[1] = (aw * by + ay * bw) + (az * bx - ax * bz);
+    out[2] = (aw * bz - ay * bx) + (az * bw + ax * by);
+    out[3] = (aw * bw - ay * by) - (az * bz + ax * bx);
+}
+
 /// Groups g0 .. g0 + L - 1 (the tail repeats the last group, not stored): their centres'
 /// q_c <- turn_short_arc(q_c, R_G ⊗ R̄_c, k') (engine/trig_series.inc: the normalised lerp
 /// within 1.6 degrees, else the slerp), the product in the operation order of Eigen's SSE2
@@ -837,13 +849,8 @@ void turn_batch(const CentreTurnArgs& a, int g0) {
     IO::template gather_rows<4>(a.group_q, gq, rg);
     IO::template gather_rows<4>(a.rest_orientation, cq, rc);
     IO::template gather_rows<4>(a.orientation, cq, qc);
-    const T &ax = rg[0], &ay = rg[1], &az = rg[2], &aw = rg[3];
-    const T &bx = rc[0], &by = rc[1], &bz = rc[2], &bw = rc[3];
-    const T gx = (aw * bx + ay * bz) - (az * by - ax * bw);
-    const T gy = (aw * by + ay * bw) + (az * bx - ax * bz);
-    const T gz = (aw * bz - ay * bx) + (az * bw + ax * by);
-    const T gw = (aw * bw - ay * by) - (az * bz + ax * bx);
-    T goal[4] = {gx, gy, gz, gw}, out[4];
+    T goal[4], out[4];
+    quat_product(rg, rc, goal);
     turn_short_arc(qc, goal, a.k_lin, out);
     IO::template scatter_rows<4>(a.orientation, cq, out, lanes);
 }
@@ -935,11 +942,145 @@ void normalize_vectors(int n, double* v) {
     }
 }
 
-/// TTurn: the centres' turn's lane type (by default the solve's).
-template <class T, class TTurn = T>
+// ---- the particles' prediction and integration ---------------------------------------------
+
+/// L consecutive 3-vectors from p + 3 first (lanes past `lanes` repeat the last one).
+template <class T>
+inline void load_block3(const double* p, int first, int lanes, T (&out)[3]) {
+    constexpr int L = Io<T>::L;
+    if (lanes == L) return Io<T>::load_vectors3(p + 3 * first, out);
+    std::int32_t idx[L];
+    for (int l = 0; l < L; ++l) idx[l] = 3 * (first + (l < lanes ? l : lanes - 1));
+    Io<T>::template gather_rows<3>(p, idx, out);
+}
+/// The first `lanes` of L consecutive 3-vectors into p + 3 first.
+template <class T>
+inline void store_block3(double* p, int first, int lanes, const T (&in)[3]) {
+    if (lanes == Io<T>::L) return Io<T>::store_vectors3(p + 3 * first, in);
+    for (int l = 0; l < lanes; ++l)
+        for (int c = 0; c < 3; ++c) p[3 * (first + l) + c] = Io<T>::value(in[c], l);
+}
+/// The 4-double rows of particles first .. first + L - 1 (lanes past `lanes` repeat the last).
+template <class T>
+inline void block_rows4(int first, int lanes, std::int32_t (&idx)[Io<T>::L]) {
+    for (int l = 0; l < Io<T>::L; ++l) idx[l] = 4 * (first + (l < lanes ? l : lanes - 1));
+}
+
+/// (x, y, z, w) normalised as Eigen's normalized(): q / sqrt(n2) where n2 = (x x + z z) +
+/// (y y + w w) > 0, else unchanged.
+template <class T>
+inline void normalized_quat(T (&q)[4]) {
+    const T n2 = (q[0] * q[0] + q[2] * q[2]) + (q[1] * q[1] + q[3] * q[3]);
+    const T n = sqrt_lanes(n2);
+    const auto scaled = n2 > T(0.0);
+    for (T& c : q) c = select(scaled, c / n, c);
+}
+
+template <class T>
+void predict_block(const ParticleMotionArgs& a, int first) {
+    using IO = Io<T>;
+    constexpr int L = IO::L;
+    constexpr double kHalfPi = 1.5707963267948966;
+    const int lanes = a.n - first < L ? a.n - first : L;
+    const T h(a.h);
+    T w[3];  // h ω
+    load_block3(a.omega, first, lanes, w);
+    for (T& c : w) c = h * c;
+    const T half = T(0.5) * sqrt_lanes((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
+    const auto in_series = half <= T(kHalfPi);
+    bool all_in = true;
+    for (int l = 0; l < lanes; ++l) all_in = all_in && IO::lane(in_series, l);
+    if (!all_in) {  // libm's sin and cos (quat_exp's far branch): the scalar step's own code
+        for (int l = 0; l < lanes; ++l) a.scalar_predict(a.user, first + l);
+        return;
+    }
+    // quat_exp(h ω): the series' first terms below a half angle of 1e-4, else the series
+    const T h2 = half * half;
+    const auto first_terms = half < T(1e-4);
+    T s = T(0.5) * (T(1.0) - h2 / T(6.0));
+    T e[4];
+    e[3] = (T(1.0) - h2 / T(2.0)) + (h2 * h2) / T(24.0);
+    if (!all_lanes(first_terms)) {
+        s = select(first_terms, s, T(0.5) * sinc_series(half));
+        e[3] = select(first_terms, e[3], cos_series(half));
+    }
+    for (int c = 0; c < 3; ++c) e[c] = s * w[c];
+    std::int32_t rows[L];
+    block_rows4<T>(first, lanes, rows);
+    T q[4], out[4];
+    IO::template gather_rows<4>(a.q, rows, q);
+    quat_product(e, q, out);
+    normalized_quat(out);
+    IO::template scatter_rows<4>(a.pq, rows, out, lanes);
+    T x[3], v[3], p[3];
+    load_block3(a.x, first, lanes, x);
+    load_block3(a.v, first, lanes, v);
+    for (int c = 0; c < 3; ++c) p[c] = x[c] + h * v[c];
+    store_block3(a.p, first, lanes, p);
+}
+
+template <class T>
+void predict_particles(const ParticleMotionArgs& a) {
+    for (int first = 0; first < a.n; first += Io<T>::L) predict_block<T>(a, first);
+}
+
+/// quat_log_short(r) (engine/math.hpp) lane by lane: the rotation vector of r on its short arc.
+template <class T>
+inline void log_short(T (&r)[4], T (&out)[3]) {
+    const auto flip = r[3] < T(0.0);
+    for (T& c : r) c = select(flip, -c, c);
+    const T s = sqrt_lanes((r[0] * r[0] + r[1] * r[1]) + r[2] * r[2]);
+    const auto tiny = s < T(1e-12);
+    // angle ~ 2 s / w for a tiny s
+    const T w_floor = select(r[3] < T(1e-300), T(1e-300), r[3]);
+    // angle = 4 atan(z), z = s / (|r| + w), by the series' first terms below z = 1e-3
+    const T z = s / (sqrt_lanes(s * s + r[3] * r[3]) + r[3]);
+    const T z2 = z * z;
+    const auto short_series = z < T(1e-3);
+    T atan_z = z + (z * z2) * (T(-1.0 / 3.0) + z2 / T(5.0));
+    if (!all_lanes(short_series | tiny)) atan_z = select(short_series, atan_z, atan_unit(z));
+    const T factor = (T(4.0) * atan_z) / s;
+    for (int c = 0; c < 3; ++c) out[c] = select(tiny, (T(2.0) * r[c]) / w_floor, r[c] * factor);
+}
+
+template <class T>
+void integrate_block(const ParticleMotionArgs& a, int first) {
+    using IO = Io<T>;
+    constexpr int L = IO::L;
+    const int lanes = a.n - first < L ? a.n - first : L;
+    const T inv_h(a.inv_h);
+    T x[3], p[3], v[3];
+    load_block3(a.x, first, lanes, x);
+    load_block3(a.p, first, lanes, p);
+    for (int c = 0; c < 3; ++c) v[c] = (p[c] - x[c]) * inv_h;
+    store_block3(a.v, first, lanes, v);
+    store_block3(a.x, first, lanes, p);
+    std::int32_t rows[L];
+    block_rows4<T>(first, lanes, rows);
+    T pq[4], q[4], r[4], omega[3];
+    IO::template gather_rows<4>(a.pq, rows, pq);
+    IO::template gather_rows<4>(a.q, rows, q);
+    for (int c = 0; c < 3; ++c) q[c] = -q[c];  // q̄
+    quat_product(pq, q, r);
+    log_short(r, omega);
+    for (T& c : omega) c = c * inv_h;
+    store_block3(a.omega, first, lanes, omega);
+    IO::template scatter_rows<4>(a.q, rows, pq, lanes);
+}
+
+template <class T>
+void integrate_particles(const ParticleMotionArgs& a) {
+    for (int first = 0; first < a.n; first += Io<T>::L) integrate_block<T>(a, first);
+}
+
+/// TTurn: the centres' turn's lane type (by default the solve's). kLaneMotion: the
+/// prediction and integration on T's lanes (else none: the step's scalar loops, quicker than
+/// lanes of one or two that form every branch).
+template <class T, class TTurn = T, bool kLaneMotion = true>
 constexpr GroupKernel make_kernel() {
     return GroupKernel{Io<T>::L,         &solve_groups<T>,  &extract_batches<T>,    &particle_moments<T>,
-                       &skin_vertices<T>, &normalize_vectors<T>, &turn_centres<TTurn>};
+                       &skin_vertices<T>, &normalize_vectors<T>, &turn_centres<TTurn>,
+                       kLaneMotion ? &predict_particles<T> : nullptr, kLaneMotion ? &integrate_particles<T> : nullptr};
 }
 
 }  // namespace oph::kernels::OPH_KERNEL_NS

@@ -3,5 +3,5 @@
 #include "engine/group_kernel_impl.hpp"
 
 namespace oph::kernels {
-constinit const GroupKernel scalar_kernel = scalar_path::make_kernel<double>();
+constinit const GroupKernel scalar_kernel = scalar_path::make_kernel<double, double, false>();
 }  // namespace oph::kernels

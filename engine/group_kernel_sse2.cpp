@@ -5,7 +5,7 @@
 
 namespace oph::kernels {
 #if defined(__SSE2__)
-constinit const GroupKernel sse2_kernel = sse2_path::make_kernel<sse2_path::Pack<sse2_path::D2, 1>, sse2_path::Pack<sse2_path::D2, 2>>();
+constinit const GroupKernel sse2_kernel = sse2_path::make_kernel<sse2_path::Pack<sse2_path::D2, 1>, sse2_path::Pack<sse2_path::D2, 2>, false>();
 #else
 constinit const GroupKernel sse2_kernel = {};
 #endif

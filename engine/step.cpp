@@ -17,8 +17,55 @@ double linearised_stiffness(double k, int iterations) {
 
 namespace {
 
+// The particle arrays as the kernels read them: plain doubles.
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Mat3) == 9 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
+
+struct MotionContext {
+    State* s;
+    Predicted* p;
+    double h;
+};
+
+/// Particle i predicted by the scalar code: p = x + h v, q* = exp(h ω) ⊗ q normalised (the
+/// kernels' lanes perform these operations; they hand a particle here where quat_exp needs
+/// libm's sin and cos).
+void predict_particle(void* user, int i) {
+    const MotionContext& c = *static_cast<const MotionContext*>(user);
+    c.p->position_m[i] = c.s->position_m[i] + c.h * c.s->velocity_mps[i];
+    c.p->orientation[i] = (quat_exp(c.h * c.s->angular_velocity[i]) * c.s->orientation[i]).normalized();
+}
+
+/// Particle i integrated by the scalar code: v = (p - x)/h, x = p; r = q* q⁻¹ taken on the
+/// short arc, ω = axis(r) angle(r) / h, q = q*.
+void integrate_particle(void* user, int i) {
+    const MotionContext& c = *static_cast<const MotionContext*>(user);
+    const double inv_h = 1.0 / c.h;
+    c.s->velocity_mps[i] = (c.p->position_m[i] - c.s->position_m[i]) * inv_h;
+    c.s->position_m[i] = c.p->position_m[i];
+    const Quat r = c.p->orientation[i] * c.s->orientation[i].conjugate();
+    c.s->angular_velocity[i] = quat_log_short(r) * inv_h;
+    c.s->orientation[i] = c.p->orientation[i];
+}
+
+ParticleMotionArgs motion_args(State& s, Predicted& p, double h, MotionContext& context) {
+    ParticleMotionArgs a;
+    a.n = static_cast<int>(s.position_m.size());
+    a.h = h;
+    a.inv_h = 1.0 / h;
+    a.x = s.position_m.data()->data();
+    a.v = s.velocity_mps.data()->data();
+    a.q = s.orientation.data()->coeffs().data();
+    a.omega = s.angular_velocity.data()->data();
+    a.p = p.position_m.data()->data();
+    a.pq = p.orientation.data()->coeffs().data();
+    a.scalar_predict = &predict_particle;
+    a.user = &context;
+    return a;
+}
+
 // ---- 1. prediction ---------------------------------------------------------------------
-void predict(const Model& m, State& s, Predicted& p, double h, const StepInput& in, StepStats& stats) {
+void predict(const Model& m, State& s, Predicted& p, double h, const StepInput& in, const GroupKernel& kernel,
+             StepStats& stats) {
     const int n = m.num_particles();
     for (const UniformAcceleration& a : m.effects.accelerations) {
         const Vec3 dv = h * a.acceleration_mps2;  // v += h g
@@ -38,11 +85,13 @@ void predict(const Model& m, State& s, Predicted& p, double h, const StepInput& 
         }
         stats.damping_visits += n;
     }
-    for (int i = 0; i < n; ++i) {
-        p.position_m[i] = s.position_m[i] + h * s.velocity_mps[i];  // p = x + h v
-        // q* = exp(h ω) ⊗ q
-        p.orientation[i] = (quat_exp(h * s.angular_velocity[i]) * s.orientation[i]).normalized();
+    // p = x + h v, q* = exp(h ω) ⊗ q, on the path's lanes where it has them
+    MotionContext context{&s, &p, h};
+    if (kernel.predict == nullptr) {
+        for (int i = 0; i < n; ++i) predict_particle(&context, i);
+        return;
     }
+    kernel.predict(motion_args(s, p, h, context));
 }
 
 // ---- 2a. generalized shape matching, Jacobi over overlapping groups ----------------------
@@ -53,9 +102,6 @@ void predict(const Model& m, State& s, Predicted& p, double h, const StepInput& 
 // every path adds the goals in group order and gives bit-identical sums, then moves each
 // p_i toward their mean. The centres are then turned toward their groups' rotations on the
 // same path's lanes.
-
-// The group solve reads the particle arrays as plain doubles.
-static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Mat3) == 9 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
 
 /// What the centres' turn hands back to scalar code: a batch whose groups share a centre.
 struct TurnContext {
@@ -169,17 +215,15 @@ void project_anchors(const Model& m, Predicted& p, StepStats& stats) {
 }
 
 // ---- 3. integration ------------------------------------------------------------------------
-void integrate(const Model& m, State& s, const Predicted& p, double h) {
-    const int n = m.num_particles();
-    const double inv_h = 1.0 / h;
-    for (int i = 0; i < n; ++i) {
-        s.velocity_mps[i] = (p.position_m[i] - s.position_m[i]) * inv_h;  // v = (p - x)/h
-        s.position_m[i] = p.position_m[i];
-        // r = q* q⁻¹ taken on the short arc; ω = axis(r) angle(r) / h
-        const Quat r = p.orientation[i] * s.orientation[i].conjugate();
-        s.angular_velocity[i] = quat_log_short(r) * inv_h;
-        s.orientation[i] = p.orientation[i];
+// v = (p - x)/h, x = p; r = q* q⁻¹ taken on the short arc, ω = axis(r) angle(r) / h, q = q*
+// (engine/math.hpp's quat_log_short), on the path's lanes where it has them
+void integrate(State& s, Predicted& p, double h, const GroupKernel& kernel) {
+    MotionContext context{&s, &p, h};
+    if (kernel.integrate == nullptr) {
+        for (int i = 0; i < static_cast<int>(s.position_m.size()); ++i) integrate_particle(&context, i);
+        return;
     }
+    kernel.integrate(motion_args(s, p, h, context));
 }
 
 }  // namespace
@@ -194,9 +238,10 @@ StepStats step(const Model& m, State& s, Workspace& w, const StepInput& in) {
     const int iterations = m.solver.iterations;
     const double h = m.solver.dt_s / substeps;
     const double k_lin = linearised_stiffness(m.solver.stiffness, iterations);
+    const GroupKernel& kernel = group_kernel(w.path);
     for (int sub = 0; sub < substeps; ++sub) {
         Predicted& p = w.predicted;
-        predict(m, s, p, h, in, stats);
+        predict(m, s, p, h, in, kernel, stats);
         for (int it = 0; it < iterations; ++it) {
             // one loop per present effect kind, in a fixed order; an absent kind is skipped
             project_shape_matching(m, s, w, k_lin, stats);
@@ -209,7 +254,7 @@ StepStats step(const Model& m, State& s, Workspace& w, const StepInput& in) {
             }
             ++stats.projections;
         }
-        integrate(m, s, p, h);
+        integrate(s, p, h, kernel);
         s.time_s += h;
     }
     ++s.steps;
