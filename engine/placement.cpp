@@ -1,6 +1,7 @@
 #include "engine/placement.hpp"
 
 #include "engine/mirror.hpp"
+#include "engine/particle_order.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -224,6 +225,11 @@ Model model_of(const ObjectDesc& d) {
     return m;
 }
 
+// Two candidates are one mirror image within this (m; > 0: one point repeated).
+double mirror_tolerance_m(const std::vector<Vec3>& candidates) {
+    return std::max(1e-6 * bounds(candidates).diagonal(), 1e-15);
+}
+
 // The particles' rest positions: farthest-point sampling of the candidates (by whole mirror
 // orbits where the placement keeps mirror planes).
 void sample_particles(Model& m, const std::vector<Vec3>& candidates, const ObjectDesc& d) {
@@ -235,7 +241,7 @@ void sample_particles(Model& m, const std::vector<Vec3>& candidates, const Objec
     } else {
         const std::string axes = mirror_axes_name(ps.mirror_axes);
         std::vector<std::vector<int>> orbits;
-        const double tol_m = std::max(1e-6 * bounds(candidates).diagonal(), 1e-15);  // > 0: one point repeated
+        const double tol_m = mirror_tolerance_m(candidates);
         std::string problem = mirror_orbits(candidates, ps.mirror_axes, tol_m, orbits);
         if (!problem.empty()) fail(d, field_problem("placement.mirror", axes, "the candidates are not symmetric: " + problem));
         const int first = static_cast<int>(splitmix64(ps.seed) % candidates.size());
@@ -478,6 +484,17 @@ void skin_surface(Model& m, int skin_influences, DistanceKey key) {
     }
 }
 
+// The particles' order along the Z curve; a mirrored placement's orbits kept together
+// (engine/particle_order.hpp).
+std::vector<int> memory_order(const Model& m, const std::vector<Vec3>& candidates, const ObjectDesc& d) {
+    if (d.placement.mirror_axes == 0) return z_order(m.rest_position_m);
+    std::vector<std::vector<int>> orbits;
+    const std::string problem = mirror_orbits(m.rest_position_m, d.placement.mirror_axes, mirror_tolerance_m(candidates), orbits);
+    if (!problem.empty())  // (sampled by whole orbits, so not expected)
+        fail(d, field_problem("placement.mirror", mirror_axes_name(d.placement.mirror_axes), "the particles are not symmetric: " + problem));
+    return z_order_of_orbits(m.rest_position_m, orbits);
+}
+
 // Fixed regions and balls become anchors; every anchor must name a particle.
 void anchor_fixed(Model& m, const ObjectDesc& d) {
     const int N = m.num_particles();
@@ -523,7 +540,9 @@ Model build_model(const ObjectDesc& d) {
     split_weights(m, groups.members);
     compile_groups(m, groups.members);
     skin_surface(m, d.placement.skin_influences, key);
-    lay_out_skin(m);
+    // numbered along the Z curve (engine/particle_order.hpp): sampling order scatters
+    // neighbours across memory; this renames them only, the object is the same
+    relabel_particles(m, memory_order(m, candidates, d));
     anchor_fixed(m, d);
     return m;
 }

@@ -96,13 +96,7 @@ struct SceneObject {
     }
 };
 
-/// The highest particle at rest (ties: the lowest index).
-int top_particle(const Model& m) {
-    int top = 0;
-    for (int i = 1; i < m.num_particles(); ++i)
-        if (m.rest_position_m[i].y() > m.rest_position_m[top].y()) top = i;
-    return top;
-}
+using test::top_particle;
 
 /// What a fixed run ends on.
 struct Outcome {
@@ -200,19 +194,19 @@ TEST(StepDeterminism, FixedRunsOfTheShippedScenesEndOnTheCommittedHashes) {
     // A change to the physics updates these constants on purpose; say so in the commit.
     const HashCase cases[] = {
         {"paper-box, its bottom held, a fixed force on the top",
-         [] { return fixed_force_on_top("paper-box"); }, 0x695992af9d1882f9ull},
+         [] { return fixed_force_on_top("paper-box"); }, 0x306422d5815a04c2ull},
         {"bunny, its base held, a fixed force on the top",
-         [] { return fixed_force_on_top("bunny"); }, 0xb155b6b59fd5dd8bull},
+         [] { return fixed_force_on_top("bunny"); }, 0xb30a5a53318ff769ull},
         {"paper-box, the top particle pressed by a moving anchor",
-         [] { return anchor_press("paper-box"); }, 0xf8944d1248b7adb4ull},
+         [] { return anchor_press("paper-box"); }, 0x333867268774a7dcull},
         {"bunny, the top particle pressed by a moving anchor",
-         [] { return anchor_press("bunny"); }, 0xfe1347b51960237full},
+         [] { return anchor_press("bunny"); }, 0x9774b0b6a670da9cull},
         {"bunny, pressed through the haptic constraint hook",
-         [] { return coupled_press("bunny", Kind::HapticConstraint); }, 0x7d03ed4f9b92467eull},
+         [] { return coupled_press("bunny", Kind::HapticConstraint); }, 0xe9d7580da6caba5cull},
         {"paper-box, pressed through the XPBD coupling hook",
-         [] { return coupled_press("paper-box", Kind::Xpbd); }, 0x7eca3ad2bb9fee5eull},
+         [] { return coupled_press("paper-box", Kind::Xpbd); }, 0x1a8dd8ae70ab2519ull},
         {"box-drop, gravity onto the ball and the floor",
-         [] { return scene_effects_only("box-drop"); }, 0xcebb5fcd89c6d81eull},
+         [] { return scene_effects_only("box-drop"); }, 0x5b0465cab2e1a40dull},
     };
     // every path this CPU has ends on the same committed hashes (engine/simd_path.hpp: each
     // lane performs the scalar path's operations in its order)

@@ -18,6 +18,7 @@
 #include "engine/group_kernel.hpp"
 #include "engine/math.hpp"
 #include "engine/simd_path.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph {
 namespace {
@@ -32,12 +33,7 @@ bool same_bits(const Quat& a, const Quat& b) {
     return true;
 }
 
-std::vector<SimdPath> supported_paths() {
-    std::vector<SimdPath> out;
-    for (SimdPath p : kSimdPaths)
-        if (simd_path_supported(p)) out.push_back(p);
-    return out;
-}
+using test::supported_paths;
 
 struct Particles {
     std::vector<Vec3> x, v, omega, p;

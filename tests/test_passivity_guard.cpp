@@ -10,6 +10,7 @@
 #include "haptics/devices/trajectory_device.hpp"
 #include "haptics/session/passivity.hpp"
 #include "haptics/session/session.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph::haptics {
 namespace {
@@ -89,8 +90,9 @@ TEST(PhysicsGuard, ANonFiniteOrDivergedStepIsUndoneAtRestAndCounted) {
     ss.coupling.kind = CouplingDesc::Kind::HapticConstraint;
     HapticSession session(world, device, ss);
     for (int k = 0; k < 20; ++k) EXPECT_FALSE(session.physics_step().restored);
+    const int top = test::top_particle(session.object().model);  // free: the box's bottom is held
     const State before = session.object().state;
-    session.object().state.position_m[3].x() = std::numeric_limits<double>::quiet_NaN();
+    session.object().state.position_m[top].x() = std::numeric_limits<double>::quiet_NaN();
     EXPECT_TRUE(session.physics_step().restored);
     EXPECT_EQ(session.guard_restores(), 1);
     EXPECT_TRUE(all_finite(session.object().state));
@@ -98,9 +100,9 @@ TEST(PhysicsGuard, ANonFiniteOrDivergedStepIsUndoneAtRestAndCounted) {
         EXPECT_EQ(session.object().state.position_m[i], before.position_m[i]);
         EXPECT_EQ(session.object().state.velocity_mps[i], Vec3::Zero());
     }
-    // one particle thrown two object sizes from the rest of the box (a fall would not count)
+    // the top particle thrown two object sizes from the rest of the box (a fall would not count)
     const double L = session.object().model.characteristic_length_m;
-    session.object().state.position_m[0].y() += 2.0 * kGuardDeformation_sizes * L;
+    session.object().state.position_m[top].y() += 2.0 * kGuardDeformation_sizes * L;
     EXPECT_TRUE(session.physics_step().restored);
     EXPECT_EQ(session.guard_restores(), 2);
     for (int k = 0; k < 20; ++k) EXPECT_FALSE(session.physics_step().restored);

@@ -20,6 +20,7 @@
 #include "engine/group_kernel.hpp"
 #include "engine/rotation.hpp"
 #include "engine/simd_path.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace oph {
 namespace {
@@ -80,12 +81,7 @@ std::vector<Result> batched(SimdPath path, const std::vector<Mat3>& A, const std
     return out;
 }
 
-std::vector<SimdPath> supported_paths() {
-    std::vector<SimdPath> out;
-    for (SimdPath p : kSimdPaths)
-        if (simd_path_supported(p)) out.push_back(p);
-    return out;
-}
+using test::supported_paths;
 
 bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 bool same_bits(const Quat& a, const Quat& b) {

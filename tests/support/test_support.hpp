@@ -7,9 +7,26 @@
 
 #include "engine/blend.hpp"
 #include "engine/scenes.hpp"
+#include "engine/simd_path.hpp"
 #include "engine/step.hpp"
 
 namespace oph::test {
+
+/// The SIMD paths this CPU runs (engine/simd_path.hpp), scalar first.
+inline std::vector<SimdPath> supported_paths() {
+    std::vector<SimdPath> out;
+    for (SimdPath p : kSimdPaths)
+        if (simd_path_supported(p)) out.push_back(p);
+    return out;
+}
+
+/// The highest particle at rest (ties: the lowest index).
+inline int top_particle(const Model& m) {
+    int top = 0;
+    for (int i = 1; i < m.num_particles(); ++i)
+        if (m.rest_position_m[i].y() > m.rest_position_m[top].y()) top = i;
+    return top;
+}
 
 /// A built-in scene's first object with every optional effect removed (no gravity, no
 /// anchors, no planes, no damping): plain OP.
