@@ -53,7 +53,6 @@ struct GroupSolveArgs {
     /// n x 3 predicted positions p_i (m): read by every group, then each moved toward the
     /// mean of its goals by k', p_i += k' (ḡ_i - p_i) (method.md §1), in particle order
     double* p = nullptr;
-    const double* orientation = nullptr;  ///< n x 4 predicted orientations q_i* (x, y, z, w)
     const double* moment = nullptr;       ///< n x 9 A_i, column-major (kg m²)
     const double* inv_group_count = nullptr;  ///< n: 1 / the groups particle i is in
     double k_lin = 1.0;              ///< k' in (0, 1]

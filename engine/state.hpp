@@ -37,7 +37,7 @@ struct Predicted {
 /// Its contents never carry from one step to the next.
 struct Workspace {
     Predicted predicted;           ///< p_i and q_i* (at rest after resize_for)
-    std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration (paths that gather it)
+    std::vector<Mat3> moment;      ///< A_i of each particle for the current iteration (the group solve gathers it)
     SimdPath path = SimdPath::Scalar;   ///< the group solve's kernels (engine/simd_path.hpp)
     GroupLayout groups;                 ///< the model's groups laid out for path's lanes
     std::vector<double> group_scratch;  ///< the group solve's p_i and goal of every member

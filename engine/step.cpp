@@ -152,7 +152,6 @@ void project_shape_matching(const Model& m, State& s, Workspace& w, double k_lin
                    w.moment.data()->data());
     GroupSolveArgs args;
     args.p = w.predicted.position_m.data()->data();
-    args.orientation = w.predicted.orientation.data()->coeffs().data();
     args.moment = w.moment.data()->data();
     args.inv_group_count = m.inv_group_count.data();
     args.k_lin = k_lin;
