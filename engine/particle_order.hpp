@@ -1,8 +1,9 @@
 // The particles' order in memory: placement samples them far apart (farthest-point order,
 // so neighbours get distant indices), and the group solve and the blend gather every
 // member and influence by index. Numbered along a space-filling curve instead, a group's
-// members and a block of groups lie close in memory: the 10,000-particle step ran 7.0 ms in
-// sampling order and 4.9 ms in this one (docs/benchmarks.md, 26 December).
+// members and a block of groups lie close in memory: the 10,000-particle step ran 5.5 ms in
+// sampling order and 4.9 ms in this one, bunny-dense's 7.0 and 4.9 ms (docs/benchmarks.md,
+// "The particles numbered along the Z curve").
 #pragma once
 
 #include <vector>
