@@ -83,9 +83,9 @@ struct CentreTurnArgs {
 /// particles at a time, each lane performing the scalar step's operations in its order
 /// (engine/step.cpp, engine/math.hpp's quat_exp and quat_log_short: Eigen's SSE2 quaternion
 /// product and normalisation, the series of engine/trig_series.inc):
-/// - predict: p = x + h v, q* = (exp(h ω) ⊗ q) normalised. A block with a lane whose half
-///   angle h |ω| / 2 exceeds pi / 2 (or is not finite: libm's sin and cos serve there) goes
-///   to `scalar_predict`, one particle at a time;
+/// - predict: p = x + h v, q* = (exp(h ω) ⊗ q) normalised. A lane whose half angle
+///   h |ω| / 2 exceeds pi / 2 (or is not finite: libm's sin and cos serve there) is predicted
+///   again, after its block, by `scalar_predict`, that particle alone;
 /// - integrate: v = (p - x) / h as (p - x) (1 / h), x = p, ω = log_short(q* ⊗ q̄) (1 / h),
 ///   q = q*.
 /// Positions and velocities n x 3, orientations n x 4 (x, y, z, w).

@@ -987,13 +987,8 @@ void predict_block(const ParticleMotionArgs& a, int first) {
     load_block3(a.omega, first, lanes, w);
     for (T& c : w) c = h * c;
     const T half = T(0.5) * sqrt_lanes((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
+    // a lane beyond the series' range (or NaN) is predicted again below by the scalar step
     const auto in_series = half <= T(kHalfPi);
-    bool all_in = true;
-    for (int l = 0; l < lanes; ++l) all_in = all_in && IO::lane(in_series, l);
-    if (!all_in) {  // libm's sin and cos (quat_exp's far branch): the scalar step's own code
-        for (int l = 0; l < lanes; ++l) a.scalar_predict(a.user, first + l);
-        return;
-    }
     // quat_exp(h ω): the series' first terms below a half angle of 1e-4, else the series
     const T h2 = half * half;
     const auto first_terms = half < T(1e-4);
@@ -1017,6 +1012,10 @@ void predict_block(const ParticleMotionArgs& a, int first) {
     load_block3(a.v, first, lanes, v);
     for (int c = 0; c < 3; ++c) p[c] = x[c] + h * v[c];
     store_block3(a.p, first, lanes, p);
+    // libm's sin and cos (quat_exp's far branch): the scalar step's own code, over this lane's
+    // stores (each particle's prediction reads and writes its own entries only)
+    for (int l = 0; l < lanes; ++l)
+        if (!IO::lane(in_series, l)) a.scalar_predict(a.user, first + l);
 }
 
 template <class T>

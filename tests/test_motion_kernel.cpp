@@ -112,9 +112,11 @@ TEST(StepMotion, EveryPathPredictsAsTheScalarStepBitForBit) {
                 SCOPED_TRACE(std::string(simd_path_name(path)) + " n " + std::to_string(n) + (with_nan ? " NaN" : ""));
                 Particles got = base;
                 kernel.predict(args_for(got));
-                if (n > 3) {
-                    EXPECT_GT(got.handed_back, 0);  // libm's branch went to the scalar code
-                }
+                // libm's branch, and only it, went to the scalar code: each particle with
+                // i % 5 == 3 (a half angle of 2 rad) and the NaN one, not their blocks
+                int beyond = 0;
+                for (int i = 0; i < n; ++i) beyond += i % 5 == 3 || (with_nan && i == 2) ? 1 : 0;
+                EXPECT_EQ(got.handed_back, beyond);
                 for (int i = 0; i < n; ++i) {
                     const auto k = static_cast<std::size_t>(i);
                     EXPECT_TRUE(same_bits(got.p[k], want.p[k])) << "particle " << i;
