@@ -27,8 +27,9 @@ TEST(ParticleOrder, TheZCurveVisitsACubesCornersXFirstThenYThenZ) {
 TEST(ParticleOrder, TheCurveRefinesWithinACellAndEqualPointsKeepTheirIndexOrder) {
     // a flat set (z = 0: that axis adds no bit), x and y over [0, 1]. The curve's first level
     // puts (0.25, 0.2), (0.4, 0) and the repeated (0.4, 0) in the (x < 0.5, y < 0.5) cell,
-    // then (0.6, 0), (0, 1), (1, 1); within the first cell the second level splits x at 0.25:
-    // 0.25 - 2^-21 of the cell's width rounds 0.25 just under it, so (0.25, 0.2) comes first.
+    // then (0.6, 0), (0, 1), (1, 1). Within that cell the second level splits x at cell
+    // 2^19: 0.25 lands in cell floor(0.25 (2^21 - 1)) = 2^19 - 1, just below the split, and
+    // 0.4 above it, so (0.25, 0.2) comes first (both y below their split).
     const std::vector<Vec3> p = {Vec3(0.6, 0.0, 0.0), Vec3(0.4, 0.0, 0.0), Vec3(0.25, 0.2, 0.0), Vec3(0.4, 0.0, 0.0),
                                  Vec3(0.0, 1.0, 0.0), Vec3(1.0, 1.0, 0.0)};
     EXPECT_EQ(z_order(p), (std::vector<int>{2, 1, 3, 0, 4, 5}));
